@@ -1,0 +1,193 @@
+//! The built-in demo, the thesis's Picture 13: two cubes side by side under a moving point light, the
+//! left with a diffuse map only, the right with the same diffuse map and a tangent-space normal map.
+//! Both maps are made here from one procedural brick height field, the normal map by the engine's own
+//! height-to-normal conversion, so the repository ships no binary assets.
+
+use glam::{Mat4, Quat, Vec3};
+
+use crate::heightmap::{self, HeightField, NormalFilter};
+use crate::scene::{Object, Scene};
+use crate::shading::linear_to_srgb;
+use crate::tangents::{self, TangentMethod};
+use crate::texture::{ColorSpace, Texture};
+use crate::{Attenuation, Camera, Light, LightKind, Material, NormalMapMode, Projection, primitives};
+
+/// Texture side in texels.
+pub const BRICK_SIZE: u32 = 256;
+const BRICK_W: u32 = 64;
+const BRICK_H: u32 = 32;
+const MORTAR: f32 = 3.0;
+const BEVEL: f32 = 4.0;
+/// Height-to-normal strength for the brick map (height 0..1 over a few texels).
+pub const BRICK_NORMAL_STRENGTH: f32 = 3.0;
+/// Seconds for one orbit of the demo light.
+pub const LIGHT_PERIOD: f32 = 8.0;
+
+/// A cheap hash → 0..1, so the bricks look irregular but every run is identical.
+fn hash(x: u32, y: u32) -> f32 {
+    let mut h = x.wrapping_mul(0x8da6_b343) ^ y.wrapping_mul(0xd816_3841) ^ 0x9e37_79b9;
+    h ^= h >> 13;
+    h = h.wrapping_mul(0x85eb_ca6b);
+    h ^= h >> 16;
+    (h & 0xffff) as f32 / 65535.0
+}
+
+/// Which brick a texel belongs to and how far it is from the nearest mortar line (texels).
+fn brick_cell(x: u32, y: u32) -> (u32, u32, f32) {
+    let row = y / BRICK_H;
+    let offset = if row % 2 == 1 { BRICK_W / 2 } else { 0 };
+    let xs = (x + offset) % BRICK_SIZE;
+    let col = xs / BRICK_W;
+    let fx = (xs % BRICK_W) as f32 + 0.5;
+    let fy = (y % BRICK_H) as f32 + 0.5;
+    let edge = fx.min(BRICK_W as f32 - fx).min(fy).min(BRICK_H as f32 - fy);
+    (row, col, edge)
+}
+
+/// The brick height field: 0 in the mortar, rising over a bevel to 1 on the brick faces, with a
+/// little per-texel roughness. Tiles seamlessly.
+pub fn brick_height() -> HeightField {
+    HeightField::new(BRICK_SIZE, BRICK_SIZE, |x, y| {
+        let (_, _, edge) = brick_cell(x, y);
+        let t = ((edge - MORTAR) / BEVEL).clamp(0.0, 1.0);
+        let profile = t * t * (3.0 - 2.0 * t);
+        profile * (0.92 + 0.08 * hash(x, y)) + 0.05 * hash(x / 2 + 7, y / 2 + 3) * (1.0 - profile)
+    })
+}
+
+/// sRGB diffuse map matching [`brick_height`]: bricks of varied red-brown, grey mortar.
+pub fn brick_diffuse() -> Texture {
+    let mut rgba = Vec::with_capacity((BRICK_SIZE * BRICK_SIZE * 4) as usize);
+    for y in 0..BRICK_SIZE {
+        for x in 0..BRICK_SIZE {
+            let (row, col, edge) = brick_cell(x, y);
+            let grain = 0.85 + 0.15 * hash(x, y);
+            let linear = if edge < MORTAR + 0.5 {
+                Vec3::splat(0.35) * grain
+            } else {
+                let tint = hash(col * 17 + 5, row * 31 + 11);
+                Vec3::new(0.42 + 0.18 * tint, 0.12 + 0.06 * tint, 0.07 + 0.03 * tint) * grain
+            };
+            let s = |c: f32| (linear_to_srgb(c) * 255.0).round() as u8;
+            rgba.extend_from_slice(&[s(linear.x), s(linear.y), s(linear.z), 255]);
+        }
+    }
+    Texture::new(BRICK_SIZE, BRICK_SIZE, rgba, ColorSpace::Srgb).expect("brick diffuse has its exact size")
+}
+
+/// Linear tangent-space normal map from the brick height field (OpenGL convention).
+pub fn brick_normal() -> Texture {
+    let rgba = heightmap::normal_map_rgba8(&brick_height(), BRICK_NORMAL_STRENGTH, NormalFilter::Sobel);
+    Texture::new(BRICK_SIZE, BRICK_SIZE, rgba, ColorSpace::Linear).expect("brick normal map has its exact size")
+}
+
+/// Where the demo light is at `time` seconds: a circle in front of and above the cubes.
+pub fn light_position(time: f32) -> Vec3 {
+    let a = time / LIGHT_PERIOD * std::f32::consts::TAU;
+    Vec3::new(2.6 * a.sin(), 1.6 + 0.6 * (2.0 * a).cos(), 2.4 + 0.8 * a.cos())
+}
+
+/// Options for the demo scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DemoOptions {
+    /// Seconds along the light's orbit.
+    pub time: f32,
+    pub tangents: TangentMethod,
+    /// Which cubes get the normal map: (left, right). Picture 13 is (false, true).
+    pub normal_mapped: (bool, bool),
+    /// Extra coloured point lights beside the main one (for benchmarks).
+    pub extra_lights: u32,
+}
+
+impl Default for DemoOptions {
+    fn default() -> Self {
+        Self { time: 0.0, tangents: TangentMethod::MikkTSpace, normal_mapped: (false, true), extra_lights: 0 }
+    }
+}
+
+/// The demo scene: two unit-ish cubes, one point light, a perspective camera.
+pub fn demo_scene(options: &DemoOptions) -> Scene {
+    let mut cube = primitives::cube(1.4);
+    // A freshly generated cube already has tangents; regenerate with the chosen method so the
+    // option is honoured end to end.
+    if let Err(e) = tangents::generate_tangents(&mut cube, options.tangents) {
+        debug_assert!(false, "built-in cube must take tangents: {e}");
+    }
+    let textures = vec![brick_diffuse(), brick_normal()];
+    let base = Material {
+        specular: Vec3::splat(0.35),
+        shininess: 24.0,
+        diffuse_texture: Some(0),
+        ..Material::default()
+    };
+    let mapped = Material { normal_texture: Some(1), normal_mode: NormalMapMode::TangentSpace, ..base.clone() };
+    let material_for = |on: bool| if on { 1 } else { 0 };
+    let turn = Quat::from_rotation_y(-0.6) * Quat::from_rotation_x(0.0);
+    let objects = vec![
+        Object {
+            mesh: 0,
+            material: material_for(options.normal_mapped.0),
+            world_from_local: Mat4::from_rotation_translation(turn, Vec3::new(-1.3, 0.0, 0.0)),
+        },
+        Object {
+            mesh: 0,
+            material: material_for(options.normal_mapped.1),
+            world_from_local: Mat4::from_rotation_translation(turn, Vec3::new(1.3, 0.0, 0.0)),
+        },
+    ];
+    let mut lights = vec![Light {
+        kind: LightKind::Point {
+            position: light_position(options.time),
+            attenuation: Attenuation { constant: 1.0, linear: 0.07, quadratic: 0.02 },
+        },
+        color: Vec3::new(1.0, 0.95, 0.88) * 1.6,
+        ambient: 0.06,
+    }];
+    for i in 0..options.extra_lights {
+        let a = i as f32 / options.extra_lights.max(1) as f32 * std::f32::consts::TAU;
+        let hue = Vec3::new(0.5 + 0.5 * a.cos(), 0.5 + 0.5 * (a + 2.1).cos(), 0.5 + 0.5 * (a + 4.2).cos());
+        lights.push(Light::point(Vec3::new(3.0 * a.cos(), 0.5 + 0.3 * a.sin(), 2.0 + 1.5 * a.sin()), hue * 0.3));
+    }
+    Scene {
+        meshes: vec![cube],
+        textures,
+        materials: vec![base, mapped],
+        objects,
+        lights,
+        camera: Camera {
+            position: Vec3::new(0.0, 1.7, 5.2),
+            target: Vec3::new(0.0, -0.05, 0.0),
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_y: 40f32.to_radians(), near: 0.1, far: 50.0 },
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn brick_maps_tile_and_have_relief() {
+        let h = brick_height();
+        assert_eq!(h.data.len(), (BRICK_SIZE * BRICK_SIZE) as usize);
+        let (lo, hi) = h.data.iter().fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(lo < 0.06 && hi > 0.9, "mortar low, bricks high: {lo}..{hi}");
+        let n = brick_normal();
+        // A brick's face points out of the surface; its bevel leans away from the brick.
+        let centre = n.texel(32, 16);
+        assert!(centre[2] > 200, "brick face faces +Z: {centre:?}");
+        let left_edge = n.texel(5, 16);
+        assert!(left_edge[0] < 128, "left bevel leans towards −x: {left_edge:?}");
+    }
+
+    #[test]
+    fn demo_scene_is_valid_and_picture_13_shaped() {
+        let scene = demo_scene(&DemoOptions::default());
+        assert_eq!(scene.validate(), Ok(()));
+        assert_eq!(scene.objects.len(), 2);
+        assert_eq!(scene.materials[scene.objects[0].material].normal_texture, None);
+        assert_eq!(scene.materials[scene.objects[1].material].normal_texture, Some(1));
+        assert_ne!(light_position(0.0), light_position(LIGHT_PERIOD / 4.0));
+    }
+}

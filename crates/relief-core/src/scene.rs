@@ -1,0 +1,65 @@
+//! A render-ready scene: the flat snapshot the renderer draws. Later layers (the entity hierarchy,
+//! importers) produce one of these each frame; the renderer never sees anything else.
+
+use glam::Mat4;
+
+use crate::{Camera, Light, Material, Mesh, texture::Texture};
+
+/// One drawable: a mesh with a material at a place.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Object {
+    pub mesh: usize,
+    pub material: usize,
+    pub world_from_local: Mat4,
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scene {
+    pub meshes: Vec<Mesh>,
+    pub textures: Vec<Texture>,
+    pub materials: Vec<Material>,
+    pub objects: Vec<Object>,
+    pub lights: Vec<Light>,
+    pub camera: Camera,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SceneError {
+    #[error("object {object} refers to mesh {mesh}, but the scene has {count} meshes")]
+    MissingMesh { object: usize, mesh: usize, count: usize },
+    #[error("object {object} refers to material {material}, but the scene has {count} materials")]
+    MissingMaterial { object: usize, material: usize, count: usize },
+    #[error("material {material} refers to texture {texture}, but the scene has {count} textures")]
+    MissingTexture { material: usize, texture: usize, count: usize },
+    #[error("mesh {mesh}: {source}")]
+    Mesh { mesh: usize, source: crate::MeshError },
+}
+
+impl Scene {
+    /// Checks every cross-reference so the renderer can index without bounds failures.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        for (mesh, m) in self.meshes.iter().enumerate() {
+            m.validate().map_err(|source| SceneError::Mesh { mesh, source })?;
+        }
+        for (material, m) in self.materials.iter().enumerate() {
+            for texture in [m.diffuse_texture, m.normal_texture].into_iter().flatten() {
+                if texture >= self.textures.len() {
+                    return Err(SceneError::MissingTexture { material, texture, count: self.textures.len() });
+                }
+            }
+        }
+        for (object, o) in self.objects.iter().enumerate() {
+            if o.mesh >= self.meshes.len() {
+                return Err(SceneError::MissingMesh { object, mesh: o.mesh, count: self.meshes.len() });
+            }
+            if o.material >= self.materials.len() {
+                return Err(SceneError::MissingMaterial {
+                    object,
+                    material: o.material,
+                    count: self.materials.len(),
+                });
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,366 @@
+//! CPU mirrors of the shading equations that `relief-render`'s WGSL evaluates, term by term, so the
+//! thesis's worked examples and analytic invariants can be tested without a GPU and the GPU image can be
+//! compared pixel by pixel with them. Any change here must be made in `lighting.wgsl` too.
+//!
+//! All colours are linear RGB. Vectors are unit length and in one common space (world or tangent);
+//! `l` points from the surface to the light, `v` from the surface to the camera.
+
+use glam::{Mat3, Vec3, Vec4};
+
+use crate::{Light, LightKind, Material, ShadingModel};
+use crate::texture::{ColorSpace, Texture, Wrap};
+
+/// Equation 16: `coefficient · light ⊙ surface` (the material's ambient colour tints it).
+pub fn ambient(light_color: Vec3, albedo: Vec3, material_ambient: Vec3, coefficient: f32) -> Vec3 {
+    coefficient * light_color * albedo * material_ambient
+}
+
+/// Equation 17: `max(0, n·l) · light ⊙ surface`.
+pub fn diffuse(n: Vec3, l: Vec3, light_color: Vec3, albedo: Vec3) -> Vec3 {
+    n.dot(l).max(0.0) * light_color * albedo
+}
+
+/// Equation 18's coefficient: `max(0, v·r)^shininess` with `r` the mirror of the incoming ray.
+/// Zero when the light is behind the surface, so no highlight leaks through it.
+pub fn specular_coefficient_phong(n: Vec3, l: Vec3, v: Vec3, shininess: f32) -> f32 {
+    if n.dot(l) <= 0.0 {
+        return 0.0;
+    }
+    let r = reflect(-l, n);
+    pow_positive(v.dot(r), shininess)
+}
+
+/// Equation 19's coefficient: `max(0, n·h)^shininess`, `h = normalize(v + l)`.
+pub fn specular_coefficient_blinn_phong(n: Vec3, l: Vec3, v: Vec3, shininess: f32) -> f32 {
+    if n.dot(l) <= 0.0 {
+        return 0.0;
+    }
+    let h = (v + l).normalize_or_zero();
+    pow_positive(n.dot(h), shininess)
+}
+
+/// `max(0, x)^e`, defined as 0 at x ≤ 0 so GPUs (which compute pow as exp2(e·log2 x)) agree.
+pub fn pow_positive(x: f32, e: f32) -> f32 {
+    if x <= 0.0 { 0.0 } else { x.powf(e) }
+}
+
+/// GLSL/WGSL `reflect`: `i − 2 (n·i) n`.
+pub fn reflect(i: Vec3, n: Vec3) -> Vec3 {
+    i - 2.0 * n.dot(i) * n
+}
+
+/// Equation 22 inverted, plus the material's scale and convention: a texel in 0..1 becomes a unit
+/// tangent-space normal. `green_down` flips Y for DirectX-convention maps.
+pub fn decode_tangent_normal(texel: Vec3, scale: f32, green_down: bool) -> Vec3 {
+    let mut n = texel * 2.0 - Vec3::ONE;
+    if green_down {
+        n.y = -n.y;
+    }
+    n.x *= scale;
+    n.y *= scale;
+    n.normalize_or(Vec3::Z)
+}
+
+/// The orthonormal tangent-to-world basis (equation 24, corrected): `t` is Gram–Schmidt
+/// orthogonalised against `n`, and the bitangent is `cross(n, t) · w`, so mirrored UVs keep their
+/// relief the right way round. Columns are (T, B, N).
+pub fn tbn(n: Vec3, tangent: Vec4) -> Mat3 {
+    let n = n.normalize_or(Vec3::Z);
+    let t = tangent.truncate();
+    let t = (t - n * n.dot(t)).normalize_or(n.any_orthonormal_vector());
+    let w = if tangent.w < 0.0 { -1.0 } else { 1.0 };
+    let b = n.cross(t) * w;
+    Mat3::from_cols(t, b, n)
+}
+
+/// Spot cone factor: 1 inside the inner half-angle, 0 outside the outer, smoothstep between.
+pub fn spot_factor(cos_angle: f32, cos_inner: f32, cos_outer: f32) -> f32 {
+    smoothstep(cos_outer, cos_inner, cos_angle)
+}
+
+/// WGSL `smoothstep`, with a hard step when the edges meet.
+pub fn smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
+    if edge1 <= edge0 {
+        return if x >= edge0 { 1.0 } else { 0.0 };
+    }
+    let t = ((x - edge0) / (edge1 - edge0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// What one surface point looks like to the lighting code.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surface {
+    pub position: Vec3,
+    /// Shading normal (after normal mapping), unit.
+    pub normal: Vec3,
+    /// Linear RGB from the diffuse texture times the material's diffuse colour.
+    pub albedo: Vec3,
+}
+
+/// The per-term sums of equation 20 over all lights, kept apart for the debug views.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Shaded {
+    pub ambient: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    pub emissive: Vec3,
+}
+
+impl Shaded {
+    /// Equation 20: the final colour.
+    pub fn color(&self) -> Vec3 {
+        self.emissive + self.ambient + self.diffuse + self.specular
+    }
+}
+
+/// Direction to the light (unit), and the attenuation × cone factor, for a surface at `position`.
+pub fn light_incidence(light: &Light, position: Vec3) -> (Vec3, f32) {
+    match light.kind {
+        LightKind::Point { position: p, attenuation } => {
+            let to_light = p - position;
+            let d = to_light.length();
+            (to_light.normalize_or_zero(), attenuation.factor(d))
+        }
+        LightKind::Directional { direction } => (-direction.normalize_or_zero(), 1.0),
+        LightKind::Spot { position: p, direction, attenuation, inner_angle, outer_angle } => {
+            let to_light = p - position;
+            let d = to_light.length();
+            let l = to_light.normalize_or_zero();
+            let cone = spot_factor((-l).dot(direction.normalize_or_zero()), inner_angle.cos(), outer_angle.cos());
+            (l, attenuation.factor(d) * cone)
+        }
+    }
+}
+
+/// Equations 16–21 for every light: `Σ ambient + att · (diffuse + specular)`, plus emission.
+pub fn shade(surface: &Surface, material: &Material, model: ShadingModel, camera: Vec3, lights: &[Light]) -> Shaded {
+    let v = (camera - surface.position).normalize_or_zero();
+    let n = surface.normal;
+    let mut out = Shaded { emissive: material.emissive, ..Shaded::default() };
+    for light in lights {
+        let (l, factor) = light_incidence(light, surface.position);
+        out.ambient += ambient(light.color, surface.albedo, material.ambient, light.ambient);
+        out.diffuse += factor * diffuse(n, l, light.color, surface.albedo);
+        let s = match model {
+            ShadingModel::BlinnPhong => specular_coefficient_blinn_phong(n, l, v, material.shininess),
+            ShadingModel::Phong => specular_coefficient_phong(n, l, v, material.shininess),
+        };
+        out.specular += factor * s * material.specular * light.color;
+    }
+    out
+}
+
+/// The sRGB transfer function, decoding.
+pub fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+}
+
+/// The sRGB transfer function, encoding (applied once, at the output).
+pub fn linear_to_srgb(c: f32) -> f32 {
+    let c = c.clamp(0.0, 1.0);
+    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+}
+
+/// What an `Rgba8UnormSrgb` target stores for a linear colour.
+pub fn encode_srgb8(c: Vec3) -> [u8; 3] {
+    let q = |x: f32| (linear_to_srgb(x) * 255.0).round() as u8;
+    [q(c.x), q(c.y), q(c.z)]
+}
+
+fn texel_linear(texture: &Texture, x: u32, y: u32) -> Vec4 {
+    let [r, g, b, a] = texture.texel(x, y).map(|c| c as f32 / 255.0);
+    match texture.color_space {
+        ColorSpace::Srgb => Vec4::new(srgb_to_linear(r), srgb_to_linear(g), srgb_to_linear(b), a),
+        ColorSpace::Linear => Vec4::new(r, g, b, a),
+    }
+}
+
+fn wrap_index(i: i64, size: u32, wrap: Wrap) -> u32 {
+    let n = size as i64;
+    match wrap {
+        Wrap::Repeat => i.rem_euclid(n) as u32,
+        Wrap::ClampToEdge => i.clamp(0, n - 1) as u32,
+        Wrap::MirroredRepeat => {
+            let period = i.rem_euclid(2 * n);
+            (if period < n { period } else { 2 * n - 1 - period }) as u32
+        }
+    }
+}
+
+/// What a nearest-filtering sampler returns at `uv` (decoded to linear for sRGB textures).
+pub fn sample_nearest(texture: &Texture, uv: glam::Vec2) -> Vec4 {
+    let x = (uv.x * texture.width as f32).floor() as i64;
+    let y = (uv.y * texture.height as f32).floor() as i64;
+    texel_linear(texture, wrap_index(x, texture.width, texture.wrap), wrap_index(y, texture.height, texture.wrap))
+}
+
+/// What a bilinear sampler returns at `uv` from mip level 0; sRGB texels are decoded before
+/// filtering, as GPUs do.
+pub fn sample_bilinear(texture: &Texture, uv: glam::Vec2) -> Vec4 {
+    let fx = uv.x * texture.width as f32 - 0.5;
+    let fy = uv.y * texture.height as f32 - 0.5;
+    let (x0, y0) = (fx.floor(), fy.floor());
+    let (tx, ty) = (fx - x0, fy - y0);
+    let (x0, y0) = (x0 as i64, y0 as i64);
+    let at = |x: i64, y: i64| {
+        texel_linear(texture, wrap_index(x, texture.width, texture.wrap), wrap_index(y, texture.height, texture.wrap))
+    };
+    let top = at(x0, y0).lerp(at(x0 + 1, y0), tx);
+    let bottom = at(x0, y0 + 1).lerp(at(x0 + 1, y0 + 1), tx);
+    top.lerp(bottom, ty)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::light::Attenuation;
+
+    const RED: Vec3 = Vec3::new(1.0, 0.0, 0.0);
+
+    fn close(a: Vec3, b: Vec3) -> bool {
+        (a - b).abs().max_element() < 1e-6
+    }
+
+    #[test]
+    fn equation_14_white_light_on_red_reflects_red() {
+        // Head-on light: the diffuse term is the component-wise product of equation 14.
+        assert_eq!(diffuse(Vec3::Z, Vec3::Z, Vec3::ONE, RED), Vec3::new(1.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn equation_15_cyan_light_on_red_reflects_nothing() {
+        assert_eq!(diffuse(Vec3::Z, Vec3::Z, Vec3::new(0.0, 1.0, 1.0), RED), Vec3::ZERO);
+    }
+
+    #[test]
+    fn equation_16_ambient_point_one_gives_dim_red() {
+        assert!(close(ambient(Vec3::ONE, RED, Vec3::ONE, 0.1), Vec3::new(0.1, 0.0, 0.0)));
+    }
+
+    #[test]
+    fn equation_17_diffuse_follows_the_cosine_and_never_goes_negative() {
+        let l45 = Vec3::new(0.0, 1.0, 1.0).normalize();
+        assert!((diffuse(Vec3::Z, l45, Vec3::ONE, Vec3::ONE).x - 0.70710677).abs() < 1e-6);
+        let l120 = Vec3::new(0.0, (120f32).to_radians().sin(), (120f32).to_radians().cos());
+        assert_eq!(diffuse(Vec3::Z, l120, Vec3::ONE, Vec3::ONE), Vec3::ZERO);
+    }
+
+    #[test]
+    fn phong_and_blinn_phong_peak_at_the_mirror_direction() {
+        let l = Vec3::new(1.0, 0.0, 1.0).normalize();
+        let v = Vec3::new(-1.0, 0.0, 1.0).normalize();
+        assert!((specular_coefficient_phong(Vec3::Z, l, v, 16.0) - 1.0).abs() < 1e-6);
+        assert!((specular_coefficient_blinn_phong(Vec3::Z, l, v, 16.0) - 1.0).abs() < 1e-6);
+        // Off the mirror direction: Phong's angle is twice Blinn's, so its lobe falls faster.
+        let v2 = Vec3::new(-0.5, 0.0, 1.0).normalize();
+        let phong = specular_coefficient_phong(Vec3::Z, l, v2, 16.0);
+        let blinn = specular_coefficient_blinn_phong(Vec3::Z, l, v2, 16.0);
+        assert!(phong < blinn && phong > 0.0, "phong {phong} blinn {blinn}");
+        // Exact: v·r = cos(45° − atan(0.5)) for Phong.
+        let angle = 45f32.to_radians() - 0.5f32.atan();
+        assert!((phong - angle.cos().powf(16.0)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn equation_21_attenuation() {
+        let a = Attenuation { constant: 1.0, linear: 0.5, quadratic: 0.25 };
+        assert_eq!(a.factor(0.0), 1.0);
+        assert!((a.factor(2.0) - 1.0 / 3.0).abs() < 1e-7);
+        assert_eq!(Attenuation { constant: 0.0, linear: 0.0, quadratic: 0.0 }.factor(3.0), 1.0);
+    }
+
+    #[test]
+    fn final_colour_is_ambient_plus_attenuated_diffuse_and_specular() {
+        let material = Material { diffuse: Vec3::ONE, specular: Vec3::ONE, shininess: 8.0, ..Material::default() };
+        let light = Light {
+            kind: LightKind::Point {
+                position: Vec3::new(0.0, 0.0, 2.0),
+                attenuation: Attenuation { constant: 1.0, linear: 0.5, quadratic: 0.0 },
+            },
+            color: Vec3::ONE,
+            ambient: 0.1,
+        };
+        let surface = Surface { position: Vec3::ZERO, normal: Vec3::Z, albedo: RED };
+        let out = shade(&surface, &material, ShadingModel::BlinnPhong, Vec3::new(0.0, 0.0, 4.0), &[light]);
+        // d = 2: att = 1/2; head-on diffuse = red; camera on the normal: specular coefficient 1.
+        assert!(close(out.ambient, Vec3::new(0.1, 0.0, 0.0)));
+        assert!(close(out.diffuse, Vec3::new(0.5, 0.0, 0.0)));
+        assert!(close(out.specular, Vec3::splat(0.5)));
+        assert!(close(out.color(), Vec3::new(1.1, 0.5, 0.5)));
+    }
+
+    #[test]
+    fn light_behind_the_surface_gives_ambient_only() {
+        let material = Material { specular: Vec3::ONE, ..Material::default() };
+        let surface = Surface { position: Vec3::ZERO, normal: Vec3::Z, albedo: Vec3::ONE };
+        let light = Light::point(Vec3::new(0.3, 0.0, -1.0), Vec3::ONE).with_ambient(0.2);
+        for model in [ShadingModel::BlinnPhong, ShadingModel::Phong] {
+            let out = shade(&surface, &material, model, Vec3::new(0.0, 0.0, -3.0), &[light]);
+            assert_eq!(out.diffuse, Vec3::ZERO);
+            assert_eq!(out.specular, Vec3::ZERO);
+            assert!(close(out.color(), Vec3::splat(0.2)));
+        }
+    }
+
+    #[test]
+    fn no_negative_light_over_a_sweep_of_directions() {
+        let material = Material { specular: Vec3::ONE, shininess: 3.0, ..Material::default() };
+        for i in 0..40 {
+            for j in 0..40 {
+                let theta = i as f32 / 39.0 * std::f32::consts::PI;
+                let phi = j as f32 / 39.0 * std::f32::consts::TAU;
+                let dir = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+                let surface = Surface { position: Vec3::ZERO, normal: Vec3::Z, albedo: Vec3::ONE };
+                let light = Light::point(dir * 2.0, Vec3::ONE);
+                let out = shade(&surface, &material, ShadingModel::Phong, -dir.yzx() * 3.0, &[light]);
+                assert!(out.color().min_element() >= 0.0, "{:?}", out);
+            }
+        }
+    }
+
+    #[test]
+    fn flat_normal_map_reproduces_the_geometric_normal() {
+        let flat = decode_tangent_normal(Vec3::new(0.5, 0.5, 1.0), 1.0, false);
+        assert!(close(flat, Vec3::Z));
+        let n = Vec3::new(0.3, -0.4, 0.8).normalize();
+        let t = Vec4::new(0.7, 0.2, 0.1, -1.0);
+        assert!(close(tbn(n, t) * flat, n));
+    }
+
+    #[test]
+    fn tbn_is_orthonormal_and_honours_handedness() {
+        let basis = tbn(Vec3::Z, Vec4::new(1.0, 0.3, 0.2, 1.0));
+        assert!(close(basis.x_axis, Vec3::X));
+        assert!(close(basis.y_axis, Vec3::Y));
+        assert!(close(basis.z_axis, Vec3::Z));
+        let mirrored = tbn(Vec3::Z, Vec4::new(-1.0, 0.0, 0.0, -1.0));
+        assert!(close(mirrored.y_axis, Vec3::Y), "mirrored UVs keep the bitangent up the image");
+        assert!((basis.determinant() - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn normal_decode_applies_scale_and_directx_flip() {
+        let texel = Vec3::new(0.5, 0.75, 0.9);
+        let gl = decode_tangent_normal(texel, 1.0, false);
+        let dx = decode_tangent_normal(texel, 1.0, true);
+        assert!(gl.y > 0.0 && (dx.y + gl.y).abs() < 1e-6);
+        let flattened = decode_tangent_normal(texel, 0.0, false);
+        assert!(close(flattened, Vec3::Z));
+    }
+
+    #[test]
+    fn srgb_round_trips_and_hits_known_points() {
+        assert_eq!(encode_srgb8(Vec3::new(0.0, 1.0, 0.5)), [0, 255, 188]);
+        for i in 0..=255 {
+            let c = i as f32 / 255.0;
+            assert!((linear_to_srgb(srgb_to_linear(c)) - c).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn spot_cone_is_smooth_between_the_angles() {
+        assert_eq!(spot_factor(1.0, 0.9, 0.8), 1.0);
+        assert_eq!(spot_factor(0.7, 0.9, 0.8), 0.0);
+        assert!((spot_factor(0.85, 0.9, 0.8) - 0.5).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,417 @@
+//! Per-vertex tangent generation: MikkTSpace (the default, what normal-map bakers assume) and the
+//! per-triangle accumulation of the thesis's equation 23, both producing tangents in the crate's
+//! convention (xyz along +u, bitangent = cross(n, t.xyz) · w pointing up the image).
+
+use glam::{Vec2, Vec3, Vec4};
+
+use crate::{Mesh, MeshError};
+
+/// How [`generate_tangents`] derives tangents from positions, normals and UVs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TangentMethod {
+    /// Mikkelsen's MikkTSpace via `bevy_mikktspace`; matches what baking tools assume.
+    #[default]
+    MikkTSpace,
+    /// Accumulates each triangle's UV gradient (the thesis's equation 23) at its vertices.
+    PerTriangle,
+}
+
+impl TangentMethod {
+    /// Parses the names used on command lines and in scene files: `mikktspace`, `per-triangle`
+    /// (ASCII case ignored).
+    pub fn parse(s: &str) -> Option<Self> {
+        let s = s.trim();
+        if s.eq_ignore_ascii_case("mikktspace") {
+            Some(Self::MikkTSpace)
+        } else if s.eq_ignore_ascii_case("per-triangle") {
+            Some(Self::PerTriangle)
+        } else {
+            None
+        }
+    }
+}
+
+/// A unit tangent perpendicular to `n` with w = +1, for vertices whose UVs define no direction.
+///
+/// A zero or non-finite `n` gets +X, so callers never see NaN.
+pub fn orthonormal_fallback(n: Vec3) -> Vec4 {
+    let n = n.normalize_or_zero();
+    if n == Vec3::ZERO {
+        return Vec4::new(1.0, 0.0, 0.0, 1.0);
+    }
+    n.any_orthonormal_vector().extend(1.0)
+}
+
+/// Gram–Schmidt `t` against `n`, falling back when `t` carries no direction off the normal.
+fn orthogonalise(n: Vec3, t: Vec3, w: f32) -> Vec4 {
+    let n = n.normalize_or_zero();
+    // Normalising first makes the "parallel to n" test independent of the mesh's scale.
+    let t_hat = t.normalize_or_zero();
+    let t_perp = t_hat - n * n.dot(t_hat);
+    if n == Vec3::ZERO || !t_perp.is_finite() || t_perp.length_squared() < 1e-8 {
+        return orthonormal_fallback(n);
+    }
+    t_perp.normalize().extend(if w < 0.0 { -1.0 } else { 1.0 })
+}
+
+/// Fills `mesh.tangents` (one per vertex) with `method`.
+///
+/// Positions, normals and UVs must have equal lengths and every index must be in range; tangents
+/// already present are ignored and replaced. Vertices whose UVs give no direction (degenerate UVs,
+/// zero-area or unreferenced) get [`orthonormal_fallback`], so the result never holds NaN.
+///
+/// With [`TangentMethod::MikkTSpace`] the vertex count may grow: where corners sharing one vertex
+/// receive different tangents (a UV mirror seam, a change of handedness) that vertex is split and
+/// the affected indices re-pointed, rather than averaging the tangents away. The other attributes
+/// of a split vertex are copied.
+pub fn generate_tangents(mesh: &mut Mesh, method: TangentMethod) -> Result<(), MeshError> {
+    check_inputs(mesh)?;
+    match method {
+        TangentMethod::MikkTSpace => mikktspace(mesh),
+        TangentMethod::PerTriangle => mesh.tangents = per_triangle(mesh),
+    }
+    Ok(())
+}
+
+fn check_inputs(mesh: &Mesh) -> Result<(), MeshError> {
+    let expected = mesh.positions.len();
+    for (name, len) in [("normals", mesh.normals.len()), ("uvs", mesh.uvs.len())] {
+        if len != expected {
+            return Err(MeshError::AttributeLength { name, len, expected });
+        }
+    }
+    if !mesh.indices.len().is_multiple_of(3) {
+        return Err(MeshError::IndexCount(mesh.indices.len()));
+    }
+    if let Some((at, &index)) =
+        mesh.indices.iter().enumerate().find(|&(_, &i)| i as usize >= expected)
+    {
+        return Err(MeshError::IndexOutOfRange { at, index, vertices: expected });
+    }
+    Ok(())
+}
+
+/// UV with v turned to point up the image, so +V is the bitangent direction of the convention.
+fn uv_up(uv: Vec2) -> Vec2 {
+    Vec2::new(uv.x, -uv.y)
+}
+
+/// Equation 23 accumulated per vertex; expects validated input.
+fn per_triangle(mesh: &Mesh) -> Vec<Vec4> {
+    let n = mesh.positions.len();
+    let mut t_sum = vec![Vec3::ZERO; n];
+    let mut b_sum = vec![Vec3::ZERO; n];
+    for [i0, i1, i2] in mesh.triangles() {
+        let [i0, i1, i2] = [i0 as usize, i1 as usize, i2 as usize];
+        let e1 = mesh.positions[i1] - mesh.positions[i0];
+        let e2 = mesh.positions[i2] - mesh.positions[i0];
+        if e1.cross(e2).length_squared() == 0.0 {
+            continue;
+        }
+        let d1 = uv_up(mesh.uvs[i1]) - uv_up(mesh.uvs[i0]);
+        let d2 = uv_up(mesh.uvs[i2]) - uv_up(mesh.uvs[i0]);
+        let (a, b) = (d1.x * d2.y, d2.x * d1.y);
+        let det = a - b;
+        // Relative test: a determinant lost to cancellation is as degenerate as an exact zero.
+        if det == 0.0 || det.abs() <= 1e-6 * (a.abs() + b.abs()) {
+            continue;
+        }
+        let r = 1.0 / det;
+        let t = r * (d2.y * e1 - d1.y * e2);
+        let b = r * (-d2.x * e1 + d1.x * e2);
+        if !t.is_finite() || !b.is_finite() {
+            continue;
+        }
+        for i in [i0, i1, i2] {
+            t_sum[i] += t;
+            b_sum[i] += b;
+        }
+    }
+    mesh.normals
+        .iter()
+        .zip(t_sum.iter().zip(&b_sum))
+        .map(|(&normal, (&t, &b))| {
+            let normal = normal.normalize_or_zero();
+            let tangent = orthogonalise(normal, t, 1.0);
+            let w = if normal.cross(tangent.truncate()).dot(b) < 0.0 { -1.0 } else { 1.0 };
+            tangent.truncate().extend(w)
+        })
+        .collect()
+}
+
+/// Feeds MikkTSpace one entry per triangle corner and records what it returns per corner.
+struct Corners<'a> {
+    mesh: &'a Mesh,
+    tangents: Vec<Option<Vec4>>,
+}
+
+impl Corners<'_> {
+    fn vertex(&self, face: usize, vert: usize) -> usize {
+        self.mesh.indices[face * 3 + vert] as usize
+    }
+}
+
+impl bevy_mikktspace::Geometry for Corners<'_> {
+    fn num_faces(&self) -> usize {
+        self.mesh.indices.len() / 3
+    }
+
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.mesh.positions[self.vertex(face, vert)].to_array()
+    }
+
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.mesh.normals[self.vertex(face, vert)].to_array()
+    }
+
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        // MikkTSpace's bitangent follows +v of what it sees; flipping v makes that "up the image".
+        let uv = self.mesh.uvs[self.vertex(face, vert)];
+        [uv.x, 1.0 - uv.y]
+    }
+
+    fn set_tangent(
+        &mut self,
+        tangent_space: Option<bevy_mikktspace::TangentSpace>,
+        face: usize,
+        vert: usize,
+    ) {
+        let normal = self.mesh.normals[self.vertex(face, vert)];
+        self.tangents[face * 3 + vert] = tangent_space.map(|ts| {
+            let [x, y, z, w] = ts.tangent_encoded();
+            orthogonalise(normal, Vec3::new(x, y, z), w)
+        });
+    }
+}
+
+/// Two corner tangents this close are the same tangent (MikkTSpace gives bitwise-equal results
+/// within one vertex group, so only genuinely different groups exceed it).
+fn same_tangent(a: Vec4, b: Vec4) -> bool {
+    a.w == b.w && a.truncate().abs_diff_eq(b.truncate(), 1e-5)
+}
+
+fn mikktspace(mesh: &mut Mesh) {
+    let mut corners = Corners { mesh, tangents: vec![None; mesh.indices.len()] };
+    if bevy_mikktspace::generate_tangents(&mut corners).is_err() {
+        mesh.tangents = per_triangle(mesh);
+        return;
+    }
+    let corner_tangents = corners.tangents;
+
+    let original = mesh.positions.len();
+    // Tangent variants already claimed at each original vertex: (tangent, vertex index holding it).
+    let mut variants: Vec<Vec<(Vec4, u32)>> = vec![Vec::new(); original];
+    let mut tangents: Vec<Vec4> =
+        mesh.normals.iter().map(|&n| orthonormal_fallback(n)).collect();
+    let mut split_from: Vec<usize> = Vec::new();
+    for (corner, tangent) in corner_tangents.iter().enumerate() {
+        // A corner MikkTSpace left without a value takes whatever its vertex gets from the others.
+        let Some(tangent) = *tangent else { continue };
+        let v = mesh.indices[corner] as usize;
+        if let Some(&(_, index)) = variants[v].iter().find(|(t, _)| same_tangent(*t, tangent)) {
+            mesh.indices[corner] = index;
+        } else if variants[v].is_empty() {
+            variants[v].push((tangent, v as u32));
+            tangents[v] = tangent;
+        } else {
+            let index = (original + split_from.len()) as u32;
+            split_from.push(v);
+            variants[v].push((tangent, index));
+            tangents.push(tangent);
+            mesh.indices[corner] = index;
+        }
+    }
+    for &v in &split_from {
+        mesh.positions.push(mesh.positions[v]);
+        mesh.normals.push(mesh.normals[v]);
+        mesh.uvs.push(mesh.uvs[v]);
+    }
+    mesh.tangents = tangents;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::primitives;
+
+    const METHODS: [TangentMethod; 2] = [TangentMethod::MikkTSpace, TangentMethod::PerTriangle];
+
+    fn bitangent(n: Vec3, t: Vec4) -> Vec3 {
+        n.cross(t.truncate()) * t.w
+    }
+
+    fn assert_unit_perpendicular(mesh: &Mesh) {
+        assert_eq!(mesh.tangents.len(), mesh.positions.len());
+        for (t, n) in mesh.tangents.iter().zip(&mesh.normals) {
+            assert!(t.is_finite(), "{t}");
+            assert!((t.truncate().length() - 1.0).abs() < 1e-5, "{t} not unit");
+            assert!(t.truncate().dot(*n).abs() < 1e-5, "{t} not perpendicular to {n}");
+            assert!(t.w == 1.0 || t.w == -1.0, "{t}");
+        }
+    }
+
+    #[test]
+    fn parse_accepts_both_names() {
+        assert_eq!(TangentMethod::parse("mikktspace"), Some(TangentMethod::MikkTSpace));
+        assert_eq!(TangentMethod::parse("per-triangle"), Some(TangentMethod::PerTriangle));
+        assert_eq!(TangentMethod::parse("MikkTSpace"), Some(TangentMethod::MikkTSpace));
+        assert_eq!(TangentMethod::parse("mikk"), None);
+        assert_eq!(TangentMethod::default(), TangentMethod::MikkTSpace);
+    }
+
+    #[test]
+    fn upright_quad_has_tangent_plus_x_and_bitangent_up() {
+        for method in METHODS {
+            let mut quad = primitives::quad(2.0, 1.0);
+            generate_tangents(&mut quad, method).expect("valid mesh");
+            assert_eq!(quad.vertex_count(), 4, "{method:?}");
+            for (&t, &n) in quad.tangents.iter().zip(&quad.normals) {
+                assert_eq!(t, Vec4::new(1.0, 0.0, 0.0, 1.0), "{method:?}");
+                assert_eq!(bitangent(n, t), Vec3::Y, "{method:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn mirrored_quad_flips_tangent_and_handedness_but_keeps_bitangent_up() {
+        for method in METHODS {
+            let mut quad = primitives::quad(2.0, 1.0);
+            for uv in &mut quad.uvs {
+                uv.x = 1.0 - uv.x;
+            }
+            generate_tangents(&mut quad, method).expect("valid mesh");
+            assert_eq!(quad.vertex_count(), 4, "{method:?}");
+            for (&t, &n) in quad.tangents.iter().zip(&quad.normals) {
+                assert_eq!(t, Vec4::new(-1.0, 0.0, 0.0, -1.0), "{method:?}");
+                assert_eq!(bitangent(n, t), Vec3::Y, "{method:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn degenerate_uvs_and_zero_area_give_finite_perpendicular_tangents() {
+        let equal_uvs = Mesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+            normals: vec![Vec3::Z; 3],
+            uvs: vec![Vec2::splat(0.5); 3],
+            tangents: Vec::new(),
+            indices: vec![0, 1, 2],
+        };
+        let zero_area = Mesh {
+            positions: vec![Vec3::ONE; 3],
+            normals: vec![Vec3::new(0.0, 1.0, 1.0).normalize(); 3],
+            uvs: vec![Vec2::ZERO, Vec2::X, Vec2::Y],
+            tangents: Vec::new(),
+            indices: vec![0, 1, 2],
+        };
+        for method in METHODS {
+            for source in [&equal_uvs, &zero_area] {
+                let mut mesh = source.clone();
+                generate_tangents(&mut mesh, method).expect("valid mesh");
+                assert_unit_perpendicular(&mesh);
+                assert_eq!(mesh.validate(), Ok(()));
+            }
+        }
+    }
+
+    #[test]
+    fn fallback_is_unit_and_perpendicular_even_for_bad_normals() {
+        for n in [Vec3::Z, Vec3::new(0.3, -2.0, 0.1), Vec3::ZERO, Vec3::NAN] {
+            let t = orthonormal_fallback(n);
+            assert!(t.is_finite());
+            assert!((t.truncate().length() - 1.0).abs() < 1e-6);
+            assert!(t.truncate().dot(n.normalize_or_zero()).abs() < 1e-6);
+            assert_eq!(t.w, 1.0);
+        }
+    }
+
+    #[test]
+    fn mikktspace_matches_per_triangle_on_the_cube() {
+        let cube = primitives::cube(2.0);
+        let mut mikk = cube.clone();
+        generate_tangents(&mut mikk, TangentMethod::MikkTSpace).expect("valid mesh");
+        let mut tri = cube.clone();
+        generate_tangents(&mut tri, TangentMethod::PerTriangle).expect("valid mesh");
+        assert_eq!(mikk.vertex_count(), 24);
+        assert_unit_perpendicular(&mikk);
+        for (i, (a, b)) in mikk.tangents.iter().zip(&tri.tangents).enumerate() {
+            assert!(a.abs_diff_eq(*b, 1e-6), "vertex {i}: {a} vs {b}");
+            assert_eq!(a.w, 1.0);
+            if mikk.normals[i] == Vec3::Z {
+                assert!(a.abs_diff_eq(Vec4::new(1.0, 0.0, 0.0, 1.0), 1e-6), "{a}");
+            }
+        }
+    }
+
+    /// Two triangles sharing the edge x = 0, mirrored about it: u runs 0→1 towards the seam on
+    /// both sides, the way a symmetric character's texture is laid out.
+    fn mirror_seam() -> Mesh {
+        Mesh {
+            positions: vec![
+                Vec3::new(0.0, 1.0, 0.0),
+                Vec3::new(0.0, -1.0, 0.0),
+                Vec3::new(-1.0, 0.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+            ],
+            normals: vec![Vec3::Z; 4],
+            uvs: vec![
+                Vec2::new(1.0, 0.0),
+                Vec2::new(1.0, 1.0),
+                Vec2::new(0.0, 0.5),
+                Vec2::new(0.0, 0.5),
+            ],
+            tangents: Vec::new(),
+            indices: vec![2, 1, 0, 3, 0, 1],
+        }
+    }
+
+    #[test]
+    fn mikktspace_splits_vertices_shared_across_a_mirror_seam() {
+        let mut mesh = mirror_seam();
+        generate_tangents(&mut mesh, TangentMethod::MikkTSpace).expect("valid mesh");
+        assert_eq!(mesh.validate(), Ok(()));
+        assert_eq!(mesh.vertex_count(), 6, "both seam vertices split");
+        assert_unit_perpendicular(&mesh);
+        let expected = [Vec4::new(1.0, 0.0, 0.0, 1.0), Vec4::new(-1.0, 0.0, 0.0, -1.0)];
+        for (triangle, expected) in mesh.triangles().zip(expected) {
+            for i in triangle {
+                let t = mesh.tangents[i as usize];
+                assert!(t.abs_diff_eq(expected, 1e-6), "{t} vs {expected}");
+                assert!(bitangent(Vec3::Z, t).abs_diff_eq(Vec3::Y, 1e-6));
+            }
+        }
+        // Splitting copies the other attributes, so the geometry is unchanged.
+        let original = mirror_seam();
+        for (corner, &i) in mesh.indices.iter().enumerate() {
+            let j = original.indices[corner] as usize;
+            assert_eq!(mesh.positions[i as usize], original.positions[j]);
+            assert_eq!(mesh.uvs[i as usize], original.uvs[j]);
+        }
+    }
+
+    #[test]
+    fn invalid_input_is_an_error_not_a_panic() {
+        let mut mesh = mirror_seam();
+        mesh.uvs.pop();
+        assert_eq!(
+            generate_tangents(&mut mesh, TangentMethod::MikkTSpace),
+            Err(MeshError::AttributeLength { name: "uvs", len: 3, expected: 4 })
+        );
+        let mut mesh = mirror_seam();
+        mesh.indices[4] = 9;
+        assert_eq!(
+            generate_tangents(&mut mesh, TangentMethod::PerTriangle),
+            Err(MeshError::IndexOutOfRange { at: 4, index: 9, vertices: 4 })
+        );
+        let mut mesh = mirror_seam();
+        mesh.indices.pop();
+        assert_eq!(
+            generate_tangents(&mut mesh, TangentMethod::MikkTSpace),
+            Err(MeshError::IndexCount(5))
+        );
+    }
+}

@@ -1,0 +1,151 @@
+//! The wgpu instance, adapter, device and queue, chosen by backend, with an error that tells a user
+//! what to install when nothing is found.
+
+use std::fmt;
+
+/// Which wgpu backend to use. `Auto` tries Vulkan first (a real GPU or lavapipe), then GL (llvmpipe
+/// through surfaceless EGL works on any Linux machine with Mesa).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BackendChoice {
+    #[default]
+    Auto,
+    Gl,
+    Vulkan,
+}
+
+impl BackendChoice {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "auto" => Some(Self::Auto),
+            "gl" | "gles" | "opengl" => Some(Self::Gl),
+            "vulkan" | "vk" => Some(Self::Vulkan),
+            _ => None,
+        }
+    }
+
+    /// The backends tried, in order.
+    fn candidates(self) -> &'static [wgpu::Backends] {
+        match self {
+            Self::Auto => &[wgpu::Backends::VULKAN, wgpu::Backends::GL],
+            Self::Gl => &[wgpu::Backends::GL],
+            Self::Vulkan => &[wgpu::Backends::VULKAN],
+        }
+    }
+}
+
+impl fmt::Display for BackendChoice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Auto => "auto",
+            Self::Gl => "gl",
+            Self::Vulkan => "vulkan",
+        })
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ContextError {
+    #[error(
+        "no GPU adapter found (backends tried: {tried}). Relief renders through wgpu and needs either \
+         Vulkan or OpenGL/EGL. On a machine without a GPU, install Mesa's software rasterisers: \
+         `apt-get install -y libegl1 libgl1-mesa-dri` for the GL backend (llvmpipe) or \
+         `apt-get install -y mesa-vulkan-drivers` for Vulkan (lavapipe); with a GPU, install its \
+         vendor's Vulkan driver. Choose a backend with `--backend gl|vulkan` or WGPU_BACKEND. \
+         Details: {details}"
+    )]
+    NoAdapter { tried: String, details: String },
+    #[error("the {backend} adapter `{adapter}` refused a device: {source}")]
+    Device { backend: String, adapter: String, source: wgpu::RequestDeviceError },
+    #[error("the {adapter} adapter lacks {what}, which the renderer needs")]
+    Unsupported { adapter: String, what: String },
+}
+
+/// One device and queue, shared by every target and renderer created from it.
+#[derive(Debug)]
+pub struct GpuContext {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+}
+
+impl GpuContext {
+    /// Opens the first adapter of the chosen backends that gives a device.
+    pub fn new(choice: BackendChoice) -> Result<Self, ContextError> {
+        let mut details = Vec::new();
+        for &backends in choice.candidates() {
+            let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+                backends,
+                ..wgpu::InstanceDescriptor::new_without_display_handle()
+            });
+            let options = wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                apply_limit_buckets: false,
+            };
+            let adapter = match pollster::block_on(instance.request_adapter(&options)) {
+                Ok(adapter) => adapter,
+                Err(e) => {
+                    details.push(format!("{}: {e}", backend_name(backends)));
+                    continue;
+                }
+            };
+            return Self::from_adapter(instance, adapter);
+        }
+        let tried = choice.candidates().iter().map(|&b| backend_name(b)).collect::<Vec<_>>().join(", ");
+        Err(ContextError::NoAdapter { tried, details: details.join("; ") })
+    }
+
+    fn from_adapter(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<Self, ContextError> {
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        if limits.max_storage_buffers_per_shader_stage < 1 {
+            return Err(ContextError::Unsupported {
+                adapter: info.name,
+                what: "storage buffers in shaders (the light list lives in one)".into(),
+            });
+        }
+        // Ask for exactly what the adapter offers, so the same code runs on downlevel GL and on GPUs
+        // whose storage-buffer limits allow far larger light lists.
+        let required_limits = limits;
+        let descriptor = wgpu::DeviceDescriptor {
+            label: Some("relief device"),
+            required_features: wgpu::Features::empty(),
+            required_limits,
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).map_err(|source| {
+            ContextError::Device { backend: format!("{:?}", info.backend), adapter: info.name.clone(), source }
+        })?;
+        Ok(Self { instance, adapter, device, queue })
+    }
+
+    /// "Gl" or "Vulkan", and the adapter's name, for reports and benchmark tables.
+    pub fn describe(&self) -> String {
+        let info = self.adapter.get_info();
+        format!("{:?} on {} ({})", info.backend, info.name, info.driver_info)
+    }
+
+    pub fn backend(&self) -> wgpu::Backend {
+        self.adapter.get_info().backend
+    }
+
+    /// Blocks until all submitted work has finished.
+    pub fn wait_idle(&self) {
+        // A poll error means the device is lost; the next call on it will report that properly.
+        let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+    }
+}
+
+fn backend_name(b: wgpu::Backends) -> String {
+    if b == wgpu::Backends::GL {
+        "gl".into()
+    } else if b == wgpu::Backends::VULKAN {
+        "vulkan".into()
+    } else {
+        format!("{b:?}")
+    }
+}

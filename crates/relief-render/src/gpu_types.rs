@@ -1,0 +1,206 @@
+//! GPU twins of the scene data: `#[repr(C)]` structs laid out exactly as the WGSL structs in
+//! `shaders/conventions.wgsl` (a test checks every size and offset against naga's layout). Scene
+//! structs convert into these with `from_*`; nothing else builds them.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat3, Mat4, Vec3};
+use relief_core::{AlphaMode, Camera, Light, LightKind, Material, NormalMapMode, ShadingModel};
+
+/// What the fragment shader writes (the `--view` option).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ViewMode {
+    /// Full lighting.
+    #[default]
+    Shaded,
+    /// World-space normal after normal mapping, stored as n·0.5+0.5.
+    Normals,
+    /// World-space tangent, stored as t·0.5+0.5.
+    Tangents,
+    /// fract(uv) in red/green; blue marks mirrored (w < 0) tangent frames.
+    Uv,
+    /// Diffuse texture × diffuse colour.
+    Albedo,
+    /// Sum of the diffuse terms.
+    Diffuse,
+    /// Sum of the specular terms.
+    Specular,
+}
+
+impl ViewMode {
+    pub const ALL: [(&'static str, ViewMode); 7] = [
+        ("shaded", ViewMode::Shaded),
+        ("normals", ViewMode::Normals),
+        ("tangents", ViewMode::Tangents),
+        ("uv", ViewMode::Uv),
+        ("albedo", ViewMode::Albedo),
+        ("diffuse", ViewMode::Diffuse),
+        ("specular", ViewMode::Specular),
+    ];
+
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.iter().find(|(name, _)| *name == s).map(|&(_, v)| v)
+    }
+
+    fn code(self) -> u32 {
+        self as u32
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct FrameRaw {
+    pub clip_from_world: [[f32; 4]; 4],
+    pub camera_position: [f32; 4],
+    pub params: [u32; 4],
+}
+
+impl FrameRaw {
+    pub fn new(camera: &Camera, aspect: f32, light_count: u32, view: ViewMode, shading_override: Option<ShadingModel>) -> Self {
+        let shading = match shading_override {
+            None => 0,
+            Some(ShadingModel::BlinnPhong) => 1,
+            Some(ShadingModel::Phong) => 2,
+        };
+        Self {
+            clip_from_world: camera.clip_from_world(aspect).to_cols_array_2d(),
+            camera_position: camera.position.extend(1.0).to_array(),
+            params: [light_count, view.code(), shading, 0],
+        }
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct LightRaw {
+    pub position: [f32; 4],
+    pub color: [f32; 4],
+    pub attenuation: [f32; 4],
+    pub spot: [f32; 4],
+    pub params: [f32; 4],
+}
+
+impl LightRaw {
+    pub fn from_light(light: &Light) -> Self {
+        let color = light.color.extend(light.ambient).to_array();
+        let attenuation_of = |a: relief_core::Attenuation| [a.constant, a.linear, a.quadratic, 0.0];
+        match light.kind {
+            LightKind::Point { position, attenuation } => Self {
+                position: position.extend(1.0).to_array(),
+                color,
+                attenuation: attenuation_of(attenuation),
+                spot: [0.0, 0.0, -1.0, -1.0],
+                params: [-1.0, 0.0, 0.0, 0.0],
+            },
+            LightKind::Directional { direction } => Self {
+                position: direction.normalize_or(Vec3::NEG_Y).extend(0.0).to_array(),
+                color,
+                attenuation: [1.0, 0.0, 0.0, 0.0],
+                spot: [0.0, 0.0, -1.0, -1.0],
+                params: [-1.0, 0.0, 0.0, 0.0],
+            },
+            LightKind::Spot { position, direction, attenuation, inner_angle, outer_angle } => Self {
+                position: position.extend(1.0).to_array(),
+                color,
+                attenuation: attenuation_of(attenuation),
+                spot: direction.normalize_or(Vec3::NEG_Z).extend(inner_angle.cos()).to_array(),
+                params: [outer_angle.cos(), 1.0, 0.0, 0.0],
+            },
+        }
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct MaterialRaw {
+    pub diffuse: [f32; 4],
+    pub ambient: [f32; 4],
+    pub specular: [f32; 4],
+    pub emissive: [f32; 4],
+    pub flags: [u32; 4],
+}
+
+impl MaterialRaw {
+    /// `has_normal_texture` is false when the material names no texture: the mode then falls back to
+    /// the vertex normal instead of reading the 1×1 default.
+    pub fn from_material(m: &Material, has_normal_texture: bool) -> Self {
+        let normal_mode = match (m.normal_mode, has_normal_texture) {
+            (_, false) | (NormalMapMode::None, _) => 0,
+            (NormalMapMode::TangentSpace, true) => 1,
+            (NormalMapMode::ObjectSpace, true) => 2,
+        };
+        let alpha_mode = match m.alpha_mode {
+            AlphaMode::Opaque => 0,
+            AlphaMode::Mask => 1,
+            AlphaMode::Blend => 2,
+        };
+        let shading = match m.shading {
+            ShadingModel::BlinnPhong => 0,
+            ShadingModel::Phong => 1,
+        };
+        Self {
+            diffuse: m.diffuse.extend(m.opacity).to_array(),
+            ambient: m.ambient.extend(m.alpha_cutoff).to_array(),
+            specular: m.specular.extend(m.shininess).to_array(),
+            emissive: m.emissive.extend(m.normal_scale).to_array(),
+            flags: [normal_mode, u32::from(m.normal_green_down), shading, alpha_mode],
+        }
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct ObjectRaw {
+    pub world_from_local: [[f32; 4]; 4],
+    /// WGSL's mat3x3<f32>: three columns, each padded to 16 bytes.
+    pub normal_from_local: [[f32; 4]; 3],
+    pub params: [f32; 4],
+}
+
+impl ObjectRaw {
+    pub fn new(world_from_local: Mat4) -> Self {
+        let linear = Mat3::from_mat4(world_from_local);
+        // Computed once here, never per vertex: the inverse transpose keeps normals perpendicular
+        // under non-uniform scale (the thesis's swapped transforms, corrected).
+        let normal_from_local = linear.inverse().transpose();
+        let c = |v: Vec3| v.extend(0.0).to_array();
+        Self {
+            world_from_local: world_from_local.to_cols_array_2d(),
+            normal_from_local: [c(normal_from_local.x_axis), c(normal_from_local.y_axis), c(normal_from_local.z_axis)],
+            params: [if linear.determinant() < 0.0 { -1.0 } else { 1.0 }, 0.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// The interleaved vertex the pipelines read: position, normal, uv, tangent.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct VertexRaw {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub uv: [f32; 2],
+    pub tangent: [f32; 4],
+}
+
+impl VertexRaw {
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 4] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4];
+
+    pub fn layout() -> wgpu::VertexBufferLayout<'static> {
+        wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<VertexRaw>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &Self::ATTRIBUTES,
+        }
+    }
+
+    pub fn from_mesh(mesh: &relief_core::Mesh) -> Vec<VertexRaw> {
+        (0..mesh.vertex_count())
+            .map(|i| VertexRaw {
+                position: mesh.positions[i].to_array(),
+                normal: mesh.normals[i].to_array(),
+                uv: mesh.uvs[i].to_array(),
+                tangent: mesh.tangents[i].to_array(),
+            })
+            .collect()
+    }
+}

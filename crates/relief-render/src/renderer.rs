@@ -1,0 +1,473 @@
+//! The forward renderer: pipelines for both normal-mapping paths, GPU copies of a scene's meshes,
+//! textures and materials, and the per-frame pass (uniforms, lights, opaque then sorted blended draws).
+
+use glam::{Mat4, Vec3};
+use relief_core::scene::{Scene, SceneError};
+use relief_core::texture::{ColorSpace, Texture};
+use relief_core::ShadingModel;
+use wgpu::util::DeviceExt;
+
+use crate::gpu_types::{FrameRaw, LightRaw, MaterialRaw, ObjectRaw, VertexRaw, ViewMode};
+use crate::target::{RenderTarget, DEPTH_FORMAT};
+use crate::texture::{self, GpuTexture, TextureTooLarge};
+use crate::{shader, GpuContext};
+
+/// Which space normal mapping (and lighting) happens in. Both give the same image within tolerance;
+/// the thesis claims the tangent-space path is cheaper, `relief bench` measures it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum NormalPath {
+    /// Light and camera vectors moved into tangent space per vertex (thesis appendices, corrected).
+    #[default]
+    TangentSpace,
+    /// The map's normal moved into world space per fragment.
+    WorldSpace,
+}
+
+impl NormalPath {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "tangent" | "tangent-space" => Some(Self::TangentSpace),
+            "world" | "world-space" => Some(Self::WorldSpace),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameOptions {
+    pub normal_path: NormalPath,
+    pub view: ViewMode,
+    /// Forces one reflection model on every material.
+    pub shading_override: Option<ShadingModel>,
+    /// Linear RGB.
+    pub clear_color: Vec3,
+}
+
+impl Default for FrameOptions {
+    fn default() -> Self {
+        Self { normal_path: NormalPath::TangentSpace, view: ViewMode::Shaded, shading_override: None, clear_color: Vec3::splat(0.02) }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("invalid scene: {0}")]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Texture(#[from] TextureTooLarge),
+    #[error("the scene has {lights} lights; this adapter's storage buffers hold at most {max}")]
+    TooManyLights { lights: usize, max: usize },
+    #[error("target format {0:?} or sample count {1} differs from the renderer's; create a renderer for it")]
+    TargetMismatch(wgpu::TextureFormat, u32),
+}
+
+#[derive(Debug)]
+struct GpuMesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+    /// Centre of the bounding box, local space; the sort key for blended objects.
+    center: Vec3,
+}
+
+#[derive(Debug)]
+struct GpuMaterial {
+    bind_group: wgpu::BindGroup,
+    blended: bool,
+}
+
+#[derive(Debug)]
+struct GpuObject {
+    buffer: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
+/// A scene's GPU resources, made once by [`Renderer::upload`]; per-frame data (camera, lights,
+/// transforms) is written by [`Renderer::render`].
+#[derive(Debug)]
+pub struct GpuScene {
+    meshes: Vec<GpuMesh>,
+    _textures: Vec<GpuTexture>,
+    materials: Vec<GpuMaterial>,
+    objects: Vec<GpuObject>,
+}
+
+#[derive(Debug)]
+pub struct Renderer {
+    format: wgpu::TextureFormat,
+    sample_count: u32,
+    frame_layout: wgpu::BindGroupLayout,
+    material_layout: wgpu::BindGroupLayout,
+    object_layout: wgpu::BindGroupLayout,
+    /// Indexed by [`Renderer::pipeline_index`]: (path, blended).
+    pipelines: Vec<wgpu::RenderPipeline>,
+    frame_buffer: wgpu::Buffer,
+    light_buffer: wgpu::Buffer,
+    light_capacity: usize,
+    frame_bind_group: wgpu::BindGroup,
+    white: GpuTexture,
+    flat_normal: GpuTexture,
+}
+
+fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    }
+}
+
+fn texture_entries(binding: u32) -> [wgpu::BindGroupLayoutEntry; 2] {
+    [
+        wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        },
+        wgpu::BindGroupLayoutEntry {
+            binding: binding + 1,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            count: None,
+        },
+    ]
+}
+
+fn solid_texture(rgba: [u8; 4], color_space: ColorSpace) -> Texture {
+    let mut t = Texture::new(1, 1, rgba.to_vec(), color_space).expect("a 1×1 texture with 4 bytes is valid");
+    t.mipmaps = false;
+    t
+}
+
+const LIGHT_SIZE: usize = std::mem::size_of::<LightRaw>();
+
+impl Renderer {
+    /// Builds pipelines for targets of `format` with `sample_count` samples.
+    pub fn new(ctx: &GpuContext, format: wgpu::TextureFormat, sample_count: u32) -> Self {
+        let device = &ctx.device;
+        let vf = wgpu::ShaderStages::VERTEX_FRAGMENT;
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief frame"),
+            entries: &[
+                uniform_entry(0, vf),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: vf,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let [d0, d1] = texture_entries(1);
+        let [n0, n1] = texture_entries(3);
+        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief material"),
+            entries: &[uniform_entry(0, vf), d0, d1, n0, n1],
+        });
+        let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief object"),
+            entries: &[uniform_entry(0, vf)],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("relief forward"),
+            bind_group_layouts: &[Some(&frame_layout), Some(&material_layout), Some(&object_layout)],
+            immediate_size: 0,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("relief forward.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(shader::forward_source().into()),
+        });
+        let mut pipelines = Vec::new();
+        for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
+            for blended in [false, true] {
+                let (vs, fs) = match path {
+                    NormalPath::TangentSpace => ("vs_tangent", "fs_tangent"),
+                    NormalPath::WorldSpace => ("vs_world", "fs_world"),
+                };
+                pipelines.push(device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(if blended { "relief forward blended" } else { "relief forward opaque" }),
+                    layout: Some(&layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some(vs),
+                        compilation_options: Default::default(),
+                        buffers: &[Some(VertexRaw::layout())],
+                    },
+                    primitive: wgpu::PrimitiveState {
+                        topology: wgpu::PrimitiveTopology::TriangleList,
+                        front_face: wgpu::FrontFace::Ccw,
+                        cull_mode: Some(wgpu::Face::Back),
+                        ..Default::default()
+                    },
+                    depth_stencil: Some(wgpu::DepthStencilState {
+                        format: DEPTH_FORMAT,
+                        depth_write_enabled: Some(!blended),
+                        depth_compare: Some(wgpu::CompareFunction::Less),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    multisample: wgpu::MultisampleState { count: sample_count, ..Default::default() },
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some(fs),
+                        compilation_options: Default::default(),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format,
+                            blend: blended.then_some(wgpu::BlendState::ALPHA_BLENDING),
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                }));
+            }
+        }
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("relief frame uniforms"),
+            size: std::mem::size_of::<FrameRaw>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let light_capacity = 16;
+        let light_buffer = Self::light_buffer(ctx, light_capacity);
+        let frame_bind_group = Self::frame_bind_group(ctx, &frame_layout, &frame_buffer, &light_buffer);
+        let white = texture::upload(ctx, usize::MAX, &solid_texture([255; 4], ColorSpace::Srgb), "relief default white")
+            .expect("1×1 fits any adapter");
+        let flat_normal = texture::upload(ctx, usize::MAX, &solid_texture([128, 128, 255, 255], ColorSpace::Linear), "relief default normal")
+            .expect("1×1 fits any adapter");
+        Self {
+            format,
+            sample_count,
+            frame_layout,
+            material_layout,
+            object_layout,
+            pipelines,
+            frame_buffer,
+            light_buffer,
+            light_capacity,
+            frame_bind_group,
+            white,
+            flat_normal,
+        }
+    }
+
+    fn light_buffer(ctx: &GpuContext, capacity: usize) -> wgpu::Buffer {
+        ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("relief lights"),
+            size: (capacity * LIGHT_SIZE) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    fn frame_bind_group(ctx: &GpuContext, layout: &wgpu::BindGroupLayout, frame: &wgpu::Buffer, lights: &wgpu::Buffer) -> wgpu::BindGroup {
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("relief frame"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: lights.as_entire_binding() },
+            ],
+        })
+    }
+
+    fn pipeline_index(path: NormalPath, blended: bool) -> usize {
+        let p = match path {
+            NormalPath::TangentSpace => 0,
+            NormalPath::WorldSpace => 2,
+        };
+        p + usize::from(blended)
+    }
+
+    /// Copies a scene's meshes, textures and materials to the GPU. Validates the scene first, so
+    /// bad indices are an error here, not a panic later.
+    pub fn upload(&self, ctx: &GpuContext, scene: &Scene) -> Result<GpuScene, RenderError> {
+        scene.validate()?;
+        let device = &ctx.device;
+        let meshes = scene
+            .meshes
+            .iter()
+            .enumerate()
+            .map(|(i, mesh)| {
+                let label = format!("relief mesh {i}");
+                let (min, max) = mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+                GpuMesh {
+                    vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(&label),
+                        contents: bytemuck::cast_slice(&VertexRaw::from_mesh(mesh)),
+                        usage: wgpu::BufferUsages::VERTEX,
+                    }),
+                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(&label),
+                        contents: bytemuck::cast_slice(&mesh.indices),
+                        usage: wgpu::BufferUsages::INDEX,
+                    }),
+                    index_count: mesh.indices.len() as u32,
+                    center: if mesh.positions.is_empty() { Vec3::ZERO } else { (min + max) * 0.5 },
+                }
+            })
+            .collect();
+        let textures = scene
+            .textures
+            .iter()
+            .enumerate()
+            .map(|(i, t)| texture::upload(ctx, i, t, &format!("relief texture {i}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let materials = scene
+            .materials
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let diffuse = m.diffuse_texture.map_or(&self.white, |t| &textures[t]);
+                let normal = m.normal_texture.map_or(&self.flat_normal, |t| &textures[t]);
+                let raw = MaterialRaw::from_material(m, m.normal_texture.is_some());
+                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(&format!("relief material {i}")),
+                    contents: bytemuck::bytes_of(&raw),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(&format!("relief material {i}")),
+                    layout: &self.material_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&diffuse.view) },
+                        wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&diffuse.sampler) },
+                        wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&normal.view) },
+                        wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&normal.sampler) },
+                    ],
+                });
+                GpuMaterial { bind_group, blended: m.is_blended() }
+            })
+            .collect();
+        let objects = (0..scene.objects.len())
+            .map(|i| {
+                let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(&format!("relief object {i}")),
+                    size: std::mem::size_of::<ObjectRaw>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(&format!("relief object {i}")),
+                    layout: &self.object_layout,
+                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+                });
+                GpuObject { buffer, bind_group }
+            })
+            .collect();
+        Ok(GpuScene { meshes, _textures: textures, materials, objects })
+    }
+
+    /// Draws one frame of `scene` (camera, lights and object transforms as they are now) into
+    /// `target` and submits it. `gpu` must come from [`Renderer::upload`] of the same scene layout.
+    pub fn render(
+        &mut self,
+        ctx: &GpuContext,
+        gpu: &GpuScene,
+        scene: &Scene,
+        target: &dyn RenderTarget,
+        options: &FrameOptions,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        if target.format() != self.format || target.sample_count() != self.sample_count {
+            return Err(RenderError::TargetMismatch(target.format(), target.sample_count()));
+        }
+        scene.validate()?;
+        self.write_lights(ctx, scene)?;
+        let frame = FrameRaw::new(&scene.camera, target.aspect(), scene.lights.len() as u32, options.view, options.shading_override);
+        ctx.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        for (object, g) in scene.objects.iter().zip(&gpu.objects) {
+            ctx.queue.write_buffer(&g.buffer, 0, bytemuck::bytes_of(&ObjectRaw::new(object.world_from_local)));
+        }
+
+        // Opaque first in scene order, then blended ones far to near, as blending needs.
+        let view_from_world = scene.camera.view_from_world();
+        let depth_of = |i: usize| {
+            let o = &scene.objects[i];
+            let center_world = o.world_from_local.transform_point3(gpu.meshes[o.mesh].center);
+            view_from_world.transform_point3(center_world).z
+        };
+        let (mut blended, opaque): (Vec<usize>, Vec<usize>) =
+            (0..scene.objects.len()).partition(|&i| gpu.materials[scene.objects[i].material].blended);
+        blended.sort_by(|&a, &b| depth_of(a).total_cmp(&depth_of(b)));
+
+        let attachments = target.attachments();
+        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief frame") });
+        {
+            let c = options.clear_color;
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("relief forward"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: attachments.color,
+                    depth_slice: None,
+                    resolve_target: attachments.resolve,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r: c.x as f64, g: c.y as f64, b: c.z as f64, a: 1.0 }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: attachments.depth,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.frame_bind_group, &[]);
+            for (group, is_blended) in [(&opaque, false), (&blended, true)] {
+                if group.is_empty() {
+                    continue;
+                }
+                pass.set_pipeline(&self.pipelines[Self::pipeline_index(options.normal_path, is_blended)]);
+                for &i in group {
+                    let object = &scene.objects[i];
+                    let mesh = &gpu.meshes[object.mesh];
+                    if mesh.index_count == 0 {
+                        continue;
+                    }
+                    pass.set_bind_group(1, &gpu.materials[object.material].bind_group, &[]);
+                    pass.set_bind_group(2, &gpu.objects[i].bind_group, &[]);
+                    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+                }
+            }
+        }
+        Ok(ctx.queue.submit([encoder.finish()]))
+    }
+
+    fn write_lights(&mut self, ctx: &GpuContext, scene: &Scene) -> Result<(), RenderError> {
+        let max = ctx.device.limits().max_storage_buffer_binding_size as usize / LIGHT_SIZE;
+        if scene.lights.len() > max {
+            return Err(RenderError::TooManyLights { lights: scene.lights.len(), max });
+        }
+        if scene.lights.len() > self.light_capacity {
+            self.light_capacity = scene.lights.len().next_power_of_two().min(max);
+            self.light_buffer = Self::light_buffer(ctx, self.light_capacity);
+            self.frame_bind_group = Self::frame_bind_group(ctx, &self.frame_layout, &self.frame_buffer, &self.light_buffer);
+        }
+        if !scene.lights.is_empty() {
+            let raw: Vec<LightRaw> = scene.lights.iter().map(LightRaw::from_light).collect();
+            ctx.queue.write_buffer(&self.light_buffer, 0, bytemuck::cast_slice(&raw));
+        }
+        Ok(())
+    }
+}
+
+/// The world transform of an object placed at `translation` with rotation and scale, for callers
+/// that build scenes by hand.
+pub fn place(translation: Vec3, rotation: glam::Quat, scale: Vec3) -> Mat4 {
+    Mat4::from_scale_rotation_translation(scale, rotation, translation)
+}

@@ -1,0 +1,268 @@
+// Forward pass: one draw per object, every light in one loop. Two normal-mapping paths:
+// - world space (vs_world/fs_world): the TBN is interpolated and the map's normal is turned into
+//   world space per fragment;
+// - tangent space (vs_tangent/fs_tangent), the thesis's appendices corrected: the vertex shader moves
+//   the camera and the first TANGENT_LIGHTS light vectors into tangent space, the fragment shader lights
+//   in tangent space with the map's normal as read. Further lights are moved per fragment.
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> lights: array<Light>;
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var diffuse_texture: texture_2d<f32>;
+@group(1) @binding(2) var diffuse_sampler: sampler;
+@group(1) @binding(3) var normal_texture: texture_2d<f32>;
+@group(1) @binding(4) var normal_sampler: sampler;
+@group(2) @binding(0) var<uniform> object: Object;
+
+const TANGENT_LIGHTS: u32 = 8u;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) tangent: vec4<f32>,
+};
+
+// The world-space frame at a vertex: orthonormal, with handedness.
+struct Basis {
+    position_world: vec3<f32>,
+    t_world: vec3<f32>,
+    n_world: vec3<f32>,
+    w: f32,
+};
+
+fn vertex_basis(v: VertexIn) -> Basis {
+    var b: Basis;
+    b.position_world = (object.world_from_local * vec4<f32>(v.position, 1.0)).xyz;
+    b.n_world = normalize(object.normal_from_local * v.normal);
+    let linear = mat3x3<f32>(
+        object.world_from_local[0].xyz,
+        object.world_from_local[1].xyz,
+        object.world_from_local[2].xyz,
+    );
+    b.t_world = orthogonal_tangent(b.n_world, linear * v.tangent.xyz);
+    b.w = select(1.0, -1.0, v.tangent.w < 0.0) * object.params.x;
+    return b;
+}
+
+fn shading_model() -> u32 {
+    if frame.params.z == 1u {
+        return 0u;
+    }
+    if frame.params.z == 2u {
+        return 1u;
+    }
+    return material.flags.z;
+}
+
+struct Sampled {
+    albedo: vec4<f32>,
+    normal_texel: vec3<f32>,
+};
+
+// Both textures are sampled before any branch or discard, as uniform control flow requires.
+fn sample_material(uv: vec2<f32>) -> Sampled {
+    var s: Sampled;
+    let texel = textureSample(diffuse_texture, diffuse_sampler, uv);
+    s.albedo = vec4<f32>(texel.rgb * material.diffuse.rgb, texel.a * material.diffuse.a);
+    s.normal_texel = textureSample(normal_texture, normal_sampler, uv).rgb;
+    return s;
+}
+
+fn alpha_rejected(alpha: f32) -> bool {
+    return material.flags.w != ALPHA_OPAQUE && alpha < material.ambient.a;
+}
+
+// The map's normal in world space, given the interpolated world frame.
+fn mapped_normal_world(texel: vec3<f32>, t: vec3<f32>, b: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    if material.flags.x == NORMAL_TANGENT {
+        let n_tangent = decode_tangent_normal(texel, material.emissive.a, material.flags.y != 0u);
+        return normalize(t * n_tangent.x + b * n_tangent.y + n * n_tangent.z);
+    }
+    if material.flags.x == NORMAL_OBJECT {
+        return normalize(object.normal_from_local * (texel * 2.0 - 1.0));
+    }
+    return n;
+}
+
+struct Accumulated {
+    ambient: vec3<f32>,
+    diffuse: vec3<f32>,
+    specular: vec3<f32>,
+};
+
+fn add_terms(acc: ptr<function, Accumulated>, t: Terms) {
+    (*acc).ambient += t.ambient;
+    (*acc).diffuse += t.diffuse;
+    (*acc).specular += t.specular;
+}
+
+fn output(acc: Accumulated, albedo: vec4<f32>, n_world: vec3<f32>, t_world: vec3<f32>, w: f32, uv: vec2<f32>) -> vec4<f32> {
+    let alpha = select(albedo.a, 1.0, material.flags.w == ALPHA_OPAQUE);
+    switch frame.params.y {
+        case VIEW_NORMALS: {
+            return data_color(n_world * 0.5 + 0.5);
+        }
+        case VIEW_TANGENTS: {
+            return data_color(t_world * 0.5 + 0.5);
+        }
+        case VIEW_UV: {
+            return data_color(vec3<f32>(fract(uv), select(0.0, 1.0, w < 0.0)));
+        }
+        case VIEW_ALBEDO: {
+            return vec4<f32>(albedo.rgb, alpha);
+        }
+        case VIEW_DIFFUSE: {
+            return vec4<f32>(acc.diffuse, alpha);
+        }
+        case VIEW_SPECULAR: {
+            return vec4<f32>(acc.specular, alpha);
+        }
+        default: {
+            return vec4<f32>(material.emissive.rgb + acc.ambient + acc.diffuse + acc.specular, alpha);
+        }
+    }
+}
+
+// ---- world-space path ----
+
+struct WorldVarying {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+    @location(1) position_world: vec3<f32>,
+    @location(2) n_world: vec3<f32>,
+    @location(3) t_world: vec4<f32>,
+};
+
+@vertex
+fn vs_world(v: VertexIn) -> WorldVarying {
+    let b = vertex_basis(v);
+    var out: WorldVarying;
+    out.clip = frame.clip_from_world * vec4<f32>(b.position_world, 1.0);
+    out.uv = v.uv;
+    out.position_world = b.position_world;
+    out.n_world = b.n_world;
+    out.t_world = vec4<f32>(b.t_world, b.w);
+    return out;
+}
+
+@fragment
+fn fs_world(in: WorldVarying) -> @location(0) vec4<f32> {
+    let s = sample_material(in.uv);
+    if alpha_rejected(s.albedo.a) {
+        discard;
+    }
+    let n_geo = normalize(in.n_world);
+    let t = orthogonal_tangent(n_geo, in.t_world.xyz);
+    let w = select(1.0, -1.0, in.t_world.w < 0.0);
+    let b = cross(n_geo, t) * w;
+    let n = mapped_normal_world(s.normal_texel, t, b, n_geo);
+    let v = normalize(frame.camera_position.xyz - in.position_world);
+    let model = shading_model();
+    var acc: Accumulated;
+    for (var i = 0u; i < frame.params.x; i++) {
+        let light = lights[i];
+        let l = light_direction_world(light, in.position_world);
+        let factor = light_factor(light, in.position_world);
+        add_terms(&acc, light_terms(light, material, model, n, l, v, factor, s.albedo.rgb));
+    }
+    return output(acc, s.albedo, n, t, w, in.uv);
+}
+
+// ---- tangent-space path ----
+
+struct TangentVarying {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+    @location(1) position_world: vec3<f32>,
+    @location(2) n_world: vec3<f32>,
+    @location(3) t_world: vec4<f32>,
+    // Surface-to-camera, tangent space, not normalised (so it interpolates linearly).
+    @location(4) v_tangent: vec3<f32>,
+    // Surface-to-light for the first TANGENT_LIGHTS lights, tangent space, not normalised.
+    @location(5) l0: vec3<f32>,
+    @location(6) l1: vec3<f32>,
+    @location(7) l2: vec3<f32>,
+    @location(8) l3: vec3<f32>,
+    @location(9) l4: vec3<f32>,
+    @location(10) l5: vec3<f32>,
+    @location(11) l6: vec3<f32>,
+    @location(12) l7: vec3<f32>,
+};
+
+fn to_light_world(i: u32, position_world: vec3<f32>) -> vec3<f32> {
+    if i >= frame.params.x {
+        return vec3<f32>(0.0, 0.0, 1.0);
+    }
+    let light = lights[i];
+    if light.position.w == 0.0 {
+        return -normalize(light.position.xyz);
+    }
+    return light.position.xyz - position_world;
+}
+
+@vertex
+fn vs_tangent(v: VertexIn) -> TangentVarying {
+    let b = vertex_basis(v);
+    let bitangent = cross(b.n_world, b.t_world) * b.w;
+    // Equation 25 (corrected): the basis is orthonormal, so its transpose is its inverse.
+    let tangent_from_world = transpose(mat3x3<f32>(b.t_world, bitangent, b.n_world));
+    var out: TangentVarying;
+    out.clip = frame.clip_from_world * vec4<f32>(b.position_world, 1.0);
+    out.uv = v.uv;
+    out.position_world = b.position_world;
+    out.n_world = b.n_world;
+    out.t_world = vec4<f32>(b.t_world, b.w);
+    out.v_tangent = tangent_from_world * (frame.camera_position.xyz - b.position_world);
+    out.l0 = tangent_from_world * to_light_world(0u, b.position_world);
+    out.l1 = tangent_from_world * to_light_world(1u, b.position_world);
+    out.l2 = tangent_from_world * to_light_world(2u, b.position_world);
+    out.l3 = tangent_from_world * to_light_world(3u, b.position_world);
+    out.l4 = tangent_from_world * to_light_world(4u, b.position_world);
+    out.l5 = tangent_from_world * to_light_world(5u, b.position_world);
+    out.l6 = tangent_from_world * to_light_world(6u, b.position_world);
+    out.l7 = tangent_from_world * to_light_world(7u, b.position_world);
+    return out;
+}
+
+fn safe_normalize(x: vec3<f32>) -> vec3<f32> {
+    let len = length(x);
+    return select(vec3<f32>(0.0), x / len, len > 1e-12);
+}
+
+@fragment
+fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
+    let s = sample_material(in.uv);
+    if alpha_rejected(s.albedo.a) {
+        discard;
+    }
+    let n_geo = normalize(in.n_world);
+    let t = orthogonal_tangent(n_geo, in.t_world.xyz);
+    let w = select(1.0, -1.0, in.t_world.w < 0.0);
+    let b = cross(n_geo, t) * w;
+    let tangent_from_world = transpose(mat3x3<f32>(t, b, n_geo));
+    // The thesis's fast case: a tangent-space map is used as read, with no per-fragment matrix.
+    var n_tangent = vec3<f32>(0.0, 0.0, 1.0);
+    if material.flags.x == NORMAL_TANGENT {
+        n_tangent = decode_tangent_normal(s.normal_texel, material.emissive.a, material.flags.y != 0u);
+    } else if material.flags.x == NORMAL_OBJECT {
+        n_tangent = normalize(tangent_from_world * mapped_normal_world(s.normal_texel, t, b, n_geo));
+    }
+    let v = normalize(in.v_tangent);
+    let model = shading_model();
+    var interpolated = array<vec3<f32>, 8>(in.l0, in.l1, in.l2, in.l3, in.l4, in.l5, in.l6, in.l7);
+    var acc: Accumulated;
+    for (var i = 0u; i < frame.params.x; i++) {
+        let light = lights[i];
+        var l: vec3<f32>;
+        if i < TANGENT_LIGHTS {
+            l = safe_normalize(interpolated[i]);
+        } else {
+            l = tangent_from_world * light_direction_world(light, in.position_world);
+        }
+        let factor = light_factor(light, in.position_world);
+        add_terms(&acc, light_terms(light, material, model, n_tangent, l, v, factor, s.albedo.rgb));
+    }
+    let n_world = normalize(t * n_tangent.x + b * n_tangent.y + n_geo * n_tangent.z);
+    return output(acc, s.albedo, n_world, t, w, in.uv);
+}

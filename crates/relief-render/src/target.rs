@@ -1,0 +1,187 @@
+//! Where frames go. The renderer draws into anything that implements [`RenderTarget`]; the offscreen
+//! target here is the PNG path and the test harness, and a window's surface implements the same
+//! trait (its colour view changes every frame, the depth and MSAA buffers do not).
+
+use crate::GpuContext;
+
+/// The colour format of every target: 8-bit sRGB, so shaders write linear light and the hardware
+/// encodes it once (the thesis's gamma step done right).
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The views a render pass writes this frame.
+#[derive(Debug)]
+pub struct Attachments<'a> {
+    /// The multisampled buffer when MSAA is on, else the final colour view.
+    pub color: &'a wgpu::TextureView,
+    /// The final colour view when MSAA is on.
+    pub resolve: Option<&'a wgpu::TextureView>,
+    pub depth: &'a wgpu::TextureView,
+}
+
+pub trait RenderTarget {
+    fn size(&self) -> (u32, u32);
+    fn format(&self) -> wgpu::TextureFormat;
+    fn sample_count(&self) -> u32;
+    fn attachments(&self) -> Attachments<'_>;
+    fn aspect(&self) -> f32 {
+        let (w, h) = self.size();
+        w as f32 / h as f32
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum TargetError {
+    #[error("target size {width}×{height} is invalid: both sides must be between 1 and {max} on this adapter")]
+    Size { width: u32, height: u32, max: u32 },
+    #[error("MSAA sample count {0} is not supported; use 1 or 4")]
+    SampleCount(u32),
+    #[error("reading the frame back failed: {0}")]
+    Readback(String),
+}
+
+/// Depth and (optionally) multisampled colour buffers, shared by offscreen and surface targets.
+#[derive(Debug)]
+pub struct FrameBuffers {
+    pub depth: wgpu::TextureView,
+    pub msaa: Option<wgpu::TextureView>,
+    pub sample_count: u32,
+}
+
+impl FrameBuffers {
+    pub fn new(ctx: &GpuContext, width: u32, height: u32, format: wgpu::TextureFormat, sample_count: u32) -> Self {
+        let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        let make = |label, format, usage| {
+            ctx.device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size,
+                    mip_level_count: 1,
+                    sample_count,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+                .create_view(&wgpu::TextureViewDescriptor::default())
+        };
+        let depth = make("relief depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let msaa = (sample_count > 1).then(|| make("relief msaa colour", format, wgpu::TextureUsages::RENDER_ATTACHMENT));
+        Self { depth, msaa, sample_count }
+    }
+}
+
+/// Checks a requested size against the adapter's limit, so a bad `--width` is an error, not a panic
+/// inside wgpu.
+pub fn check_size(ctx: &GpuContext, width: u32, height: u32) -> Result<(), TargetError> {
+    let max = ctx.device.limits().max_texture_dimension_2d;
+    if width == 0 || height == 0 || width > max || height > max {
+        return Err(TargetError::Size { width, height, max });
+    }
+    Ok(())
+}
+
+pub fn check_samples(sample_count: u32) -> Result<(), TargetError> {
+    match sample_count {
+        1 | 4 => Ok(()),
+        n => Err(TargetError::SampleCount(n)),
+    }
+}
+
+/// An sRGB texture that can be read back to the CPU.
+#[derive(Debug)]
+pub struct OffscreenTarget {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    buffers: FrameBuffers,
+    width: u32,
+    height: u32,
+}
+
+impl OffscreenTarget {
+    pub fn new(ctx: &GpuContext, width: u32, height: u32, sample_count: u32) -> Result<Self, TargetError> {
+        check_size(ctx, width, height)?;
+        check_samples(sample_count)?;
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("relief offscreen colour"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: COLOR_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let buffers = FrameBuffers::new(ctx, width, height, COLOR_FORMAT, sample_count);
+        Ok(Self { texture, view, buffers, width, height })
+    }
+
+    /// Copies the frame to the CPU, waiting for all GPU work before it. Rows are copied at wgpu's
+    /// 256-byte alignment and repacked tightly.
+    pub fn read_rgba8(&self, ctx: &GpuContext) -> Result<image::RgbaImage, TargetError> {
+        let unpadded = self.width * 4;
+        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded = unpadded.div_ceil(align) * align;
+        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("relief readback"),
+            size: padded as u64 * self.height as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief readback") });
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(self.height) },
+            },
+            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
+        );
+        ctx.queue.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        buffer.map_async(wgpu::MapMode::Read, .., move |result| {
+            let _ = tx.send(result);
+        });
+        ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| TargetError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| TargetError::Readback(e.to_string()))?
+            .map_err(|e| TargetError::Readback(e.to_string()))?;
+        let mut pixels = Vec::with_capacity(unpadded as usize * self.height as usize);
+        {
+            let mapped = buffer.get_mapped_range(..).map_err(|e| TargetError::Readback(e.to_string()))?;
+            for row in mapped.chunks_exact(padded as usize) {
+                pixels.extend_from_slice(&row[..unpadded as usize]);
+            }
+        }
+        buffer.unmap();
+        image::RgbaImage::from_raw(self.width, self.height, pixels)
+            .ok_or_else(|| TargetError::Readback("readback size mismatch".into()))
+    }
+}
+
+impl RenderTarget for OffscreenTarget {
+    fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    fn format(&self) -> wgpu::TextureFormat {
+        COLOR_FORMAT
+    }
+
+    fn sample_count(&self) -> u32 {
+        self.buffers.sample_count
+    }
+
+    fn attachments(&self) -> Attachments<'_> {
+        match &self.buffers.msaa {
+            Some(msaa) => Attachments { color: msaa, resolve: Some(&self.view), depth: &self.buffers.depth },
+            None => Attachments { color: &self.view, resolve: None, depth: &self.buffers.depth },
+        }
+    }
+}
