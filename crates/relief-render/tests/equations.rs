@@ -1,0 +1,319 @@
+//! The GPU image against the CPU mirror of the shading equations (relief_core::shading), pixel by
+//! pixel, on scenes where every pixel's surface point is known analytically.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use glam::{Mat4, Quat, Vec2, Vec3, Vec4};
+use relief_core::scene::{Object, Scene};
+use relief_core::shading::{self, Surface};
+use relief_core::texture::{ColorSpace, Filter, Texture};
+use relief_core::{
+    Attenuation, Camera, Light, LightKind, Material, NormalMapMode, Projection, ShadingModel, heightmap, primitives,
+};
+use relief_render::{FrameOptions, GpuContext, NormalPath, OffscreenTarget, RenderTarget, Renderer, ViewMode};
+
+const SIZE: u32 = 128;
+
+fn diffuse_texture(filter: Filter) -> Texture {
+    let mut rgba = Vec::new();
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            rgba.extend_from_slice(&[(40 + x) as u8, (60 + y) as u8, (200 - (x + y) / 2) as u8, 255]);
+        }
+    }
+    let mut t = Texture::new(SIZE, SIZE, rgba, ColorSpace::Srgb).unwrap();
+    t.filter = filter;
+    t.mipmaps = false;
+    t
+}
+
+/// A smooth, known pattern of tangent-space normals (both tilts, both signs).
+fn normal_texture(filter: Filter) -> Texture {
+    let mut rgba = Vec::new();
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let (fx, fy) = (x as f32 / SIZE as f32, y as f32 / SIZE as f32);
+            let n = Vec3::new(
+                0.6 * (fx * std::f32::consts::TAU * 2.0).sin(),
+                0.5 * (fy * std::f32::consts::TAU * 1.5).cos(),
+                1.0,
+            )
+            .normalize();
+            rgba.extend_from_slice(&heightmap::encode_normal_rgba8(n));
+        }
+    }
+    let mut t = Texture::new(SIZE, SIZE, rgba, ColorSpace::Linear).unwrap();
+    t.filter = filter;
+    t.mipmaps = false;
+    t
+}
+
+fn lights() -> Vec<Light> {
+    vec![
+        Light {
+            kind: LightKind::Point { position: Vec3::new(0.5, 0.4, 1.2), attenuation: Attenuation { constant: 1.0, linear: 0.3, quadratic: 0.2 } },
+            color: Vec3::new(1.0, 0.9, 0.8),
+            ambient: 0.05,
+        },
+        Light {
+            kind: LightKind::Point { position: Vec3::new(-0.9, -0.5, 0.7), attenuation: Attenuation { constant: 0.8, linear: 0.0, quadratic: 0.6 } },
+            color: Vec3::new(0.9, 0.2, 0.1),
+            ambient: 0.0,
+        },
+        Light { kind: LightKind::Directional { direction: Vec3::new(-0.4, -0.6, -1.0).normalize() }, color: Vec3::new(0.1, 0.2, 0.5), ambient: 0.03 },
+        Light {
+            kind: LightKind::Spot {
+                position: Vec3::new(0.0, 1.0, 1.5),
+                direction: Vec3::new(0.0, -0.6, -1.0).normalize(),
+                attenuation: Attenuation::NONE,
+                inner_angle: 0.25,
+                outer_angle: 0.45,
+            },
+            color: Vec3::new(0.2, 0.5, 0.2),
+            ambient: 0.0,
+        },
+    ]
+}
+
+fn material() -> Material {
+    Material {
+        diffuse: Vec3::new(0.9, 1.0, 0.95),
+        ambient: Vec3::ONE,
+        specular: Vec3::new(0.6, 0.6, 0.5),
+        emissive: Vec3::new(0.01, 0.0, 0.02),
+        shininess: 20.0,
+        diffuse_texture: Some(0),
+        normal_texture: Some(1),
+        normal_mode: NormalMapMode::TangentSpace,
+        ..Material::default()
+    }
+}
+
+fn scene(filter: Filter, world_from_local: Mat4, camera: Camera) -> Scene {
+    Scene {
+        meshes: vec![primitives::quad(2.0, 2.0)],
+        textures: vec![diffuse_texture(filter), normal_texture(filter)],
+        materials: vec![material()],
+        objects: vec![Object { mesh: 0, material: 0, world_from_local }],
+        lights: lights(),
+        camera,
+    }
+}
+
+/// What the CPU mirror says the pixel at a surface point with texture coordinate `uv` is.
+fn expected(scene: &Scene, position: Vec3, uv: Vec2, model: ShadingModel, sample: fn(&Texture, Vec2) -> Vec4) -> [u8; 3] {
+    let object = &scene.objects[0];
+    let mesh = &scene.meshes[0];
+    let material = &scene.materials[0];
+    let linear = glam::Mat3::from_mat4(object.world_from_local);
+    let n_world = (linear.inverse().transpose() * mesh.normals[0]).normalize();
+    let t_world = (linear * mesh.tangents[0].truncate()).extend(mesh.tangents[0].w);
+    let texel = sample(&scene.textures[1], uv).truncate();
+    let n = shading::tbn(n_world, t_world) * shading::decode_tangent_normal(texel, material.normal_scale, material.normal_green_down);
+    let albedo = sample(&scene.textures[0], uv).truncate() * material.diffuse;
+    let surface = Surface { position, normal: n.normalize(), albedo };
+    shading::encode_srgb8(shading::shade(&surface, material, model, scene.camera.position, &scene.lights).color())
+}
+
+fn render(ctx: &GpuContext, scene: &Scene, path: NormalPath, model: ShadingModel) -> image::RgbaImage {
+    let target = OffscreenTarget::new(ctx, SIZE, SIZE, 1).unwrap();
+    let mut renderer = Renderer::new(ctx, target.format(), target.sample_count());
+    let gpu = renderer.upload(ctx, scene).unwrap();
+    let options = FrameOptions { normal_path: path, view: ViewMode::Shaded, shading_override: Some(model), clear_color: Vec3::ZERO };
+    renderer.render(ctx, &gpu, scene, &target, &options).unwrap();
+    target.read_rgba8(ctx).unwrap()
+}
+
+struct Comparison {
+    compared: usize,
+    max_diff: u8,
+    worst: (u32, u32),
+}
+
+fn compare(image: &image::RgbaImage, mut expect: impl FnMut(u32, u32) -> Option<[u8; 3]>) -> Comparison {
+    let mut c = Comparison { compared: 0, max_diff: 0, worst: (0, 0) };
+    for (x, y, p) in image.enumerate_pixels() {
+        let Some(e) = expect(x, y) else { continue };
+        c.compared += 1;
+        let d = (0..3).map(|i| p[i].abs_diff(e[i])).max().unwrap();
+        if d > c.max_diff {
+            c.max_diff = d;
+            c.worst = (x, y);
+        }
+    }
+    c
+}
+
+#[test]
+fn orthographic_quad_matches_the_equations_at_every_pixel() {
+    // The quad fills the target exactly and its textures have one texel per pixel, so each pixel
+    // centre is a texel centre with a known UV and world position.
+    let camera = Camera {
+        position: Vec3::new(0.0, 0.0, 3.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
+    };
+    let scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
+    for (backend, ctx) in common::contexts() {
+        for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
+            for model in [ShadingModel::BlinnPhong, ShadingModel::Phong] {
+                let image = render(&ctx, &scene, path, model);
+                let c = compare(&image, |x, y| {
+                    let uv = Vec2::new((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
+                    let position = Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0);
+                    Some(expected(&scene, position, uv, model, shading::sample_nearest))
+                });
+                eprintln!("ortho {backend} {path:?} {model:?}: {} pixels, max diff {} at {:?}", c.compared, c.max_diff, c.worst);
+                assert_eq!(c.compared, (SIZE * SIZE) as usize);
+                assert!(c.max_diff <= 2, "{backend} {path:?} {model:?}: pixel {:?} differs by {} levels", c.worst, c.max_diff);
+            }
+        }
+    }
+}
+
+#[test]
+fn rotated_scaled_quad_in_perspective_matches_the_equations() {
+    let world_from_local = Mat4::from_scale_rotation_translation(
+        Vec3::new(1.5, 0.8, 1.0),
+        Quat::from_rotation_y(0.5) * Quat::from_rotation_x(-0.35) * Quat::from_rotation_z(0.2),
+        Vec3::new(0.1, -0.05, 0.0),
+    );
+    let camera = Camera {
+        position: Vec3::new(0.4, 0.3, 3.2),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y: 50f32.to_radians(), near: 0.1, far: 20.0 },
+    };
+    let scene = scene(Filter::Linear, world_from_local, camera);
+    let world_from_clip = camera.clip_from_world(1.0).inverse();
+    let local_from_world = world_from_local.inverse();
+    let plane_normal = (glam::Mat3::from_mat4(world_from_local).inverse().transpose() * Vec3::Z).normalize();
+    let plane_point = world_from_local.transform_point3(Vec3::ZERO);
+    for (backend, ctx) in common::contexts() {
+        for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
+            let model = ShadingModel::BlinnPhong;
+            let image = render(&ctx, &scene, path, model);
+            let c = compare(&image, |x, y| {
+                // Cast the pixel centre's ray onto the quad's plane.
+                let ndc = Vec2::new((x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0);
+                let near = world_from_clip.project_point3(ndc.extend(0.0));
+                let far = world_from_clip.project_point3(ndc.extend(1.0));
+                let dir = far - near;
+                let t = (plane_point - near).dot(plane_normal) / dir.dot(plane_normal);
+                let position = near + dir * t;
+                let local = local_from_world.transform_point3(position);
+                // Skip pixels the quad's edge cuts (partial coverage) and the last texel of each
+                // edge (where repeat-wrapping blends in the opposite side).
+                let margin = 2.5 / SIZE as f32 * 2.0;
+                if local.x.abs() > 1.0 - margin || local.y.abs() > 1.0 - margin {
+                    return None;
+                }
+                let uv = Vec2::new(local.x * 0.5 + 0.5, 0.5 - local.y * 0.5);
+                Some(expected(&scene, position, uv, model, shading::sample_bilinear))
+            });
+            eprintln!("perspective {backend} {path:?}: {} pixels, max diff {} at {:?}", c.compared, c.max_diff, c.worst);
+            assert!(c.compared > 3000, "the quad covers a good part of the image ({} pixels)", c.compared);
+            // Looser than the orthographic case: bilinear filtering on GPUs uses fixed-point weights
+            // (8 bits on llvmpipe), and perspective-correct UVs differ from the ray cast in the last
+            // float bits, so texels are blended slightly differently.
+            assert!(c.max_diff <= 4, "{backend} {path:?}: pixel {:?} differs by {} levels", c.worst, c.max_diff);
+        }
+    }
+}
+
+#[test]
+fn both_normal_paths_draw_the_demo_alike() {
+    let scene = relief_core::demo::demo_scene(&relief_core::demo::DemoOptions { extra_lights: 11, ..Default::default() });
+    for (backend, ctx) in common::contexts() {
+        let target = OffscreenTarget::new(&ctx, 320, 180, 1).unwrap();
+        let mut renderer = Renderer::new(&ctx, target.format(), 1);
+        let gpu = renderer.upload(&ctx, &scene).unwrap();
+        let mut images = Vec::new();
+        for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
+            let options = FrameOptions { normal_path: path, ..FrameOptions::default() };
+            renderer.render(&ctx, &gpu, &scene, &target, &options).unwrap();
+            images.push(target.read_rgba8(&ctx).unwrap());
+        }
+        let (mut max, mut over) = (0u8, 0usize);
+        for (a, b) in images[0].pixels().zip(images[1].pixels()) {
+            let d = (0..3).map(|i| a[i].abs_diff(b[i])).max().unwrap();
+            max = max.max(d);
+            over += usize::from(d > 2);
+        }
+        eprintln!("{backend}: tangent vs world path, 12 lights: max diff {max}, {over} pixels over 2 levels");
+        // Cube faces are flat, so the tangent frame is constant per face and both paths solve the
+        // same equations; only rounding differs.
+        assert!(max <= 3, "{backend}: paths differ by up to {max} levels");
+    }
+}
+
+#[test]
+fn normal_view_writes_the_mapped_world_normal() {
+    let camera = Camera {
+        position: Vec3::new(0.0, 0.0, 3.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
+    };
+    let scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
+    for (backend, ctx) in common::contexts() {
+        let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
+        let mut renderer = Renderer::new(&ctx, target.format(), 1);
+        let gpu = renderer.upload(&ctx, &scene).unwrap();
+        for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
+            let options = FrameOptions { normal_path: path, view: ViewMode::Normals, ..FrameOptions::default() };
+            renderer.render(&ctx, &gpu, &scene, &target, &options).unwrap();
+            let image = target.read_rgba8(&ctx).unwrap();
+            let c = compare(&image, |x, y| {
+                // An identity quad's tangent frame is the world axes, so the stored colour is the
+                // texel itself (up to the decode's renormalisation).
+                let n = heightmap::decode_normal_rgba8(scene.textures[1].texel(x, y));
+                Some([0, 1, 2].map(|i| ((n[i] * 0.5 + 0.5) * 255.0).round() as u8))
+            });
+            assert!(c.max_diff <= 1, "{backend} {path:?}: normal view off by {} at {:?}", c.max_diff, c.worst);
+        }
+    }
+}
+
+#[test]
+fn the_comparison_catches_flipped_green_and_the_thesis_gamma() {
+    // Proof that the per-pixel comparison above has teeth: the two classic mistakes the thesis makes
+    // (or invites) must push pixels far beyond the 2-level tolerance.
+    let camera = Camera {
+        position: Vec3::new(0.0, 0.0, 3.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
+    };
+    let scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
+    let mut flipped = scene.clone();
+    flipped.materials[0].normal_green_down = true;
+    let (_, ctx) = common::contexts().swap_remove(0);
+    let image = render(&ctx, &scene, NormalPath::TangentSpace, ShadingModel::BlinnPhong);
+    let uv_pos = |x: u32, y: u32| {
+        let uv = Vec2::new((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
+        (Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0), uv)
+    };
+    let green = compare(&image, |x, y| {
+        let (p, uv) = uv_pos(x, y);
+        Some(expected(&flipped, p, uv, ShadingModel::BlinnPhong, shading::sample_nearest))
+    });
+    assert!(green.max_diff > 10, "a flipped green channel must be visible (max diff {})", green.max_diff);
+    // The thesis's gamma: the texture's stored codes raised to 1/2.2, the result written unencoded.
+    let mut thesis = scene.clone();
+    thesis.textures[0].color_space = ColorSpace::Linear;
+    for (i, c) in thesis.textures[0].rgba8.iter_mut().enumerate() {
+        if i % 4 != 3 {
+            *c = ((*c as f32 / 255.0).powf(1.0 / 2.2) * 255.0).round() as u8;
+        }
+    }
+    let gamma = compare(&image, |x, y| {
+        let (p, uv) = uv_pos(x, y);
+        let srgb = expected(&thesis, p, uv, ShadingModel::BlinnPhong, shading::sample_nearest);
+        Some(srgb.map(|c| (shading::srgb_to_linear(c as f32 / 255.0) * 255.0).round() as u8))
+    });
+    assert!(gamma.max_diff > 10, "a wrong transfer function must be visible (max diff {})", gamma.max_diff);
+}
