@@ -1,0 +1,153 @@
+//! Material features on the GPU: alpha blending (sorted far to near, after opaque), alpha masking,
+//! object-space normal maps and the DirectX green flag.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use glam::{Mat4, Quat, Vec3};
+use relief_core::scene::{Object, Scene};
+use relief_core::shading::encode_srgb8;
+use relief_core::texture::{ColorSpace, Filter, Texture};
+use relief_core::{AlphaMode, Camera, Light, Material, NormalMapMode, Projection, heightmap, primitives};
+use relief_render::{FrameOptions, GpuContext, OffscreenTarget, RenderTarget, Renderer, ViewMode};
+
+const SIZE: u32 = 64;
+
+fn ortho_camera() -> Camera {
+    Camera {
+        position: Vec3::new(0.0, 0.0, 3.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
+    }
+}
+
+/// Unlit: only the emissive colour reaches the image, so blending arithmetic is exact.
+fn glow(color: Vec3, opacity: f32, alpha_mode: AlphaMode) -> Material {
+    Material { diffuse: Vec3::ZERO, specular: Vec3::ZERO, emissive: color, opacity, alpha_mode, ..Material::default() }
+}
+
+fn at_z(z: f32) -> Mat4 {
+    Mat4::from_translation(Vec3::new(0.0, 0.0, z))
+}
+
+fn render(ctx: &GpuContext, scene: &Scene, view: ViewMode) -> image::RgbaImage {
+    let target = OffscreenTarget::new(ctx, SIZE, SIZE, 1).unwrap();
+    let mut renderer = Renderer::new(ctx, target.format(), 1);
+    let gpu = renderer.upload(ctx, scene).unwrap();
+    let options = FrameOptions { view, clear_color: Vec3::ZERO, ..FrameOptions::default() };
+    renderer.render(ctx, &gpu, scene, &target, &options).unwrap();
+    target.read_rgba8(ctx).unwrap()
+}
+
+fn close(pixel: &image::Rgba<u8>, expected: [u8; 3], tolerance: u8) -> bool {
+    (0..3).all(|i| pixel[i].abs_diff(expected[i]) <= tolerance)
+}
+
+#[test]
+fn blended_objects_are_sorted_far_to_near_whatever_the_scene_order() {
+    let red = Vec3::new(1.0, 0.0, 0.0);
+    let green = Vec3::new(0.0, 1.0, 0.0);
+    let blue = Vec3::new(0.0, 0.0, 1.0);
+    let scene = Scene {
+        meshes: vec![primitives::quad(2.0, 2.0)],
+        materials: vec![glow(red, 1.0, AlphaMode::Opaque), glow(green, 0.5, AlphaMode::Blend), glow(blue, 0.5, AlphaMode::Blend)],
+        // Nearest first in the list, and the opaque one last: the renderer must reorder.
+        objects: vec![
+            Object { mesh: 0, material: 2, world_from_local: at_z(0.6) },
+            Object { mesh: 0, material: 1, world_from_local: at_z(0.3) },
+            Object { mesh: 0, material: 0, world_from_local: at_z(0.0) },
+        ],
+        camera: ortho_camera(),
+        ..Scene::default()
+    };
+    // Linear-light blending: red, then green at ½ over it, then blue at ½ over that.
+    let expected = encode_srgb8(blue * 0.5 + (green * 0.5 + red * 0.5) * 0.5);
+    let wrong_order = encode_srgb8(green * 0.5 + (blue * 0.5 + red * 0.5) * 0.5);
+    assert_ne!(expected, wrong_order);
+    for (backend, ctx) in common::contexts() {
+        let image = render(&ctx, &scene, ViewMode::Shaded);
+        let p = image.get_pixel(SIZE / 2, SIZE / 2);
+        assert!(close(p, expected, 1), "{backend}: {p:?}, expected {expected:?}");
+    }
+}
+
+#[test]
+fn masked_texels_below_the_cutoff_are_discarded() {
+    // Left half transparent, right half opaque.
+    let rgba: Vec<u8> =
+        (0..SIZE * SIZE).flat_map(|i| [255, 255, 255, if i % SIZE < SIZE / 2 { 0 } else { 255 }]).collect();
+    let mut mask = Texture::new(SIZE, SIZE, rgba, ColorSpace::Srgb).unwrap();
+    mask.filter = Filter::Nearest;
+    mask.mipmaps = false;
+    let front = Material { diffuse_texture: Some(0), ..glow(Vec3::new(0.0, 0.0, 1.0), 1.0, AlphaMode::Mask) };
+    let scene = Scene {
+        meshes: vec![primitives::quad(2.0, 2.0)],
+        textures: vec![mask],
+        materials: vec![glow(Vec3::new(1.0, 0.0, 0.0), 1.0, AlphaMode::Opaque), front],
+        objects: vec![
+            Object { mesh: 0, material: 1, world_from_local: at_z(0.5) },
+            Object { mesh: 0, material: 0, world_from_local: at_z(0.0) },
+        ],
+        camera: ortho_camera(),
+        ..Scene::default()
+    };
+    for (backend, ctx) in common::contexts() {
+        let image = render(&ctx, &scene, ViewMode::Shaded);
+        assert!(close(image.get_pixel(8, 32), [255, 0, 0], 0), "{backend}: masked half shows what is behind");
+        assert!(close(image.get_pixel(56, 32), [0, 0, 255], 0), "{backend}: opaque half shows the front quad");
+    }
+}
+
+/// A 1-texel-per-pixel normal map holding `n` everywhere, linear.
+fn constant_normal_map(n: Vec3) -> Texture {
+    let texel = heightmap::encode_normal_rgba8(n.normalize());
+    let mut t = Texture::new(SIZE, SIZE, texel.repeat((SIZE * SIZE) as usize), ColorSpace::Linear).unwrap();
+    t.filter = Filter::Nearest;
+    t.mipmaps = false;
+    t
+}
+
+fn normal_view_centre(ctx: &GpuContext, material: Material, map: Texture, world_from_local: Mat4) -> glam::Vec3 {
+    let scene = Scene {
+        meshes: vec![primitives::quad(2.0, 2.0)],
+        textures: vec![map],
+        materials: vec![Material { normal_texture: Some(0), ..material }],
+        objects: vec![Object { mesh: 0, material: 0, world_from_local }],
+        lights: vec![Light::point(Vec3::new(0.0, 0.0, 2.0), Vec3::ONE)],
+        camera: ortho_camera(),
+    };
+    let p = *render(ctx, &scene, ViewMode::Normals).get_pixel(SIZE / 2, SIZE / 2);
+    Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 255.0 * 2.0 - Vec3::ONE
+}
+
+#[test]
+fn object_space_maps_rotate_with_the_object_and_tangent_maps_follow_the_surface() {
+    let tilt = Vec3::new(0.4, 0.3, 1.0).normalize();
+    let turn = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+    for (backend, ctx) in common::contexts() {
+        for path in ["object", "tangent"] {
+            let mode = if path == "object" { NormalMapMode::ObjectSpace } else { NormalMapMode::TangentSpace };
+            let material = Material { normal_mode: mode, ..Material::default() };
+            let n = normal_view_centre(&ctx, material.clone(), constant_normal_map(tilt), Mat4::from_quat(turn));
+            // Object space: the stored normal is in the quad's local frame, so it turns with it.
+            // Tangent space: the quad's tangent (+X local) turns too, so the result is the same.
+            let expected = turn * tilt;
+            assert!((n - expected).length() < 0.02, "{backend} {path}: {n} vs {expected}");
+        }
+    }
+}
+
+#[test]
+fn directx_flag_flips_green_only() {
+    let tilt = Vec3::new(0.3, 0.5, 1.0).normalize();
+    for (backend, ctx) in common::contexts() {
+        let gl = Material { normal_mode: NormalMapMode::TangentSpace, ..Material::default() };
+        let dx = Material { normal_green_down: true, ..gl.clone() };
+        let n_gl = normal_view_centre(&ctx, gl, constant_normal_map(tilt), Mat4::IDENTITY);
+        let n_dx = normal_view_centre(&ctx, dx, constant_normal_map(tilt), Mat4::IDENTITY);
+        assert!((n_gl - tilt).length() < 0.02, "{backend}: {n_gl}");
+        assert!((n_dx - Vec3::new(tilt.x, -tilt.y, tilt.z)).length() < 0.02, "{backend}: {n_dx}");
+    }
+}
