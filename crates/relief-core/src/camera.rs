@@ -44,9 +44,7 @@ impl Camera {
             Projection::Orthographic { height, near, far } => {
                 let half_h = height * 0.5;
                 let half_w = half_h * aspect;
-                glam::camera::rh::proj::directx::orthographic(
-                    -half_w, half_w, -half_h, half_h, near, far,
-                )
+                glam::camera::rh::proj::directx::orthographic(-half_w, half_w, -half_h, half_h, near, far)
             }
         }
     }
@@ -96,6 +94,9 @@ mod tests {
         };
         let m = cam.clip_from_world(2.0);
         assert!(approx(m.project_point3(Vec3::new(2.0, 1.0, 0.0)).truncate().extend(0.0), Vec3::new(1.0, 1.0, 0.0)));
-        assert!(approx(m.project_point3(Vec3::new(-2.0, -1.0, 0.0)).truncate().extend(0.0), Vec3::new(-1.0, -1.0, 0.0)));
+        assert!(approx(
+            m.project_point3(Vec3::new(-2.0, -1.0, 0.0)).truncate().extend(0.0),
+            Vec3::new(-1.0, -1.0, 0.0)
+        ));
     }
 }

@@ -114,12 +114,8 @@ pub fn demo_scene(options: &DemoOptions) -> Scene {
         debug_assert!(false, "built-in cube must take tangents: {e}");
     }
     let textures = vec![brick_diffuse(), brick_normal()];
-    let base = Material {
-        specular: Vec3::splat(0.35),
-        shininess: 24.0,
-        diffuse_texture: Some(0),
-        ..Material::default()
-    };
+    let base =
+        Material { specular: Vec3::splat(0.35), shininess: 24.0, diffuse_texture: Some(0), ..Material::default() };
     let mapped = Material { normal_texture: Some(1), normal_mode: NormalMapMode::TangentSpace, ..base.clone() };
     let material_for = |on: bool| if on { 1 } else { 0 };
     let turn = Quat::from_rotation_y(-0.6) * Quat::from_rotation_x(0.0);

@@ -46,14 +46,10 @@ pub enum NormalFilter {
 fn gradient(h: &HeightField, x: i64, y: i64, filter: NormalFilter) -> (f32, f32) {
     let at = |dx: i64, dy: i64| h.get_wrapped(x + dx, y + dy);
     match filter {
-        NormalFilter::CentralDifference => {
-            ((at(1, 0) - at(-1, 0)) * 0.5, (at(0, 1) - at(0, -1)) * 0.5)
-        }
+        NormalFilter::CentralDifference => ((at(1, 0) - at(-1, 0)) * 0.5, (at(0, 1) - at(0, -1)) * 0.5),
         NormalFilter::Sobel => {
-            let dx = (at(1, -1) + 2.0 * at(1, 0) + at(1, 1))
-                - (at(-1, -1) + 2.0 * at(-1, 0) + at(-1, 1));
-            let dy = (at(-1, 1) + 2.0 * at(0, 1) + at(1, 1))
-                - (at(-1, -1) + 2.0 * at(0, -1) + at(1, -1));
+            let dx = (at(1, -1) + 2.0 * at(1, 0) + at(1, 1)) - (at(-1, -1) + 2.0 * at(-1, 0) + at(-1, 1));
+            let dy = (at(-1, 1) + 2.0 * at(0, 1) + at(1, 1)) - (at(-1, -1) + 2.0 * at(0, -1) + at(1, -1));
             (dx / 8.0, dy / 8.0)
         }
     }

@@ -23,11 +23,8 @@ pub mod shading;
 pub mod tangents;
 pub mod texture;
 
-
-
-
-pub use mesh::{Mesh, MeshError};
 pub use camera::{Camera, Projection};
 pub use light::{Attenuation, Light, LightKind};
 pub use material::{AlphaMode, Material, NormalMapMode, ShadingModel};
+pub use mesh::{Mesh, MeshError};
 pub use tangents::TangentMethod;

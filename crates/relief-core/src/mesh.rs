@@ -49,21 +49,16 @@ impl Mesh {
     /// Checks the layout contract so the renderer can trust every index and attribute.
     pub fn validate(&self) -> Result<(), MeshError> {
         let expected = self.positions.len();
-        for (name, len) in [
-            ("normals", self.normals.len()),
-            ("uvs", self.uvs.len()),
-            ("tangents", self.tangents.len()),
-        ] {
+        for (name, len) in [("normals", self.normals.len()), ("uvs", self.uvs.len()), ("tangents", self.tangents.len())]
+        {
             if len != expected {
                 return Err(MeshError::AttributeLength { name, len, expected });
             }
         }
-        if self.indices.len() % 3 != 0 {
+        if !self.indices.len().is_multiple_of(3) {
             return Err(MeshError::IndexCount(self.indices.len()));
         }
-        if let Some((at, &index)) =
-            self.indices.iter().enumerate().find(|&(_, &i)| i as usize >= expected)
-        {
+        if let Some((at, &index)) = self.indices.iter().enumerate().find(|&(_, &i)| i as usize >= expected) {
             return Err(MeshError::IndexOutOfRange { at, index, vertices: expected });
         }
         let non_finite = |name: &'static str, at: Option<usize>| match at {
@@ -121,16 +116,10 @@ mod tests {
     fn validate_names_what_is_wrong() {
         let mut m = triangle();
         m.indices[2] = 7;
-        assert_eq!(
-            m.validate(),
-            Err(MeshError::IndexOutOfRange { at: 2, index: 7, vertices: 3 })
-        );
+        assert_eq!(m.validate(), Err(MeshError::IndexOutOfRange { at: 2, index: 7, vertices: 3 }));
         let mut m = triangle();
         m.uvs.pop();
-        assert_eq!(
-            m.validate(),
-            Err(MeshError::AttributeLength { name: "uvs", len: 2, expected: 3 })
-        );
+        assert_eq!(m.validate(), Err(MeshError::AttributeLength { name: "uvs", len: 2, expected: 3 }));
         let mut m = triangle();
         m.positions[1].y = f32::NAN;
         assert_eq!(m.validate(), Err(MeshError::NonFinite { name: "position", at: 1 }));

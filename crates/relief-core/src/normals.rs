@@ -26,12 +26,12 @@ pub fn smooth_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
     let mut sums = vec![Vec3::ZERO; positions.len()];
     for triangle in indices.chunks_exact(3) {
         let [i0, i1, i2] = [triangle[0] as usize, triangle[1] as usize, triangle[2] as usize];
-        let (Some(&p0), Some(&p1), Some(&p2)) =
-            (positions.get(i0), positions.get(i1), positions.get(i2))
-        else {
+        let (Some(&p0), Some(&p1), Some(&p2)) = (positions.get(i0), positions.get(i1), positions.get(i2)) else {
             continue;
         };
-        let Some(normal) = face_normal(p0, p1, p2) else { continue };
+        let Some(normal) = face_normal(p0, p1, p2) else {
+            continue;
+        };
         for (i, corner, a, b) in [(i0, p0, p1, p2), (i1, p1, p2, p0), (i2, p2, p0, p1)] {
             let angle = (a - corner).angle_between(b - corner);
             if angle.is_finite() {
@@ -39,7 +39,14 @@ pub fn smooth_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
             }
         }
     }
-    sums.into_iter().map(|n| n.try_normalize().unwrap_or(FALLBACK_NORMAL)).collect()
+    sums.into_iter()
+        .map(|n| {
+            // Dividing (rather than multiplying by the reciprocal length) keeps axis-aligned sums
+            // exactly unit, so a flat surface gets exactly its plane normal.
+            let length = n.length();
+            if length > 0.0 && length.is_finite() { n / length } else { FALLBACK_NORMAL }
+        })
+        .collect()
 }
 
 /// De-indexes `mesh` so every triangle owns three vertices carrying its face normal; indices become

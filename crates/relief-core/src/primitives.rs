@@ -158,12 +158,7 @@ pub fn uv_sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
 /// starting at the outer equator and going down first, so the image reads upright and unmirrored on
 /// the outside. Segment counts are clamped to ≥ 3. Totals: `(major_segments + 1) · (minor_segments
 /// + 1)` vertices, `2 · major_segments · minor_segments` triangles.
-pub fn torus(
-    major_radius: f32,
-    minor_radius: f32,
-    major_segments: u32,
-    minor_segments: u32,
-) -> Mesh {
+pub fn torus(major_radius: f32, minor_radius: f32, major_segments: u32, minor_segments: u32) -> Mesh {
     let major_segments = major_segments.max(3);
     let minor_segments = minor_segments.max(3);
     let mut mesh = Mesh::default();

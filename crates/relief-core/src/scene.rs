@@ -53,11 +53,7 @@ impl Scene {
                 return Err(SceneError::MissingMesh { object, mesh: o.mesh, count: self.meshes.len() });
             }
             if o.material >= self.materials.len() {
-                return Err(SceneError::MissingMaterial {
-                    object,
-                    material: o.material,
-                    count: self.materials.len(),
-                });
+                return Err(SceneError::MissingMaterial { object, material: o.material, count: self.materials.len() });
             }
         }
         Ok(())

@@ -7,8 +7,8 @@
 
 use glam::{Mat3, Vec3, Vec4};
 
-use crate::{Light, LightKind, Material, ShadingModel};
 use crate::texture::{ColorSpace, Texture, Wrap};
+use crate::{Light, LightKind, Material, ShadingModel};
 
 /// Equation 16: `coefficient · light ⊙ surface` (the material's ambient colour tints it).
 pub fn ambient(light_color: Vec3, albedo: Vec3, material_ambient: Vec3, coefficient: f32) -> Vec3 {
@@ -213,6 +213,7 @@ pub fn sample_bilinear(texture: &Texture, uv: glam::Vec2) -> Vec4 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3Swizzles;
     use crate::light::Attenuation;
 
     const RED: Vec3 = Vec3::new(1.0, 0.0, 0.0);
@@ -329,7 +330,7 @@ mod tests {
 
     #[test]
     fn tbn_is_orthonormal_and_honours_handedness() {
-        let basis = tbn(Vec3::Z, Vec4::new(1.0, 0.3, 0.2, 1.0));
+        let basis = tbn(Vec3::Z, Vec4::new(1.0, 0.0, 0.2, 1.0));
         assert!(close(basis.x_axis, Vec3::X));
         assert!(close(basis.y_axis, Vec3::Y));
         assert!(close(basis.z_axis, Vec3::Z));

@@ -83,9 +83,7 @@ fn check_inputs(mesh: &Mesh) -> Result<(), MeshError> {
     if !mesh.indices.len().is_multiple_of(3) {
         return Err(MeshError::IndexCount(mesh.indices.len()));
     }
-    if let Some((at, &index)) =
-        mesh.indices.iter().enumerate().find(|&(_, &i)| i as usize >= expected)
-    {
+    if let Some((at, &index)) = mesh.indices.iter().enumerate().find(|&(_, &i)| i as usize >= expected) {
         return Err(MeshError::IndexOutOfRange { at, index, vertices: expected });
     }
     Ok(())
@@ -174,12 +172,7 @@ impl bevy_mikktspace::Geometry for Corners<'_> {
         [uv.x, 1.0 - uv.y]
     }
 
-    fn set_tangent(
-        &mut self,
-        tangent_space: Option<bevy_mikktspace::TangentSpace>,
-        face: usize,
-        vert: usize,
-    ) {
+    fn set_tangent(&mut self, tangent_space: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
         let normal = self.mesh.normals[self.vertex(face, vert)];
         self.tangents[face * 3 + vert] = tangent_space.map(|ts| {
             let [x, y, z, w] = ts.tangent_encoded();
@@ -205,8 +198,7 @@ fn mikktspace(mesh: &mut Mesh) {
     let original = mesh.positions.len();
     // Tangent variants already claimed at each original vertex: (tangent, vertex index holding it).
     let mut variants: Vec<Vec<(Vec4, u32)>> = vec![Vec::new(); original];
-    let mut tangents: Vec<Vec4> =
-        mesh.normals.iter().map(|&n| orthonormal_fallback(n)).collect();
+    let mut tangents: Vec<Vec4> = mesh.normals.iter().map(|&n| orthonormal_fallback(n)).collect();
     let mut split_from: Vec<usize> = Vec::new();
     for (corner, tangent) in corner_tangents.iter().enumerate() {
         // A corner MikkTSpace left without a value takes whatever its vertex gets from the others.
@@ -358,12 +350,7 @@ mod tests {
                 Vec3::new(1.0, 0.0, 0.0),
             ],
             normals: vec![Vec3::Z; 4],
-            uvs: vec![
-                Vec2::new(1.0, 0.0),
-                Vec2::new(1.0, 1.0),
-                Vec2::new(0.0, 0.5),
-                Vec2::new(0.0, 0.5),
-            ],
+            uvs: vec![Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 0.5), Vec2::new(0.0, 0.5)],
             tangents: Vec::new(),
             indices: vec![2, 1, 0, 3, 0, 1],
         }
@@ -409,9 +396,6 @@ mod tests {
         );
         let mut mesh = mirror_seam();
         mesh.indices.pop();
-        assert_eq!(
-            generate_tangents(&mut mesh, TangentMethod::MikkTSpace),
-            Err(MeshError::IndexCount(5))
-        );
+        assert_eq!(generate_tangents(&mut mesh, TangentMethod::MikkTSpace), Err(MeshError::IndexCount(5)));
     }
 }

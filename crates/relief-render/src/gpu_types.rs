@@ -55,7 +55,13 @@ pub struct FrameRaw {
 }
 
 impl FrameRaw {
-    pub fn new(camera: &Camera, aspect: f32, light_count: u32, view: ViewMode, shading_override: Option<ShadingModel>) -> Self {
+    pub fn new(
+        camera: &Camera,
+        aspect: f32,
+        light_count: u32,
+        view: ViewMode,
+        shading_override: Option<ShadingModel>,
+    ) -> Self {
         let shading = match shading_override {
             None => 0,
             Some(ShadingModel::BlinnPhong) => 1,

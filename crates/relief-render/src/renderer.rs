@@ -2,15 +2,15 @@
 //! textures and materials, and the per-frame pass (uniforms, lights, opaque then sorted blended draws).
 
 use glam::{Mat4, Vec3};
+use relief_core::ShadingModel;
 use relief_core::scene::{Scene, SceneError};
 use relief_core::texture::{ColorSpace, Texture};
-use relief_core::ShadingModel;
 use wgpu::util::DeviceExt;
 
 use crate::gpu_types::{FrameRaw, LightRaw, MaterialRaw, ObjectRaw, VertexRaw, ViewMode};
-use crate::target::{RenderTarget, DEPTH_FORMAT};
+use crate::target::{DEPTH_FORMAT, RenderTarget};
 use crate::texture::{self, GpuTexture, TextureTooLarge};
-use crate::{shader, GpuContext};
+use crate::{GpuContext, shader};
 
 /// Which space normal mapping (and lighting) happens in. Both give the same image within tolerance;
 /// the thesis claims the tangent-space path is cheaper, `relief bench` measures it.
@@ -45,7 +45,12 @@ pub struct FrameOptions {
 
 impl Default for FrameOptions {
     fn default() -> Self {
-        Self { normal_path: NormalPath::TangentSpace, view: ViewMode::Shaded, shading_override: None, clear_color: Vec3::splat(0.02) }
+        Self {
+            normal_path: NormalPath::TangentSpace,
+            view: ViewMode::Shaded,
+            shading_override: None,
+            clear_color: Vec3::splat(0.02),
+        }
     }
 }
 
@@ -113,7 +118,11 @@ fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGrou
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
         count: None,
     }
 }
@@ -241,10 +250,16 @@ impl Renderer {
         let light_capacity = 16;
         let light_buffer = Self::light_buffer(ctx, light_capacity);
         let frame_bind_group = Self::frame_bind_group(ctx, &frame_layout, &frame_buffer, &light_buffer);
-        let white = texture::upload(ctx, usize::MAX, &solid_texture([255; 4], ColorSpace::Srgb), "relief default white")
-            .expect("1×1 fits any adapter");
-        let flat_normal = texture::upload(ctx, usize::MAX, &solid_texture([128, 128, 255, 255], ColorSpace::Linear), "relief default normal")
-            .expect("1×1 fits any adapter");
+        let white =
+            texture::upload(ctx, usize::MAX, &solid_texture([255; 4], ColorSpace::Srgb), "relief default white")
+                .expect("1×1 fits any adapter");
+        let flat_normal = texture::upload(
+            ctx,
+            usize::MAX,
+            &solid_texture([128, 128, 255, 255], ColorSpace::Linear),
+            "relief default normal",
+        )
+        .expect("1×1 fits any adapter");
         Self {
             format,
             sample_count,
@@ -270,7 +285,12 @@ impl Renderer {
         })
     }
 
-    fn frame_bind_group(ctx: &GpuContext, layout: &wgpu::BindGroupLayout, frame: &wgpu::Buffer, lights: &wgpu::Buffer) -> wgpu::BindGroup {
+    fn frame_bind_group(
+        ctx: &GpuContext,
+        layout: &wgpu::BindGroupLayout,
+        frame: &wgpu::Buffer,
+        lights: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("relief frame"),
             layout,
@@ -300,7 +320,8 @@ impl Renderer {
             .enumerate()
             .map(|(i, mesh)| {
                 let label = format!("relief mesh {i}");
-                let (min, max) = mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+                let (min, max) =
+                    mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
                 GpuMesh {
                     vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                         label: Some(&label),
@@ -341,7 +362,10 @@ impl Renderer {
                     layout: &self.material_layout,
                     entries: &[
                         wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&diffuse.view) },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(&diffuse.view),
+                        },
                         wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&diffuse.sampler) },
                         wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&normal.view) },
                         wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&normal.sampler) },
@@ -384,7 +408,13 @@ impl Renderer {
         }
         scene.validate()?;
         self.write_lights(ctx, scene)?;
-        let frame = FrameRaw::new(&scene.camera, target.aspect(), scene.lights.len() as u32, options.view, options.shading_override);
+        let frame = FrameRaw::new(
+            &scene.camera,
+            target.aspect(),
+            scene.lights.len() as u32,
+            options.view,
+            options.shading_override,
+        );
         ctx.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
         for (object, g) in scene.objects.iter().zip(&gpu.objects) {
             ctx.queue.write_buffer(&g.buffer, 0, bytemuck::bytes_of(&ObjectRaw::new(object.world_from_local)));
@@ -402,7 +432,8 @@ impl Renderer {
         blended.sort_by(|&a, &b| depth_of(a).total_cmp(&depth_of(b)));
 
         let attachments = target.attachments();
-        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief frame") });
+        let mut encoder =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief frame") });
         {
             let c = options.clear_color;
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -456,7 +487,8 @@ impl Renderer {
         if scene.lights.len() > self.light_capacity {
             self.light_capacity = scene.lights.len().next_power_of_two().min(max);
             self.light_buffer = Self::light_buffer(ctx, self.light_capacity);
-            self.frame_bind_group = Self::frame_bind_group(ctx, &self.frame_layout, &self.frame_buffer, &self.light_buffer);
+            self.frame_bind_group =
+                Self::frame_bind_group(ctx, &self.frame_layout, &self.frame_buffer, &self.light_buffer);
         }
         if !scene.lights.is_empty() {
             let raw: Vec<LightRaw> = scene.lights.iter().map(LightRaw::from_light).collect();

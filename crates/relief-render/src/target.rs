@@ -66,7 +66,8 @@ impl FrameBuffers {
                 .create_view(&wgpu::TextureViewDescriptor::default())
         };
         let depth = make("relief depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
-        let msaa = (sample_count > 1).then(|| make("relief msaa colour", format, wgpu::TextureUsages::RENDER_ATTACHMENT));
+        let msaa =
+            (sample_count > 1).then(|| make("relief msaa colour", format, wgpu::TextureUsages::RENDER_ATTACHMENT));
         Self { depth, msaa, sample_count }
     }
 }
@@ -129,7 +130,8 @@ impl OffscreenTarget {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief readback") });
+        let mut encoder =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief readback") });
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.texture,
@@ -139,7 +141,11 @@ impl OffscreenTarget {
             },
             wgpu::TexelCopyBufferInfo {
                 buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(self.height) },
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(self.height),
+                },
             },
             wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
         );

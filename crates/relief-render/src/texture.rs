@@ -88,7 +88,12 @@ pub fn upload(ctx: &GpuContext, index: usize, texture: &Texture, label: &str) ->
     let mut level = std::borrow::Cow::Borrowed(texture.rgba8.as_slice());
     for mip in 0..mip_count {
         ctx.queue.write_texture(
-            wgpu::TexelCopyTextureInfo { texture: &gpu, mip_level: mip, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            wgpu::TexelCopyTextureInfo {
+                texture: &gpu,
+                mip_level: mip,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
             &level,
             wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(w * 4), rows_per_image: Some(h) },
             wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
@@ -135,7 +140,7 @@ mod tests {
 
     #[test]
     fn odd_sizes_clamp_at_the_edge() {
-        let data: Vec<u8> = (0..3 * 1 * 4).map(|i| if i % 4 == 3 { 255 } else { (i / 4 * 100) as u8 }).collect();
+        let data: Vec<u8> = (0..3 * 4).map(|i| if i % 4 == 3 { 255 } else { (i / 4 * 100) as u8 }).collect();
         let (w, h, out) = downsample(3, 1, &data, false);
         assert_eq!((w, h), (1, 1));
         assert_eq!(out[0], 50);

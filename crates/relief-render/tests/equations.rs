@@ -53,16 +53,26 @@ fn normal_texture(filter: Filter) -> Texture {
 fn lights() -> Vec<Light> {
     vec![
         Light {
-            kind: LightKind::Point { position: Vec3::new(0.5, 0.4, 1.2), attenuation: Attenuation { constant: 1.0, linear: 0.3, quadratic: 0.2 } },
+            kind: LightKind::Point {
+                position: Vec3::new(0.5, 0.4, 1.2),
+                attenuation: Attenuation { constant: 1.0, linear: 0.3, quadratic: 0.2 },
+            },
             color: Vec3::new(1.0, 0.9, 0.8),
             ambient: 0.05,
         },
         Light {
-            kind: LightKind::Point { position: Vec3::new(-0.9, -0.5, 0.7), attenuation: Attenuation { constant: 0.8, linear: 0.0, quadratic: 0.6 } },
+            kind: LightKind::Point {
+                position: Vec3::new(-0.9, -0.5, 0.7),
+                attenuation: Attenuation { constant: 0.8, linear: 0.0, quadratic: 0.6 },
+            },
             color: Vec3::new(0.9, 0.2, 0.1),
             ambient: 0.0,
         },
-        Light { kind: LightKind::Directional { direction: Vec3::new(-0.4, -0.6, -1.0).normalize() }, color: Vec3::new(0.1, 0.2, 0.5), ambient: 0.03 },
+        Light {
+            kind: LightKind::Directional { direction: Vec3::new(-0.4, -0.6, -1.0).normalize() },
+            color: Vec3::new(0.1, 0.2, 0.5),
+            ambient: 0.03,
+        },
         Light {
             kind: LightKind::Spot {
                 position: Vec3::new(0.0, 1.0, 1.5),
@@ -103,7 +113,13 @@ fn scene(filter: Filter, world_from_local: Mat4, camera: Camera) -> Scene {
 }
 
 /// What the CPU mirror says the pixel at a surface point with texture coordinate `uv` is.
-fn expected(scene: &Scene, position: Vec3, uv: Vec2, model: ShadingModel, sample: fn(&Texture, Vec2) -> Vec4) -> [u8; 3] {
+fn expected(
+    scene: &Scene,
+    position: Vec3,
+    uv: Vec2,
+    model: ShadingModel,
+    sample: fn(&Texture, Vec2) -> Vec4,
+) -> [u8; 3] {
     let object = &scene.objects[0];
     let mesh = &scene.meshes[0];
     let material = &scene.materials[0];
@@ -111,7 +127,8 @@ fn expected(scene: &Scene, position: Vec3, uv: Vec2, model: ShadingModel, sample
     let n_world = (linear.inverse().transpose() * mesh.normals[0]).normalize();
     let t_world = (linear * mesh.tangents[0].truncate()).extend(mesh.tangents[0].w);
     let texel = sample(&scene.textures[1], uv).truncate();
-    let n = shading::tbn(n_world, t_world) * shading::decode_tangent_normal(texel, material.normal_scale, material.normal_green_down);
+    let n = shading::tbn(n_world, t_world)
+        * shading::decode_tangent_normal(texel, material.normal_scale, material.normal_green_down);
     let albedo = sample(&scene.textures[0], uv).truncate() * material.diffuse;
     let surface = Surface { position, normal: n.normalize(), albedo };
     shading::encode_srgb8(shading::shade(&surface, material, model, scene.camera.position, &scene.lights).color())
@@ -121,7 +138,12 @@ fn render(ctx: &GpuContext, scene: &Scene, path: NormalPath, model: ShadingModel
     let target = OffscreenTarget::new(ctx, SIZE, SIZE, 1).unwrap();
     let mut renderer = Renderer::new(ctx, target.format(), target.sample_count());
     let gpu = renderer.upload(ctx, scene).unwrap();
-    let options = FrameOptions { normal_path: path, view: ViewMode::Shaded, shading_override: Some(model), clear_color: Vec3::ZERO };
+    let options = FrameOptions {
+        normal_path: path,
+        view: ViewMode::Shaded,
+        shading_override: Some(model),
+        clear_color: Vec3::ZERO,
+    };
     renderer.render(ctx, &gpu, scene, &target, &options).unwrap();
     target.read_rgba8(ctx).unwrap()
 }
@@ -166,9 +188,17 @@ fn orthographic_quad_matches_the_equations_at_every_pixel() {
                     let position = Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0);
                     Some(expected(&scene, position, uv, model, shading::sample_nearest))
                 });
-                eprintln!("ortho {backend} {path:?} {model:?}: {} pixels, max diff {} at {:?}", c.compared, c.max_diff, c.worst);
+                eprintln!(
+                    "ortho {backend} {path:?} {model:?}: {} pixels, max diff {} at {:?}",
+                    c.compared, c.max_diff, c.worst
+                );
                 assert_eq!(c.compared, (SIZE * SIZE) as usize);
-                assert!(c.max_diff <= 2, "{backend} {path:?} {model:?}: pixel {:?} differs by {} levels", c.worst, c.max_diff);
+                assert!(
+                    c.max_diff <= 2,
+                    "{backend} {path:?} {model:?}: pixel {:?} differs by {} levels",
+                    c.worst,
+                    c.max_diff
+                );
             }
         }
     }
@@ -198,7 +228,8 @@ fn rotated_scaled_quad_in_perspective_matches_the_equations() {
             let image = render(&ctx, &scene, path, model);
             let c = compare(&image, |x, y| {
                 // Cast the pixel centre's ray onto the quad's plane.
-                let ndc = Vec2::new((x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0);
+                let ndc =
+                    Vec2::new((x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0);
                 let near = world_from_clip.project_point3(ndc.extend(0.0));
                 let far = world_from_clip.project_point3(ndc.extend(1.0));
                 let dir = far - near;
@@ -214,7 +245,10 @@ fn rotated_scaled_quad_in_perspective_matches_the_equations() {
                 let uv = Vec2::new(local.x * 0.5 + 0.5, 0.5 - local.y * 0.5);
                 Some(expected(&scene, position, uv, model, shading::sample_bilinear))
             });
-            eprintln!("perspective {backend} {path:?}: {} pixels, max diff {} at {:?}", c.compared, c.max_diff, c.worst);
+            eprintln!(
+                "perspective {backend} {path:?}: {} pixels, max diff {} at {:?}",
+                c.compared, c.max_diff, c.worst
+            );
             assert!(c.compared > 3000, "the quad covers a good part of the image ({} pixels)", c.compared);
             // Looser than the orthographic case: bilinear filtering on GPUs uses fixed-point weights
             // (8 bits on llvmpipe), and perspective-correct UVs differ from the ray cast in the last
@@ -226,7 +260,8 @@ fn rotated_scaled_quad_in_perspective_matches_the_equations() {
 
 #[test]
 fn both_normal_paths_draw_the_demo_alike() {
-    let scene = relief_core::demo::demo_scene(&relief_core::demo::DemoOptions { extra_lights: 11, ..Default::default() });
+    let scene =
+        relief_core::demo::demo_scene(&relief_core::demo::DemoOptions { extra_lights: 11, ..Default::default() });
     for (backend, ctx) in common::contexts() {
         let target = OffscreenTarget::new(&ctx, 320, 180, 1).unwrap();
         let mut renderer = Renderer::new(&ctx, target.format(), 1);

@@ -52,7 +52,11 @@ fn blended_objects_are_sorted_far_to_near_whatever_the_scene_order() {
     let blue = Vec3::new(0.0, 0.0, 1.0);
     let scene = Scene {
         meshes: vec![primitives::quad(2.0, 2.0)],
-        materials: vec![glow(red, 1.0, AlphaMode::Opaque), glow(green, 0.5, AlphaMode::Blend), glow(blue, 0.5, AlphaMode::Blend)],
+        materials: vec![
+            glow(red, 1.0, AlphaMode::Opaque),
+            glow(green, 0.5, AlphaMode::Blend),
+            glow(blue, 0.5, AlphaMode::Blend),
+        ],
         // Nearest first in the list, and the opaque one last: the renderer must reorder.
         objects: vec![
             Object { mesh: 0, material: 2, world_from_local: at_z(0.6) },

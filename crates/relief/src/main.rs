@@ -8,10 +8,12 @@ use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
-use relief_core::{LightKind, ShadingModel};
 use relief_core::TangentMethod;
 use relief_core::demo::{self, DemoOptions};
-use relief_render::{BackendChoice, FrameOptions, GpuContext, NormalPath, OffscreenTarget, RenderTarget, Renderer, ViewMode};
+use relief_core::{LightKind, ShadingModel};
+use relief_render::{
+    BackendChoice, FrameOptions, GpuContext, NormalPath, OffscreenTarget, RenderTarget, Renderer, ViewMode,
+};
 
 #[derive(Parser, Debug)]
 #[command(name = "relief", version, about = "Relief: dynamic lighting and normal mapping on wgpu")]
@@ -60,9 +62,9 @@ enum Command {
         /// Normal-mapping path: tangent (the thesis's) or world.
         #[arg(long, default_value = "tangent", value_parser = parse_path)]
         normal_path: NormalPath,
-        /// Reflection model: blinn-phong or phong.
-        #[arg(long, default_value = "blinn-phong", value_parser = parse_shading)]
-        shading: ShadingModel,
+        /// Reflection model for every material: blinn-phong or phong (default: each material's own).
+        #[arg(long, value_parser = parse_shading)]
+        shading: Option<ShadingModel>,
         /// Tangent generation: mikktspace or per-triangle (the thesis's equation 23).
         #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
         tangents: TangentMethod,
@@ -146,7 +148,7 @@ fn render(
     fps: f32,
     view: ViewMode,
     normal_path: NormalPath,
-    shading: ShadingModel,
+    shading: Option<ShadingModel>,
     tangents: TangentMethod,
 ) -> anyhow::Result<()> {
     if out.extension().is_none_or(|e| !e.eq_ignore_ascii_case("png")) {
@@ -161,7 +163,7 @@ fn render(
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
     let mut scene = demo::demo_scene(&DemoOptions { time, tangents, ..DemoOptions::default() });
     let gpu_scene = renderer.upload(&ctx, &scene)?;
-    let options = FrameOptions { normal_path, view, shading_override: Some(shading), ..FrameOptions::default() };
+    let options = FrameOptions { normal_path, view, shading_override: shading, ..FrameOptions::default() };
     for frame in 0..frames {
         let t = time + frame as f32 / fps;
         if let LightKind::Point { position, .. } = &mut scene.lights[0].kind {

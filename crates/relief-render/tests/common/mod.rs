@@ -25,7 +25,10 @@ pub fn contexts() -> Vec<(BackendChoice, GpuContext)> {
         match GpuContext::new(choice) {
             Ok(ctx) => out.push((choice, ctx)),
             Err(e) => {
-                assert!(!required.contains(&name.to_string()), "backend {name} is required by RELIEF_REQUIRE_BACKENDS but unavailable: {e}");
+                assert!(
+                    !required.contains(&name.to_string()),
+                    "backend {name} is required by RELIEF_REQUIRE_BACKENDS but unavailable: {e}"
+                );
                 eprintln!("\n*** NOTICE: backend {name} unavailable, its image tests are SKIPPED here: {e}\n");
             }
         }

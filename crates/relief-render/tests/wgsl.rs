@@ -1,0 +1,188 @@
+//! The WGSL sources and their Rust twins, checked without a GPU: every composed module must pass
+//! naga's validator, and every `#[repr(C)]` struct must match naga's layout of its WGSL struct byte
+//! for byte, since a silent mismatch shows up only as wrong lighting.
+
+#![allow(clippy::unwrap_used)]
+
+use std::mem::{offset_of, size_of};
+
+use naga::valid::{Capabilities, ValidationFlags, Validator};
+use relief_render::gpu_types::{FrameRaw, LightRaw, MaterialRaw, ObjectRaw, VertexRaw};
+use relief_render::shader;
+
+fn parse(name: &str, source: &str) -> naga::Module {
+    naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("WGSL module `{name}` does not parse:\n{}", e.emit_to_string(source)))
+}
+
+fn forward_module() -> naga::Module {
+    parse("forward", &shader::forward_source())
+}
+
+/// A Rust struct's layout: its size and `(field name, offset)` in declaration order.
+struct RustLayout {
+    name: &'static str,
+    size: usize,
+    fields: Vec<(&'static str, usize)>,
+}
+
+macro_rules! rust_layout {
+    ($ty:ty { $($field:ident),* $(,)? }) => {
+        RustLayout {
+            name: stringify!($ty),
+            size: size_of::<$ty>(),
+            fields: vec![$((stringify!($field), offset_of!($ty, $field))),*],
+        }
+    };
+}
+
+/// Compares the WGSL struct `wgsl_name` in `module` with `rust`. Member names must equal Rust field
+/// names, in the same order, so a reordered or renamed field is reported rather than compared
+/// against the wrong member.
+fn compare_layout(module: &naga::Module, wgsl_name: &str, rust: &RustLayout) -> Result<(), String> {
+    let (members, span) = module
+        .types
+        .iter()
+        .find_map(|(_, ty)| match &ty.inner {
+            naga::TypeInner::Struct { members, span } if ty.name.as_deref() == Some(wgsl_name) => {
+                Some((members, *span))
+            }
+            _ => None,
+        })
+        .ok_or_else(|| format!("no WGSL struct named {wgsl_name}"))?;
+    let mut problems = Vec::new();
+    if span as usize != rust.size {
+        problems.push(format!("size: WGSL {span}, Rust {}", rust.size));
+    }
+    if members.len() != rust.fields.len() {
+        problems.push(format!("member count: WGSL {}, Rust {}", members.len(), rust.fields.len()));
+    }
+    for (i, (member, &(field, offset))) in members.iter().zip(&rust.fields).enumerate() {
+        let member_name = member.name.as_deref().unwrap_or("<unnamed>");
+        if member_name != field {
+            problems.push(format!("member {i}: WGSL `{member_name}`, Rust `{field}`"));
+        }
+        if member.offset as usize != offset {
+            problems.push(format!("`{field}` offset: WGSL {}, Rust {offset}", member.offset));
+        }
+    }
+    if problems.is_empty() { Ok(()) } else { Err(format!("{wgsl_name} ↔ {}: {}", rust.name, problems.join("; "))) }
+}
+
+fn frame_layout() -> RustLayout {
+    rust_layout!(FrameRaw { clip_from_world, camera_position, params })
+}
+
+fn light_layout() -> RustLayout {
+    rust_layout!(LightRaw { position, color, attenuation, spot, params })
+}
+
+fn material_layout() -> RustLayout {
+    rust_layout!(MaterialRaw { diffuse, ambient, specular, emissive, flags })
+}
+
+fn object_layout() -> RustLayout {
+    rust_layout!(ObjectRaw { world_from_local, normal_from_local, params })
+}
+
+#[test]
+fn every_module_parses_and_validates() {
+    let modules = shader::modules();
+    assert!(!modules.is_empty(), "shader::modules() lists nothing to validate");
+    for (name, source) in &modules {
+        let module = parse(name, source);
+        Validator::new(ValidationFlags::all(), Capabilities::default())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("WGSL module `{name}` fails validation:\n{}", e.emit_to_string(source)));
+        // The renderer asks for these entry points by name; a rename would only fail at pipeline creation.
+        if *name == "forward" {
+            for entry in ["vs_tangent", "fs_tangent", "vs_world", "fs_world"] {
+                assert!(
+                    module.entry_points.iter().any(|ep| ep.name == entry),
+                    "forward module lacks entry point {entry}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn gpu_structs_match_their_wgsl_twins() {
+    let module = forward_module();
+    let pairs = [
+        ("Frame", frame_layout()),
+        ("Light", light_layout()),
+        ("Material", material_layout()),
+        ("Object", object_layout()),
+    ];
+    let failures: Vec<String> =
+        pairs.iter().filter_map(|(wgsl, rust)| compare_layout(&module, wgsl, rust).err()).collect();
+    assert!(failures.is_empty(), "layout mismatches:\n{}", failures.join("\n"));
+
+    // Known values, so a change that moved both sides in step (e.g. a new field) is still noticed.
+    let sizes: Vec<usize> = pairs.iter().map(|(_, r)| r.size).collect();
+    assert_eq!(sizes, [96, 80, 80, 128]);
+    assert_eq!(offset_of!(ObjectRaw, params), 112, "mat3x3 columns are padded to 16 bytes");
+
+    // The comparison must catch a reordered field: swap two offsets and it has to complain.
+    let mut swapped = light_layout();
+    let (a, b) = (swapped.fields[1].1, swapped.fields[2].1);
+    swapped.fields[1].1 = b;
+    swapped.fields[2].1 = a;
+    let err = compare_layout(&module, "Light", &swapped).expect_err("swapped offsets must be detected");
+    assert!(err.contains("`color` offset") && err.contains("`attenuation` offset"), "{err}");
+
+    // …and a reordered field whose name no longer lines up, a wrong size, and a missing struct.
+    let mut renamed = material_layout();
+    renamed.fields.swap(0, 1);
+    assert!(compare_layout(&module, "Material", &renamed).is_err());
+    let mut grown = frame_layout();
+    grown.size += 16;
+    assert!(compare_layout(&module, "Frame", &grown).unwrap_err().contains("size"));
+    assert!(compare_layout(&module, "NoSuchStruct", &frame_layout()).is_err());
+    // A struct compared against another's layout differs too.
+    assert!(compare_layout(&module, "Light", &material_layout()).is_err());
+}
+
+#[test]
+fn vertex_layout_matches_struct_and_shader_inputs() {
+    assert_eq!(size_of::<VertexRaw>(), 48);
+    let layout = VertexRaw::layout();
+    assert_eq!(layout.array_stride, 48);
+    assert_eq!(layout.step_mode, wgpu::VertexStepMode::Vertex);
+
+    let fields = [
+        ("position", offset_of!(VertexRaw, position), wgpu::VertexFormat::Float32x3),
+        ("normal", offset_of!(VertexRaw, normal), wgpu::VertexFormat::Float32x3),
+        ("uv", offset_of!(VertexRaw, uv), wgpu::VertexFormat::Float32x2),
+        ("tangent", offset_of!(VertexRaw, tangent), wgpu::VertexFormat::Float32x4),
+    ];
+    let offsets: Vec<usize> = fields.iter().map(|f| f.1).collect();
+    assert_eq!(offsets, [0, 12, 24, 32]);
+    assert_eq!(VertexRaw::ATTRIBUTES.len(), fields.len());
+    for (i, (attr, (name, offset, format))) in VertexRaw::ATTRIBUTES.iter().zip(fields).enumerate() {
+        assert_eq!(attr.offset as usize, offset, "attribute {i} ({name}) offset");
+        assert_eq!(attr.format, format, "attribute {i} ({name}) format");
+        assert_eq!(attr.shader_location as usize, i, "attribute {i} ({name}) location");
+    }
+
+    // The shader's VertexIn must read the same locations under the same names.
+    let module = forward_module();
+    let members = module
+        .types
+        .iter()
+        .find_map(|(_, ty)| match &ty.inner {
+            naga::TypeInner::Struct { members, .. } if ty.name.as_deref() == Some("VertexIn") => Some(members.clone()),
+            _ => None,
+        })
+        .expect("forward.wgsl declares VertexIn");
+    let inputs: Vec<(String, u32)> = members
+        .iter()
+        .map(|m| match m.binding {
+            Some(naga::Binding::Location { location, .. }) => (m.name.clone().unwrap_or_default(), location),
+            ref other => panic!("VertexIn member {:?} has binding {other:?}, not a location", m.name),
+        })
+        .collect();
+    let expected: Vec<(String, u32)> = fields.iter().enumerate().map(|(i, f)| (f.0.to_string(), i as u32)).collect();
+    assert_eq!(inputs, expected);
+}

@@ -1,0 +1,250 @@
+//! The `relief` binary as a user meets it: bad input must end in a clear message and a non-zero exit
+//! (never a panic or a wgpu abort), and good input must write PNGs that show the demo.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use image::{Rgb, RgbImage};
+
+/// What the demo's clear colour, linear 0.02, becomes in the sRGB target.
+const BACKGROUND: Rgb<u8> = Rgb([39, 39, 39]);
+
+#[derive(Debug)]
+struct Run {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+}
+
+fn relief_with_env(args: &[&str], env: &[(&str, &str)]) -> Run {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_relief"));
+    // clap reads WGPU_BACKEND; one set in the developer's or CI's shell must not change these runs.
+    command.args(args).env_remove("WGPU_BACKEND");
+    for (key, value) in env {
+        command.env(key, value);
+    }
+    let output = command.output().unwrap();
+    Run {
+        code: output.status.code(),
+        stdout: String::from_utf8_lossy(&output.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+    }
+}
+
+fn relief(args: &[&str]) -> Run {
+    relief_with_env(args, &[])
+}
+
+/// A fresh folder of this process and test alone, so parallel tests and earlier runs cannot mix.
+fn scratch_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("relief-cli-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn path_str(path: &Path) -> &str {
+    path.to_str().expect("temp paths are UTF-8 here")
+}
+
+/// Checks that a run was refused properly; returns a description of what was wrong, if anything.
+fn refusal_problem(run: &Run, exit_code: i32, words: &[&str]) -> Option<String> {
+    let mut problems = Vec::new();
+    if run.code != Some(exit_code) {
+        problems.push(format!("exit code {:?}, expected {exit_code}", run.code));
+    }
+    if run.stderr.contains("panicked") {
+        problems.push("it panicked".to_string());
+    }
+    let stderr = run.stderr.to_lowercase();
+    for word in words {
+        if !stderr.contains(&word.to_lowercase()) {
+            problems.push(format!("stderr does not mention `{word}`"));
+        }
+    }
+    if run.stdout.contains("wrote") {
+        problems.push("it claims to have written an image".to_string());
+    }
+    (!problems.is_empty()).then(|| format!("{}; stderr:\n{}", problems.join(", "), run.stderr))
+}
+
+fn assert_refused(args: &[&str], env: &[(&str, &str)], exit_code: i32, words: &[&str]) {
+    let run = relief_with_env(args, env);
+    if let Some(problem) = refusal_problem(&run, exit_code, words) {
+        panic!("relief {args:?} (env {env:?}): {problem}");
+    }
+}
+
+/// clap's usage-error exit status.
+const USAGE: i32 = 2;
+/// What `main` returns for an error found after parsing.
+const FAILURE: i32 = 1;
+
+#[test]
+fn bad_options_are_refused_by_the_parser() {
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["render", "--width", "0"], &["--width", "0 is not in 1..=65536"]),
+        (&["render", "--height", "0"], &["--height", "0 is not in 1..=65536"]),
+        (&["render", "--width", "100000", "--height", "100000"], &["--width", "100000"]),
+        (&["render", "--width", "wide"], &["--width", "wide"]),
+        (&["render", "--msaa", "3"], &["--msaa", "`3` is not supported", "1 or 4"]),
+        (&["render", "--view", "bogus"], &["unknown view `bogus`", "normals"]),
+        (&["render", "--backend", "metal"], &["unknown backend `metal`", "vulkan"]),
+        (&["render", "--normal-path", "sideways"], &["unknown normal path `sideways`", "tangent, world"]),
+        (&["render", "--shading", "toon"], &["unknown shading model `toon`", "blinn-phong"]),
+        (&["render", "--tangents", "magic"], &["unknown tangent method `magic`", "mikktspace"]),
+        (&["render", "--time", "nan"], &["time `nan` must be finite"]),
+        (&["render", "--time", "inf"], &["time `inf` must be finite"]),
+        (&["render", "--fps", "0"], &["fps `0` must be greater than zero"]),
+        (&["render", "--fps=-2"], &["fps `-2` must be greater than zero"]),
+        (&["render", "--frames", "0"], &["--frames", "0 is not in 1..=10000"]),
+        (&["frobnicate"], &["unrecognized subcommand", "frobnicate"]),
+        (&[], &["usage"]),
+    ];
+    // All cases are run before failing, so one report lists every regression.
+    let failures: Vec<String> = cases
+        .iter()
+        .filter_map(|(args, words)| {
+            refusal_problem(&relief(args), USAGE, words).map(|p| format!("relief {args:?}: {p}"))
+        })
+        .collect();
+    assert!(failures.is_empty(), "{} of {} cases wrong:\n{}", failures.len(), cases.len(), failures.join("\n"));
+}
+
+#[test]
+fn bad_backend_in_environment_is_refused() {
+    assert_refused(&["render"], &[("WGPU_BACKEND", "nonsense")], USAGE, &["unknown backend `nonsense`", "--backend"]);
+}
+
+#[test]
+fn size_beyond_the_adapter_is_refused_not_a_wgpu_panic() {
+    // 65536 passes clap's range, so only the adapter-limit check stands between it and wgpu.
+    assert_refused(
+        &["render", "--width", "65536", "--height", "65536", "--msaa", "1"],
+        &[],
+        FAILURE,
+        &["target size 65536×65536 is invalid", "--width 65536 --height 65536", "on this adapter"],
+    );
+}
+
+#[test]
+fn bad_output_paths_are_refused_before_rendering() {
+    let dir = scratch_dir("bad-out");
+    assert_refused(
+        &["render", "--out", "/nonexistent-dir/x.png"],
+        &[],
+        FAILURE,
+        &["--out /nonexistent-dir/x.png", "the folder /nonexistent-dir does not exist"],
+    );
+    let jpg = dir.join("image.jpg");
+    assert_refused(&["render", "--out", path_str(&jpg)], &[], FAILURE, &["image.jpg", "must be a .png file"]);
+    assert!(!jpg.exists(), "a refused --out must not be written");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn open_rgb(path: &Path) -> RgbImage {
+    image::open(path).unwrap_or_else(|e| panic!("{} does not decode: {e}", path.display())).into_rgb8()
+}
+
+fn is_background(p: &Rgb<u8>) -> bool {
+    p.0.iter().zip(BACKGROUND.0).all(|(&a, b)| a.abs_diff(b) <= 2)
+}
+
+/// A small, quick render: GL (present wherever Mesa is), no MSAA.
+fn small_render_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["render", "--backend", "gl", "--width", "64", "--height", "48", "--msaa", "1", "--out", out];
+    args.extend_from_slice(extra);
+    args
+}
+
+fn assert_success(run: &Run) {
+    assert_eq!(run.code, Some(0), "relief failed:\n{}", run.stderr);
+    assert!(!run.stderr.contains("panicked"), "{}", run.stderr);
+}
+
+#[test]
+fn small_render_writes_the_demo() {
+    let dir = scratch_dir("small");
+    let out = dir.join("x.png");
+    let run = relief(&small_render_args(path_str(&out), &[]));
+    assert_success(&run);
+    assert!(run.stdout.contains(&format!("wrote {}", out.display())), "stdout: {}", run.stdout);
+    assert!(run.stdout.contains("64×48"), "stdout: {}", run.stdout);
+
+    let image = open_rgb(&out);
+    assert_eq!(image.dimensions(), (64, 48));
+    for (x, y) in [(0, 0), (63, 0), (0, 47), (63, 47)] {
+        assert!(
+            is_background(image.get_pixel(x, y)),
+            "corner ({x}, {y}) is {:?}, not the clear colour",
+            image.get_pixel(x, y)
+        );
+    }
+    // The cubes fill much of the middle of the frame (the thin gap between them is background).
+    let centre: Vec<&Rgb<u8>> =
+        (12..36).flat_map(|y| (8..56).map(move |x| (x, y))).map(|(x, y)| image.get_pixel(x, y)).collect();
+    let covered = centre.iter().filter(|p| !is_background(p)).count();
+    assert!(covered * 2 > centre.len(), "only {covered} of {} centre pixels show the cubes", centre.len());
+    // Bricks are red-brown: lit cube pixels have more red than blue.
+    let reddish = centre.iter().filter(|p| !is_background(p) && p.0[0] > p.0[2] + 10).count();
+    assert!(reddish * 10 > covered * 8, "only {reddish} of {covered} cube pixels are brick-coloured");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn frame_sequence_follows_the_light() {
+    let dir = scratch_dir("frames");
+    let out = dir.join("x.png");
+    let run = relief(&small_render_args(path_str(&out), &["--frames", "3", "--fps", "2"]));
+    assert_success(&run);
+    assert!(!out.exists(), "a sequence writes numbered frames, not {}", out.display());
+    let images: Vec<RgbImage> = (0..3)
+        .map(|i| {
+            let path = dir.join(format!("x-{i:04}.png"));
+            assert!(run.stdout.contains(&format!("wrote {}", path.display())), "stdout: {}", run.stdout);
+            open_rgb(&path)
+        })
+        .collect();
+    assert!(!dir.join("x-0003.png").exists(), "three frames asked for, a fourth written");
+    for t in ["0.000", "0.500", "1.000"] {
+        assert!(run.stdout.contains(&format!("light at t = {t} s")), "no frame at t = {t} in stdout: {}", run.stdout);
+    }
+    for (a, b) in [(0, 1), (1, 2), (0, 2)] {
+        let changed = images[a]
+            .pixels()
+            .zip(images[b].pixels())
+            .filter(|(p, q)| p.0.iter().zip(q.0).any(|(&u, v)| u.abs_diff(v) > 4))
+            .count();
+        // The light sweeps across both cubes, so much of their area changes shade.
+        assert!(changed > 200, "frames {a} and {b} differ in only {changed} pixels: the light did not move");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn normals_view_shows_unit_normals_on_the_right_cube() {
+    let dir = scratch_dir("normals");
+    let out = dir.join("n.png");
+    let run = relief(&small_render_args(path_str(&out), &["--view", "normals"]));
+    assert_success(&run);
+    let image = open_rgb(&out);
+    assert_eq!(image.dimensions(), (64, 48));
+
+    // The right cube's screen box, from its non-background pixels in the right half.
+    let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+    for (x, y, _) in image.enumerate_pixels().filter(|(x, _, p)| *x >= 32 && !is_background(p)) {
+        (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+    }
+    assert!(x1 > x0 + 8 && y1 > y0 + 8, "no right cube found: box ({x0}, {y0})..({x1}, {y1})");
+    let (cx, cy) = ((x0 + x1) / 2, (y0 + y1) / 2);
+    let p = image.get_pixel(cx, cy);
+    assert!(!is_background(p), "right cube centre ({cx}, {cy}) is the clear colour");
+    // The normals view stores n·0.5+0.5 exactly, so decoding must give a unit vector facing the camera.
+    let n: Vec<f32> = p.0.iter().map(|&c| c as f32 / 255.0 * 2.0 - 1.0).collect();
+    let length = n.iter().map(|c| c * c).sum::<f32>().sqrt();
+    assert!((length - 1.0).abs() < 0.05, "right cube centre {p:?} decodes to {n:?}, length {length}");
+    assert!(n[2] > 0.2, "right cube centre normal {n:?} does not face the camera (+z)");
+    let _ = std::fs::remove_dir_all(&dir);
+}
