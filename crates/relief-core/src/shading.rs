@@ -213,8 +213,8 @@ pub fn sample_bilinear(texture: &Texture, uv: glam::Vec2) -> Vec4 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Vec3Swizzles;
     use crate::light::Attenuation;
+    use glam::Vec3Swizzles;
 
     const RED: Vec3 = Vec3::new(1.0, 0.0, 0.0);
 

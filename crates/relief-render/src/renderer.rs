@@ -1,6 +1,8 @@
 //! The forward renderer: pipelines for both normal-mapping paths, GPU copies of a scene's meshes,
 //! textures and materials, and the per-frame pass (uniforms, lights, opaque then sorted blended draws).
 
+use std::collections::HashMap;
+
 use glam::{Mat4, Vec3};
 use relief_core::ShadingModel;
 use relief_core::scene::{Scene, SceneError};
@@ -66,6 +68,13 @@ pub enum RenderError {
     TargetMismatch(wgpu::TextureFormat, u32),
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    path: NormalPath,
+    blended: bool,
+    tangent_lights: u32,
+}
+
 #[derive(Debug)]
 struct GpuMesh {
     vertices: wgpu::Buffer,
@@ -104,8 +113,11 @@ pub struct Renderer {
     frame_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
     object_layout: wgpu::BindGroupLayout,
-    /// Indexed by [`Renderer::pipeline_index`]: (path, blended).
-    pipelines: Vec<wgpu::RenderPipeline>,
+    pipeline_layout: wgpu::PipelineLayout,
+    /// One module per tangent-light variant (see `shader::TANGENT_LIGHT_VARIANTS`), compiled on
+    /// first use.
+    modules: HashMap<u32, wgpu::ShaderModule>,
+    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     frame_buffer: wgpu::Buffer,
     light_buffer: wgpu::Buffer,
     light_capacity: usize,
@@ -187,60 +199,11 @@ impl Renderer {
             label: Some("relief object"),
             entries: &[uniform_entry(0, vf)],
         });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("relief forward"),
             bind_group_layouts: &[Some(&frame_layout), Some(&material_layout), Some(&object_layout)],
             immediate_size: 0,
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("relief forward.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(shader::forward_source().into()),
-        });
-        let mut pipelines = Vec::new();
-        for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
-            for blended in [false, true] {
-                let (vs, fs) = match path {
-                    NormalPath::TangentSpace => ("vs_tangent", "fs_tangent"),
-                    NormalPath::WorldSpace => ("vs_world", "fs_world"),
-                };
-                pipelines.push(device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(if blended { "relief forward blended" } else { "relief forward opaque" }),
-                    layout: Some(&layout),
-                    vertex: wgpu::VertexState {
-                        module: &module,
-                        entry_point: Some(vs),
-                        compilation_options: Default::default(),
-                        buffers: &[Some(VertexRaw::layout())],
-                    },
-                    primitive: wgpu::PrimitiveState {
-                        topology: wgpu::PrimitiveTopology::TriangleList,
-                        front_face: wgpu::FrontFace::Ccw,
-                        cull_mode: Some(wgpu::Face::Back),
-                        ..Default::default()
-                    },
-                    depth_stencil: Some(wgpu::DepthStencilState {
-                        format: DEPTH_FORMAT,
-                        depth_write_enabled: Some(!blended),
-                        depth_compare: Some(wgpu::CompareFunction::Less),
-                        stencil: Default::default(),
-                        bias: Default::default(),
-                    }),
-                    multisample: wgpu::MultisampleState { count: sample_count, ..Default::default() },
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some(fs),
-                        compilation_options: Default::default(),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format,
-                            blend: blended.then_some(wgpu::BlendState::ALPHA_BLENDING),
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                }));
-            }
-        }
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("relief frame uniforms"),
             size: std::mem::size_of::<FrameRaw>() as u64,
@@ -266,7 +229,9 @@ impl Renderer {
             frame_layout,
             material_layout,
             object_layout,
-            pipelines,
+            pipeline_layout,
+            modules: HashMap::new(),
+            pipelines: HashMap::new(),
             frame_buffer,
             light_buffer,
             light_capacity,
@@ -301,12 +266,59 @@ impl Renderer {
         })
     }
 
-    fn pipeline_index(path: NormalPath, blended: bool) -> usize {
-        let p = match path {
-            NormalPath::TangentSpace => 0,
-            NormalPath::WorldSpace => 2,
+    /// Compiles the pipeline for `key` unless it exists.
+    fn ensure_pipeline(&mut self, ctx: &GpuContext, key: PipelineKey) {
+        if self.pipelines.contains_key(&key) {
+            return;
+        }
+        let module = self.modules.entry(key.tangent_lights).or_insert_with(|| {
+            ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("relief forward.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(shader::forward_source(key.tangent_lights).into()),
+            })
+        });
+        let (vs, fs) = match key.path {
+            NormalPath::TangentSpace => ("vs_tangent", "fs_tangent"),
+            NormalPath::WorldSpace => ("vs_world", "fs_world"),
         };
-        p + usize::from(blended)
+        let blended = key.blended;
+        let pipeline = ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(if blended { "relief forward blended" } else { "relief forward opaque" }),
+            layout: Some(&self.pipeline_layout),
+            vertex: wgpu::VertexState {
+                module,
+                entry_point: Some(vs),
+                compilation_options: Default::default(),
+                buffers: &[Some(VertexRaw::layout())],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: Some(wgpu::Face::Back),
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(!blended),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState { count: self.sample_count, ..Default::default() },
+            fragment: Some(wgpu::FragmentState {
+                module,
+                entry_point: Some(fs),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: self.format,
+                    blend: blended.then_some(wgpu::BlendState::ALPHA_BLENDING),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        self.pipelines.insert(key, pipeline);
     }
 
     /// Copies a scene's meshes, textures and materials to the GPU. Validates the scene first, so
@@ -431,6 +443,15 @@ impl Renderer {
             (0..scene.objects.len()).partition(|&i| gpu.materials[scene.objects[i].material].blended);
         blended.sort_by(|&a, &b| depth_of(a).total_cmp(&depth_of(b)));
 
+        // The world-space path has no per-vertex light vectors, so one variant serves it.
+        let tangent_lights = match options.normal_path {
+            NormalPath::TangentSpace => shader::tangent_light_variant(scene.lights.len()),
+            NormalPath::WorldSpace => 1,
+        };
+        let key = |blended| PipelineKey { path: options.normal_path, blended, tangent_lights };
+        self.ensure_pipeline(ctx, key(false));
+        self.ensure_pipeline(ctx, key(true));
+
         let attachments = target.attachments();
         let mut encoder =
             ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief frame") });
@@ -461,7 +482,7 @@ impl Renderer {
                 if group.is_empty() {
                     continue;
                 }
-                pass.set_pipeline(&self.pipelines[Self::pipeline_index(options.normal_path, is_blended)]);
+                pass.set_pipeline(&self.pipelines[&key(is_blended)]);
                 for &i in group {
                     let object = &scene.objects[i];
                     let mesh = &gpu.meshes[object.mesh];

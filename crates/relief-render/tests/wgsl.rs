@@ -16,7 +16,7 @@ fn parse(name: &str, source: &str) -> naga::Module {
 }
 
 fn forward_module() -> naga::Module {
-    parse("forward", &shader::forward_source())
+    parse("forward", &shader::forward_source(8))
 }
 
 /// A Rust struct's layout: its size and `(field name, offset)` in declaration order.
@@ -95,7 +95,7 @@ fn every_module_parses_and_validates() {
             .validate(&module)
             .unwrap_or_else(|e| panic!("WGSL module `{name}` fails validation:\n{}", e.emit_to_string(source)));
         // The renderer asks for these entry points by name; a rename would only fail at pipeline creation.
-        if *name == "forward" {
+        if name.starts_with("forward") {
             for entry in ["vs_tangent", "fs_tangent", "vs_world", "fs_world"] {
                 assert!(
                     module.entry_points.iter().any(|ep| ep.name == entry),

@@ -51,32 +51,39 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     );
     let light_sets = if args.extra_lights == 0 { vec![0, 7] } else { vec![args.extra_lights] };
     for extra in light_sets {
-        let mut medians = Vec::new();
+        let prepared = CASES
+            .iter()
+            .map(|case| {
+                let scene = demo::demo_scene(&DemoOptions {
+                    normal_mapped: (case.normal_mapped, case.normal_mapped),
+                    extra_lights: extra,
+                    ..DemoOptions::default()
+                });
+                let gpu_scene = renderer.upload(&ctx, &scene)?;
+                Ok((scene, gpu_scene, FrameOptions { normal_path: case.path, ..FrameOptions::default() }))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        // Round-robin over the cases, so a slow spell on a shared machine hits all of them alike
+        // and the ratios stay meaningful.
+        let mut times = vec![Vec::new(); CASES.len()];
+        for round in 0..args.frames + 3 {
+            for (i, (scene, gpu_scene, options)) in prepared.iter().enumerate() {
+                let start = Instant::now();
+                renderer.render(&ctx, gpu_scene, scene, &target, options)?;
+                ctx.wait_idle();
+                if round >= 3 {
+                    times[i].push(start.elapsed().as_secs_f64() * 1000.0);
+                }
+            }
+        }
         println!("\n{} light(s):", extra + 1);
         println!("| case | median frame (ms) | min (ms) |");
         println!("|---|---:|---:|");
-        for case in &CASES {
-            let scene = demo::demo_scene(&DemoOptions {
-                normal_mapped: (case.normal_mapped, case.normal_mapped),
-                extra_lights: extra,
-                ..DemoOptions::default()
-            });
-            let gpu_scene = renderer.upload(&ctx, &scene)?;
-            let options = FrameOptions { normal_path: case.path, ..FrameOptions::default() };
-            for _ in 0..3 {
-                renderer.render(&ctx, &gpu_scene, &scene, &target, &options)?;
-                ctx.wait_idle();
-            }
-            let mut times = Vec::new();
-            for _ in 0..args.frames {
-                let start = Instant::now();
-                renderer.render(&ctx, &gpu_scene, &scene, &target, &options)?;
-                ctx.wait_idle();
-                times.push(start.elapsed().as_secs_f64() * 1000.0);
-            }
-            let min = times.iter().copied().fold(f64::MAX, f64::min);
-            let m = median(times);
-            println!("| {} | {m:.3} | {min:.3} |", case.name);
+        let mut medians = Vec::new();
+        for (case, t) in CASES.iter().zip(times) {
+            let min = t.iter().copied().fold(f64::MAX, f64::min);
+            let m = median(t);
+            println!("| {} | {m:.2} | {min:.2} |", case.name);
             medians.push(m);
         }
         println!("ratio b/a (cost of normal mapping, tangent path): {:.3}", medians[1] / medians[0]);

@@ -14,7 +14,8 @@
 @group(1) @binding(4) var normal_sampler: sampler;
 @group(2) @binding(0) var<uniform> object: Object;
 
-const TANGENT_LIGHTS: u32 = 8u;
+// TANGENT_LIGHTS (1, 2, 4 or 8) is defined by the Rust side per pipeline variant, with the
+// tangent-lights markers below expanded to match, so a scene with one light interpolates one vector.
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -180,14 +181,7 @@ struct TangentVarying {
     // Surface-to-camera, tangent space, not normalised (so it interpolates linearly).
     @location(4) v_tangent: vec3<f32>,
     // Surface-to-light for the first TANGENT_LIGHTS lights, tangent space, not normalised.
-    @location(5) l0: vec3<f32>,
-    @location(6) l1: vec3<f32>,
-    @location(7) l2: vec3<f32>,
-    @location(8) l3: vec3<f32>,
-    @location(9) l4: vec3<f32>,
-    @location(10) l5: vec3<f32>,
-    @location(11) l6: vec3<f32>,
-    @location(12) l7: vec3<f32>,
+    // @tangent-lights-varyings
 };
 
 fn to_light_world(i: u32, position_world: vec3<f32>) -> vec3<f32> {
@@ -214,14 +208,7 @@ fn vs_tangent(v: VertexIn) -> TangentVarying {
     out.n_world = b.n_world;
     out.t_world = vec4<f32>(b.t_world, b.w);
     out.v_tangent = tangent_from_world * (frame.camera_position.xyz - b.position_world);
-    out.l0 = tangent_from_world * to_light_world(0u, b.position_world);
-    out.l1 = tangent_from_world * to_light_world(1u, b.position_world);
-    out.l2 = tangent_from_world * to_light_world(2u, b.position_world);
-    out.l3 = tangent_from_world * to_light_world(3u, b.position_world);
-    out.l4 = tangent_from_world * to_light_world(4u, b.position_world);
-    out.l5 = tangent_from_world * to_light_world(5u, b.position_world);
-    out.l6 = tangent_from_world * to_light_world(6u, b.position_world);
-    out.l7 = tangent_from_world * to_light_world(7u, b.position_world);
+    // @tangent-lights-vertex
     return out;
 }
 
@@ -236,12 +223,22 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
     if alpha_rejected(s.albedo.a) {
         discard;
     }
-    let n_geo = normalize(in.n_world);
-    let t = orthogonal_tangent(n_geo, in.t_world.xyz);
-    let w = select(1.0, -1.0, in.t_world.w < 0.0);
-    let b = cross(n_geo, t) * w;
+    // The thesis's fast case needs no per-fragment frame at all: a tangent-space map is used as read
+    // and the light vectors arrive in tangent space. The frame is rebuilt only for object-space
+    // maps, lights past TANGENT_LIGHTS, and the debug views that show world-space vectors.
+    let needs_frame = material.flags.x == NORMAL_OBJECT || frame.params.x > TANGENT_LIGHTS
+        || frame.params.y == VIEW_NORMALS || frame.params.y == VIEW_TANGENTS || frame.params.y == VIEW_UV;
+    var t = vec3<f32>(1.0, 0.0, 0.0);
+    var b = vec3<f32>(0.0, 1.0, 0.0);
+    var n_geo = vec3<f32>(0.0, 0.0, 1.0);
+    var w = 1.0;
+    if needs_frame {
+        n_geo = normalize(in.n_world);
+        t = orthogonal_tangent(n_geo, in.t_world.xyz);
+        w = select(1.0, -1.0, in.t_world.w < 0.0);
+        b = cross(n_geo, t) * w;
+    }
     let tangent_from_world = transpose(mat3x3<f32>(t, b, n_geo));
-    // The thesis's fast case: a tangent-space map is used as read, with no per-fragment matrix.
     var n_tangent = vec3<f32>(0.0, 0.0, 1.0);
     if material.flags.x == NORMAL_TANGENT {
         n_tangent = decode_tangent_normal(s.normal_texel, material.emissive.a, material.flags.y != 0u);
@@ -250,7 +247,9 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
     }
     let v = normalize(in.v_tangent);
     let model = shading_model();
-    var interpolated = array<vec3<f32>, 8>(in.l0, in.l1, in.l2, in.l3, in.l4, in.l5, in.l6, in.l7);
+    var interpolated = array<vec3<f32>, TANGENT_LIGHTS>(
+        // @tangent-lights-fragment
+    );
     var acc: Accumulated;
     for (var i = 0u; i < frame.params.x; i++) {
         let light = lights[i];
@@ -263,6 +262,6 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
         let factor = light_factor(light, in.position_world);
         add_terms(&acc, light_terms(light, material, model, n_tangent, l, v, factor, s.albedo.rgb));
     }
-    let n_world = normalize(t * n_tangent.x + b * n_tangent.y + n_geo * n_tangent.z);
+    let n_world = t * n_tangent.x + b * n_tangent.y + n_geo * n_tangent.z;
     return output(acc, s.albedo, n_world, t, w, in.uv);
 }
