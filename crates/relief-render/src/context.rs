@@ -149,3 +149,25 @@ fn backend_name(b: wgpu::Backends) -> String {
         format!("{b:?}")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_adapter_error_names_the_backends_and_what_to_install() {
+        let e = ContextError::NoAdapter { tried: "vulkan, gl".into(), details: "gl: none".into() };
+        let message = e.to_string();
+        for needle in ["vulkan, gl", "mesa-vulkan-drivers", "libgl1-mesa-dri", "--backend", "gl: none"] {
+            assert!(message.contains(needle), "`{needle}` missing from: {message}");
+        }
+    }
+
+    #[test]
+    fn backend_names_parse() {
+        assert_eq!(BackendChoice::parse("GL"), Some(BackendChoice::Gl));
+        assert_eq!(BackendChoice::parse("vulkan"), Some(BackendChoice::Vulkan));
+        assert_eq!(BackendChoice::parse("metal"), None);
+        assert_eq!(BackendChoice::Auto.candidates(), &[wgpu::Backends::VULKAN, wgpu::Backends::GL]);
+    }
+}

@@ -352,3 +352,39 @@ fn the_comparison_catches_flipped_green_and_the_thesis_gamma() {
     });
     assert!(gamma.max_diff > 10, "a wrong transfer function must be visible (max diff {})", gamma.max_diff);
 }
+
+#[test]
+fn twenty_lights_in_one_pass_match_the_equations() {
+    // More lights than the tangent path interpolates (8), so its per-fragment fallback is checked too.
+    let camera = Camera {
+        position: Vec3::new(0.0, 0.0, 3.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
+    };
+    let mut scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
+    for i in 0..16 {
+        let a = i as f32 / 16.0 * std::f32::consts::TAU;
+        let color = Vec3::new(0.5 + 0.5 * a.cos(), 0.5 + 0.5 * (a + 2.0).cos(), 0.5 + 0.5 * (a + 4.0).cos()) * 0.08;
+        scene.lights.push(Light {
+            kind: LightKind::Point {
+                position: Vec3::new(1.2 * a.cos(), 1.2 * a.sin(), 0.4 + 0.05 * i as f32),
+                attenuation: Attenuation { constant: 1.0, linear: 0.2, quadratic: 0.4 },
+            },
+            color,
+            ambient: 0.002,
+        });
+    }
+    assert_eq!(scene.lights.len(), 20);
+    for (backend, ctx) in common::contexts() {
+        for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
+            let image = render(&ctx, &scene, path, ShadingModel::BlinnPhong);
+            let c = compare(&image, |x, y| {
+                let uv = Vec2::new((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
+                let position = Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0);
+                Some(expected(&scene, position, uv, ShadingModel::BlinnPhong, shading::sample_nearest))
+            });
+            assert!(c.max_diff <= 2, "{backend} {path:?}: pixel {:?} differs by {} levels", c.worst, c.max_diff);
+        }
+    }
+}
