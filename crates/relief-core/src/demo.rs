@@ -3,6 +3,8 @@
 //! Both maps are made here from one procedural brick height field, the normal map by the engine's own
 //! height-to-normal conversion, so the repository ships no binary assets.
 
+use std::sync::Arc;
+
 use glam::{Mat4, Quat, Vec3};
 
 use crate::heightmap::{self, HeightField, NormalFilter};
@@ -113,7 +115,7 @@ pub fn demo_scene(options: &DemoOptions) -> Scene {
     if let Err(e) = tangents::generate_tangents(&mut cube, options.tangents) {
         debug_assert!(false, "built-in cube must take tangents: {e}");
     }
-    let textures = vec![brick_diffuse(), brick_normal()];
+    let textures = vec![Arc::new(brick_diffuse()), Arc::new(brick_normal())];
     let base =
         Material { specular: Vec3::splat(0.35), shininess: 24.0, diffuse_texture: Some(0), ..Material::default() };
     let mapped = Material { normal_texture: Some(1), normal_mode: NormalMapMode::TangentSpace, ..base.clone() };
@@ -145,7 +147,7 @@ pub fn demo_scene(options: &DemoOptions) -> Scene {
         lights.push(Light::point(Vec3::new(3.0 * a.cos(), 0.5 + 0.3 * a.sin(), 2.0 + 1.5 * a.sin()), hue * 0.3));
     }
     Scene {
-        meshes: vec![cube],
+        meshes: vec![Arc::new(cube)],
         textures,
         materials: vec![base, mapped],
         objects,

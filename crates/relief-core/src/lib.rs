@@ -18,10 +18,12 @@ pub mod material;
 pub mod mesh;
 pub mod normals;
 pub mod primitives;
+pub mod property;
 pub mod scene;
 pub mod shading;
 pub mod tangents;
 pub mod texture;
+pub mod world;
 
 pub use camera::{Camera, Projection};
 pub use light::{Attenuation, Light, LightKind};

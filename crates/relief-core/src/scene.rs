@@ -1,6 +1,8 @@
 //! A render-ready scene: the flat snapshot the renderer draws. Later layers (the entity hierarchy,
 //! importers) produce one of these each frame; the renderer never sees anything else.
 
+use std::sync::Arc;
+
 use glam::Mat4;
 
 use crate::{Camera, Light, Material, Mesh, texture::Texture};
@@ -15,8 +17,9 @@ pub struct Object {
 
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scene {
-    pub meshes: Vec<Mesh>,
-    pub textures: Vec<Texture>,
+    /// Shared with the world that made the snapshot, so a frame copies handles, not vertices.
+    pub meshes: Vec<Arc<Mesh>>,
+    pub textures: Vec<Arc<Texture>>,
     pub materials: Vec<Material>,
     pub objects: Vec<Object>,
     pub lights: Vec<Light>,

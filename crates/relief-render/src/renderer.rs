@@ -2,6 +2,7 @@
 //! textures and materials, and the per-frame pass (uniforms, lights, opaque then sorted blended draws).
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 use relief_core::ShadingModel;
@@ -77,6 +78,7 @@ struct PipelineKey {
 
 #[derive(Debug)]
 struct GpuMesh {
+    source: Arc<relief_core::Mesh>,
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
@@ -86,6 +88,7 @@ struct GpuMesh {
 
 #[derive(Debug)]
 struct GpuMaterial {
+    source: relief_core::Material,
     bind_group: wgpu::BindGroup,
     blended: bool,
 }
@@ -98,10 +101,10 @@ struct GpuObject {
 
 /// A scene's GPU resources, made once by [`Renderer::upload`]; per-frame data (camera, lights,
 /// transforms) is written by [`Renderer::render`].
-#[derive(Debug)]
+#[derive(Debug, Default)]
 pub struct GpuScene {
     meshes: Vec<GpuMesh>,
-    _textures: Vec<GpuTexture>,
+    textures: Vec<(Arc<Texture>, GpuTexture)>,
     materials: Vec<GpuMaterial>,
     objects: Vec<GpuObject>,
 }
@@ -324,93 +327,113 @@ impl Renderer {
     /// Copies a scene's meshes, textures and materials to the GPU. Validates the scene first, so
     /// bad indices are an error here, not a panic later.
     pub fn upload(&self, ctx: &GpuContext, scene: &Scene) -> Result<GpuScene, RenderError> {
+        let mut gpu = GpuScene::default();
+        self.sync(ctx, &mut gpu, scene)?;
+        Ok(gpu)
+    }
+
+    /// Brings `gpu` up to date with `scene`: uploads meshes and textures it has not seen (or whose
+    /// `Arc` changed, as after a reload), rebuilds materials that changed, and adds object slots.
+    /// Unchanged assets cost one pointer comparison, so this runs every frame.
+    pub fn sync(&self, ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<(), RenderError> {
         scene.validate()?;
         let device = &ctx.device;
-        let meshes = scene
-            .meshes
-            .iter()
-            .enumerate()
-            .map(|(i, mesh)| {
-                let label = format!("relief mesh {i}");
-                let (min, max) =
-                    mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
-                GpuMesh {
-                    vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some(&label),
-                        contents: bytemuck::cast_slice(&VertexRaw::from_mesh(mesh)),
-                        usage: wgpu::BufferUsages::VERTEX,
-                    }),
-                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some(&label),
-                        contents: bytemuck::cast_slice(&mesh.indices),
-                        usage: wgpu::BufferUsages::INDEX,
-                    }),
-                    index_count: mesh.indices.len() as u32,
-                    center: if mesh.positions.is_empty() { Vec3::ZERO } else { (min + max) * 0.5 },
-                }
-            })
-            .collect();
-        let textures = scene
-            .textures
-            .iter()
-            .enumerate()
-            .map(|(i, t)| texture::upload(ctx, i, t, &format!("relief texture {i}")))
-            .collect::<Result<Vec<_>, _>>()?;
-        let materials = scene
-            .materials
-            .iter()
-            .enumerate()
-            .map(|(i, m)| {
-                let diffuse = m.diffuse_texture.map_or(&self.white, |t| &textures[t]);
-                let normal = m.normal_texture.map_or(&self.flat_normal, |t| &textures[t]);
-                let raw = MaterialRaw::from_material(m, m.normal_texture.is_some());
-                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(&format!("relief material {i}")),
-                    contents: bytemuck::bytes_of(&raw),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                });
-                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(&format!("relief material {i}")),
-                    layout: &self.material_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: wgpu::BindingResource::TextureView(&diffuse.view),
-                        },
-                        wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&diffuse.sampler) },
-                        wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&normal.view) },
-                        wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&normal.sampler) },
-                    ],
-                });
-                GpuMaterial { bind_group, blended: m.is_blended() }
-            })
-            .collect();
-        let objects = (0..scene.objects.len())
-            .map(|i| {
-                let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(&format!("relief object {i}")),
-                    size: std::mem::size_of::<ObjectRaw>() as u64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(&format!("relief object {i}")),
-                    layout: &self.object_layout,
-                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
-                });
-                GpuObject { buffer, bind_group }
-            })
-            .collect();
-        Ok(GpuScene { meshes, _textures: textures, materials, objects })
+        gpu.meshes.truncate(scene.meshes.len());
+        for (i, mesh) in scene.meshes.iter().enumerate() {
+            if gpu.meshes.get(i).is_some_and(|g| Arc::ptr_eq(&g.source, mesh)) {
+                continue;
+            }
+            let label = format!("relief mesh {i}");
+            let (min, max) = mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+            let uploaded = GpuMesh {
+                source: mesh.clone(),
+                vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(&label),
+                    contents: bytemuck::cast_slice(&VertexRaw::from_mesh(mesh)),
+                    usage: wgpu::BufferUsages::VERTEX,
+                }),
+                indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(&label),
+                    contents: bytemuck::cast_slice(&mesh.indices),
+                    usage: wgpu::BufferUsages::INDEX,
+                }),
+                index_count: mesh.indices.len() as u32,
+                center: if mesh.positions.is_empty() { Vec3::ZERO } else { (min + max) * 0.5 },
+            };
+            if i < gpu.meshes.len() {
+                gpu.meshes[i] = uploaded;
+            } else {
+                gpu.meshes.push(uploaded);
+            }
+        }
+        gpu.textures.truncate(scene.textures.len());
+        let mut textures_changed = false;
+        for (i, texture) in scene.textures.iter().enumerate() {
+            if gpu.textures.get(i).is_some_and(|(source, _)| Arc::ptr_eq(source, texture)) {
+                continue;
+            }
+            textures_changed = true;
+            let uploaded = (texture.clone(), texture::upload(ctx, i, texture, &format!("relief texture {i}"))?);
+            if i < gpu.textures.len() {
+                gpu.textures[i] = uploaded;
+            } else {
+                gpu.textures.push(uploaded);
+            }
+        }
+        gpu.materials.truncate(scene.materials.len());
+        for (i, m) in scene.materials.iter().enumerate() {
+            if !textures_changed && gpu.materials.get(i).is_some_and(|g| g.source == *m) {
+                continue;
+            }
+            let diffuse = m.diffuse_texture.map_or(&self.white, |t| &gpu.textures[t].1);
+            let normal = m.normal_texture.map_or(&self.flat_normal, |t| &gpu.textures[t].1);
+            let raw = MaterialRaw::from_material(m, m.normal_texture.is_some());
+            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(&format!("relief material {i}")),
+                contents: bytemuck::bytes_of(&raw),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(&format!("relief material {i}")),
+                layout: &self.material_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&diffuse.view) },
+                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&diffuse.sampler) },
+                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&normal.view) },
+                    wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&normal.sampler) },
+                ],
+            });
+            let uploaded = GpuMaterial { source: m.clone(), bind_group, blended: m.is_blended() };
+            if i < gpu.materials.len() {
+                gpu.materials[i] = uploaded;
+            } else {
+                gpu.materials.push(uploaded);
+            }
+        }
+        for i in gpu.objects.len()..scene.objects.len() {
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(&format!("relief object {i}")),
+                size: std::mem::size_of::<ObjectRaw>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(&format!("relief object {i}")),
+                layout: &self.object_layout,
+                entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+            });
+            gpu.objects.push(GpuObject { buffer, bind_group });
+        }
+        Ok(())
     }
 
     /// Draws one frame of `scene` (camera, lights and object transforms as they are now) into
-    /// `target` and submits it. `gpu` must come from [`Renderer::upload`] of the same scene layout.
+    /// `target` and submits it, first syncing `gpu` with any assets the scene gained or changed.
     pub fn render(
         &mut self,
         ctx: &GpuContext,
-        gpu: &GpuScene,
+        gpu: &mut GpuScene,
         scene: &Scene,
         target: &dyn RenderTarget,
         options: &FrameOptions,
@@ -418,7 +441,7 @@ impl Renderer {
         if target.format() != self.format || target.sample_count() != self.sample_count {
             return Err(RenderError::TargetMismatch(target.format(), target.sample_count()));
         }
-        scene.validate()?;
+        self.sync(ctx, gpu, scene)?;
         self.write_lights(ctx, scene)?;
         let frame = FrameRaw::new(
             &scene.camera,

@@ -103,8 +103,8 @@ fn material() -> Material {
 
 fn scene(filter: Filter, world_from_local: Mat4, camera: Camera) -> Scene {
     Scene {
-        meshes: vec![primitives::quad(2.0, 2.0)],
-        textures: vec![diffuse_texture(filter), normal_texture(filter)],
+        meshes: vec![primitives::quad(2.0, 2.0).into()],
+        textures: vec![diffuse_texture(filter).into(), normal_texture(filter).into()],
         materials: vec![material()],
         objects: vec![Object { mesh: 0, material: 0, world_from_local }],
         lights: lights(),
@@ -137,14 +137,14 @@ fn expected(
 fn render(ctx: &GpuContext, scene: &Scene, path: NormalPath, model: ShadingModel) -> image::RgbaImage {
     let target = OffscreenTarget::new(ctx, SIZE, SIZE, 1).unwrap();
     let mut renderer = Renderer::new(ctx, target.format(), target.sample_count());
-    let gpu = renderer.upload(ctx, scene).unwrap();
+    let mut gpu = renderer.upload(ctx, scene).unwrap();
     let options = FrameOptions {
         normal_path: path,
         view: ViewMode::Shaded,
         shading_override: Some(model),
         clear_color: Vec3::ZERO,
     };
-    renderer.render(ctx, &gpu, scene, &target, &options).unwrap();
+    renderer.render(ctx, &mut gpu, scene, &target, &options).unwrap();
     target.read_rgba8(ctx).unwrap()
 }
 
@@ -265,11 +265,11 @@ fn both_normal_paths_draw_the_demo_alike() {
     for (backend, ctx) in common::contexts() {
         let target = OffscreenTarget::new(&ctx, 320, 180, 1).unwrap();
         let mut renderer = Renderer::new(&ctx, target.format(), 1);
-        let gpu = renderer.upload(&ctx, &scene).unwrap();
+        let mut gpu = renderer.upload(&ctx, &scene).unwrap();
         let mut images = Vec::new();
         for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
             let options = FrameOptions { normal_path: path, ..FrameOptions::default() };
-            renderer.render(&ctx, &gpu, &scene, &target, &options).unwrap();
+            renderer.render(&ctx, &mut gpu, &scene, &target, &options).unwrap();
             images.push(target.read_rgba8(&ctx).unwrap());
         }
         let (mut max, mut over) = (0u8, 0usize);
@@ -297,10 +297,10 @@ fn normal_view_writes_the_mapped_world_normal() {
     for (backend, ctx) in common::contexts() {
         let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
         let mut renderer = Renderer::new(&ctx, target.format(), 1);
-        let gpu = renderer.upload(&ctx, &scene).unwrap();
+        let mut gpu = renderer.upload(&ctx, &scene).unwrap();
         for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
             let options = FrameOptions { normal_path: path, view: ViewMode::Normals, ..FrameOptions::default() };
-            renderer.render(&ctx, &gpu, &scene, &target, &options).unwrap();
+            renderer.render(&ctx, &mut gpu, &scene, &target, &options).unwrap();
             let image = target.read_rgba8(&ctx).unwrap();
             let c = compare(&image, |x, y| {
                 // An identity quad's tangent frame is the world axes, so the stored colour is the
@@ -339,8 +339,9 @@ fn the_comparison_catches_flipped_green_and_the_thesis_gamma() {
     assert!(green.max_diff > 10, "a flipped green channel must be visible (max diff {})", green.max_diff);
     // The thesis's gamma: the texture's stored codes raised to 1/2.2, the result written unencoded.
     let mut thesis = scene.clone();
-    thesis.textures[0].color_space = ColorSpace::Linear;
-    for (i, c) in thesis.textures[0].rgba8.iter_mut().enumerate() {
+    let diffuse = std::sync::Arc::make_mut(&mut thesis.textures[0]);
+    diffuse.color_space = ColorSpace::Linear;
+    for (i, c) in diffuse.rgba8.iter_mut().enumerate() {
         if i % 4 != 3 {
             *c = ((*c as f32 / 255.0).powf(1.0 / 2.2) * 255.0).round() as u8;
         }

@@ -35,9 +35,9 @@ fn at_z(z: f32) -> Mat4 {
 fn render(ctx: &GpuContext, scene: &Scene, view: ViewMode) -> image::RgbaImage {
     let target = OffscreenTarget::new(ctx, SIZE, SIZE, 1).unwrap();
     let mut renderer = Renderer::new(ctx, target.format(), 1);
-    let gpu = renderer.upload(ctx, scene).unwrap();
+    let mut gpu = renderer.upload(ctx, scene).unwrap();
     let options = FrameOptions { view, clear_color: Vec3::ZERO, ..FrameOptions::default() };
-    renderer.render(ctx, &gpu, scene, &target, &options).unwrap();
+    renderer.render(ctx, &mut gpu, scene, &target, &options).unwrap();
     target.read_rgba8(ctx).unwrap()
 }
 
@@ -51,7 +51,7 @@ fn blended_objects_are_sorted_far_to_near_whatever_the_scene_order() {
     let green = Vec3::new(0.0, 1.0, 0.0);
     let blue = Vec3::new(0.0, 0.0, 1.0);
     let scene = Scene {
-        meshes: vec![primitives::quad(2.0, 2.0)],
+        meshes: vec![primitives::quad(2.0, 2.0).into()],
         materials: vec![
             glow(red, 1.0, AlphaMode::Opaque),
             glow(green, 0.5, AlphaMode::Blend),
@@ -87,8 +87,8 @@ fn masked_texels_below_the_cutoff_are_discarded() {
     mask.mipmaps = false;
     let front = Material { diffuse_texture: Some(0), ..glow(Vec3::new(0.0, 0.0, 1.0), 1.0, AlphaMode::Mask) };
     let scene = Scene {
-        meshes: vec![primitives::quad(2.0, 2.0)],
-        textures: vec![mask],
+        meshes: vec![primitives::quad(2.0, 2.0).into()],
+        textures: vec![mask.into()],
         materials: vec![glow(Vec3::new(1.0, 0.0, 0.0), 1.0, AlphaMode::Opaque), front],
         objects: vec![
             Object { mesh: 0, material: 1, world_from_local: at_z(0.5) },
@@ -115,8 +115,8 @@ fn constant_normal_map(n: Vec3) -> Texture {
 
 fn normal_view_centre(ctx: &GpuContext, material: Material, map: Texture, world_from_local: Mat4) -> glam::Vec3 {
     let scene = Scene {
-        meshes: vec![primitives::quad(2.0, 2.0)],
-        textures: vec![map],
+        meshes: vec![primitives::quad(2.0, 2.0).into()],
+        textures: vec![map.into()],
         materials: vec![Material { normal_texture: Some(0), ..material }],
         objects: vec![Object { mesh: 0, material: 0, world_from_local }],
         lights: vec![Light::point(Vec3::new(0.0, 0.0, 2.0), Vec3::ONE)],

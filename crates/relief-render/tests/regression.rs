@@ -39,8 +39,8 @@ fn render_demo(ctx: &GpuContext, options: &DemoOptions) -> RgbImage {
     let target = OffscreenTarget::new(ctx, WIDTH, HEIGHT, MSAA).unwrap();
     let mut renderer = Renderer::new(ctx, target.format(), target.sample_count());
     let scene = demo::demo_scene(options);
-    let gpu = renderer.upload(ctx, &scene).unwrap();
-    renderer.render(ctx, &gpu, &scene, &target, &FrameOptions::default()).unwrap();
+    let mut gpu = renderer.upload(ctx, &scene).unwrap();
+    renderer.render(ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap();
     // FLIP ignores alpha, and the target is opaque anyway.
     DynamicImage::ImageRgba8(target.read_rgba8(ctx).unwrap()).into_rgb8()
 }

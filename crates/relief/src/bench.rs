@@ -51,7 +51,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     );
     let light_sets = if args.extra_lights == 0 { vec![0, 7] } else { vec![args.extra_lights] };
     for extra in light_sets {
-        let prepared = CASES
+        let mut prepared = CASES
             .iter()
             .map(|case| {
                 let scene = demo::demo_scene(&DemoOptions {
@@ -67,7 +67,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         // and the ratios stay meaningful.
         let mut times = vec![Vec::new(); CASES.len()];
         for round in 0..args.frames + 3 {
-            for (i, (scene, gpu_scene, options)) in prepared.iter().enumerate() {
+            for (i, (scene, gpu_scene, options)) in prepared.iter_mut().enumerate() {
                 let start = Instant::now();
                 renderer.render(&ctx, gpu_scene, scene, &target, options)?;
                 ctx.wait_idle();

@@ -162,14 +162,14 @@ fn render(
     let (ctx, target) = open_target(gpu)?;
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
     let mut scene = demo::demo_scene(&DemoOptions { time, tangents, ..DemoOptions::default() });
-    let gpu_scene = renderer.upload(&ctx, &scene)?;
+    let mut gpu_scene = renderer.upload(&ctx, &scene)?;
     let options = FrameOptions { normal_path, view, shading_override: shading, ..FrameOptions::default() };
     for frame in 0..frames {
         let t = time + frame as f32 / fps;
         if let LightKind::Point { position, .. } = &mut scene.lights[0].kind {
             *position = demo::light_position(t);
         }
-        renderer.render(&ctx, &gpu_scene, &scene, &target, &options)?;
+        renderer.render(&ctx, &mut gpu_scene, &scene, &target, &options)?;
         let image = target.read_rgba8(&ctx)?;
         let path = if frames == 1 { out.to_path_buf() } else { frame_path(out, frame) };
         image.save(&path).with_context(|| format!("writing {}", path.display()))?;

@@ -1,0 +1,251 @@
+//! The entity hierarchy and its thread-safe properties.
+
+#![allow(clippy::unwrap_used)]
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread;
+
+use glam::{Mat4, Quat, Vec3};
+use relief_core::Material;
+use relief_core::primitives;
+use relief_core::property::{PropertyError, Value, ValueType};
+use relief_core::world::{EntityKind, World, WorldError, props};
+
+fn close(a: Vec3, b: Vec3) -> bool {
+    (a - b).length() < 1e-4
+}
+
+/// The thesis's pool table: a table with 15 balls as children.
+fn pool_table() -> (World, relief_core::world::EntityId, Vec<relief_core::world::EntityId>) {
+    let world = World::new();
+    let mesh = world.add_mesh(primitives::uv_sphere(0.1, 8, 4));
+    let material = world.add_material(Material::default());
+    let table = world.spawn(world.root(), EntityKind::Entity, "table").unwrap();
+    world.set(table, props::POSITION, Value::Vec3(Vec3::new(0.0, 1.0, 0.0))).unwrap();
+    let balls = (0..15)
+        .map(|i| {
+            let ball = world.spawn_model(table, &format!("ball {i}"), mesh, material).unwrap();
+            let row = i as f32;
+            world.set(ball, props::POSITION, Value::Vec3(Vec3::new(0.3 + 0.1 * row, 0.05, -0.2 * row))).unwrap();
+            ball
+        })
+        .collect();
+    (world, table, balls)
+}
+
+fn world_position(world: &World, id: relief_core::world::EntityId) -> Vec3 {
+    world.world_transform(id).unwrap().transform_point3(Vec3::ZERO)
+}
+
+#[test]
+fn rotating_the_table_moves_the_balls() {
+    let (world, table, balls) = pool_table();
+    let before: Vec<Vec3> = balls.iter().map(|&b| world_position(&world, b)).collect();
+    let turn = Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
+    world.set(table, props::ROTATION, Value::Quat(turn)).unwrap();
+    for (&ball, old) in balls.iter().zip(&before) {
+        let expected = Vec3::new(0.0, 1.0, 0.0) + turn * (*old - Vec3::new(0.0, 1.0, 0.0));
+        let now = world_position(&world, ball);
+        assert!(close(now, expected), "{now} vs {expected}");
+    }
+    // The snapshot the renderer draws agrees with world_transform.
+    let scene = world.snapshot();
+    assert_eq!(scene.objects.len(), 15);
+    for (object, &ball) in scene.objects.iter().zip(&balls) {
+        assert!(object.world_from_local.abs_diff_eq(world.world_transform(ball).unwrap(), 1e-5));
+    }
+}
+
+#[test]
+fn rotating_a_ball_moves_neither_the_table_nor_the_other_balls() {
+    let (world, table, balls) = pool_table();
+    let table_before = world.world_transform(table).unwrap();
+    let before: Vec<Mat4> = balls.iter().map(|&b| world.world_transform(b).unwrap()).collect();
+    world.set(balls[3], props::ROTATION, Value::Quat(Quat::from_rotation_x(1.0))).unwrap();
+    assert_eq!(world.world_transform(table).unwrap(), table_before);
+    for (i, &ball) in balls.iter().enumerate() {
+        let now = world.world_transform(ball).unwrap();
+        if i == 3 {
+            assert_ne!(now, before[i]);
+            assert!(close(now.transform_point3(Vec3::ZERO), before[i].transform_point3(Vec3::ZERO)), "spins in place");
+        } else {
+            assert_eq!(now, before[i], "ball {i} must not move");
+        }
+    }
+}
+
+#[test]
+fn type_mismatches_and_missing_entities_are_typed_errors() {
+    let world = World::new();
+    let e = world.spawn(world.root(), EntityKind::Entity, "crate").unwrap();
+    let err = world.set(e, props::POSITION, Value::String("left".into())).unwrap_err();
+    assert_eq!(
+        err,
+        WorldError::Property {
+            entity: e.0,
+            name: "crate".into(),
+            source: PropertyError::TypeMismatch {
+                name: "position".into(),
+                expected: ValueType::Vec3,
+                found: ValueType::String
+            },
+        }
+    );
+    assert!(err.to_string().contains("holds a vec3, not a string"), "{err}");
+    assert_eq!(world.get_as::<Vec3>(e, props::POSITION), Ok(Vec3::ZERO));
+    world.despawn(e).unwrap();
+    assert_eq!(world.get(e, props::POSITION), Err(WorldError::NoEntity(e.0)));
+    assert_eq!(world.despawn(world.root()), Err(WorldError::Root));
+}
+
+#[test]
+fn reparenting_refuses_cycles_and_despawn_removes_descendants() {
+    let world = World::new();
+    let a = world.spawn(world.root(), EntityKind::Entity, "a").unwrap();
+    let b = world.spawn(a, EntityKind::Entity, "b").unwrap();
+    let c = world.spawn(b, EntityKind::Entity, "c").unwrap();
+    assert_eq!(world.reparent(a, c), Err(WorldError::Cycle { child: a.0, parent: c.0 }));
+    world.reparent(c, world.root()).unwrap();
+    assert_eq!(world.parent(c), Ok(Some(world.root())));
+    assert_eq!(world.children(b), Ok(vec![]));
+    world.despawn(a).unwrap();
+    assert!(!world.exists(a) && !world.exists(b) && world.exists(c));
+    assert_eq!(world.depth_first(), vec![world.root(), c]);
+}
+
+#[test]
+fn builders_make_entities_the_renderer_understands() {
+    let world = World::new();
+    let cam = world.spawn_camera(world.root(), "cam", Vec3::new(0.0, 2.0, 5.0), Vec3::ZERO, 0.9).unwrap();
+    world.spawn_point_light(world.root(), "lamp", Vec3::new(1.0, 2.0, 3.0), Vec3::new(1.0, 0.5, 0.25)).unwrap();
+    world.spawn_directional_light(world.root(), "sun", Vec3::new(0.0, -1.0, -1.0), Vec3::ONE).unwrap();
+    world.spawn_spot_light(world.root(), "spot", Vec3::Y, Vec3::NEG_Y, Vec3::ONE).unwrap();
+    let scene = world.snapshot();
+    assert_eq!(world.kind(cam), Ok(EntityKind::Camera));
+    assert!(close(scene.camera.position, Vec3::new(0.0, 2.0, 5.0)));
+    let forward = (scene.camera.target - scene.camera.position).normalize();
+    assert!(close(forward, Vec3::new(0.0, -2.0, -5.0).normalize()), "camera looks at its target: {forward}");
+    assert_eq!(scene.lights.len(), 3);
+    match scene.lights[0].kind {
+        relief_core::LightKind::Point { position, .. } => assert!(close(position, Vec3::new(1.0, 2.0, 3.0))),
+        other => panic!("expected a point light, got {other:?}"),
+    }
+    match scene.lights[1].kind {
+        relief_core::LightKind::Directional { direction } => {
+            assert!(close(direction, Vec3::new(0.0, -1.0, -1.0).normalize()), "{direction}")
+        }
+        other => panic!("expected a directional light, got {other:?}"),
+    }
+    match scene.lights[2].kind {
+        relief_core::LightKind::Spot { direction, .. } => assert!(close(direction, Vec3::NEG_Y), "{direction}"),
+        other => panic!("expected a spot light, got {other:?}"),
+    }
+}
+
+#[test]
+fn hidden_parents_hide_their_children() {
+    let (world, table, _) = pool_table();
+    world.set(table, props::VISIBLE, Value::Bool(false)).unwrap();
+    assert_eq!(world.snapshot().objects.len(), 0);
+}
+
+#[test]
+fn watched_entities_report_their_changes_in_order() {
+    let world = World::new();
+    let e = world.spawn(world.root(), EntityKind::Entity, "door").unwrap();
+    world.set(e, "open", Value::Bool(false)).unwrap();
+    world.watch(e, true).unwrap();
+    world.set(e, "open", Value::Bool(true)).unwrap();
+    world.set(e, "angle", Value::Float(0.5)).unwrap();
+    let changes = world.take_changes();
+    assert_eq!(changes.len(), 2);
+    assert_eq!(
+        (changes[0].name.as_str(), &changes[0].old, &changes[0].new),
+        ("open", &Some(Value::Bool(false)), &Value::Bool(true))
+    );
+    assert_eq!((changes[1].name.as_str(), &changes[1].old), ("angle", &None));
+    assert!(world.take_changes().is_empty());
+}
+
+/// 8 writer threads × 100 000 updates while another thread takes frame snapshots: every write is
+/// seen or superseded, transforms are never half-applied, matrices never torn, and nothing
+/// deadlocks (the test would hang) or panics (the join would fail).
+#[test]
+fn eight_threads_write_while_frames_are_taken() {
+    const THREADS: usize = 8;
+    const UPDATES: i64 = 100_000;
+    let world = World::new();
+    let mesh = world.add_mesh(primitives::cube(1.0));
+    let material = world.add_material(Material::default());
+    let targets: Vec<_> = (0..THREADS)
+        .map(|t| world.spawn_model(world.root(), &format!("writer {t}"), mesh, material).unwrap())
+        .collect();
+    let done = Arc::new(AtomicBool::new(false));
+
+    let reader = {
+        let (world, done, targets) = (world.clone(), done.clone(), targets.clone());
+        thread::spawn(move || {
+            let mut frames = 0u64;
+            let mut last = vec![-1i64; THREADS];
+            while !done.load(Ordering::Acquire) || frames < 3 {
+                let scene = world.snapshot();
+                assert_eq!(scene.objects.len(), THREADS);
+                for (t, object) in scene.objects.iter().enumerate() {
+                    // Position (i, i, i) and scale i+1 are written together; a half-applied
+                    // transform would break the relation.
+                    let (scale, _, translation) = object.world_from_local.to_scale_rotation_translation();
+                    assert!(
+                        translation.x == translation.y && translation.y == translation.z,
+                        "torn position {translation}"
+                    );
+                    assert!(
+                        (scale.x - (translation.x + 1.0)).abs() < 1e-3,
+                        "half-applied transform: {scale} / {translation}"
+                    );
+                    let counter = world.get_as::<i64>(targets[t], "counter").unwrap_or(-1);
+                    assert!(counter >= last[t], "writer {t}: counter went back from {} to {counter}", last[t]);
+                    last[t] = counter;
+                    if let Ok(m) = world.get_as::<Mat4>(targets[t], "matrix") {
+                        let a = m.to_cols_array();
+                        assert!(a.iter().all(|&v| v == a[0]), "torn mat4 {a:?}");
+                    }
+                }
+                frames += 1;
+            }
+            frames
+        })
+    };
+
+    let writers: Vec<_> = (0..THREADS)
+        .map(|t| {
+            let world = world.clone();
+            let target = targets[t];
+            thread::spawn(move || {
+                for i in 0..UPDATES {
+                    let f = (i % 1000) as f32;
+                    world
+                        .with_properties(target, |p| {
+                            p.set(props::POSITION, Value::Vec3(Vec3::splat(f))).unwrap();
+                            p.set(props::SCALE, Value::Vec3(Vec3::splat(f + 1.0))).unwrap();
+                        })
+                        .unwrap();
+                    world.set(target, "counter", Value::Int(i)).unwrap();
+                    if i % 16 == 0 {
+                        world.set(target, "matrix", Value::Mat4(Mat4::from_cols_array(&[i as f32; 16]))).unwrap();
+                    }
+                }
+            })
+        })
+        .collect();
+    for w in writers {
+        w.join().expect("a writer panicked");
+    }
+    done.store(true, Ordering::Release);
+    let frames = reader.join().expect("the frame thread panicked");
+    assert!(frames >= 3, "frames were taken during the writes ({frames})");
+    for &t in &targets {
+        assert_eq!(world.get_as::<i64>(t, "counter"), Ok(UPDATES - 1), "the last write is what remains");
+    }
+    eprintln!("{THREADS}×{UPDATES} writes alongside {frames} snapshots");
+}
