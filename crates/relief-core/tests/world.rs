@@ -187,7 +187,7 @@ fn eight_threads_write_while_frames_are_taken() {
         let (world, done, targets) = (world.clone(), done.clone(), targets.clone());
         thread::spawn(move || {
             let mut frames = 0u64;
-            let mut last = vec![-1i64; THREADS];
+            let mut last = [-1i64; THREADS];
             while !done.load(Ordering::Acquire) || frames < 3 {
                 let scene = world.snapshot();
                 assert_eq!(scene.objects.len(), THREADS);
