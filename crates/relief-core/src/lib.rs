@@ -11,6 +11,7 @@
 //! - Angles in radians; colours linear RGB.
 
 pub mod camera;
+pub mod clusters;
 pub mod demo;
 pub mod heightmap;
 pub mod light;

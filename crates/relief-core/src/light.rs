@@ -40,6 +40,19 @@ pub enum LightKind {
     Spot { position: Vec3, direction: Vec3, attenuation: Attenuation, inner_angle: f32, outer_angle: f32 },
 }
 
+/// The fraction of a light's full intensity below which it is treated as out of reach: the cut-off
+/// that gives every attenuated light a finite range for light culling.
+pub const LIGHT_CUTOFF: f32 = 1.0 / 256.0;
+
+/// Smooth window that takes a light's attenuated contribution to exactly zero at `range`:
+/// `clamp(1 − (d/range)⁴, 0, 1)²` (as Frostbite and Unreal do). Within the range it changes the
+/// light by at most the cut-off's fraction, and it makes culled and unculled images identical.
+pub fn range_window(distance: f32, range: f32) -> f32 {
+    let x = distance / range;
+    let t = (1.0 - x * x * x * x).clamp(0.0, 1.0);
+    t * t
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Light {
     pub kind: LightKind,
@@ -50,6 +63,32 @@ pub struct Light {
 }
 
 impl Light {
+    /// Distance at which the light falls to [`LIGHT_CUTOFF`] of its brightest channel, or `None`
+    /// when it never does (directional lights, and lights without linear or quadratic terms).
+    pub fn range(&self) -> Option<f32> {
+        let attenuation = match self.kind {
+            LightKind::Directional { .. } => return None,
+            LightKind::Point { attenuation, .. } | LightKind::Spot { attenuation, .. } => attenuation,
+        };
+        let peak = self.color.max_element();
+        if peak <= 0.0 {
+            return Some(0.0);
+        }
+        // Solve peak / (c + l·d + q·d²) = cutoff for d ≥ 0.
+        let rhs = peak / LIGHT_CUTOFF - attenuation.constant;
+        if rhs <= 0.0 {
+            return Some(0.0);
+        }
+        let (l, q) = (attenuation.linear, attenuation.quadratic);
+        if q > 0.0 {
+            Some((-l + (l * l + 4.0 * q * rhs).sqrt()) / (2.0 * q))
+        } else if l > 0.0 {
+            Some(rhs / l)
+        } else {
+            None
+        }
+    }
+
     pub fn point(position: Vec3, color: Vec3) -> Self {
         Self { kind: LightKind::Point { position, attenuation: Attenuation::default() }, color, ambient: 0.0 }
     }
@@ -69,5 +108,32 @@ impl Light {
             LightKind::Directional { .. } => {}
         }
         self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn range_is_where_the_light_falls_to_the_cutoff() {
+        let light = Light::point(Vec3::ZERO, Vec3::new(2.0, 1.0, 0.5))
+            .with_attenuation(Attenuation { constant: 1.0, linear: 0.1, quadratic: 0.05 });
+        let r = light.range().expect("attenuated light has a range");
+        let a = Attenuation { constant: 1.0, linear: 0.1, quadratic: 0.05 }.factor(r);
+        assert!((2.0 * a - LIGHT_CUTOFF).abs() < 1e-6, "at the range the brightest channel is the cut-off: {}", 2.0 * a);
+        let linear_only = light.with_attenuation(Attenuation { constant: 1.0, linear: 0.5, quadratic: 0.0 });
+        assert!((linear_only.range().unwrap() - (2.0 * 256.0 - 1.0) / 0.5).abs() < 1e-3);
+        assert_eq!(light.with_attenuation(Attenuation::NONE).range(), None);
+        assert_eq!(Light::directional(Vec3::NEG_Y, Vec3::ONE).range(), None);
+        assert_eq!(Light::point(Vec3::ZERO, Vec3::ZERO).range(), Some(0.0));
+    }
+
+    #[test]
+    fn window_is_one_near_and_zero_at_the_range() {
+        assert_eq!(range_window(0.0, 10.0), 1.0);
+        assert_eq!(range_window(10.0, 10.0), 0.0);
+        assert_eq!(range_window(12.0, 10.0), 0.0);
+        assert!(range_window(2.0, 10.0) > 0.996);
     }
 }

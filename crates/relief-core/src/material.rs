@@ -1,7 +1,7 @@
 //! Materials as the thesis's shader has them (opacity, shininess, diffuse, ambient, specular, emissive,
 //! a diffuse and a normal texture), with the corrections and additions of DESIGN.md.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use crate::texture::TextureId;
 
@@ -48,6 +48,38 @@ pub enum AlphaMode {
     Blend,
 }
 
+/// Which UV set a texture reads and how those UVs are transformed first (glTF's `texCoord` and
+/// `KHR_texture_transform`): `uv' = translate(offset) · rotate(rotation) · scale(scale) · uv`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvTransform {
+    /// 0 reads the mesh's `uvs`; 1 the second set (not yet a `Mesh` attribute).
+    pub set: u32,
+    pub offset: Vec2,
+    /// Radians; the specification's matrix `[cos −sin; sin cos]` applied to (u, v).
+    pub rotation: f32,
+    pub scale: Vec2,
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        Self { set: 0, offset: Vec2::ZERO, rotation: 0.0, scale: Vec2::ONE }
+    }
+}
+
+impl UvTransform {
+    pub fn is_identity(&self) -> bool {
+        *self == Self { set: self.set, ..Self::default() }
+    }
+
+    /// Applies the transform (not the set choice) to one UV: the matrix product of the
+    /// KHR_texture_transform specification, `translation · rotation · scale`.
+    pub fn apply(&self, uv: Vec2) -> Vec2 {
+        let scaled = uv * self.scale;
+        let (sin, cos) = self.rotation.sin_cos();
+        Vec2::new(cos * scaled.x - sin * scaled.y, sin * scaled.x + cos * scaled.y) + self.offset
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     /// Linear RGB; multiplies the diffuse texture (a missing texture is white).
@@ -71,6 +103,26 @@ pub struct Material {
     /// The normal map follows the DirectX convention (+Y down the image): green is flipped on read.
     pub normal_green_down: bool,
     pub shading: ShadingModel,
+    /// Metallic-roughness parameters (glTF), kept for the PBR shading model; the Blinn-Phong and
+    /// Phong models read `specular` and `shininess` instead.
+    pub metallic: f32,
+    /// Perceptual roughness, 0..1.
+    pub roughness: f32,
+    /// Linear texture: green = roughness, blue = metallic (glTF packing), multiplying the factors.
+    pub metallic_roughness_texture: Option<TextureId>,
+    /// Linear texture whose red channel is ambient occlusion.
+    pub occlusion_texture: Option<TextureId>,
+    /// 0 = no occlusion applied, 1 = full (glTF's `occlusionTexture.strength`).
+    pub occlusion_strength: f32,
+    /// sRGB texture multiplying `emissive`.
+    pub emissive_texture: Option<TextureId>,
+    /// Both faces are lit and drawn (with the normal flipped on the back face).
+    pub double_sided: bool,
+    pub diffuse_uv: UvTransform,
+    pub normal_uv: UvTransform,
+    pub emissive_uv: UvTransform,
+    pub occlusion_uv: UvTransform,
+    pub metallic_roughness_uv: UvTransform,
 }
 
 impl Default for Material {
@@ -90,6 +142,18 @@ impl Default for Material {
             normal_scale: 1.0,
             normal_green_down: false,
             shading: ShadingModel::BlinnPhong,
+            metallic: 0.0,
+            roughness: 0.5,
+            metallic_roughness_texture: None,
+            occlusion_texture: None,
+            occlusion_strength: 1.0,
+            emissive_texture: None,
+            double_sided: false,
+            diffuse_uv: UvTransform::default(),
+            normal_uv: UvTransform::default(),
+            emissive_uv: UvTransform::default(),
+            occlusion_uv: UvTransform::default(),
+            metallic_roughness_uv: UvTransform::default(),
         }
     }
 }

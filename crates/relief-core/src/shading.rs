@@ -119,7 +119,7 @@ pub fn light_incidence(light: &Light, position: Vec3) -> (Vec3, f32) {
         LightKind::Point { position: p, attenuation } => {
             let to_light = p - position;
             let d = to_light.length();
-            (to_light.normalize_or_zero(), attenuation.factor(d))
+            (to_light.normalize_or_zero(), attenuation.factor(d) * window(light, d))
         }
         LightKind::Directional { direction } => (-direction.normalize_or_zero(), 1.0),
         LightKind::Spot { position: p, direction, attenuation, inner_angle, outer_angle } => {
@@ -127,9 +127,14 @@ pub fn light_incidence(light: &Light, position: Vec3) -> (Vec3, f32) {
             let d = to_light.length();
             let l = to_light.normalize_or_zero();
             let cone = spot_factor((-l).dot(direction.normalize_or_zero()), inner_angle.cos(), outer_angle.cos());
-            (l, attenuation.factor(d) * cone)
+            (l, attenuation.factor(d) * cone * window(light, d))
         }
     }
+}
+
+/// The range window of an attenuated light at distance `d` (1 for lights without a range).
+fn window(light: &Light, d: f32) -> f32 {
+    light.range().map_or(1.0, |r| crate::light::range_window(d, r))
 }
 
 /// Equations 16–21 for every light: `Σ ambient + att · (diffuse + specular)`, plus emission.

@@ -1,0 +1,272 @@
+//! Clustered light culling (Olsson, Billeter and Assarsson, HPG 2012): the view frustum is cut into
+//! screen tiles × exponential depth slices, and each cluster lists the lights whose range reaches
+//! into it. Shaders then loop over a cluster's list instead of every light, so the cost of a pixel
+//! grows with the lights that touch it. Assignment is conservative: a light is listed in every
+//! cluster that any point within its range projects into (bounds are padded so that rounding in the
+//! shader's cluster lookup cannot fall outside them). Lights without a range (directional, or no
+//! distance terms) are listed everywhere.
+//!
+//! This module is the reference assignment, used by the renderer and by tests as the oracle; its
+//! shader twin is `clusters.wgsl` in relief-render.
+
+use glam::{Mat4, UVec3, Vec3, Vec4Swizzles};
+
+use crate::{Light, LightKind};
+
+/// Screen-tile side in pixels.
+pub const TILE_PX: u32 = 64;
+/// Depth slices between the near and far planes.
+pub const SLICES: u32 = 16;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClusterGrid {
+    pub tiles_x: u32,
+    pub tiles_y: u32,
+    pub slices: u32,
+    pub tile_px: u32,
+    pub near: f32,
+    pub far: f32,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Inclusive cluster ranges on each axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ClusterBounds {
+    pub min: UVec3,
+    pub max: UVec3,
+}
+
+impl ClusterBounds {
+    pub fn cluster_count(&self) -> usize {
+        let d = self.max - self.min + UVec3::ONE;
+        (d.x * d.y * d.z) as usize
+    }
+}
+
+/// For each cluster `(offset, count)` into `indices`, which holds light indices.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ClusterLists {
+    pub headers: Vec<[u32; 2]>,
+    pub indices: Vec<u32>,
+}
+
+impl ClusterGrid {
+    pub fn new(width: u32, height: u32, near: f32, far: f32) -> Self {
+        let near = near.max(1e-4);
+        Self {
+            tiles_x: width.div_ceil(TILE_PX).max(1),
+            tiles_y: height.div_ceil(TILE_PX).max(1),
+            slices: SLICES,
+            tile_px: TILE_PX,
+            near,
+            far: far.max(near * 1.001),
+            width,
+            height,
+        }
+    }
+
+    pub fn count(&self) -> usize {
+        (self.tiles_x * self.tiles_y * self.slices) as usize
+    }
+
+    pub fn index(&self, c: UVec3) -> usize {
+        ((c.z * self.tiles_y + c.y) * self.tiles_x + c.x) as usize
+    }
+
+    /// `slices / ln(far / near)`: the factor the shader multiplies `ln(depth / near)` by.
+    pub fn slice_scale(&self) -> f32 {
+        self.slices as f32 / (self.far / self.near).ln()
+    }
+
+    /// The slice of a view-space depth (distance along −Z), clamped to the grid.
+    pub fn slice_of_depth(&self, depth: f32) -> u32 {
+        if depth <= self.near {
+            return 0;
+        }
+        let s = ((depth / self.near).ln() * self.slice_scale()).floor();
+        (s.max(0.0) as u32).min(self.slices - 1)
+    }
+
+    /// The cluster a pixel centre at `pixel` (x right, y down, in pixels) and view depth falls in.
+    pub fn cluster_of(&self, pixel: glam::Vec2, depth: f32) -> UVec3 {
+        let x = ((pixel.x / self.tile_px as f32).floor().max(0.0) as u32).min(self.tiles_x - 1);
+        let y = ((pixel.y / self.tile_px as f32).floor().max(0.0) as u32).min(self.tiles_y - 1);
+        UVec3::new(x, y, self.slice_of_depth(depth))
+    }
+
+    fn full(&self) -> ClusterBounds {
+        ClusterBounds { min: UVec3::ZERO, max: UVec3::new(self.tiles_x - 1, self.tiles_y - 1, self.slices - 1) }
+    }
+
+    /// The clusters a light can reach, or `None` when its range lies entirely outside the view.
+    pub fn light_bounds(&self, light: &Light, view_from_world: Mat4, clip_from_view: Mat4) -> Option<ClusterBounds> {
+        let (position, range) = match (light.kind, light.range()) {
+            (LightKind::Directional { .. }, _) | (_, None) => return Some(self.full()),
+            (LightKind::Point { position, .. } | LightKind::Spot { position, .. }, Some(r)) => (position, r),
+        };
+        if range <= 0.0 {
+            return None;
+        }
+        let c = view_from_world.transform_point3(position);
+        let depth = -c.z;
+        // A 1 % margin on depth and one pixel on screen absorb the shader's rounding.
+        let (d_min, d_max) = ((depth - range) * 0.99, (depth + range) * 1.01);
+        if d_max < self.near || d_min > self.far {
+            return None;
+        }
+        let z0 = self.slice_of_depth(d_min);
+        let z1 = self.slice_of_depth(d_max);
+        let (x0, x1, y0, y1) = if d_min <= self.near {
+            // The sphere crosses the near plane: its projection is unbounded; take the whole screen.
+            (0, self.tiles_x - 1, 0, self.tiles_y - 1)
+        } else {
+            let (mut lo, mut hi) = (glam::Vec2::splat(f32::MAX), glam::Vec2::splat(f32::MIN));
+            for corner in 0..8 {
+                let offset = Vec3::new(
+                    if corner & 1 == 0 { -range } else { range },
+                    if corner & 2 == 0 { -range } else { range },
+                    if corner & 4 == 0 { -range } else { range },
+                );
+                let clip = clip_from_view * (c + offset).extend(1.0);
+                let ndc = clip.xy() / clip.w;
+                let pixel = glam::Vec2::new(
+                    (ndc.x * 0.5 + 0.5) * self.width as f32,
+                    (0.5 - ndc.y * 0.5) * self.height as f32,
+                );
+                lo = lo.min(pixel);
+                hi = hi.max(pixel);
+            }
+            let (lo, hi) = (lo - 1.0, hi + 1.0);
+            if hi.x < 0.0 || hi.y < 0.0 || lo.x > self.width as f32 || lo.y > self.height as f32 {
+                return None;
+            }
+            let tile = |v: f32, n: u32| ((v / self.tile_px as f32).floor().max(0.0) as u32).min(n - 1);
+            (tile(lo.x, self.tiles_x), tile(hi.x, self.tiles_x), tile(lo.y, self.tiles_y), tile(hi.y, self.tiles_y))
+        };
+        Some(ClusterBounds { min: UVec3::new(x0, y0, z0), max: UVec3::new(x1, y1, z1) })
+    }
+
+    /// Every cluster's light list, in light order. O(lights + total list length).
+    pub fn assign(&self, lights: &[Light], view_from_world: Mat4, clip_from_view: Mat4) -> ClusterLists {
+        let bounds: Vec<Option<ClusterBounds>> =
+            lights.iter().map(|l| self.light_bounds(l, view_from_world, clip_from_view)).collect();
+        let mut counts = vec![0u32; self.count()];
+        let each = |b: &ClusterBounds, f: &mut dyn FnMut(usize)| {
+            for z in b.min.z..=b.max.z {
+                for y in b.min.y..=b.max.y {
+                    for x in b.min.x..=b.max.x {
+                        f(self.index(UVec3::new(x, y, z)));
+                    }
+                }
+            }
+        };
+        for b in bounds.iter().flatten() {
+            each(b, &mut |c| counts[c] += 1);
+        }
+        let mut headers = Vec::with_capacity(counts.len());
+        let mut offset = 0u32;
+        for &n in &counts {
+            headers.push([offset, 0]);
+            offset += n;
+        }
+        let mut indices = vec![0u32; offset as usize];
+        for (i, b) in bounds.iter().enumerate() {
+            if let Some(b) = b {
+                each(b, &mut |c| {
+                    let h = &mut headers[c];
+                    indices[(h[0] + h[1]) as usize] = i as u32;
+                    h[1] += 1;
+                });
+            }
+        }
+        ClusterLists { headers, indices }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Attenuation, Camera};
+
+    fn camera() -> Camera {
+        Camera { position: Vec3::new(0.0, 1.0, 6.0), target: Vec3::ZERO, ..Camera::default() }
+    }
+
+    #[test]
+    fn slices_are_exponential_and_cover_near_to_far() {
+        let grid = ClusterGrid::new(1920, 1080, 0.1, 100.0);
+        assert_eq!((grid.tiles_x, grid.tiles_y, grid.slices), (30, 17, 16));
+        assert_eq!(grid.slice_of_depth(0.05), 0);
+        assert_eq!(grid.slice_of_depth(0.1001), 0);
+        assert_eq!(grid.slice_of_depth(99.9), 15);
+        assert_eq!(grid.slice_of_depth(1000.0), 15);
+        // Slice boundaries at near·(far/near)^(k/slices): k = 8 is √(near·far) = √10.
+        assert_eq!(grid.slice_of_depth(10f32.sqrt() * 1.001), 8);
+        assert_eq!(grid.slice_of_depth(10f32.sqrt() * 0.999), 7);
+    }
+
+    /// Conservative: every sample point within a light's range lies in a cluster that lists it.
+    #[test]
+    fn assignment_is_conservative_for_points_within_range() {
+        let cam = camera();
+        let (w, h) = (640, 360);
+        let grid = ClusterGrid::new(w, h, 0.1, 50.0);
+        let view_from_world = cam.view_from_world();
+        let clip_from_view = cam.clip_from_view(w as f32 / h as f32);
+        let clip_from_world = clip_from_view * view_from_world;
+        let lights: Vec<Light> = (0..40)
+            .map(|i| {
+                let a = i as f32 * 0.7;
+                Light::point(Vec3::new(3.0 * a.cos(), 0.5 * (i % 5) as f32 - 0.5, 3.0 * a.sin()), Vec3::splat(0.05))
+                    .with_attenuation(Attenuation { constant: 1.0, linear: 0.5, quadratic: 1.5 })
+            })
+            .collect();
+        let lists = grid.assign(&lights, view_from_world, clip_from_view);
+        let mut checked = 0;
+        for (i, light) in lights.iter().enumerate() {
+            let LightKind::Point { position, .. } = light.kind else { unreachable!() };
+            let r = light.range().unwrap();
+            for s in 0..400 {
+                // Points on shells inside the range, in a fixed spiral.
+                let t = s as f32 / 400.0;
+                let (theta, phi) = (t * 37.0, (1.0 - 2.0 * t).acos());
+                let dir = Vec3::new(phi.sin() * theta.cos(), phi.sin() * theta.sin(), phi.cos());
+                let p = position + dir * r * (0.2 + 0.79 * ((s % 7) as f32 / 6.0));
+                let clip = clip_from_world * p.extend(1.0);
+                if clip.w <= 0.0 {
+                    continue;
+                }
+                let ndc = clip.xyz() / clip.w;
+                if ndc.x.abs() >= 1.0 || ndc.y.abs() >= 1.0 || ndc.z < 0.0 || ndc.z > 1.0 {
+                    continue;
+                }
+                let pixel = glam::Vec2::new((ndc.x * 0.5 + 0.5) * w as f32, (0.5 - ndc.y * 0.5) * h as f32);
+                let depth = -view_from_world.transform_point3(p).z;
+                let c = grid.index(grid.cluster_of(pixel, depth));
+                let [offset, count] = lists.headers[c];
+                let listed = &lists.indices[offset as usize..(offset + count) as usize];
+                assert!(listed.contains(&(i as u32)), "light {i} missing from cluster {c} for point {p}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 2000, "enough points were visible to mean something ({checked})");
+        // And culling culls: far fewer entries than lights × clusters.
+        assert!(lists.indices.len() < lights.len() * grid.count() / 4, "{} entries", lists.indices.len());
+    }
+
+    #[test]
+    fn lights_without_range_are_everywhere_and_offscreen_lights_nowhere() {
+        let cam = camera();
+        let grid = ClusterGrid::new(320, 180, 0.1, 50.0);
+        let (v, p) = (cam.view_from_world(), cam.clip_from_view(16.0 / 9.0));
+        let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE);
+        assert_eq!(grid.light_bounds(&sun, v, p).unwrap().cluster_count(), grid.count());
+        let behind = Light::point(Vec3::new(0.0, 1.0, 30.0), Vec3::splat(0.1))
+            .with_attenuation(Attenuation { constant: 1.0, linear: 1.0, quadratic: 1.0 });
+        assert_eq!(grid.light_bounds(&behind, v, p), None);
+        let lists = grid.assign(&[sun, behind], v, p);
+        assert!(lists.headers.iter().all(|h| h[1] == 1));
+        assert!(lists.indices.iter().all(|&i| i == 0));
+    }
+}
