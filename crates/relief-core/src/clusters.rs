@@ -130,10 +130,8 @@ impl ClusterGrid {
                 );
                 let clip = clip_from_view * (c + offset).extend(1.0);
                 let ndc = clip.xy() / clip.w;
-                let pixel = glam::Vec2::new(
-                    (ndc.x * 0.5 + 0.5) * self.width as f32,
-                    (0.5 - ndc.y * 0.5) * self.height as f32,
-                );
+                let pixel =
+                    glam::Vec2::new((ndc.x * 0.5 + 0.5) * self.width as f32, (0.5 - ndc.y * 0.5) * self.height as f32);
                 lo = lo.min(pixel);
                 hi = hi.max(pixel);
             }
@@ -262,8 +260,11 @@ mod tests {
         let (v, p) = (cam.view_from_world(), cam.clip_from_view(16.0 / 9.0));
         let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE);
         assert_eq!(grid.light_bounds(&sun, v, p).unwrap().cluster_count(), grid.count());
-        let behind = Light::point(Vec3::new(0.0, 1.0, 30.0), Vec3::splat(0.1))
-            .with_attenuation(Attenuation { constant: 1.0, linear: 1.0, quadratic: 1.0 });
+        let behind = Light::point(Vec3::new(0.0, 1.0, 30.0), Vec3::splat(0.1)).with_attenuation(Attenuation {
+            constant: 1.0,
+            linear: 1.0,
+            quadratic: 1.0,
+        });
         assert_eq!(grid.light_bounds(&behind, v, p), None);
         let lists = grid.assign(&[sun, behind], v, p);
         assert!(lists.headers.iter().all(|h| h[1] == 1));

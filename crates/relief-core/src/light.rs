@@ -117,11 +117,18 @@ mod tests {
 
     #[test]
     fn range_is_where_the_light_falls_to_the_cutoff() {
-        let light = Light::point(Vec3::ZERO, Vec3::new(2.0, 1.0, 0.5))
-            .with_attenuation(Attenuation { constant: 1.0, linear: 0.1, quadratic: 0.05 });
+        let light = Light::point(Vec3::ZERO, Vec3::new(2.0, 1.0, 0.5)).with_attenuation(Attenuation {
+            constant: 1.0,
+            linear: 0.1,
+            quadratic: 0.05,
+        });
         let r = light.range().expect("attenuated light has a range");
         let a = Attenuation { constant: 1.0, linear: 0.1, quadratic: 0.05 }.factor(r);
-        assert!((2.0 * a - LIGHT_CUTOFF).abs() < 1e-6, "at the range the brightest channel is the cut-off: {}", 2.0 * a);
+        assert!(
+            (2.0 * a - LIGHT_CUTOFF).abs() < 1e-6,
+            "at the range the brightest channel is the cut-off: {}",
+            2.0 * a
+        );
         let linear_only = light.with_attenuation(Attenuation { constant: 1.0, linear: 0.5, quadratic: 0.0 });
         assert!((linear_only.range().unwrap() - (2.0 * 256.0 - 1.0) / 0.5).abs() < 1e-3);
         assert_eq!(light.with_attenuation(Attenuation::NONE).range(), None);

@@ -4,6 +4,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec3};
+use relief_core::clusters::ClusterGrid;
 use relief_core::{AlphaMode, Camera, Light, LightKind, Material, NormalMapMode, ShadingModel};
 
 /// What the fragment shader writes (the `--view` option).
@@ -24,10 +25,12 @@ pub enum ViewMode {
     Diffuse,
     /// Sum of the specular terms.
     Specular,
+    /// Heat map of how many lights reach each pixel's cluster (all of them without culling).
+    LightCount,
 }
 
 impl ViewMode {
-    pub const ALL: [(&'static str, ViewMode); 7] = [
+    pub const ALL: [(&'static str, ViewMode); 8] = [
         ("shaded", ViewMode::Shaded),
         ("normals", ViewMode::Normals),
         ("tangents", ViewMode::Tangents),
@@ -35,6 +38,7 @@ impl ViewMode {
         ("albedo", ViewMode::Albedo),
         ("diffuse", ViewMode::Diffuse),
         ("specular", ViewMode::Specular),
+        ("light-count", ViewMode::LightCount),
     ];
 
     pub fn parse(s: &str) -> Option<Self> {
@@ -50,27 +54,48 @@ impl ViewMode {
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct FrameRaw {
     pub clip_from_world: [[f32; 4]; 4],
+    pub view_from_world: [[f32; 4]; 4],
+    pub world_from_clip: [[f32; 4]; 4],
     pub camera_position: [f32; 4],
+    pub ambient: [f32; 4],
     pub params: [u32; 4],
+    pub cluster_grid: [u32; 4],
+    pub cluster_depth: [f32; 4],
+    pub viewport: [f32; 4],
+}
+
+/// Per-frame settings that go into [`FrameRaw`] beside the camera.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameSettings<'a> {
+    pub lights: &'a [Light],
+    pub view: ViewMode,
+    pub shading_override: Option<ShadingModel>,
+    /// Lights come from the cluster lists (forward+ and deferred) rather than all of them.
+    pub culled: bool,
+    pub grid: &'a ClusterGrid,
 }
 
 impl FrameRaw {
-    pub fn new(
-        camera: &Camera,
-        aspect: f32,
-        light_count: u32,
-        view: ViewMode,
-        shading_override: Option<ShadingModel>,
-    ) -> Self {
-        let shading = match shading_override {
+    pub fn new(camera: &Camera, settings: &FrameSettings<'_>) -> Self {
+        let grid = settings.grid;
+        let shading = match settings.shading_override {
             None => 0,
             Some(ShadingModel::BlinnPhong) => 1,
             Some(ShadingModel::Phong) => 2,
         };
+        let aspect = grid.width as f32 / grid.height as f32;
+        let clip_from_world = camera.clip_from_world(aspect);
+        let ambient = settings.lights.iter().fold(Vec3::ZERO, |sum, l| sum + l.color * l.ambient);
         Self {
-            clip_from_world: camera.clip_from_world(aspect).to_cols_array_2d(),
+            clip_from_world: clip_from_world.to_cols_array_2d(),
+            view_from_world: camera.view_from_world().to_cols_array_2d(),
+            world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
             camera_position: camera.position.extend(1.0).to_array(),
-            params: [light_count, view.code(), shading, 0],
+            ambient: ambient.extend(0.0).to_array(),
+            params: [settings.lights.len() as u32, settings.view.code(), shading, u32::from(settings.culled)],
+            cluster_grid: [grid.tiles_x, grid.tiles_y, grid.slices, grid.tile_px],
+            cluster_depth: [grid.near, grid.far, grid.slice_scale(), 0.0],
+            viewport: [grid.width as f32, grid.height as f32, 0.0, 0.0],
         }
     }
 }
@@ -88,7 +113,8 @@ pub struct LightRaw {
 impl LightRaw {
     pub fn from_light(light: &Light) -> Self {
         let color = light.color.extend(light.ambient).to_array();
-        let attenuation_of = |a: relief_core::Attenuation| [a.constant, a.linear, a.quadratic, 0.0];
+        let range = light.range().unwrap_or(0.0);
+        let attenuation_of = |a: relief_core::Attenuation| [a.constant, a.linear, a.quadratic, range];
         match light.kind {
             LightKind::Point { position, attenuation } => Self {
                 position: position.extend(1.0).to_array(),

@@ -5,13 +5,15 @@
 //! into GPU structs (`gpu_types`) here, never elsewhere.
 
 pub mod context;
+pub mod deferred;
 pub mod gpu_types;
 pub mod renderer;
 pub mod shader;
+pub mod storage;
 pub mod target;
 pub mod texture;
 
 pub use context::{BackendChoice, ContextError, GpuContext};
 pub use gpu_types::ViewMode;
-pub use renderer::{FrameOptions, GpuScene, NormalPath, RenderError, Renderer};
+pub use renderer::{FrameOptions, GpuScene, NormalPath, Pipeline, RenderError, Renderer};
 pub use target::{OffscreenTarget, RenderTarget, TargetError};

@@ -10,7 +10,11 @@ use relief_core::scene::{Scene, SceneError};
 use relief_core::texture::{ColorSpace, Texture};
 use wgpu::util::DeviceExt;
 
-use crate::gpu_types::{FrameRaw, LightRaw, MaterialRaw, ObjectRaw, VertexRaw, ViewMode};
+use relief_core::clusters::ClusterGrid;
+
+use crate::deferred::{self, GBuffer};
+use crate::gpu_types::{FrameRaw, FrameSettings, LightRaw, MaterialRaw, ObjectRaw, VertexRaw, ViewMode};
+use crate::storage::GrowBuffer;
 use crate::target::{DEPTH_FORMAT, RenderTarget};
 use crate::texture::{self, GpuTexture, TextureTooLarge};
 use crate::{GpuContext, shader};
@@ -36,8 +40,30 @@ impl NormalPath {
     }
 }
 
+/// Forward (one pass, lights per fragment) or deferred (G-buffer, then lighting per pixel).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Pipeline {
+    #[default]
+    Forward,
+    /// Opaque objects through the G-buffer; blended ones forward afterwards with the same lights.
+    Deferred,
+}
+
+impl Pipeline {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "forward" => Some(Self::Forward),
+            "deferred" => Some(Self::Deferred),
+            _ => None,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameOptions {
+    pub pipeline: Pipeline,
+    /// Clustered light culling (forward+ and tiled deferred); off applies every light everywhere.
+    pub culling: bool,
     pub normal_path: NormalPath,
     pub view: ViewMode,
     /// Forces one reflection model on every material.
@@ -49,6 +75,8 @@ pub struct FrameOptions {
 impl Default for FrameOptions {
     fn default() -> Self {
         Self {
+            pipeline: Pipeline::Forward,
+            culling: true,
             normal_path: NormalPath::TangentSpace,
             view: ViewMode::Shaded,
             shading_override: None,
@@ -67,6 +95,8 @@ pub enum RenderError {
     TooManyLights { lights: usize, max: usize },
     #[error("target format {0:?} or sample count {1} differs from the renderer's; create a renderer for it")]
     TargetMismatch(wgpu::TextureFormat, u32),
+    #[error("the deferred pipeline renders without MSAA: use a target with one sample (--msaa 1)")]
+    DeferredMsaa,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -110,6 +140,15 @@ pub struct GpuScene {
 }
 
 #[derive(Debug)]
+struct DeferredState {
+    gbuffer_layout: wgpu::BindGroupLayout,
+    gbuffer_pipeline: wgpu::RenderPipeline,
+    lighting_pipeline: wgpu::RenderPipeline,
+    gbuffer: Option<GBuffer>,
+    bind_group: Option<wgpu::BindGroup>,
+}
+
+#[derive(Debug)]
 pub struct Renderer {
     format: wgpu::TextureFormat,
     sample_count: u32,
@@ -122,9 +161,11 @@ pub struct Renderer {
     modules: HashMap<u32, wgpu::ShaderModule>,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     frame_buffer: wgpu::Buffer,
-    light_buffer: wgpu::Buffer,
-    light_capacity: usize,
+    lights: GrowBuffer,
+    cluster_headers: GrowBuffer,
+    cluster_indices: GrowBuffer,
     frame_bind_group: wgpu::BindGroup,
+    deferred: Option<DeferredState>,
     white: GpuTexture,
     flat_normal: GpuTexture,
 }
@@ -135,6 +176,19 @@ fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGrou
         visibility,
         ty: wgpu::BindingType::Buffer {
             ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn storage_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
             has_dynamic_offset: false,
             min_binding_size: None,
         },
@@ -178,19 +232,7 @@ impl Renderer {
         let vf = wgpu::ShaderStages::VERTEX_FRAGMENT;
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief frame"),
-            entries: &[
-                uniform_entry(0, vf),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: vf,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: true },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-            ],
+            entries: &[uniform_entry(0, vf), storage_entry(1, vf), storage_entry(2, vf), storage_entry(3, vf)],
         });
         let [d0, d1] = texture_entries(1);
         let [n0, n1] = texture_entries(3);
@@ -213,9 +255,11 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let light_capacity = 16;
-        let light_buffer = Self::light_buffer(ctx, light_capacity);
-        let frame_bind_group = Self::frame_bind_group(ctx, &frame_layout, &frame_buffer, &light_buffer);
+        let lights = GrowBuffer::new(ctx, "relief lights", 16 * LIGHT_SIZE as u64);
+        let cluster_headers = GrowBuffer::new(ctx, "relief cluster headers", 4096);
+        let cluster_indices = GrowBuffer::new(ctx, "relief cluster indices", 4096);
+        let frame_bind_group =
+            Self::frame_bind_group(ctx, &frame_layout, &frame_buffer, [&lights, &cluster_headers, &cluster_indices]);
         let white =
             texture::upload(ctx, usize::MAX, &solid_texture([255; 4], ColorSpace::Srgb), "relief default white")
                 .expect("1×1 fits any adapter");
@@ -236,36 +280,43 @@ impl Renderer {
             modules: HashMap::new(),
             pipelines: HashMap::new(),
             frame_buffer,
-            light_buffer,
-            light_capacity,
+            lights,
+            cluster_headers,
+            cluster_indices,
             frame_bind_group,
+            deferred: None,
             white,
             flat_normal,
         }
-    }
-
-    fn light_buffer(ctx: &GpuContext, capacity: usize) -> wgpu::Buffer {
-        ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("relief lights"),
-            size: (capacity * LIGHT_SIZE) as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        })
     }
 
     fn frame_bind_group(
         ctx: &GpuContext,
         layout: &wgpu::BindGroupLayout,
         frame: &wgpu::Buffer,
-        lights: &wgpu::Buffer,
+        storage: [&GrowBuffer; 3],
     ) -> wgpu::BindGroup {
+        let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() }];
+        for (i, b) in storage.iter().enumerate() {
+            entries.push(wgpu::BindGroupEntry { binding: i as u32 + 1, resource: b.buffer.as_entire_binding() });
+        }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("relief frame"),
             layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: lights.as_entire_binding() },
-            ],
+            entries: &entries,
+        })
+    }
+
+    fn module<'a>(
+        modules: &'a mut HashMap<u32, wgpu::ShaderModule>,
+        ctx: &GpuContext,
+        tangent_lights: u32,
+    ) -> &'a wgpu::ShaderModule {
+        modules.entry(tangent_lights).or_insert_with(|| {
+            ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("relief forward.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(shader::forward_source(tangent_lights).into()),
+            })
         })
     }
 
@@ -274,12 +325,7 @@ impl Renderer {
         if self.pipelines.contains_key(&key) {
             return;
         }
-        let module = self.modules.entry(key.tangent_lights).or_insert_with(|| {
-            ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("relief forward.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(shader::forward_source(key.tangent_lights).into()),
-            })
-        });
+        let module = Self::module(&mut self.modules, ctx, key.tangent_lights);
         let (vs, fs) = match key.path {
             NormalPath::TangentSpace => ("vs_tangent", "fs_tangent"),
             NormalPath::WorldSpace => ("vs_world", "fs_world"),
@@ -441,16 +487,28 @@ impl Renderer {
         if target.format() != self.format || target.sample_count() != self.sample_count {
             return Err(RenderError::TargetMismatch(target.format(), target.sample_count()));
         }
+        // The G-buffer has no tangents or UVs; those debug views come from the forward pass.
+        let deferred =
+            options.pipeline == Pipeline::Deferred && !matches!(options.view, ViewMode::Tangents | ViewMode::Uv);
+        if deferred && target.sample_count() != 1 {
+            return Err(RenderError::DeferredMsaa);
+        }
         self.sync(ctx, gpu, scene)?;
-        self.write_lights(ctx, scene)?;
-        let frame = FrameRaw::new(
-            &scene.camera,
-            target.aspect(),
-            scene.lights.len() as u32,
-            options.view,
-            options.shading_override,
-        );
-        ctx.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        let (width, height) = target.size();
+        let (near, far) = match scene.camera.projection {
+            relief_core::Projection::Perspective { near, far, .. }
+            | relief_core::Projection::Orthographic { near, far, .. } => (near, far),
+        };
+        let grid = ClusterGrid::new(width, height, near, far);
+        self.write_lights(ctx, scene, &grid, options.culling)?;
+        let settings = FrameSettings {
+            lights: &scene.lights,
+            view: options.view,
+            shading_override: options.shading_override,
+            culled: options.culling,
+            grid: &grid,
+        };
+        ctx.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&FrameRaw::new(&scene.camera, &settings)));
         for (object, g) in scene.objects.iter().zip(&gpu.objects) {
             ctx.queue.write_buffer(&g.buffer, 0, bytemuck::bytes_of(&ObjectRaw::new(object.world_from_local)));
         }
@@ -466,30 +524,108 @@ impl Renderer {
             (0..scene.objects.len()).partition(|&i| gpu.materials[scene.objects[i].material].blended);
         blended.sort_by(|&a, &b| depth_of(a).total_cmp(&depth_of(b)));
 
-        // The world-space path has no per-vertex light vectors, so one variant serves it.
-        let tangent_lights = match options.normal_path {
-            NormalPath::TangentSpace => shader::tangent_light_variant(scene.lights.len()),
-            NormalPath::WorldSpace => 1,
+        // Per-vertex light vectors only help without culling: culled lights vary per cluster.
+        let tangent_lights = match (options.normal_path, options.culling) {
+            (NormalPath::TangentSpace, false) => shader::tangent_light_variant(scene.lights.len()),
+            _ => 1,
         };
         let key = |blended| PipelineKey { path: options.normal_path, blended, tangent_lights };
         self.ensure_pipeline(ctx, key(false));
         self.ensure_pipeline(ctx, key(true));
 
         let attachments = target.attachments();
+        let c = options.clear_color;
+        let clear = wgpu::Color { r: c.x as f64, g: c.y as f64, b: c.z as f64, a: 1.0 };
         let mut encoder =
             ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief frame") });
-        {
-            let c = options.clear_color;
+        if deferred {
+            self.ensure_deferred(ctx, (width, height));
+            let state = self.deferred.as_ref().expect("ensure_deferred created it");
+            let (Some(gbuffer), Some(gbuffer_group)) = (&state.gbuffer, &state.bind_group) else {
+                unreachable!("ensure_deferred sized the g-buffer");
+            };
+            {
+                let color_attachments: Vec<Option<wgpu::RenderPassColorAttachment>> = gbuffer
+                    .views
+                    .iter()
+                    .zip(deferred::GBUFFER_CLEAR)
+                    .map(|(view, clear)| {
+                        Some(wgpu::RenderPassColorAttachment {
+                            view,
+                            depth_slice: None,
+                            resolve_target: None,
+                            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store },
+                        })
+                    })
+                    .collect();
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("relief g-buffer"),
+                    color_attachments: &color_attachments,
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: attachments.depth,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(1.0),
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_bind_group(0, &self.frame_bind_group, &[]);
+                pass.set_pipeline(&state.gbuffer_pipeline);
+                draw_objects(&mut pass, gpu, scene, &opaque);
+            }
+            {
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("relief deferred lighting"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: attachments.color,
+                        depth_slice: None,
+                        resolve_target: attachments.resolve,
+                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(&state.lighting_pipeline);
+                pass.set_bind_group(0, &self.frame_bind_group, &[]);
+                pass.set_bind_group(1, gbuffer_group, &[]);
+                pass.draw(0..3, 0..1);
+            }
+            if !blended.is_empty() {
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("relief deferred transparent"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: attachments.color,
+                        depth_slice: None,
+                        resolve_target: attachments.resolve,
+                        ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+                    })],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: attachments.depth,
+                        depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Discard }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_bind_group(0, &self.frame_bind_group, &[]);
+                pass.set_pipeline(&self.pipelines[&key(true)]);
+                draw_objects(&mut pass, gpu, scene, &blended);
+            }
+        } else {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("relief forward"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                     view: attachments.color,
                     depth_slice: None,
                     resolve_target: attachments.resolve,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: c.x as f64, g: c.y as f64, b: c.z as f64, a: 1.0 }),
-                        store: wgpu::StoreOp::Store,
-                    },
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: attachments.depth,
@@ -502,43 +638,92 @@ impl Renderer {
             });
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
             for (group, is_blended) in [(&opaque, false), (&blended, true)] {
-                if group.is_empty() {
-                    continue;
-                }
-                pass.set_pipeline(&self.pipelines[&key(is_blended)]);
-                for &i in group {
-                    let object = &scene.objects[i];
-                    let mesh = &gpu.meshes[object.mesh];
-                    if mesh.index_count == 0 {
-                        continue;
-                    }
-                    pass.set_bind_group(1, &gpu.materials[object.material].bind_group, &[]);
-                    pass.set_bind_group(2, &gpu.objects[i].bind_group, &[]);
-                    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-                    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                    pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+                if !group.is_empty() {
+                    pass.set_pipeline(&self.pipelines[&key(is_blended)]);
+                    draw_objects(&mut pass, gpu, scene, group);
                 }
             }
         }
         Ok(ctx.queue.submit([encoder.finish()]))
     }
 
-    fn write_lights(&mut self, ctx: &GpuContext, scene: &Scene) -> Result<(), RenderError> {
+    /// Creates the deferred pipelines on first use and (re)sizes the G-buffer to the target.
+    fn ensure_deferred(&mut self, ctx: &GpuContext, size: (u32, u32)) {
+        if self.deferred.is_none() {
+            let gbuffer_layout = deferred::gbuffer_layout(ctx);
+            let lighting_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("relief deferred lighting"),
+                bind_group_layouts: &[Some(&self.frame_layout), Some(&gbuffer_layout)],
+                immediate_size: 0,
+            });
+            let module = Self::module(&mut self.modules, ctx, 1);
+            self.deferred = Some(DeferredState {
+                gbuffer_pipeline: deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module),
+                lighting_pipeline: deferred::lighting_pipeline(ctx, &lighting_layout, self.format),
+                gbuffer_layout,
+                gbuffer: None,
+                bind_group: None,
+            });
+        }
+        let Some(state) = self.deferred.as_mut() else { return };
+        if state.gbuffer.as_ref().is_none_or(|g| g.size != size) {
+            let gbuffer = GBuffer::new(ctx, size.0, size.1);
+            state.bind_group = Some(deferred::gbuffer_bind_group(ctx, &state.gbuffer_layout, &gbuffer));
+            state.gbuffer = Some(gbuffer);
+        }
+    }
+
+    fn write_lights(
+        &mut self,
+        ctx: &GpuContext,
+        scene: &Scene,
+        grid: &ClusterGrid,
+        culled: bool,
+    ) -> Result<(), RenderError> {
         let max = ctx.device.limits().max_storage_buffer_binding_size as usize / LIGHT_SIZE;
         if scene.lights.len() > max {
             return Err(RenderError::TooManyLights { lights: scene.lights.len(), max });
         }
-        if scene.lights.len() > self.light_capacity {
-            self.light_capacity = scene.lights.len().next_power_of_two().min(max);
-            self.light_buffer = Self::light_buffer(ctx, self.light_capacity);
-            self.frame_bind_group =
-                Self::frame_bind_group(ctx, &self.frame_layout, &self.frame_buffer, &self.light_buffer);
+        let raw: Vec<LightRaw> = scene.lights.iter().map(LightRaw::from_light).collect();
+        let mut grown = self.lights.write(ctx, bytemuck::cast_slice(&raw));
+        if culled {
+            let aspect = grid.width as f32 / grid.height as f32;
+            let lists = grid.assign(&scene.lights, scene.camera.view_from_world(), scene.camera.clip_from_view(aspect));
+            let index_bytes = lists.indices.len() * 4;
+            if index_bytes as u64 > ctx.device.limits().max_storage_buffer_binding_size as u64 {
+                return Err(RenderError::TooManyLights {
+                    lights: scene.lights.len(),
+                    max: scene.lights.len() * ctx.device.limits().max_storage_buffer_binding_size as usize
+                        / index_bytes.max(1),
+                });
+            }
+            grown |= self.cluster_headers.write(ctx, bytemuck::cast_slice(&lists.headers));
+            grown |= self.cluster_indices.write(ctx, bytemuck::cast_slice(&lists.indices));
         }
-        if !scene.lights.is_empty() {
-            let raw: Vec<LightRaw> = scene.lights.iter().map(LightRaw::from_light).collect();
-            ctx.queue.write_buffer(&self.light_buffer, 0, bytemuck::cast_slice(&raw));
+        if grown {
+            self.frame_bind_group = Self::frame_bind_group(
+                ctx,
+                &self.frame_layout,
+                &self.frame_buffer,
+                [&self.lights, &self.cluster_headers, &self.cluster_indices],
+            );
         }
         Ok(())
+    }
+}
+
+fn draw_objects(pass: &mut wgpu::RenderPass<'_>, gpu: &GpuScene, scene: &Scene, order: &[usize]) {
+    for &i in order {
+        let object = &scene.objects[i];
+        let mesh = &gpu.meshes[object.mesh];
+        if mesh.index_count == 0 {
+            continue;
+        }
+        pass.set_bind_group(1, &gpu.materials[object.material].bind_group, &[]);
+        pass.set_bind_group(2, &gpu.objects[i].bind_group, &[]);
+        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..mesh.index_count, 0, 0..1);
     }
 }
 

@@ -3,8 +3,10 @@
 //! path is specialised by the number of light vectors it interpolates (see [`TANGENT_LIGHT_VARIANTS`]).
 
 pub const CONVENTIONS: &str = include_str!("shaders/conventions.wgsl");
+pub const FRAME_BINDINGS: &str = include_str!("shaders/frame_bindings.wgsl");
 pub const LIGHTING: &str = include_str!("shaders/lighting.wgsl");
 pub const FORWARD: &str = include_str!("shaders/forward.wgsl");
+pub const DEFERRED: &str = include_str!("shaders/deferred.wgsl");
 
 /// How many lights the tangent-space path moves into tangent space per vertex. A scene uses the
 /// smallest variant that covers its lights (up to 8; the rest are moved per fragment), so the
@@ -18,7 +20,15 @@ pub fn tangent_light_variant(light_count: usize) -> u32 {
 
 /// Every composed module the renderer compiles, by name, so tests can validate each with naga.
 pub fn modules() -> Vec<(String, String)> {
-    TANGENT_LIGHT_VARIANTS.iter().map(|&k| (format!("forward (tangent lights {k})"), forward_source(k))).collect()
+    let mut out: Vec<(String, String)> =
+        TANGENT_LIGHT_VARIANTS.iter().map(|&k| (format!("forward (tangent lights {k})"), forward_source(k))).collect();
+    out.push(("deferred".into(), deferred_source()));
+    out
+}
+
+/// The deferred lighting module.
+pub fn deferred_source() -> String {
+    [CONVENTIONS, FRAME_BINDINGS, LIGHTING, DEFERRED].join("\n")
 }
 
 /// The forward module with `tangent_lights` interpolated light vectors on the tangent-space path.
@@ -33,7 +43,8 @@ pub fn forward_source(tangent_lights: u32) -> String {
         .replace("    // @tangent-lights-varyings\n", &varyings)
         .replace("    // @tangent-lights-vertex\n", &vertex)
         .replace("        // @tangent-lights-fragment\n", &fragment);
-    [CONVENTIONS, LIGHTING, &format!("const TANGENT_LIGHTS: u32 = {tangent_lights}u;\n"), &forward].join("\n")
+    [CONVENTIONS, FRAME_BINDINGS, LIGHTING, &format!("const TANGENT_LIGHTS: u32 = {tangent_lights}u;\n"), &forward]
+        .join("\n")
 }
 
 #[cfg(test)]

@@ -12,7 +12,9 @@ use relief_core::texture::{ColorSpace, Filter, Texture};
 use relief_core::{
     Attenuation, Camera, Light, LightKind, Material, NormalMapMode, Projection, ShadingModel, heightmap, primitives,
 };
-use relief_render::{FrameOptions, GpuContext, NormalPath, OffscreenTarget, RenderTarget, Renderer, ViewMode};
+use relief_render::{
+    FrameOptions, GpuContext, NormalPath, OffscreenTarget, Pipeline, RenderTarget, Renderer, ViewMode,
+};
 
 const SIZE: u32 = 128;
 
@@ -134,11 +136,40 @@ fn expected(
     shading::encode_srgb8(shading::shade(&surface, material, model, scene.camera.position, &scene.lights).color())
 }
 
+fn cases() -> Vec<(NormalPath, ShadingModel, (Pipeline, bool))> {
+    let mut out = Vec::new();
+    for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
+        for model in [ShadingModel::BlinnPhong, ShadingModel::Phong] {
+            for mode in MODES {
+                out.push((path, model, mode));
+            }
+        }
+    }
+    out
+}
+
+/// Every way the renderer can light a pixel: forward with all lights, forward+ (clustered), and
+/// deferred (clustered), so each is held to the same equations.
+const MODES: [(Pipeline, bool); 3] =
+    [(Pipeline::Forward, false), (Pipeline::Forward, true), (Pipeline::Deferred, true)];
+
 fn render(ctx: &GpuContext, scene: &Scene, path: NormalPath, model: ShadingModel) -> image::RgbaImage {
+    render_mode(ctx, scene, path, model, MODES[0])
+}
+
+fn render_mode(
+    ctx: &GpuContext,
+    scene: &Scene,
+    path: NormalPath,
+    model: ShadingModel,
+    (pipeline, culling): (Pipeline, bool),
+) -> image::RgbaImage {
     let target = OffscreenTarget::new(ctx, SIZE, SIZE, 1).unwrap();
     let mut renderer = Renderer::new(ctx, target.format(), target.sample_count());
     let mut gpu = renderer.upload(ctx, scene).unwrap();
     let options = FrameOptions {
+        pipeline,
+        culling,
         normal_path: path,
         view: ViewMode::Shaded,
         shading_override: Some(model),
@@ -180,16 +211,16 @@ fn orthographic_quad_matches_the_equations_at_every_pixel() {
     };
     let scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
     for (backend, ctx) in common::contexts() {
-        for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
-            for model in [ShadingModel::BlinnPhong, ShadingModel::Phong] {
-                let image = render(&ctx, &scene, path, model);
+        for (path, model, mode) in cases() {
+            {
+                let image = render_mode(&ctx, &scene, path, model, mode);
                 let c = compare(&image, |x, y| {
                     let uv = Vec2::new((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
                     let position = Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0);
                     Some(expected(&scene, position, uv, model, shading::sample_nearest))
                 });
                 eprintln!(
-                    "ortho {backend} {path:?} {model:?}: {} pixels, max diff {} at {:?}",
+                    "ortho {backend} {path:?} {model:?} {mode:?}: {} pixels, max diff {} at {:?}",
                     c.compared, c.max_diff, c.worst
                 );
                 assert_eq!(c.compared, (SIZE * SIZE) as usize);

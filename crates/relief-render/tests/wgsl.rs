@@ -70,7 +70,17 @@ fn compare_layout(module: &naga::Module, wgsl_name: &str, rust: &RustLayout) -> 
 }
 
 fn frame_layout() -> RustLayout {
-    rust_layout!(FrameRaw { clip_from_world, camera_position, params })
+    rust_layout!(FrameRaw {
+        clip_from_world,
+        view_from_world,
+        world_from_clip,
+        camera_position,
+        ambient,
+        params,
+        cluster_grid,
+        cluster_depth,
+        viewport
+    })
 }
 
 fn light_layout() -> RustLayout {
@@ -121,7 +131,7 @@ fn gpu_structs_match_their_wgsl_twins() {
 
     // Known values, so a change that moved both sides in step (e.g. a new field) is still noticed.
     let sizes: Vec<usize> = pairs.iter().map(|(_, r)| r.size).collect();
-    assert_eq!(sizes, [96, 80, 80, 128]);
+    assert_eq!(sizes, [288, 80, 80, 128]);
     assert_eq!(offset_of!(ObjectRaw, params), 112, "mat3x3 columns are padded to 16 bytes");
 
     // The comparison must catch a reordered field: swap two offsets and it has to complain.

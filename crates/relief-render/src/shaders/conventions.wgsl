@@ -6,10 +6,23 @@
 
 struct Frame {
     clip_from_world: mat4x4<f32>,
+    view_from_world: mat4x4<f32>,
+    // Inverse of clip_from_world: reconstructs world positions from depth in the deferred pass.
+    world_from_clip: mat4x4<f32>,
     // xyz: camera position in world space.
     camera_position: vec4<f32>,
-    // x: light count, y: view mode, z: shading override (0 per material, 1 Blinn-Phong, 2 Phong).
+    // rgb: sum over all lights of ambient coefficient x colour. Ambient is not attenuated (thesis
+    // equation 16), so it is summed once on the CPU rather than per light, and culling cannot drop it.
+    ambient: vec4<f32>,
+    // x: light count, y: view mode, z: shading override (0 per material, 1 Blinn-Phong, 2 Phong),
+    // w: 1 when lights come from the cluster lists, 0 when every light is applied to every pixel.
     params: vec4<u32>,
+    // x, y: tiles across and down; z: depth slices; w: tile side in pixels.
+    cluster_grid: vec4<u32>,
+    // x: near, y: far, z: slices / ln(far / near).
+    cluster_depth: vec4<f32>,
+    // x, y: target size in pixels.
+    viewport: vec4<f32>,
 };
 
 struct Light {
@@ -17,7 +30,8 @@ struct Light {
     position: vec4<f32>,
     // rgb: linear colour; a: ambient coefficient.
     color: vec4<f32>,
-    // x, y, z: constant, linear, quadratic attenuation; w: range (0 = unlimited).
+    // x, y, z: constant, linear, quadratic attenuation; w: range past which the light is cut off
+    // (1/256 of full intensity, with a smooth window; 0 = unlimited).
     attenuation: vec4<f32>,
     // xyz: spot direction (unit, away from the light); w: cos(inner half-angle).
     spot: vec4<f32>,
@@ -53,6 +67,7 @@ const VIEW_UV: u32 = 3u;
 const VIEW_ALBEDO: u32 = 4u;
 const VIEW_DIFFUSE: u32 = 5u;
 const VIEW_SPECULAR: u32 = 6u;
+const VIEW_LIGHT_COUNT: u32 = 7u;
 
 const NORMAL_NONE: u32 = 0u;
 const NORMAL_TANGENT: u32 = 1u;
@@ -100,4 +115,34 @@ fn decode_tangent_normal(texel: vec3<f32>, scale: f32, green_down: bool) -> vec3
 // exactly, undoing the target's sRGB encode.
 fn data_color(encoded: vec3<f32>) -> vec4<f32> {
     return vec4<f32>(srgb_to_linear(clamp(encoded, vec3<f32>(0.0), vec3<f32>(1.0))), 1.0);
+}
+
+// Octahedral normal encoding (Cigolle et al. 2014) for the G-buffer: a unit vector in two numbers,
+// error under 1e-3 at 16-bit float. Mirrored by relief_core::shading::{oct_encode, oct_decode}.
+fn oct_wrap(v: vec2<f32>) -> vec2<f32> {
+    let s = select(vec2<f32>(-1.0), vec2<f32>(1.0), v >= vec2<f32>(0.0));
+    return (1.0 - abs(v.yx)) * s;
+}
+
+fn oct_encode(n: vec3<f32>) -> vec2<f32> {
+    let p = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
+    return select(oct_wrap(p), p, n.z >= 0.0);
+}
+
+fn oct_decode(e: vec2<f32>) -> vec3<f32> {
+    var n = vec3<f32>(e, 1.0 - abs(e.x) - abs(e.y));
+    let t = max(-n.z, 0.0);
+    n.x += select(t, -t, n.x >= 0.0);
+    n.y += select(t, -t, n.y >= 0.0);
+    return normalize(n);
+}
+
+// Light-count heat map: black at zero, then blue, green, yellow, red at 64 lights or more.
+fn heat(count: u32) -> vec3<f32> {
+    if count == 0u {
+        return vec3<f32>(0.0);
+    }
+    let t = clamp(log2(f32(count)) / 6.0, 0.0, 1.0);
+    let c = vec3<f32>(smoothstep(0.4, 0.8, t), smoothstep(0.0, 0.4, t) - smoothstep(0.8, 1.0, t), 1.0 - smoothstep(0.2, 0.5, t));
+    return srgb_to_linear(c);
 }

@@ -1,12 +1,12 @@
-// Forward pass: one draw per object, every light in one loop. Two normal-mapping paths:
+// Forward pass and the deferred G-buffer pass: one draw per object. Two normal-mapping paths:
 // - world space (vs_world/fs_world): the TBN is interpolated and the map's normal is turned into
 //   world space per fragment;
 // - tangent space (vs_tangent/fs_tangent), the thesis's appendices corrected: the vertex shader moves
 //   the camera and the first TANGENT_LIGHTS light vectors into tangent space, the fragment shader lights
-//   in tangent space with the map's normal as read. Further lights are moved per fragment.
+//   in tangent space with the map's normal as read. With light culling on (forward+), or past
+//   TANGENT_LIGHTS lights, lights are moved into tangent space per fragment instead.
+// fs_gbuffer writes the deferred G-buffer from the world-space path's varyings.
 
-@group(0) @binding(0) var<uniform> frame: Frame;
-@group(0) @binding(1) var<storage, read> lights: array<Light>;
 @group(1) @binding(0) var<uniform> material: Material;
 @group(1) @binding(1) var diffuse_texture: texture_2d<f32>;
 @group(1) @binding(2) var diffuse_sampler: sampler;
@@ -86,19 +86,12 @@ fn mapped_normal_world(texel: vec3<f32>, t: vec3<f32>, b: vec3<f32>, n: vec3<f32
     return n;
 }
 
-struct Accumulated {
-    ambient: vec3<f32>,
-    diffuse: vec3<f32>,
-    specular: vec3<f32>,
-};
-
-fn add_terms(acc: ptr<function, Accumulated>, t: Terms) {
-    (*acc).ambient += t.ambient;
-    (*acc).diffuse += t.diffuse;
-    (*acc).specular += t.specular;
+// Emission plus the frame's summed ambient light (equation 16 over all lights at once).
+fn unlit(albedo: vec3<f32>) -> vec3<f32> {
+    return material.emissive.rgb + frame.ambient.rgb * albedo * material.ambient.rgb;
 }
 
-fn output(acc: Accumulated, albedo: vec4<f32>, n_world: vec3<f32>, t_world: vec3<f32>, w: f32, uv: vec2<f32>) -> vec4<f32> {
+fn output(acc: Terms, light_count: u32, albedo: vec4<f32>, n_world: vec3<f32>, t_world: vec3<f32>, w: f32, uv: vec2<f32>) -> vec4<f32> {
     let alpha = select(albedo.a, 1.0, material.flags.w == ALPHA_OPAQUE);
     switch frame.params.y {
         case VIEW_NORMALS: {
@@ -119,8 +112,11 @@ fn output(acc: Accumulated, albedo: vec4<f32>, n_world: vec3<f32>, t_world: vec3
         case VIEW_SPECULAR: {
             return vec4<f32>(acc.specular, alpha);
         }
+        case VIEW_LIGHT_COUNT: {
+            return vec4<f32>(heat(light_count), 1.0);
+        }
         default: {
-            return vec4<f32>(material.emissive.rgb + acc.ambient + acc.diffuse + acc.specular, alpha);
+            return vec4<f32>(unlit(albedo.rgb) + acc.diffuse + acc.specular, alpha);
         }
     }
 }
@@ -147,27 +143,65 @@ fn vs_world(v: VertexIn) -> WorldVarying {
     return out;
 }
 
+struct WorldSurface {
+    n: vec3<f32>,
+    t: vec3<f32>,
+    w: f32,
+};
+
+fn world_surface(in: WorldVarying, s: Sampled) -> WorldSurface {
+    let n_geo = normalize(in.n_world);
+    var out: WorldSurface;
+    out.t = orthogonal_tangent(n_geo, in.t_world.xyz);
+    out.w = select(1.0, -1.0, in.t_world.w < 0.0);
+    let b = cross(n_geo, out.t) * out.w;
+    out.n = mapped_normal_world(s.normal_texel, out.t, b, n_geo);
+    return out;
+}
+
 @fragment
 fn fs_world(in: WorldVarying) -> @location(0) vec4<f32> {
     let s = sample_material(in.uv);
     if alpha_rejected(s.albedo.a) {
         discard;
     }
-    let n_geo = normalize(in.n_world);
-    let t = orthogonal_tangent(n_geo, in.t_world.xyz);
-    let w = select(1.0, -1.0, in.t_world.w < 0.0);
-    let b = cross(n_geo, t) * w;
-    let n = mapped_normal_world(s.normal_texel, t, b, n_geo);
+    let surface = world_surface(in, s);
     let v = normalize(frame.camera_position.xyz - in.position_world);
-    let model = shading_model();
-    var acc: Accumulated;
-    for (var i = 0u; i < frame.params.x; i++) {
-        let light = lights[i];
-        let l = light_direction_world(light, in.position_world);
-        let factor = light_factor(light, in.position_world);
-        add_terms(&acc, light_terms(light, material, model, n, l, v, factor, s.albedo.rgb));
+    let identity = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
+    let acc = light_all(in.clip.xy, in.position_world, identity, shading_model(), surface.n, v, s.albedo.rgb, material.specular.rgb, material.specular.a);
+    let count = light_span(in.clip.xy, in.position_world).y;
+    return output(acc, count, s.albedo, surface.n, surface.t, surface.w, in.uv);
+}
+
+// ---- deferred G-buffer ----
+
+struct GBuffer {
+    // rgb: albedo (sRGB target); a: 1 where geometry was drawn.
+    @location(0) albedo: vec4<f32>,
+    // xy: octahedral world normal after normal mapping; z: shininess; w: shading model.
+    @location(1) normal: vec4<f32>,
+    // rgb: specular colour.
+    @location(2) specular: vec4<f32>,
+    // rgb: emission plus the frame's ambient light on this surface, already final.
+    @location(3) unlit: vec4<f32>,
+    // Bits of the clip-space depth (0 near, 1 far), for position reconstruction.
+    @location(4) depth: u32,
+};
+
+@fragment
+fn fs_gbuffer(in: WorldVarying) -> GBuffer {
+    let s = sample_material(in.uv);
+    if alpha_rejected(s.albedo.a) {
+        discard;
     }
-    return output(acc, s.albedo, n, t, w, in.uv);
+    let surface = world_surface(in, s);
+    var out: GBuffer;
+    out.albedo = vec4<f32>(s.albedo.rgb, 1.0);
+    out.normal = vec4<f32>(oct_encode(surface.n), material.specular.a, f32(shading_model()));
+    out.specular = vec4<f32>(material.specular.rgb, 1.0);
+    out.unlit = vec4<f32>(unlit(s.albedo.rgb), 1.0);
+    out.depth = bitcast<u32>(in.clip.z);
+    return out;
 }
 
 // ---- tangent-space path ----
@@ -223,10 +257,11 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
     if alpha_rejected(s.albedo.a) {
         discard;
     }
+    let culled = frame.params.w != 0u;
     // The thesis's fast case needs no per-fragment frame at all: a tangent-space map is used as read
     // and the light vectors arrive in tangent space. The frame is rebuilt only for object-space
-    // maps, lights past TANGENT_LIGHTS, and the debug views that show world-space vectors.
-    let needs_frame = material.flags.x == NORMAL_OBJECT || frame.params.x > TANGENT_LIGHTS
+    // maps, culled or surplus lights, and the debug views that show world-space vectors.
+    let needs_frame = material.flags.x == NORMAL_OBJECT || culled || frame.params.x > TANGENT_LIGHTS
         || frame.params.y == VIEW_NORMALS || frame.params.y == VIEW_TANGENTS || frame.params.y == VIEW_UV;
     var t = vec3<f32>(1.0, 0.0, 0.0);
     var b = vec3<f32>(0.0, 1.0, 0.0);
@@ -247,21 +282,29 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
     }
     let v = normalize(in.v_tangent);
     let model = shading_model();
-    var interpolated = array<vec3<f32>, TANGENT_LIGHTS>(
-        // @tangent-lights-fragment
-    );
-    var acc: Accumulated;
-    for (var i = 0u; i < frame.params.x; i++) {
-        let light = lights[i];
-        var l: vec3<f32>;
-        if i < TANGENT_LIGHTS {
-            l = safe_normalize(interpolated[i]);
-        } else {
-            l = tangent_from_world * light_direction_world(light, in.position_world);
+    var acc: Terms;
+    var count = frame.params.x;
+    if culled {
+        acc = light_all(in.clip.xy, in.position_world, tangent_from_world, model, n_tangent, v, s.albedo.rgb, material.specular.rgb, material.specular.a);
+        count = light_span(in.clip.xy, in.position_world).y;
+    } else {
+        var interpolated = array<vec3<f32>, TANGENT_LIGHTS>(
+            // @tangent-lights-fragment
+        );
+        for (var i = 0u; i < frame.params.x; i++) {
+            let light = lights[i];
+            var l: vec3<f32>;
+            if i < TANGENT_LIGHTS {
+                l = safe_normalize(interpolated[i]);
+            } else {
+                l = tangent_from_world * light_direction_world(light, in.position_world);
+            }
+            let factor = light_factor(light, in.position_world);
+            let terms = light_terms(light, model, n_tangent, l, v, factor, s.albedo.rgb, material.specular.rgb, material.specular.a);
+            acc.diffuse += terms.diffuse;
+            acc.specular += terms.specular;
         }
-        let factor = light_factor(light, in.position_world);
-        add_terms(&acc, light_terms(light, material, model, n_tangent, l, v, factor, s.albedo.rgb));
     }
     let n_world = t * n_tangent.x + b * n_tangent.y + n_geo * n_tangent.z;
-    return output(acc, s.albedo, n_world, t, w, in.uv);
+    return output(acc, count, s.albedo, n_world, t, w, in.uv);
 }

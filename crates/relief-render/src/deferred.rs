@@ -1,0 +1,182 @@
+//! The deferred pipeline's own resources: the G-buffer (albedo, octahedral normal with shininess
+//! and shading model, specular colour, the already-final emission + ambient term, and depth), the
+//! G-buffer pipeline, and the full-screen lighting pipeline, which rebuilds world positions from the
+//! stored depth.
+
+use crate::GpuContext;
+use crate::gpu_types::VertexRaw;
+use crate::target::DEPTH_FORMAT;
+
+pub const GBUFFER_FORMATS: [wgpu::TextureFormat; 5] = [
+    wgpu::TextureFormat::Rgba8UnormSrgb,
+    // Octahedral normal at 16-bit float: under 1e-3 error (tests/normal_encoding).
+    wgpu::TextureFormat::Rgba16Float,
+    wgpu::TextureFormat::Rgba8Unorm,
+    // Emission and ambient are HDR-capable.
+    wgpu::TextureFormat::Rgba16Float,
+    // Clip-space depth again, as a colour: naga's GLSL output cannot textureLoad a depth texture,
+    // and downlevel GL cannot render to R32Float, so the float's bits are stored as an integer.
+    wgpu::TextureFormat::R32Uint,
+];
+
+/// What each G-buffer target is cleared to: nothing drawn, depth at the far plane.
+pub const GBUFFER_CLEAR: [wgpu::Color; 5] = [
+    wgpu::Color::TRANSPARENT,
+    wgpu::Color::TRANSPARENT,
+    wgpu::Color::TRANSPARENT,
+    wgpu::Color::TRANSPARENT,
+    // The bits of 1.0f32 (0x3f80_0000), the far plane.
+    wgpu::Color { r: 1_065_353_216.0, g: 0.0, b: 0.0, a: 0.0 },
+];
+
+#[derive(Debug)]
+pub struct GBuffer {
+    pub size: (u32, u32),
+    pub views: Vec<wgpu::TextureView>,
+}
+
+impl GBuffer {
+    pub fn new(ctx: &GpuContext, width: u32, height: u32) -> Self {
+        let views = GBUFFER_FORMATS
+            .iter()
+            .map(|&format| {
+                ctx.device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some("relief g-buffer"),
+                        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                        view_formats: &[],
+                    })
+                    .create_view(&wgpu::TextureViewDescriptor::default())
+            })
+            .collect();
+        Self { size: (width, height), views }
+    }
+}
+
+pub fn gbuffer_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
+    let color = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    };
+    ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("relief g-buffer"),
+        entries: &[
+            color(0),
+            color(1),
+            color(2),
+            color(3),
+            wgpu::BindGroupLayoutEntry {
+                binding: 4,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Uint,
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+        ],
+    })
+}
+
+pub fn gbuffer_bind_group(ctx: &GpuContext, layout: &wgpu::BindGroupLayout, gbuffer: &GBuffer) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = gbuffer
+        .views
+        .iter()
+        .enumerate()
+        .map(|(i, v)| wgpu::BindGroupEntry { binding: i as u32, resource: wgpu::BindingResource::TextureView(v) })
+        .collect();
+    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("relief g-buffer"),
+        layout,
+        entries: &entries,
+    })
+}
+
+/// The pipeline that fills the G-buffer from the forward module's world-space vertex stage.
+pub fn gbuffer_pipeline(
+    ctx: &GpuContext,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+) -> wgpu::RenderPipeline {
+    let targets: Vec<Option<wgpu::ColorTargetState>> = GBUFFER_FORMATS
+        .iter()
+        .map(|&format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL }))
+        .collect();
+    ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("relief g-buffer"),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_world"),
+            compilation_options: Default::default(),
+            buffers: &[Some(VertexRaw::layout())],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: Some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_gbuffer"),
+            compilation_options: Default::default(),
+            targets: &targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// The full-screen lighting pipeline, writing the target's colour.
+pub fn lighting_pipeline(
+    ctx: &GpuContext,
+    layout: &wgpu::PipelineLayout,
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("relief deferred.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(crate::shader::deferred_source().into()),
+    });
+    ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("relief deferred lighting"),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_deferred"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}

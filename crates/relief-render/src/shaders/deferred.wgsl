@@ -1,0 +1,58 @@
+// Deferred lighting: one full-screen triangle reads the G-buffer written by fs_gbuffer, rebuilds the
+// world position from depth, and lights every pixel in world space from its cluster's light list
+// (or every light, with culling off), with the same functions as the forward pass.
+
+@group(1) @binding(0) var gbuffer_albedo: texture_2d<f32>;
+@group(1) @binding(1) var gbuffer_normal: texture_2d<f32>;
+@group(1) @binding(2) var gbuffer_specular: texture_2d<f32>;
+@group(1) @binding(3) var gbuffer_unlit: texture_2d<f32>;
+@group(1) @binding(4) var gbuffer_depth: texture_2d<u32>;
+
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    // One triangle that covers the screen: (-1,-1), (3,-1), (-1,3).
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+}
+
+@fragment
+fn fs_deferred(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let pixel = vec2<i32>(frag.xy);
+    let depth = bitcast<f32>(textureLoad(gbuffer_depth, pixel, 0).r);
+    if depth >= 1.0 {
+        // Nothing drawn here: keep the clear colour.
+        discard;
+    }
+    let albedo = textureLoad(gbuffer_albedo, pixel, 0).rgb;
+    let packed = textureLoad(gbuffer_normal, pixel, 0);
+    let specular = textureLoad(gbuffer_specular, pixel, 0).rgb;
+    let unlit_color = textureLoad(gbuffer_unlit, pixel, 0).rgb;
+    let n = oct_decode(packed.xy);
+    // Clip space has y up while pixels count down.
+    let ndc = vec2<f32>(frag.x / frame.viewport.x * 2.0 - 1.0, 1.0 - frag.y / frame.viewport.y * 2.0);
+    let world = frame.world_from_clip * vec4<f32>(ndc, depth, 1.0);
+    let position_world = world.xyz / world.w;
+    let v = normalize(frame.camera_position.xyz - position_world);
+    let identity = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
+    let acc = light_all(frag.xy, position_world, identity, u32(packed.w + 0.5), n, v, albedo, specular, packed.z);
+    switch frame.params.y {
+        case VIEW_NORMALS: {
+            return data_color(n * 0.5 + 0.5);
+        }
+        case VIEW_ALBEDO: {
+            return vec4<f32>(albedo, 1.0);
+        }
+        case VIEW_DIFFUSE: {
+            return vec4<f32>(acc.diffuse, 1.0);
+        }
+        case VIEW_SPECULAR: {
+            return vec4<f32>(acc.specular, 1.0);
+        }
+        case VIEW_LIGHT_COUNT: {
+            return vec4<f32>(heat(light_span(frag.xy, position_world).y), 1.0);
+        }
+        default: {
+            return vec4<f32>(unlit_color + acc.diffuse + acc.specular, 1.0);
+        }
+    }
+}
