@@ -14,9 +14,9 @@ use glam::{Mat4, UVec3, Vec3, Vec4Swizzles};
 use crate::{Light, LightKind};
 
 /// Screen-tile side in pixels.
-pub const TILE_PX: u32 = 64;
+pub const TILE_PX: u32 = 32;
 /// Depth slices between the near and far planes.
-pub const SLICES: u32 = 16;
+pub const SLICES: u32 = 32;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClusterGrid {
@@ -145,22 +145,93 @@ impl ClusterGrid {
         Some(ClusterBounds { min: UVec3::new(x0, y0, z0), max: UVec3::new(x1, y1, z1) })
     }
 
-    /// Every cluster's light list, in light order. O(lights + total list length).
+    /// View-space bounding box of every cluster, padded by 2 % of its size so a fragment the
+    /// shader rounds into a neighbouring cluster is still inside.
+    pub fn cluster_aabbs(&self, clip_from_view: Mat4) -> Vec<(Vec3, Vec3)> {
+        let view_from_clip = clip_from_view.inverse();
+        let ndc_z = |depth: f32| clip_from_view.project_point3(Vec3::new(0.0, 0.0, -depth)).z;
+        let mut out = Vec::with_capacity(self.count());
+        for z in 0..self.slices {
+            let d0 = self.near * (self.far / self.near).powf(z as f32 / self.slices as f32);
+            let d1 = self.near * (self.far / self.near).powf((z + 1) as f32 / self.slices as f32);
+            let (z0, z1) = (ndc_z(d0), ndc_z(d1));
+            for y in 0..self.tiles_y {
+                for x in 0..self.tiles_x {
+                    let px = |t: u32| (t * self.tile_px) as f32 / self.width as f32 * 2.0 - 1.0;
+                    let py = |t: u32| 1.0 - (t * self.tile_px) as f32 / self.height as f32 * 2.0;
+                    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+                    for (nx, ny, nz) in [
+                        (px(x), py(y), z0),
+                        (px(x + 1), py(y), z0),
+                        (px(x), py(y + 1), z0),
+                        (px(x + 1), py(y + 1), z0),
+                        (px(x), py(y), z1),
+                        (px(x + 1), py(y), z1),
+                        (px(x), py(y + 1), z1),
+                        (px(x + 1), py(y + 1), z1),
+                    ] {
+                        let p = view_from_clip.project_point3(Vec3::new(nx, ny, nz));
+                        lo = lo.min(p);
+                        hi = hi.max(p);
+                    }
+                    let pad = (hi - lo) * 0.02;
+                    out.push((lo - pad, hi + pad));
+                }
+            }
+        }
+        out
+    }
+
+    /// Every cluster's light list, in light order. Each light is tested against the boxes of the
+    /// clusters its screen and depth bounds cover, so a small light in a deep cluster is listed only
+    /// where its sphere actually reaches. O(lights + clusters + tests).
     pub fn assign(&self, lights: &[Light], view_from_world: Mat4, clip_from_view: Mat4) -> ClusterLists {
+        self.assign_with(&self.cluster_aabbs(clip_from_view), lights, view_from_world, clip_from_view)
+    }
+
+    /// [`assign`](Self::assign) with the cluster boxes computed once by
+    /// [`cluster_aabbs`](Self::cluster_aabbs) for this grid and projection (they only change when
+    /// the target size or the projection does, so renderers keep them between frames).
+    pub fn assign_with(
+        &self,
+        aabbs: &[(Vec3, Vec3)],
+        lights: &[Light],
+        view_from_world: Mat4,
+        clip_from_view: Mat4,
+    ) -> ClusterLists {
+        debug_assert_eq!(aabbs.len(), self.count(), "cluster boxes belong to another grid");
+        let spheres: Vec<Option<(Vec3, f32)>> = lights
+            .iter()
+            .map(|l| match (l.kind, l.range()) {
+                (LightKind::Point { position, .. } | LightKind::Spot { position, .. }, Some(r)) => {
+                    Some((view_from_world.transform_point3(position), r * 1.01))
+                }
+                _ => None,
+            })
+            .collect();
         let bounds: Vec<Option<ClusterBounds>> =
             lights.iter().map(|l| self.light_bounds(l, view_from_world, clip_from_view)).collect();
         let mut counts = vec![0u32; self.count()];
-        let each = |b: &ClusterBounds, f: &mut dyn FnMut(usize)| {
+        let each = |i: usize, b: &ClusterBounds, f: &mut dyn FnMut(usize)| {
             for z in b.min.z..=b.max.z {
                 for y in b.min.y..=b.max.y {
                     for x in b.min.x..=b.max.x {
-                        f(self.index(UVec3::new(x, y, z)));
+                        let c = self.index(UVec3::new(x, y, z));
+                        if let Some((center, radius)) = spheres[i] {
+                            let (lo, hi) = aabbs[c];
+                            if center.clamp(lo, hi).distance_squared(center) > radius * radius {
+                                continue;
+                            }
+                        }
+                        f(c);
                     }
                 }
             }
         };
-        for b in bounds.iter().flatten() {
-            each(b, &mut |c| counts[c] += 1);
+        for (i, b) in bounds.iter().enumerate() {
+            if let Some(b) = b {
+                each(i, b, &mut |c| counts[c] += 1);
+            }
         }
         let mut headers = Vec::with_capacity(counts.len());
         let mut offset = 0u32;
@@ -171,7 +242,7 @@ impl ClusterGrid {
         let mut indices = vec![0u32; offset as usize];
         for (i, b) in bounds.iter().enumerate() {
             if let Some(b) = b {
-                each(b, &mut |c| {
+                each(i, b, &mut |c| {
                     let h = &mut headers[c];
                     indices[(h[0] + h[1]) as usize] = i as u32;
                     h[1] += 1;
@@ -194,14 +265,14 @@ mod tests {
     #[test]
     fn slices_are_exponential_and_cover_near_to_far() {
         let grid = ClusterGrid::new(1920, 1080, 0.1, 100.0);
-        assert_eq!((grid.tiles_x, grid.tiles_y, grid.slices), (30, 17, 16));
+        assert_eq!((grid.tiles_x, grid.tiles_y, grid.slices), (60, 34, 32));
         assert_eq!(grid.slice_of_depth(0.05), 0);
         assert_eq!(grid.slice_of_depth(0.1001), 0);
-        assert_eq!(grid.slice_of_depth(99.9), 15);
-        assert_eq!(grid.slice_of_depth(1000.0), 15);
-        // Slice boundaries at near·(far/near)^(k/slices): k = 8 is √(near·far) = √10.
-        assert_eq!(grid.slice_of_depth(10f32.sqrt() * 1.001), 8);
-        assert_eq!(grid.slice_of_depth(10f32.sqrt() * 0.999), 7);
+        assert_eq!(grid.slice_of_depth(99.9), 31);
+        assert_eq!(grid.slice_of_depth(1000.0), 31);
+        // Slice boundaries at near·(far/near)^(k/slices): k = 16 is √(near·far) = √10.
+        assert_eq!(grid.slice_of_depth(10f32.sqrt() * 1.001), 16);
+        assert_eq!(grid.slice_of_depth(10f32.sqrt() * 0.999), 15);
     }
 
     /// Conservative: every sample point within a light's range lies in a cluster that lists it.

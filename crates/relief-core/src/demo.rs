@@ -12,7 +12,7 @@ use crate::scene::{Object, Scene};
 use crate::shading::linear_to_srgb;
 use crate::tangents::{self, TangentMethod};
 use crate::texture::{ColorSpace, Texture};
-use crate::{Attenuation, Camera, Light, LightKind, Material, NormalMapMode, Projection, primitives};
+use crate::{Attenuation, Camera, Light, LightKind, Material, Mesh, NormalMapMode, Projection, primitives};
 
 /// Texture side in texels.
 pub const BRICK_SIZE: u32 = 256;
@@ -187,5 +187,88 @@ mod tests {
         assert_eq!(scene.materials[scene.objects[0].material].normal_texture, None);
         assert_eq!(scene.materials[scene.objects[1].material].normal_texture, Some(1));
         assert_ne!(light_position(0.0), light_position(LIGHT_PERIOD / 4.0));
+    }
+}
+
+/// Options of the many-lights demo (`relief render --demo lights`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightsOptions {
+    pub lights: u32,
+    /// Seconds; every light circles its own home position.
+    pub time: f32,
+}
+
+/// Room size of the lights demo: a floor `ROOM`×`ROOM` and walls `ROOM / 2` high.
+pub const ROOM: f32 = 12.0;
+
+/// A brick-textured floor and three walls lit by `lights` coloured point lights. Each light's range
+/// shrinks as their number grows (so about eight lights reach any point), which is what lets
+/// clustered shading stay flat in cost while the count rises by orders of magnitude.
+pub fn lights_scene(options: &LightsOptions) -> Scene {
+    let n = options.lights.max(1);
+    let tile = |mut mesh: Mesh, repeat: f32| {
+        for uv in &mut mesh.uvs {
+            *uv *= repeat;
+        }
+        mesh
+    };
+    let floor = tile(primitives::plane(ROOM, ROOM), 6.0);
+    let wall = tile(primitives::quad(ROOM, ROOM / 2.0), 6.0);
+    let half = ROOM / 2.0;
+    let material = Material {
+        specular: Vec3::splat(0.3),
+        shininess: 32.0,
+        diffuse_texture: Some(0),
+        normal_texture: Some(1),
+        normal_mode: NormalMapMode::TangentSpace,
+        ..Material::default()
+    };
+    let walls = [
+        Mat4::from_translation(Vec3::new(0.0, ROOM / 4.0, -half)),
+        Mat4::from_rotation_translation(Quat::from_rotation_y(std::f32::consts::FRAC_PI_2), Vec3::new(-half, ROOM / 4.0, 0.0)),
+        Mat4::from_rotation_translation(Quat::from_rotation_y(-std::f32::consts::FRAC_PI_2), Vec3::new(half, ROOM / 4.0, 0.0)),
+    ];
+    let mut objects = vec![Object { mesh: 0, material: 0, world_from_local: Mat4::IDENTITY }];
+    objects.extend(walls.iter().map(|&m| Object { mesh: 1, material: 0, world_from_local: m }));
+
+    // Lit area (floor and three walls) shared so that about 8 ranges overlap any point.
+    let area = ROOM * ROOM + 3.0 * ROOM * half;
+    let range = (8.0 * area / (std::f32::consts::PI * n as f32)).sqrt().min(6.0);
+    let mut lights = Vec::with_capacity(n as usize);
+    for i in 0..n {
+        let (a, b, c) = (hash(i, 1), hash(i, 2), hash(i, 3));
+        // Each light hovers over one surface, a third of its range away, so every light shows.
+        let lift = range * 0.35;
+        let phase = options.time * (0.5 + hash(i, 4)) + hash(i, 5) * std::f32::consts::TAU;
+        let (swing_a, swing_b) = (phase.cos() * range * 0.3, phase.sin() * range * 0.3);
+        let (u, v) = ((a - 0.5) * (ROOM - 1.0), b * (half - 0.5));
+        let position = match (c * 5.0) as u32 {
+            0 => Vec3::new(u + swing_a, v + 0.25 + swing_b * 0.5, -half + lift),
+            1 => Vec3::new(-half + lift, v + 0.25 + swing_b * 0.5, u + swing_a),
+            2 => Vec3::new(half - lift, v + 0.25 + swing_b * 0.5, u + swing_a),
+            _ => Vec3::new(u + swing_a, lift, (hash(i, 7) - 0.5) * (ROOM - 1.0) + swing_b),
+        };
+        let hue = hash(i, 6) * std::f32::consts::TAU;
+        let color = Vec3::new(0.6 + 0.4 * hue.cos(), 0.6 + 0.4 * (hue + 2.1).cos(), 0.6 + 0.4 * (hue + 4.2).cos());
+        // Quadratic fall-off chosen so the brightest channel reaches the cut-off exactly at `range`.
+        let quadratic = (color.max_element() / crate::light::LIGHT_CUTOFF - 1.0) / (range * range);
+        lights.push(Light {
+            kind: LightKind::Point { position, attenuation: Attenuation { constant: 1.0, linear: 0.0, quadratic } },
+            color,
+            ambient: 0.02 / n as f32,
+        });
+    }
+    Scene {
+        meshes: vec![Arc::new(floor), Arc::new(wall)],
+        textures: vec![Arc::new(brick_diffuse()), Arc::new(brick_normal())],
+        materials: vec![material],
+        objects,
+        lights,
+        camera: Camera {
+            position: Vec3::new(0.0, half * 0.9, half + 4.5),
+            target: Vec3::new(0.0, 0.6, -1.0),
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_y: 60f32.to_radians(), near: 0.1, far: 60.0 },
+        },
     }
 }

@@ -155,6 +155,35 @@ pub fn shade(surface: &Surface, material: &Material, model: ShadingModel, camera
     out
 }
 
+/// Octahedral encoding of a unit vector into [-1, 1]² (Cigolle et al., "A Survey of Efficient
+/// Representations for Independent Unit Vectors", JCGT 2014): the G-buffer's normal format. The
+/// WGSL twin is `oct_encode` in conventions.wgsl.
+pub fn oct_encode(n: Vec3) -> glam::Vec2 {
+    let p = glam::Vec2::new(n.x, n.y) / (n.x.abs() + n.y.abs() + n.z.abs());
+    if n.z >= 0.0 { p } else { oct_wrap(p) }
+}
+
+fn oct_wrap(v: glam::Vec2) -> glam::Vec2 {
+    let sign = |x: f32| if x >= 0.0 { 1.0 } else { -1.0 };
+    glam::Vec2::new((1.0 - v.y.abs()) * sign(v.x), (1.0 - v.x.abs()) * sign(v.y))
+}
+
+/// Inverse of [`oct_encode`].
+pub fn oct_decode(e: glam::Vec2) -> Vec3 {
+    let mut n = Vec3::new(e.x, e.y, 1.0 - e.x.abs() - e.y.abs());
+    let t = (-n.z).max(0.0);
+    n.x += if n.x >= 0.0 { -t } else { t };
+    n.y += if n.y >= 0.0 { -t } else { t };
+    n.normalize()
+}
+
+/// Rounds to the nearest IEEE half float (normal range), as a 16-bit float render target stores.
+pub fn quantize_f16(x: f32) -> f32 {
+    let bits = x.to_bits();
+    // Keep 10 of the 23 mantissa bits, rounding to nearest (ties away, close enough for a bound).
+    f32::from_bits((bits + 0x1000) & !0x1fff)
+}
+
 /// The sRGB transfer function, decoding.
 pub fn srgb_to_linear(c: f32) -> f32 {
     if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
@@ -361,6 +390,29 @@ mod tests {
             let c = i as f32 / 255.0;
             assert!((linear_to_srgb(srgb_to_linear(c)) - c).abs() < 1e-5);
         }
+    }
+
+    #[test]
+    fn octahedral_normals_round_trip_within_1e3_at_half_precision() {
+        let mut worst = 0.0f32;
+        for i in 0..200 {
+            for j in 0..400 {
+                let theta = (i as f32 + 0.5) / 200.0 * std::f32::consts::PI;
+                let phi = j as f32 / 400.0 * std::f32::consts::TAU;
+                let n = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+                let e = oct_encode(n);
+                assert!(e.abs().max_element() <= 1.0 + 1e-6);
+                let exact = oct_decode(e);
+                assert!((exact - n).abs().max_element() < 1e-5, "lossless before quantising: {n} → {exact}");
+                let stored = glam::Vec2::new(quantize_f16(e.x), quantize_f16(e.y));
+                worst = worst.max((oct_decode(stored) - n).abs().max_element());
+            }
+        }
+        // The poles and axes, where the fold and the signs meet.
+        for n in [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z] {
+            assert!((oct_decode(oct_encode(n)) - n).length() < 1e-6, "{n}");
+        }
+        assert!(worst < 1e-3, "worst component error {worst}");
     }
 
     #[test]

@@ -166,6 +166,8 @@ pub struct Renderer {
     cluster_indices: GrowBuffer,
     frame_bind_group: wgpu::BindGroup,
     deferred: Option<DeferredState>,
+    /// Cluster boxes for the last grid and projection, which rarely change between frames.
+    cluster_aabbs: Option<(ClusterGrid, Mat4, Vec<(Vec3, Vec3)>)>,
     white: GpuTexture,
     flat_normal: GpuTexture,
 }
@@ -285,6 +287,7 @@ impl Renderer {
             cluster_indices,
             frame_bind_group,
             deferred: None,
+            cluster_aabbs: None,
             white,
             flat_normal,
         }
@@ -688,7 +691,12 @@ impl Renderer {
         let mut grown = self.lights.write(ctx, bytemuck::cast_slice(&raw));
         if culled {
             let aspect = grid.width as f32 / grid.height as f32;
-            let lists = grid.assign(&scene.lights, scene.camera.view_from_world(), scene.camera.clip_from_view(aspect));
+            let clip_from_view = scene.camera.clip_from_view(aspect);
+            if self.cluster_aabbs.as_ref().is_none_or(|(g, p, _)| g != grid || *p != clip_from_view) {
+                self.cluster_aabbs = Some((*grid, clip_from_view, grid.cluster_aabbs(clip_from_view)));
+            }
+            let aabbs = self.cluster_aabbs.as_ref().map_or(&[][..], |(_, _, a)| a.as_slice());
+            let lists = grid.assign_with(aabbs, &scene.lights, scene.camera.view_from_world(), clip_from_view);
             let index_bytes = lists.indices.len() * 4;
             if index_bytes as u64 > ctx.device.limits().max_storage_buffer_binding_size as u64 {
                 return Err(RenderError::TooManyLights {
