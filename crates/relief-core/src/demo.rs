@@ -225,8 +225,14 @@ pub fn lights_scene(options: &LightsOptions) -> Scene {
     };
     let walls = [
         Mat4::from_translation(Vec3::new(0.0, ROOM / 4.0, -half)),
-        Mat4::from_rotation_translation(Quat::from_rotation_y(std::f32::consts::FRAC_PI_2), Vec3::new(-half, ROOM / 4.0, 0.0)),
-        Mat4::from_rotation_translation(Quat::from_rotation_y(-std::f32::consts::FRAC_PI_2), Vec3::new(half, ROOM / 4.0, 0.0)),
+        Mat4::from_rotation_translation(
+            Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
+            Vec3::new(-half, ROOM / 4.0, 0.0),
+        ),
+        Mat4::from_rotation_translation(
+            Quat::from_rotation_y(-std::f32::consts::FRAC_PI_2),
+            Vec3::new(half, ROOM / 4.0, 0.0),
+        ),
     ];
     let mut objects = vec![Object { mesh: 0, material: 0, world_from_local: Mat4::IDENTITY }];
     objects.extend(walls.iter().map(|&m| Object { mesh: 1, material: 0, world_from_local: m }));

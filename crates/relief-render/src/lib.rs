@@ -5,6 +5,7 @@
 //! into GPU structs (`gpu_types`) here, never elsewhere.
 
 pub mod context;
+pub mod cull;
 pub mod deferred;
 pub mod gpu_types;
 pub mod renderer;

@@ -12,6 +12,7 @@ use wgpu::util::DeviceExt;
 
 use relief_core::clusters::ClusterGrid;
 
+use crate::cull::{self, GpuCuller};
 use crate::deferred::{self, GBuffer};
 use crate::gpu_types::{FrameRaw, FrameSettings, LightRaw, MaterialRaw, ObjectRaw, VertexRaw, ViewMode};
 use crate::storage::GrowBuffer;
@@ -139,6 +140,9 @@ pub struct GpuScene {
     objects: Vec<GpuObject>,
 }
 
+/// Cluster boxes and the grid and projection they were computed for.
+type ClusterBoxes = (ClusterGrid, Mat4, Vec<(Vec3, Vec3)>);
+
 #[derive(Debug)]
 struct DeferredState {
     gbuffer_layout: wgpu::BindGroupLayout,
@@ -166,8 +170,11 @@ pub struct Renderer {
     cluster_indices: GrowBuffer,
     frame_bind_group: wgpu::BindGroup,
     deferred: Option<DeferredState>,
+    /// Compute culling where the adapter has it (created on first culled frame).
+    culler: Option<GpuCuller>,
+    force_cpu_culling: bool,
     /// Cluster boxes for the last grid and projection, which rarely change between frames.
-    cluster_aabbs: Option<(ClusterGrid, Mat4, Vec<(Vec3, Vec3)>)>,
+    cluster_aabbs: Option<ClusterBoxes>,
     white: GpuTexture,
     flat_normal: GpuTexture,
 }
@@ -287,6 +294,8 @@ impl Renderer {
             cluster_indices,
             frame_bind_group,
             deferred: None,
+            culler: None,
+            force_cpu_culling: false,
             cluster_aabbs: None,
             white,
             flat_normal,
@@ -503,7 +512,10 @@ impl Renderer {
             | relief_core::Projection::Orthographic { near, far, .. } => (near, far),
         };
         let grid = ClusterGrid::new(width, height, near, far);
-        self.write_lights(ctx, scene, &grid, options.culling)?;
+        let mut encoder =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief frame") });
+        let gpu_culling = options.culling && self.culls_on_gpu(ctx);
+        self.write_lights(ctx, scene, &grid, options.culling, gpu_culling.then_some(&mut encoder))?;
         let settings = FrameSettings {
             lights: &scene.lights,
             view: options.view,
@@ -539,8 +551,6 @@ impl Renderer {
         let attachments = target.attachments();
         let c = options.clear_color;
         let clear = wgpu::Color { r: c.x as f64, g: c.y as f64, b: c.z as f64, a: 1.0 };
-        let mut encoder =
-            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief frame") });
         if deferred {
             self.ensure_deferred(ctx, (width, height));
             let state = self.deferred.as_ref().expect("ensure_deferred created it");
@@ -676,12 +686,15 @@ impl Renderer {
         }
     }
 
+    /// Uploads the lights and builds the cluster lists: into `encoder` by compute when given one,
+    /// else on the CPU.
     fn write_lights(
         &mut self,
         ctx: &GpuContext,
         scene: &Scene,
         grid: &ClusterGrid,
         culled: bool,
+        encoder: Option<&mut wgpu::CommandEncoder>,
     ) -> Result<(), RenderError> {
         let max = ctx.device.limits().max_storage_buffer_binding_size as usize / LIGHT_SIZE;
         if scene.lights.len() > max {
@@ -696,9 +709,32 @@ impl Renderer {
                 self.cluster_aabbs = Some((*grid, clip_from_view, grid.cluster_aabbs(clip_from_view)));
             }
             let aabbs = self.cluster_aabbs.as_ref().map_or(&[][..], |(_, _, a)| a.as_slice());
+            if let Some(encoder) = encoder {
+                if self.culler.is_none() {
+                    self.culler = Some(GpuCuller::new(ctx));
+                }
+                if let Some(culler) = self.culler.as_mut() {
+                    grown |= culler.encode(
+                        ctx,
+                        encoder,
+                        grid,
+                        scene.camera.view_from_world(),
+                        clip_from_view,
+                        aabbs,
+                        &scene.lights,
+                        &self.lights,
+                        &mut self.cluster_headers,
+                        &mut self.cluster_indices,
+                    );
+                }
+                if grown {
+                    self.rebuild_frame_bind_group(ctx);
+                }
+                return Ok(());
+            }
             let lists = grid.assign_with(aabbs, &scene.lights, scene.camera.view_from_world(), clip_from_view);
             let index_bytes = lists.indices.len() * 4;
-            if index_bytes as u64 > ctx.device.limits().max_storage_buffer_binding_size as u64 {
+            if index_bytes as u64 > ctx.device.limits().max_storage_buffer_binding_size {
                 return Err(RenderError::TooManyLights {
                     lights: scene.lights.len(),
                     max: scene.lights.len() * ctx.device.limits().max_storage_buffer_binding_size as usize
@@ -709,14 +745,38 @@ impl Renderer {
             grown |= self.cluster_indices.write(ctx, bytemuck::cast_slice(&lists.indices));
         }
         if grown {
-            self.frame_bind_group = Self::frame_bind_group(
-                ctx,
-                &self.frame_layout,
-                &self.frame_buffer,
-                [&self.lights, &self.cluster_headers, &self.cluster_indices],
-            );
+            self.rebuild_frame_bind_group(ctx);
         }
         Ok(())
+    }
+
+    fn rebuild_frame_bind_group(&mut self, ctx: &GpuContext) {
+        self.frame_bind_group = Self::frame_bind_group(
+            ctx,
+            &self.frame_layout,
+            &self.frame_buffer,
+            [&self.lights, &self.cluster_headers, &self.cluster_indices],
+        );
+    }
+
+    /// Culls lights on the CPU even where compute shaders exist (the fallback path; tests compare
+    /// the two).
+    pub fn set_cpu_culling(&mut self, on: bool) {
+        self.force_cpu_culling = on;
+    }
+
+    /// Whether culled frames run the compute path on this adapter.
+    pub fn culls_on_gpu(&self, ctx: &GpuContext) -> bool {
+        !self.force_cpu_culling && cull::supported(ctx)
+    }
+
+    /// The cluster lists of the last culled frame, read back from the GPU (waits for it).
+    pub fn read_cluster_lists(&self, ctx: &GpuContext, cluster_count: usize) -> relief_core::clusters::ClusterLists {
+        let headers: Vec<[u32; 2]> =
+            bytemuck::pod_collect_to_vec(&self.cluster_headers.read(ctx, cluster_count as u64 * 8));
+        let total = headers.iter().map(|h| (h[0] + h[1]) as u64).max().unwrap_or(0);
+        let indices: Vec<u32> = bytemuck::pod_collect_to_vec(&self.cluster_indices.read(ctx, total * 4));
+        relief_core::clusters::ClusterLists { headers, indices }
     }
 }
 

@@ -23,6 +23,7 @@ pub fn modules() -> Vec<(String, String)> {
     let mut out: Vec<(String, String)> =
         TANGENT_LIGHT_VARIANTS.iter().map(|&k| (format!("forward (tangent lights {k})"), forward_source(k))).collect();
     out.push(("deferred".into(), deferred_source()));
+    out.push(("cluster_cull".into(), crate::cull::cull_source()));
     out
 }
 

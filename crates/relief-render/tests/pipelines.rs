@@ -10,7 +10,9 @@ use image::{DynamicImage, RgbaImage};
 use relief_core::demo::{self, DemoOptions, LightsOptions};
 use relief_core::scene::{Object, Scene};
 use relief_core::{AlphaMode, Material, primitives};
-use relief_render::{FrameOptions, GpuContext, NormalPath, OffscreenTarget, Pipeline, RenderTarget, Renderer, ViewMode};
+use relief_render::{
+    FrameOptions, GpuContext, NormalPath, OffscreenTarget, Pipeline, RenderTarget, Renderer, ViewMode,
+};
 
 const W: u32 = 320;
 const H: u32 = 180;
@@ -76,7 +78,8 @@ fn forward_and_deferred_agree_on_every_backend() {
         for (name, scene) in scenes() {
             let forward = render(&ctx, &scene, FrameOptions { culling: false, ..FrameOptions::default() });
             let forward_plus = render(&ctx, &scene, FrameOptions::default());
-            let deferred = render(&ctx, &scene, FrameOptions { pipeline: Pipeline::Deferred, ..FrameOptions::default() });
+            let deferred =
+                render(&ctx, &scene, FrameOptions { pipeline: Pipeline::Deferred, ..FrameOptions::default() });
             let (fd, fp) = (flip_mean(&forward, &deferred), flip_mean(&forward, &forward_plus));
             eprintln!("{backend} {name}: FLIP forward/deferred {fd:.5}, forward/forward+ {fp:.5}");
             assert!(fd <= 0.01, "{backend} {name}: forward and deferred differ (mean FLIP {fd})");
@@ -108,7 +111,13 @@ fn light_count_view_shows_culling() {
     let scene = demo::lights_scene(&LightsOptions { lights: 512, time: 0.0 });
     let (_, ctx) = common::contexts().swap_remove(0);
     for pipeline in [Pipeline::Forward, Pipeline::Deferred] {
-        let view = |culling| render(&ctx, &scene, FrameOptions { pipeline, culling, view: ViewMode::LightCount, ..FrameOptions::default() });
+        let view = |culling| {
+            render(
+                &ctx,
+                &scene,
+                FrameOptions { pipeline, culling, view: ViewMode::LightCount, ..FrameOptions::default() },
+            )
+        };
         let distinct = |img: &RgbaImage| {
             let mut colors: Vec<[u8; 3]> = img.pixels().map(|p| [p[0], p[1], p[2]]).collect();
             colors.sort_unstable();
@@ -130,7 +139,8 @@ fn deferred_normals_match_forward_normals() {
     // The G-buffer's octahedral encoding at half precision must not move normals visibly.
     let scene = demo::demo_scene(&DemoOptions::default());
     for (backend, ctx) in common::contexts() {
-        let options = FrameOptions { view: ViewMode::Normals, normal_path: NormalPath::WorldSpace, ..FrameOptions::default() };
+        let options =
+            FrameOptions { view: ViewMode::Normals, normal_path: NormalPath::WorldSpace, ..FrameOptions::default() };
         let forward = render(&ctx, &scene, options);
         let deferred = render(&ctx, &scene, FrameOptions { pipeline: Pipeline::Deferred, ..options });
         let (max, _) = max_diff(&forward, &deferred);
@@ -146,7 +156,67 @@ fn deferred_refuses_msaa_targets() {
     let scene = demo::demo_scene(&DemoOptions::default());
     let mut gpu = renderer.upload(&ctx, &scene).unwrap();
     let err = renderer
-        .render(&ctx, &mut gpu, &scene, &target, &FrameOptions { pipeline: Pipeline::Deferred, ..FrameOptions::default() })
+        .render(
+            &ctx,
+            &mut gpu,
+            &scene,
+            &target,
+            &FrameOptions { pipeline: Pipeline::Deferred, ..FrameOptions::default() },
+        )
         .unwrap_err();
     assert!(err.to_string().contains("--msaa 1"), "{err}");
+}
+
+#[test]
+fn compute_culling_matches_the_cpu_reference() {
+    let scene = demo::lights_scene(&LightsOptions { lights: 1024, time: 0.25 });
+    for (backend, ctx) in common::contexts() {
+        let target = OffscreenTarget::new(&ctx, W, H, 1).unwrap();
+        let mut renderer = Renderer::new(&ctx, target.format(), 1);
+        assert!(renderer.culls_on_gpu(&ctx), "{backend}: llvmpipe and lavapipe both have compute");
+        let mut gpu = renderer.upload(&ctx, &scene).unwrap();
+        renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap();
+        let relief_core::Projection::Perspective { near, far, .. } = scene.camera.projection else { unreachable!() };
+        let grid = relief_core::clusters::ClusterGrid::new(W, H, near, far);
+        let reference = grid.assign(
+            &scene.lights,
+            scene.camera.view_from_world(),
+            scene.camera.clip_from_view(W as f32 / H as f32),
+        );
+        let gpu_lists = renderer.read_cluster_lists(&ctx, grid.count());
+        assert_eq!(gpu_lists.headers.len(), grid.count());
+        let (mut differing, mut entries) = (0, 0);
+        for c in 0..grid.count() {
+            let list = |l: &relief_core::clusters::ClusterLists| {
+                let [o, n] = l.headers[c];
+                let mut v = l.indices[o as usize..(o + n) as usize].to_vec();
+                v.sort_unstable();
+                v
+            };
+            let (a, b) = (list(&reference), list(&gpu_lists));
+            entries += a.len();
+            differing += usize::from(a != b);
+        }
+        eprintln!("{backend}: {entries} list entries, {differing} of {} clusters differ", grid.count());
+        assert!(entries > 1000, "the scene fills the lists ({entries})");
+        assert_eq!(differing, 0, "{backend}: compute and CPU culling disagree in {differing} clusters");
+    }
+}
+
+#[test]
+fn cpu_fallback_culling_draws_the_same_image() {
+    let scene = demo::lights_scene(&LightsOptions { lights: 300, time: 2.0 });
+    for (backend, ctx) in common::contexts() {
+        let target = OffscreenTarget::new(&ctx, W, H, 1).unwrap();
+        let mut images = Vec::new();
+        for cpu in [false, true] {
+            let mut renderer = Renderer::new(&ctx, target.format(), 1);
+            renderer.set_cpu_culling(cpu);
+            let mut gpu = renderer.upload(&ctx, &scene).unwrap();
+            renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap();
+            images.push(target.read_rgba8(&ctx).unwrap());
+        }
+        let (max, _) = max_diff(&images[0], &images[1]);
+        assert!(max <= 1, "{backend}: compute and CPU culling images differ by {max}");
+    }
 }

@@ -1,0 +1,182 @@
+//! Clustered light culling by compute shader (`shaders/cluster_cull.wgsl`), used where the adapter
+//! has compute (Vulkan, GL 4.3+ including llvmpipe). Where it does not (WebGL2), the renderer falls
+//! back to the same assignment on the CPU (`relief_core::clusters`), which is also the oracle the
+//! tests compare this with.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+use relief_core::Light;
+use relief_core::clusters::ClusterGrid;
+
+use crate::GpuContext;
+use crate::storage::GrowBuffer;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct CullRaw {
+    pub view_from_world: [[f32; 4]; 4],
+    pub clip_from_view: [[f32; 4]; 4],
+    pub grid: [u32; 4],
+    pub depth: [f32; 4],
+    pub viewport: [f32; 4],
+    pub counts: [u32; 4],
+}
+
+/// True when the adapter can run the culling compute shaders.
+pub fn supported(ctx: &GpuContext) -> bool {
+    let flags = ctx.adapter.get_downlevel_capabilities().flags;
+    flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS)
+        && ctx.device.limits().max_storage_buffers_per_shader_stage >= 5
+        && ctx.device.limits().max_compute_workgroup_size_x >= 256
+}
+
+#[derive(Debug)]
+pub struct GpuCuller {
+    layout: wgpu::BindGroupLayout,
+    count: wgpu::ComputePipeline,
+    scan: wgpu::ComputePipeline,
+    fill: wgpu::ComputePipeline,
+    finish: wgpu::ComputePipeline,
+    uniform: wgpu::Buffer,
+    boxes: GrowBuffer,
+    counts: GrowBuffer,
+    boxes_key: Option<(ClusterGrid, Mat4)>,
+}
+
+fn entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    }
+}
+
+/// The composed compute module (conventions for `Light`, then the culling passes).
+pub fn cull_source() -> String {
+    [crate::shader::CONVENTIONS, include_str!("shaders/cluster_cull.wgsl")].join("\n")
+}
+
+impl GpuCuller {
+    pub fn new(ctx: &GpuContext) -> Self {
+        let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
+        let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief cull"),
+            entries: &[
+                entry(0, wgpu::BufferBindingType::Uniform),
+                entry(1, storage(true)),
+                entry(2, storage(true)),
+                entry(3, storage(false)),
+                entry(4, storage(false)),
+                entry(5, storage(false)),
+            ],
+        });
+        let pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("relief cull"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("relief cluster_cull.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(cull_source().into()),
+        });
+        let pipeline = |entry: &str| {
+            ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        Self {
+            count: pipeline("cs_count"),
+            scan: pipeline("cs_scan"),
+            fill: pipeline("cs_fill"),
+            finish: pipeline("cs_finish"),
+            layout,
+            uniform: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("relief cull uniforms"),
+                size: std::mem::size_of::<CullRaw>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            boxes: GrowBuffer::new(ctx, "relief cluster boxes", 4096),
+            counts: GrowBuffer::new(ctx, "relief cluster counts", 4096),
+            boxes_key: None,
+        }
+    }
+
+    /// Records the culling passes into `encoder`, sizing `headers` and `indices` first. Returns true
+    /// when either buffer was replaced (the frame bind group must then be rebuilt).
+    #[allow(clippy::too_many_arguments)]
+    pub fn encode(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        grid: &ClusterGrid,
+        view_from_world: Mat4,
+        clip_from_view: Mat4,
+        aabbs: &[(Vec3, Vec3)],
+        lights: &[Light],
+        light_buffer: &GrowBuffer,
+        headers: &mut GrowBuffer,
+        indices: &mut GrowBuffer,
+    ) -> bool {
+        let clusters = grid.count();
+        if self.boxes_key != Some((*grid, clip_from_view)) {
+            let flat: Vec<[f32; 4]> =
+                aabbs.iter().flat_map(|(lo, hi)| [lo.extend(0.0).to_array(), hi.extend(0.0).to_array()]).collect();
+            self.boxes.write(ctx, bytemuck::cast_slice(&flat));
+            self.boxes_key = Some((*grid, clip_from_view));
+        }
+        // An upper bound on the lists' total length: every cluster in each light's range (the
+        // sphere test only removes entries), plus one per cluster as slack for rounding.
+        let capacity: usize = lights
+            .iter()
+            .filter_map(|l| grid.light_bounds(l, view_from_world, clip_from_view))
+            .map(|b| b.cluster_count())
+            .sum::<usize>()
+            + clusters;
+        let max = ctx.device.limits().max_storage_buffer_binding_size as usize / 4;
+        let capacity = capacity.min(max);
+        self.counts.ensure(ctx, clusters as u64 * 4);
+        let mut grown = headers.ensure(ctx, clusters as u64 * 8);
+        grown |= indices.ensure(ctx, capacity as u64 * 4);
+        let raw = CullRaw {
+            view_from_world: view_from_world.to_cols_array_2d(),
+            clip_from_view: clip_from_view.to_cols_array_2d(),
+            grid: [grid.tiles_x, grid.tiles_y, grid.slices, grid.tile_px],
+            depth: [grid.near, grid.far, grid.slice_scale(), 0.0],
+            viewport: [grid.width as f32, grid.height as f32, 0.0, 0.0],
+            counts: [lights.len() as u32, clusters as u32, capacity as u32, 0],
+        };
+        ctx.queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&raw));
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("relief cull"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: self.uniform.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: light_buffer.buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: self.boxes.buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: self.counts.buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 4, resource: headers.buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 5, resource: indices.buffer.as_entire_binding() },
+            ],
+        });
+        encoder.clear_buffer(&self.counts.buffer, 0, Some(clusters as u64 * 4));
+        let light_groups = (lights.len() as u32).div_ceil(64).max(1);
+        let cluster_groups = (clusters as u32).div_ceil(64).max(1);
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("relief cull"), timestamp_writes: None });
+        pass.set_bind_group(0, &bind_group, &[]);
+        for (pipeline, groups) in
+            [(&self.count, light_groups), (&self.scan, 1), (&self.fill, light_groups), (&self.finish, cluster_groups)]
+        {
+            pass.set_pipeline(pipeline);
+            pass.dispatch_workgroups(groups, 1, 1);
+        }
+        grown
+    }
+}
