@@ -1,0 +1,738 @@
+//! glTF 2.0 import: `.gltf` (with `.bin` files, images and data URIs) and `.glb`.
+//!
+//! The `gltf` crate parses and validates the JSON (every index in range); this module loads the
+//! buffers and images itself, so that a claimed size is compared with the bytes present before
+//! anything is allocated, a missing image costs a texture rather than the model, and no file is read
+//! from outside the model's folder by scheme (no network).
+//!
+//! glTF's coordinate system is Relief's: right-handed, +Y up, the front of an asset facing +Z, UV
+//! (0, 0) at the image's top-left, normal maps with +Y up the image and tangents whose w gives
+//! bitangent = cross(normal, tangent.xyz) · w. Positions, normals, UVs and tangents are therefore
+//! copied without any conversion.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+use glam::{Quat, Vec2, Vec3, Vec4};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::Mode;
+use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+use relief_core::material::UvTransform;
+use relief_core::texture::{ColorSpace, Filter, TextureId, Wrap};
+use relief_core::{AlphaMode, Material, NormalMapMode, Projection};
+
+use crate::geometry::{self, GeometryError, MissingNormals, RawPrimitive, Shading};
+use crate::images::{self, Decoded};
+use crate::uri::{self, UriSource};
+use crate::{ImportError, Imported, ImportedCamera, ImportedLight, ImportedLightKind, ImportedMesh, ImportedNode};
+
+/// Extensions whose data this importer reads. A file that *requires* any other is refused; one that
+/// merely *uses* another is imported without it, with a warning.
+pub const SUPPORTED_EXTENSIONS: &[&str] =
+    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform"];
+
+/// A perspective camera without `zfar` is infinite; Relief's projections need a finite far plane.
+const INFINITE_FAR: f32 = 1000.0;
+
+/// Elements an accessor without a buffer view (all zeros, perhaps with sparse values) may claim.
+const MAX_VIEWLESS_ELEMENTS: usize = 1 << 24;
+
+pub fn import(path: &Path) -> Result<Imported, ImportError> {
+    let bytes = std::fs::read(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
+    let gltf_error = |source| ImportError::Gltf { path: path.to_path_buf(), source };
+    let gltf = gltf::Gltf::from_slice_without_validation(&bytes).map_err(gltf_error)?;
+    drop(bytes);
+    // Checked before validation, whose message for an unknown required extension is less direct.
+    if let Some(extension) = gltf.document.extensions_required().find(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
+        return Err(ImportError::RequiredExtension { path: path.to_path_buf(), extension: extension.to_string() });
+    }
+    let gltf::Gltf { document, blob } = gltf;
+    let document = gltf::Document::from_json(document.into_json()).map_err(gltf_error)?;
+
+    let mut out = Imported::default();
+    for extension in document.extensions_used().filter(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
+        out.warn(format!("{}: optional extension `{extension}` is not supported; ignored", path.display()));
+    }
+    let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let buffers = load_buffers(path, &base_dir, &document, blob)?;
+    let mut importer = Importer {
+        path: path.to_path_buf(),
+        base_dir,
+        buffers,
+        images: HashMap::new(),
+        textures: HashMap::new(),
+        out,
+        default_material: None,
+    };
+    importer.materials(&document);
+    let mesh_instances = importer.meshes(&document)?;
+    importer.nodes(&document, &mesh_instances)?;
+    if document.skins().next().is_some() || document.animations().next().is_some() {
+        importer.out.warn(format!("{}: skins and animations are not imported yet; ignored", path.display()));
+    }
+    Ok(importer.out)
+}
+
+fn load_buffers(
+    path: &Path,
+    base_dir: &Path,
+    document: &gltf::Document,
+    mut blob: Option<Vec<u8>>,
+) -> Result<Vec<Vec<u8>>, ImportError> {
+    let mut buffers = Vec::new();
+    for buffer in document.buffers() {
+        let fail = |why: String| ImportError::Buffer { path: path.to_path_buf(), buffer: buffer.index(), why };
+        let data = match buffer.source() {
+            gltf::buffer::Source::Bin => {
+                blob.take().ok_or_else(|| fail("refers to the GLB binary chunk, but the file has none".into()))?
+            }
+            gltf::buffer::Source::Uri(u) => match uri::resolve(u, base_dir).map_err(&fail)? {
+                UriSource::Data { bytes, .. } => bytes,
+                UriSource::File(file) => {
+                    std::fs::read(&file).map_err(|e| fail(format!("cannot read {}: {e}", file.display())))?
+                }
+            },
+        };
+        if data.len() < buffer.length() {
+            return Err(fail(format!("claims {} bytes but only {} are present", buffer.length(), data.len())));
+        }
+        buffers.push(data);
+    }
+    Ok(buffers)
+}
+
+/// Where an accessor's elements lie: `count` elements of `size` bytes, `stride` apart, from the
+/// start of `data`. Only built after every byte it covers is known to exist.
+struct Layout<'b> {
+    data: &'b [u8],
+    stride: usize,
+    count: usize,
+}
+
+impl<'b> Layout<'b> {
+    fn element(&self, i: usize) -> &'b [u8] {
+        &self.data[i * self.stride..]
+    }
+}
+
+/// Decodes one component as f32, applying glTF's normalisation rules for integer types.
+fn component(data_type: DataType, normalized: bool, bytes: &[u8]) -> f32 {
+    let b = |n: usize| bytes[n];
+    match (data_type, normalized) {
+        (DataType::F32, _) => f32::from_le_bytes([b(0), b(1), b(2), b(3)]),
+        (DataType::I8, false) => b(0) as i8 as f32,
+        (DataType::I8, true) => (b(0) as i8 as f32 / 127.0).max(-1.0),
+        (DataType::U8, false) => b(0) as f32,
+        (DataType::U8, true) => b(0) as f32 / 255.0,
+        (DataType::I16, false) => i16::from_le_bytes([b(0), b(1)]) as f32,
+        (DataType::I16, true) => (i16::from_le_bytes([b(0), b(1)]) as f32 / 32767.0).max(-1.0),
+        (DataType::U16, false) => u16::from_le_bytes([b(0), b(1)]) as f32,
+        (DataType::U16, true) => u16::from_le_bytes([b(0), b(1)]) as f32 / 65535.0,
+        (DataType::U32, false) => u32::from_le_bytes([b(0), b(1), b(2), b(3)]) as f32,
+        (DataType::U32, true) => u32::from_le_bytes([b(0), b(1), b(2), b(3)]) as f32 / u32::MAX as f32,
+    }
+}
+
+fn unsigned(data_type: DataType, bytes: &[u8]) -> Option<u32> {
+    Some(match data_type {
+        DataType::U8 => bytes[0] as u32,
+        DataType::U16 => u16::from_le_bytes([bytes[0], bytes[1]]) as u32,
+        DataType::U32 => u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]),
+        _ => return None,
+    })
+}
+
+/// One use of a glTF texture: the same image as base colour and as data becomes two textures.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+struct TextureKey {
+    texture: usize,
+    srgb: bool,
+}
+
+struct Importer {
+    path: PathBuf,
+    base_dir: PathBuf,
+    buffers: Vec<Vec<u8>>,
+    /// Each image decoded once, whatever number of textures use it.
+    images: HashMap<usize, Result<Rc<Decoded>, String>>,
+    textures: HashMap<TextureKey, TextureId>,
+    out: Imported,
+    default_material: Option<usize>,
+}
+
+impl Importer {
+    fn accessor_error(&self, accessor: usize, why: String) -> ImportError {
+        ImportError::Accessor { path: self.path.clone(), accessor, why }
+    }
+
+    /// Bytes `[offset, offset + len)` of a buffer view, checked against the buffer's real length.
+    fn view_bytes(&self, view: &gltf::buffer::View) -> Result<&[u8], String> {
+        let buffer = self
+            .buffers
+            .get(view.buffer().index())
+            .ok_or_else(|| format!("buffer view {} names a missing buffer", view.index()))?;
+        let end = view.offset().checked_add(view.length()).ok_or("buffer view range overflows")?;
+        buffer.get(view.offset()..end).ok_or_else(|| {
+            format!(
+                "buffer view {} covers bytes {}..{end} of buffer {}, which has {} bytes",
+                view.index(),
+                view.offset(),
+                view.buffer().index(),
+                buffer.len()
+            )
+        })
+    }
+
+    /// Checks that `count` elements of `size` bytes at `offset` with the view's stride fit the view.
+    fn layout<'s>(
+        &'s self,
+        view: &gltf::buffer::View,
+        offset: usize,
+        count: usize,
+        size: usize,
+    ) -> Result<Layout<'s>, String> {
+        let bytes = self.view_bytes(view)?;
+        let stride = view.stride().unwrap_or(size);
+        if stride < size {
+            return Err(format!("byteStride {stride} is smaller than the element size {size}"));
+        }
+        if count == 0 {
+            return Ok(Layout { data: &[], stride, count });
+        }
+        // The last element's end, in checked arithmetic: an absurd count fails here, before any
+        // allocation proportional to it.
+        let end = (count - 1)
+            .checked_mul(stride)
+            .and_then(|n| n.checked_add(size))
+            .and_then(|n| n.checked_add(offset))
+            .ok_or_else(|| format!("{count} elements overflow the address range"))?;
+        if end > bytes.len() {
+            return Err(format!(
+                "{count} elements of {size} bytes (stride {stride}) from offset {offset} need {end} bytes, but buffer view {} has {}",
+                view.index(),
+                bytes.len()
+            ));
+        }
+        Ok(Layout { data: &bytes[offset..end], stride, count })
+    }
+
+    /// Every component of an accessor as f32 (sparse substitutions applied), `multiplicity` per
+    /// element.
+    fn read_floats(&self, a: &gltf::Accessor, expected: &[Dimensions]) -> Result<(Vec<f32>, usize), ImportError> {
+        let fail = |why: String| self.accessor_error(a.index(), why);
+        if !expected.contains(&a.dimensions()) {
+            return Err(fail(format!("has type {:?}, expected one of {expected:?}", a.dimensions())));
+        }
+        let n = a.dimensions().multiplicity();
+        let component_size = a.data_type().size();
+        let count = a.count();
+        let mut values = match a.view() {
+            Some(view) => {
+                let layout = self.layout(&view, a.offset(), count, a.size()).map_err(&fail)?;
+                let mut values = Vec::with_capacity(count * n);
+                for i in 0..layout.count {
+                    let e = layout.element(i);
+                    for c in 0..n {
+                        values.push(component(a.data_type(), a.normalized(), &e[c * component_size..]));
+                    }
+                }
+                values
+            }
+            None => {
+                // No view means zeros (plus any sparse values): nothing in the file bounds the
+                // count, so a fixed limit does.
+                if count > MAX_VIEWLESS_ELEMENTS {
+                    return Err(fail(format!(
+                        "has no buffer view and {count} elements (more than {MAX_VIEWLESS_ELEMENTS})"
+                    )));
+                }
+                vec![0.0; count * n]
+            }
+        };
+        if let Some(sparse) = a.sparse() {
+            let indices = self.sparse_indices(a, &sparse)?;
+            let values_view = sparse.values().view();
+            let layout = self
+                .layout(&values_view, sparse.values().offset(), sparse.count(), a.size())
+                .map_err(|e| fail(format!("sparse values: {e}")))?;
+            for (k, &index) in indices.iter().enumerate() {
+                let e = layout.element(k);
+                for c in 0..n {
+                    values[index as usize * n + c] = component(a.data_type(), a.normalized(), &e[c * component_size..]);
+                }
+            }
+        }
+        Ok((values, n))
+    }
+
+    fn sparse_indices(
+        &self,
+        a: &gltf::Accessor,
+        sparse: &gltf::accessor::sparse::Sparse,
+    ) -> Result<Vec<u32>, ImportError> {
+        let fail = |why: String| self.accessor_error(a.index(), format!("sparse indices: {why}"));
+        if sparse.count() > a.count() {
+            return Err(fail(format!("{} substitutions for {} elements", sparse.count(), a.count())));
+        }
+        let data_type = match sparse.indices().index_type() {
+            gltf::accessor::sparse::IndexType::U8 => DataType::U8,
+            gltf::accessor::sparse::IndexType::U16 => DataType::U16,
+            gltf::accessor::sparse::IndexType::U32 => DataType::U32,
+        };
+        let layout = self
+            .layout(&sparse.indices().view(), sparse.indices().offset(), sparse.count(), data_type.size())
+            .map_err(&fail)?;
+        let mut out = Vec::with_capacity(layout.count);
+        for i in 0..layout.count {
+            let index = unsigned(data_type, layout.element(i)).unwrap_or(u32::MAX);
+            if index as usize >= a.count() {
+                return Err(fail(format!("index {index} is out of range for {} elements", a.count())));
+            }
+            out.push(index);
+        }
+        Ok(out)
+    }
+
+    fn read_vec3(&self, a: &gltf::Accessor) -> Result<Vec<Vec3>, ImportError> {
+        let (v, _) = self.read_floats(a, &[Dimensions::Vec3])?;
+        Ok(v.chunks_exact(3).map(Vec3::from_slice).collect())
+    }
+
+    fn read_vec2(&self, a: &gltf::Accessor) -> Result<Vec<Vec2>, ImportError> {
+        let (v, _) = self.read_floats(a, &[Dimensions::Vec2])?;
+        Ok(v.chunks_exact(2).map(Vec2::from_slice).collect())
+    }
+
+    fn read_vec4(&self, a: &gltf::Accessor) -> Result<Vec<Vec4>, ImportError> {
+        let (v, _) = self.read_floats(a, &[Dimensions::Vec4])?;
+        Ok(v.chunks_exact(4).map(Vec4::from_slice).collect())
+    }
+
+    fn read_colors(&self, a: &gltf::Accessor) -> Result<Vec<Vec4>, ImportError> {
+        let (v, n) = self.read_floats(a, &[Dimensions::Vec3, Dimensions::Vec4])?;
+        Ok(v.chunks_exact(n)
+            .map(|c| if n == 3 { Vec3::from_slice(c).extend(1.0) } else { Vec4::from_slice(c) })
+            .collect())
+    }
+
+    fn read_indices(&self, a: &gltf::Accessor) -> Result<Vec<u32>, ImportError> {
+        let fail = |why: String| self.accessor_error(a.index(), why);
+        if a.dimensions() != Dimensions::Scalar
+            || !matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32)
+        {
+            return Err(fail(format!(
+                "indices must be unsigned scalars, found {:?} {:?}",
+                a.dimensions(),
+                a.data_type()
+            )));
+        }
+        if a.sparse().is_some() {
+            let (v, _) = self.read_floats(a, &[Dimensions::Scalar])?;
+            return Ok(v.into_iter().map(|f| f as u32).collect());
+        }
+        let view = a.view().ok_or_else(|| fail("indices without a buffer view".into()))?;
+        let layout = self.layout(&view, a.offset(), a.count(), a.size()).map_err(&fail)?;
+        Ok((0..layout.count).map(|i| unsigned(a.data_type(), layout.element(i)).unwrap_or(u32::MAX)).collect())
+    }
+
+    fn image(&mut self, image: &gltf::Image) -> Result<Rc<Decoded>, String> {
+        if let Some(done) = self.images.get(&image.index()) {
+            return done.clone();
+        }
+        let decoded = match image.source() {
+            gltf::image::Source::View { view, .. } => self.view_bytes(&view).and_then(images::decode),
+            gltf::image::Source::Uri { uri, .. } => match uri::resolve(uri, &self.base_dir) {
+                Ok(UriSource::Data { bytes, .. }) => images::decode(&bytes),
+                Ok(UriSource::File(file)) => images::decode_file(&file).or_else(|first| {
+                    // Exporters sometimes write absolute or foreign paths; the file beside the
+                    // model with the same name is what was meant.
+                    match file.file_name().map(|name| self.base_dir.join(name)) {
+                        Some(beside) if beside != file && beside.is_file() => images::decode_file(&beside),
+                        _ => Err(first),
+                    }
+                }),
+                Err(e) => Err(e),
+            },
+        }
+        .map(Rc::new);
+        self.images.insert(image.index(), decoded.clone());
+        decoded
+    }
+
+    /// The texture for one use, decoded and converted once per (texture, colour space).
+    fn texture(&mut self, texture: &gltf::Texture, color_space: ColorSpace, slot: &str, material: &str) -> TextureId {
+        let key = TextureKey { texture: texture.index(), srgb: color_space == ColorSpace::Srgb };
+        if let Some(&id) = self.textures.get(&key) {
+            return id;
+        }
+        let mut t = match self.image(&texture.source()) {
+            Ok(decoded) => decoded.to_texture(color_space),
+            Err(e) => {
+                let message = format!(
+                    "{}: material `{material}`: {slot} texture {} (image {}) cannot be used ({e}); a magenta/black checker stands in",
+                    self.path.display(),
+                    texture.index(),
+                    texture.source().index()
+                );
+                self.out.warn(message);
+                // The checker keeps its own nearest filter, whatever the sampler says, to stay crisp.
+                let id = self.out.textures.len();
+                self.out.textures.push(images::fallback_texture(color_space));
+                self.textures.insert(key, id);
+                return id;
+            }
+        };
+        let sampler = texture.sampler();
+        t.filter = match sampler.mag_filter() {
+            Some(MagFilter::Nearest) => Filter::Nearest,
+            _ => Filter::Linear,
+        };
+        t.mipmaps = !matches!(sampler.min_filter(), Some(MinFilter::Nearest | MinFilter::Linear));
+        t.wrap = match sampler.wrap_s() {
+            WrappingMode::Repeat => Wrap::Repeat,
+            WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+            WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        };
+        if sampler.wrap_t() != sampler.wrap_s() {
+            let message = format!(
+                "{}: texture {}: wrapS {:?} and wrapT {:?} differ; Relief textures have one wrap mode, wrapS is used",
+                self.path.display(),
+                texture.index(),
+                sampler.wrap_s(),
+                sampler.wrap_t()
+            );
+            self.out.warn(message);
+        }
+        let id = self.out.textures.len();
+        self.out.textures.push(t);
+        self.textures.insert(key, id);
+        id
+    }
+
+    fn materials(&mut self, document: &gltf::Document) {
+        for m in document.materials() {
+            let material = self.material(&m);
+            self.out.materials.push(material);
+        }
+    }
+
+    fn material(&mut self, m: &gltf::Material) -> Material {
+        let name = m.name().map_or_else(|| format!("#{}", m.index().unwrap_or(0)), str::to_string);
+        let pbr = m.pbr_metallic_roughness();
+        let [r, g, b, a] = pbr.base_color_factor();
+        let base = Vec3::new(r, g, b);
+        let mut out = from_metallic_roughness(base, a, pbr.metallic_factor(), pbr.roughness_factor());
+        let transform = |info_set: u32, t: Option<gltf::texture::TextureTransform>| match t {
+            Some(t) => UvTransform {
+                set: t.tex_coord().unwrap_or(info_set),
+                offset: Vec2::from(t.offset()),
+                rotation: t.rotation(),
+                scale: Vec2::from(t.scale()),
+            },
+            None => UvTransform { set: info_set, ..UvTransform::default() },
+        };
+        if let Some(info) = pbr.base_color_texture() {
+            out.diffuse_texture = Some(self.texture(&info.texture(), ColorSpace::Srgb, "base colour", &name));
+            out.diffuse_uv = transform(info.tex_coord(), info.texture_transform());
+        }
+        if let Some(info) = pbr.metallic_roughness_texture() {
+            out.metallic_roughness_texture =
+                Some(self.texture(&info.texture(), ColorSpace::Linear, "metallic-roughness", &name));
+            out.metallic_roughness_uv = transform(info.tex_coord(), info.texture_transform());
+        }
+        if let Some(normal) = m.normal_texture() {
+            out.normal_texture = Some(self.texture(&normal.texture(), ColorSpace::Linear, "normal", &name));
+            out.normal_mode = NormalMapMode::TangentSpace;
+            out.normal_scale = normal.scale();
+            // The gltf crate does not expose KHR_texture_transform on normal and occlusion infos.
+            out.normal_uv = UvTransform { set: normal.tex_coord(), ..UvTransform::default() };
+        }
+        if let Some(occlusion) = m.occlusion_texture() {
+            out.occlusion_texture = Some(self.texture(&occlusion.texture(), ColorSpace::Linear, "occlusion", &name));
+            out.occlusion_strength = occlusion.strength();
+            out.occlusion_uv = UvTransform { set: occlusion.tex_coord(), ..UvTransform::default() };
+        }
+        // KHR_materials_emissive_strength scales the factor; emissive is HDR linear RGB, so the
+        // product is stored and the renderer needs nothing new.
+        out.emissive = Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
+        if let Some(info) = m.emissive_texture() {
+            out.emissive_texture = Some(self.texture(&info.texture(), ColorSpace::Srgb, "emissive", &name));
+            out.emissive_uv = transform(info.tex_coord(), info.texture_transform());
+        }
+        out.alpha_mode = match m.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+            gltf::material::AlphaMode::Mask => AlphaMode::Mask,
+            gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+        };
+        out.alpha_cutoff = m.alpha_cutoff().unwrap_or(0.5);
+        out.double_sided = m.double_sided();
+        let unread = [("base colour", &out.diffuse_uv), ("normal", &out.normal_uv)]
+            .into_iter()
+            .filter(|(_, uv)| uv.set != 0 || !uv.is_identity())
+            .map(|(slot, _)| slot)
+            .collect::<Vec<_>>();
+        if !unread.is_empty() {
+            let message = format!(
+                "{}: material `{name}`: the {} texture uses a second UV set or KHR_texture_transform, which is stored on the material but not applied by the renderer yet",
+                self.path.display(),
+                unread.join(" and ")
+            );
+            self.out.warn(message);
+        }
+        out
+    }
+
+    /// glTF's default material (base colour 1, metallic 1, roughness 1) for primitives without one.
+    fn default_material(&mut self) -> usize {
+        *self.default_material.get_or_insert_with(|| {
+            self.out.materials.push(from_metallic_roughness(Vec3::ONE, 1.0, 1.0, 1.0));
+            self.out.materials.len() - 1
+        })
+    }
+
+    /// Imports every primitive; returns each glTF mesh's `(mesh, material)` instances.
+    fn meshes(&mut self, document: &gltf::Document) -> Result<Vec<Vec<(usize, usize)>>, ImportError> {
+        let mut instances = Vec::new();
+        for mesh in document.meshes() {
+            let mesh_name = mesh.name().map_or_else(|| format!("mesh{}", mesh.index()), str::to_string);
+            let primitive_count = mesh.primitives().len();
+            let mut these = Vec::new();
+            for primitive in mesh.primitives() {
+                let name =
+                    if primitive_count > 1 { format!("{mesh_name}#{}", primitive.index()) } else { mesh_name.clone() };
+                let path = self.path.clone();
+                let fail = |why: String| ImportError::Primitive {
+                    path: path.clone(),
+                    mesh: mesh.index(),
+                    name: mesh_name.clone(),
+                    primitive: primitive.index(),
+                    why,
+                };
+                let Some(raw) = self.primitive(&primitive, name.clone()).map_err(|e| match e {
+                    ImportError::Accessor { accessor, why, .. } => fail(format!("accessor {accessor}: {why}")),
+                    other => other,
+                })?
+                else {
+                    let message = format!(
+                        "{}: mesh `{mesh_name}` primitive {}: mode {:?} is not triangles; skipped",
+                        self.path.display(),
+                        primitive.index(),
+                        primitive.mode()
+                    );
+                    self.out.warn(message);
+                    continue;
+                };
+                let material = match primitive.material().index() {
+                    Some(i) => i,
+                    None => self.default_material(),
+                };
+                let m = &self.out.materials[material];
+                let shading = Shading {
+                    normal_mapped: m.normal_texture.is_some() && m.normal_mode == NormalMapMode::TangentSpace,
+                    normal_uv_set: m.normal_uv.set,
+                    missing_normals: MissingNormals::Flat,
+                };
+                let imported: ImportedMesh =
+                    geometry::finish(raw, shading, &mut self.out.warnings).map_err(|e| match e {
+                        GeometryError::Invalid(why) => fail(why),
+                        GeometryError::Mesh(source) => ImportError::Mesh { path: path.clone(), name, source },
+                    })?;
+                these.push((self.out.meshes.len(), material));
+                self.out.meshes.push(imported);
+            }
+            instances.push(these);
+        }
+        Ok(instances)
+    }
+
+    /// The primitive's attributes, or `None` for points and lines.
+    fn primitive(&self, p: &gltf::Primitive, name: String) -> Result<Option<RawPrimitive>, ImportError> {
+        let mode = p.mode();
+        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            return Ok(None);
+        }
+        let positions = match p.get(&gltf::Semantic::Positions) {
+            Some(a) => self.read_vec3(&a)?,
+            None => Vec::new(),
+        };
+        let optional = |semantic: gltf::Semantic| p.get(&semantic);
+        let mut raw = RawPrimitive {
+            name,
+            normals: optional(gltf::Semantic::Normals).map(|a| self.read_vec3(&a)).transpose()?,
+            uv0: optional(gltf::Semantic::TexCoords(0)).map(|a| self.read_vec2(&a)).transpose()?,
+            uv1: optional(gltf::Semantic::TexCoords(1)).map(|a| self.read_vec2(&a)).transpose()?,
+            colors: optional(gltf::Semantic::Colors(0)).map(|a| self.read_colors(&a)).transpose()?,
+            tangents: optional(gltf::Semantic::Tangents).map(|a| self.read_vec4(&a)).transpose()?,
+            indices: match p.indices() {
+                Some(a) => self.read_indices(&a)?,
+                None => (0..positions.len() as u32).collect(),
+            },
+            positions,
+        };
+        raw.indices = match mode {
+            Mode::TriangleStrip => strip_to_list(&raw.indices),
+            Mode::TriangleFan => fan_to_list(&raw.indices),
+            _ => raw.indices,
+        };
+        Ok(Some(raw))
+    }
+
+    fn nodes(&mut self, document: &gltf::Document, mesh_instances: &[Vec<(usize, usize)>]) -> Result<(), ImportError> {
+        let roots: Vec<gltf::Node> = match document.default_scene().or_else(|| document.scenes().next()) {
+            Some(scene) => scene.nodes().collect(),
+            None => {
+                let mut is_child = vec![false; document.nodes().len()];
+                for n in document.nodes() {
+                    for c in n.children() {
+                        is_child[c.index()] = true;
+                    }
+                }
+                document.nodes().filter(|n| !is_child[n.index()]).collect()
+            }
+        };
+        let mut visited = vec![false; document.nodes().len()];
+        // Depth-first without recursion, so a deep (or hostile) hierarchy cannot exhaust the stack.
+        let mut stack: Vec<(gltf::Node, Option<usize>)> = roots.into_iter().rev().map(|n| (n, None)).collect();
+        while let Some((node, parent)) = stack.pop() {
+            if std::mem::replace(&mut visited[node.index()], true) {
+                return Err(ImportError::Node {
+                    path: self.path.clone(),
+                    node: node.index(),
+                    why: "is reached twice in the hierarchy (a node has one parent and no cycles)".into(),
+                });
+            }
+            let name = node.name().map_or_else(|| format!("node{}", node.index()), str::to_string);
+            let mut out = ImportedNode::new(name.clone(), parent);
+            let (t, r, s) = node.transform().decomposed();
+            out.translation = Vec3::from(t);
+            out.rotation = Quat::from_array(r).normalize();
+            out.scale = Vec3::from(s);
+            if !(out.translation.is_finite() && out.rotation.is_finite() && out.scale.is_finite()) {
+                return Err(ImportError::Node {
+                    path: self.path.clone(),
+                    node: node.index(),
+                    why: "has a non-finite transform".into(),
+                });
+            }
+            if let Some(mesh) = node.mesh() {
+                out.instances = mesh_instances.get(mesh.index()).cloned().unwrap_or_default();
+            }
+            out.camera = node.camera().map(|c| camera(&c, &name));
+            out.light = node.light().map(|l| light(&l, &name));
+            let index = self.out.nodes.len();
+            self.out.nodes.push(out);
+            let children: Vec<gltf::Node> = node.children().collect();
+            stack.extend(children.into_iter().rev().map(|c| (c, Some(index))));
+        }
+        Ok(())
+    }
+}
+
+/// The metallic-roughness parameters, plus the Blinn-Phong approximation the current renderer
+/// draws until the PBR model exists: diffuse = base colour, specular from F0 = lerp(0.04, base,
+/// metallic), shininess 2/α² − 2 with α = roughness² (the Blinn-Phong lobe of matching width).
+fn from_metallic_roughness(base: Vec3, alpha: f32, metallic: f32, roughness: f32) -> Material {
+    let metallic = metallic.clamp(0.0, 1.0);
+    let roughness = roughness.clamp(0.0, 1.0);
+    let alpha_ggx = (roughness * roughness).max(1e-3);
+    Material {
+        diffuse: base,
+        opacity: alpha,
+        specular: Vec3::splat(0.04).lerp(base, metallic),
+        shininess: (2.0 / (alpha_ggx * alpha_ggx) - 2.0).clamp(1.0, 1024.0),
+        metallic,
+        roughness,
+        ..Material::default()
+    }
+}
+
+fn camera(c: &gltf::Camera, node: &str) -> ImportedCamera {
+    let name = c.name().map_or_else(|| node.to_string(), str::to_string);
+    match c.projection() {
+        gltf::camera::Projection::Perspective(p) => ImportedCamera {
+            name,
+            projection: Projection::Perspective {
+                fov_y: p.yfov(),
+                near: p.znear(),
+                far: p.zfar().unwrap_or(INFINITE_FAR.max(p.znear() * 2.0)),
+            },
+            aspect_ratio: p.aspect_ratio(),
+        },
+        gltf::camera::Projection::Orthographic(o) => ImportedCamera {
+            name,
+            // ymag is the half-height; Relief's orthographic height is the full extent.
+            projection: Projection::Orthographic { height: 2.0 * o.ymag(), near: o.znear(), far: o.zfar() },
+            aspect_ratio: (o.ymag() != 0.0).then(|| o.xmag() / o.ymag()),
+        },
+    }
+}
+
+fn light(l: &gltf::khr_lights_punctual::Light, node: &str) -> ImportedLight {
+    use gltf::khr_lights_punctual::Kind;
+    ImportedLight {
+        name: l.name().map_or_else(|| node.to_string(), str::to_string),
+        kind: match l.kind() {
+            Kind::Point => ImportedLightKind::Point,
+            Kind::Directional => ImportedLightKind::Directional,
+            Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+                ImportedLightKind::Spot { inner_angle: inner_cone_angle, outer_angle: outer_cone_angle }
+            }
+        },
+        color: Vec3::from(l.color()),
+        intensity: l.intensity(),
+        range: l.range(),
+    }
+}
+
+/// Triangle strip to list, alternating winding so every triangle keeps the strip's facing.
+fn strip_to_list(strip: &[u32]) -> Vec<u32> {
+    let mut out = Vec::with_capacity(strip.len().saturating_sub(2) * 3);
+    for i in 0..strip.len().saturating_sub(2) {
+        if i % 2 == 0 {
+            out.extend([strip[i], strip[i + 1], strip[i + 2]]);
+        } else {
+            out.extend([strip[i + 1], strip[i], strip[i + 2]]);
+        }
+    }
+    out
+}
+
+fn fan_to_list(fan: &[u32]) -> Vec<u32> {
+    let mut out = Vec::with_capacity(fan.len().saturating_sub(2) * 3);
+    for i in 1..fan.len().saturating_sub(1) {
+        out.extend([fan[0], fan[i], fan[i + 1]]);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strips_and_fans_become_lists_with_consistent_winding() {
+        assert_eq!(strip_to_list(&[0, 1, 2, 3, 4]), vec![0, 1, 2, 2, 1, 3, 2, 3, 4]);
+        assert_eq!(fan_to_list(&[0, 1, 2, 3]), vec![0, 1, 2, 0, 2, 3]);
+        assert!(strip_to_list(&[0, 1]).is_empty());
+    }
+
+    #[test]
+    fn normalised_components_follow_the_specification() {
+        assert_eq!(component(DataType::I8, true, &[0x81]), -1.0);
+        assert_eq!(component(DataType::I8, true, &[0x80]), -1.0);
+        assert_eq!(component(DataType::U8, true, &[255]), 1.0);
+        assert_eq!(component(DataType::U16, true, &[0xff, 0xff]), 1.0);
+        assert_eq!(component(DataType::I16, false, &[0xfe, 0xff]), -2.0);
+    }
+
+    #[test]
+    fn metallic_roughness_maps_to_a_blinn_phong_lobe() {
+        let rough = from_metallic_roughness(Vec3::ONE, 1.0, 0.0, 1.0);
+        let smooth = from_metallic_roughness(Vec3::ONE, 1.0, 0.0, 0.2);
+        assert!(rough.shininess < smooth.shininess);
+        assert_eq!(rough.specular, Vec3::splat(0.04));
+        let gold = from_metallic_roughness(Vec3::new(1.0, 0.8, 0.3), 1.0, 1.0, 0.5);
+        assert_eq!(gold.specular, Vec3::new(1.0, 0.8, 0.3));
+    }
+}

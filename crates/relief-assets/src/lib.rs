@@ -1,0 +1,163 @@
+//! Model import for Relief: glTF 2.0 (`.gltf` with `.bin` and images, `.glb`, data URIs) and
+//! OBJ/MTL, turned into relief-core meshes, textures and materials plus a node tree that
+//! [`Imported::instantiate`] builds as entities or [`Imported::to_scene`] renders directly.
+//!
+//! This crate owns reading files and converting their conventions into Relief's; it never touches
+//! the GPU. Relief's conventions (right-handed, +Y up, UV (0, 0) at the image's top-left, tangent w
+//! with bitangent = cross(n, t) · w up the image) are glTF's, so glTF data is used as stored; OBJ's
+//! V-up texture coordinates are flipped once, in [`obj::obj_uv_to_relief`].
+//!
+//! Bad input is an [`ImportError`] naming the file and the fault, never a panic, and claimed sizes
+//! are checked against the bytes actually present before anything is allocated. What an import
+//! survives (an unreadable texture, replaced by a magenta/black checker; an optional extension it
+//! ignores; sanitised attributes) is listed in [`Imported::warnings`] and logged with `tracing`.
+
+mod error;
+mod geometry;
+mod gltf_import;
+mod images;
+pub mod obj;
+mod scene_build;
+mod uri;
+
+use std::path::Path;
+
+use glam::{Quat, Vec2, Vec3, Vec4};
+use relief_core::texture::Texture;
+use relief_core::{Material, Mesh, Projection};
+
+pub use error::{ImportError, InstantiateError};
+pub use gltf_import::SUPPORTED_EXTENSIONS;
+pub use images::fallback_texture;
+pub use scene_build::{AUTO_FOV_Y, default_light_rig, framing_camera};
+
+/// One primitive's geometry with the attributes `Mesh` has no slot for yet.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ImportedMesh {
+    /// The glTF mesh name (with `#primitive` when it has several) or the OBJ object name.
+    pub name: String,
+    pub mesh: Mesh,
+    /// `TEXCOORD_1`, one per vertex of `mesh` (kept in step when vertices are split or de-indexed).
+    pub uv1: Option<Vec<Vec2>>,
+    /// `COLOR_0` as linear RGBA, one per vertex of `mesh`.
+    pub colors: Option<Vec<Vec4>>,
+    /// True when the file supplied the tangents (used unchanged) rather than Relief generating them.
+    pub tangents_supplied: bool,
+}
+
+/// A camera as the file describes it; it looks down its node's local −Z with +Y up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImportedCamera {
+    pub name: String,
+    pub projection: Projection,
+    /// Width / height the camera was authored for, when the file says.
+    pub aspect_ratio: Option<f32>,
+}
+
+/// The closed set of punctual light kinds (KHR_lights_punctual).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ImportedLightKind {
+    Point,
+    /// Cone half-angles in radians.
+    Spot {
+        inner_angle: f32,
+        outer_angle: f32,
+    },
+    Directional,
+}
+
+/// A KHR_lights_punctual light; it shines along its node's local −Z.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImportedLight {
+    pub name: String,
+    pub kind: ImportedLightKind,
+    /// Linear RGB.
+    pub color: Vec3,
+    /// As the file gives it: candela for point and spot lights, lux for directional ones.
+    pub intensity: f32,
+    /// Distance where a point or spot light's influence ends; `None` is unlimited.
+    pub range: Option<f32>,
+}
+
+/// One node of the imported hierarchy.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImportedNode {
+    pub name: String,
+    /// Index into [`Imported::nodes`]; always earlier than this node.
+    pub parent: Option<usize>,
+    pub translation: Vec3,
+    pub rotation: Quat,
+    pub scale: Vec3,
+    /// `(mesh, material)` pairs drawn at this node: indices into [`Imported::meshes`] and
+    /// [`Imported::materials`].
+    pub instances: Vec<(usize, usize)>,
+    pub camera: Option<ImportedCamera>,
+    pub light: Option<ImportedLight>,
+}
+
+impl ImportedNode {
+    fn new(name: String, parent: Option<usize>) -> Self {
+        Self {
+            name,
+            parent,
+            translation: Vec3::ZERO,
+            rotation: Quat::IDENTITY,
+            scale: Vec3::ONE,
+            instances: Vec::new(),
+            camera: None,
+            light: None,
+        }
+    }
+
+    /// Scale, then rotation, then translation, as glTF and `relief_core::world` compose them.
+    pub fn local_from_node(&self) -> glam::Mat4 {
+        glam::Mat4::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
+    }
+}
+
+/// Everything a model file held, in Relief's types and conventions.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Imported {
+    pub meshes: Vec<ImportedMesh>,
+    /// Each texture once per colour space it is used in (a glTF image used both as base colour and
+    /// as data appears twice).
+    pub textures: Vec<Texture>,
+    /// Texture references index [`Imported::textures`].
+    pub materials: Vec<Material>,
+    /// Parents before children.
+    pub nodes: Vec<ImportedNode>,
+    /// What the import survived (missing textures, ignored extensions, sanitised values).
+    pub warnings: Vec<String>,
+}
+
+impl Imported {
+    fn warn(&mut self, message: String) {
+        tracing::warn!("{message}");
+        self.warnings.push(message);
+    }
+
+    /// `world_from_node` for every node, in [`Imported::nodes`] order.
+    pub fn world_from_nodes(&self) -> Vec<glam::Mat4> {
+        let mut out: Vec<glam::Mat4> = Vec::with_capacity(self.nodes.len());
+        for node in &self.nodes {
+            let parent = node.parent.and_then(|p| out.get(p).copied()).unwrap_or(glam::Mat4::IDENTITY);
+            out.push(parent * node.local_from_node());
+        }
+        out
+    }
+}
+
+/// Imports a model file, choosing the importer by extension: `.gltf`, `.glb` or `.obj` (ASCII case
+/// ignored).
+pub fn import(path: impl AsRef<Path>) -> Result<Imported, ImportError> {
+    let path = path.as_ref();
+    let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    match extension.as_str() {
+        "gltf" | "glb" => gltf_import::import(path),
+        "obj" => obj::import(path),
+        _ => Err(ImportError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            extension: if extension.is_empty() { "(none)".into() } else { format!(".{extension}") },
+        }),
+    }
+}

@@ -1,0 +1,195 @@
+//! From an [`Imported`] model to something that draws: entities in a `World`
+//! ([`Imported::instantiate`]) or a flat render-ready `Scene` ([`Imported::to_scene`]), with a
+//! default light rig and an auto-framed camera when the file brings none.
+//!
+//! Light units: KHR_lights_punctual gives candela (point, spot) and lux (directional) for a
+//! physically based model Relief does not have yet. Until it does, `intensity` multiplies the colour
+//! as the Blinn-Phong lights' own intensity, and a point light's inverse-square fall-off becomes
+//! the attenuation 1 / (1 + d²).
+
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3};
+use relief_core::property::Value;
+use relief_core::scene::{Object, Scene};
+use relief_core::world::{EntityId, EntityKind, World, props};
+use relief_core::{Attenuation, Camera, Light, LightKind, Projection};
+
+use crate::{Imported, ImportedLight, ImportedLightKind, InstantiateError};
+
+/// The inverse-square law with the singularity at d = 0 removed.
+const INVERSE_SQUARE: Attenuation = Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 };
+
+/// The vertical field of view of the auto-framed camera, radians.
+pub const AUTO_FOV_Y: f32 = 0.7;
+
+fn light_kind(light: &ImportedLight, world_from_node: Mat4) -> LightKind {
+    let position = world_from_node.transform_point3(Vec3::ZERO);
+    let direction = world_from_node.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Z);
+    match light.kind {
+        ImportedLightKind::Point => LightKind::Point { position, attenuation: INVERSE_SQUARE },
+        ImportedLightKind::Directional => LightKind::Directional { direction },
+        ImportedLightKind::Spot { inner_angle, outer_angle } => {
+            LightKind::Spot { position, direction, attenuation: INVERSE_SQUARE, inner_angle, outer_angle }
+        }
+    }
+}
+
+/// Axis-aligned bounds (min, max) of every drawn vertex in world space, or `None` when nothing is drawn.
+fn world_bounds(imported: &Imported, world_from_nodes: &[Mat4]) -> Option<(Vec3, Vec3)> {
+    let mut bounds: Option<(Vec3, Vec3)> = None;
+    for (node, &m) in imported.nodes.iter().zip(world_from_nodes) {
+        for &(mesh, _) in &node.instances {
+            let Some(mesh) = imported.meshes.get(mesh) else { continue };
+            for &p in &mesh.mesh.positions {
+                let p = m.transform_point3(p);
+                bounds = Some(match bounds {
+                    Some((lo, hi)) => (lo.min(p), hi.max(p)),
+                    None => (p, p),
+                });
+            }
+        }
+    }
+    bounds
+}
+
+/// A perspective camera in front of the bounds (+Z, glTF's front, slightly above) at the
+/// distance where the bounding sphere fits the vertical field of view.
+pub fn framing_camera(lo: Vec3, hi: Vec3) -> Camera {
+    let center = (lo + hi) * 0.5;
+    let radius = ((hi - lo).length() * 0.5).max(1e-3);
+    let distance = radius / (AUTO_FOV_Y * 0.5).sin();
+    let direction = Vec3::new(0.0, 0.25, 1.0).normalize();
+    Camera {
+        position: center + direction * distance,
+        target: center,
+        up: Vec3::Y,
+        projection: Projection::Perspective {
+            fov_y: AUTO_FOV_Y,
+            near: (distance - radius * 1.5).max(distance * 1e-3),
+            far: distance + radius * 1.5,
+        },
+    }
+}
+
+/// A key light from the upper left front and a dimmer, cooler fill from the right, both
+/// directional so the model's scale does not matter; the key carries a little ambient so faces
+/// turned away are not black.
+pub fn default_light_rig() -> Vec<Light> {
+    vec![
+        Light::directional(Vec3::new(0.6, -0.7, -0.8), Vec3::splat(0.9)).with_ambient(0.15),
+        Light::directional(Vec3::new(-0.8, -0.2, -0.4), Vec3::new(0.25, 0.28, 0.35)),
+    ]
+}
+
+impl Imported {
+    /// A render-ready scene: every instance at its node's world transform, the file's lights, and
+    /// its first camera. Without lights the scene gets [`default_light_rig`]; without a camera,
+    /// [`framing_camera`] around the model's bounds.
+    pub fn to_scene(&self) -> Scene {
+        let world_from_nodes = self.world_from_nodes();
+        let mut scene = Scene {
+            meshes: self.meshes.iter().map(|m| Arc::new(m.mesh.clone())).collect(),
+            textures: self.textures.iter().cloned().map(Arc::new).collect(),
+            materials: self.materials.clone(),
+            ..Scene::default()
+        };
+        let mut camera = None;
+        for (node, &m) in self.nodes.iter().zip(&world_from_nodes) {
+            for &(mesh, material) in &node.instances {
+                scene.objects.push(Object { mesh, material, world_from_local: m });
+            }
+            if let Some(light) = &node.light {
+                scene.lights.push(Light {
+                    kind: light_kind(light, m),
+                    color: light.color * light.intensity,
+                    ambient: 0.0,
+                });
+            }
+            if let (None, Some(c)) = (&camera, &node.camera) {
+                let position = m.transform_point3(Vec3::ZERO);
+                let forward = m.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Z);
+                let up = m.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
+                camera = Some(Camera { position, target: position + forward, up, projection: c.projection });
+            }
+        }
+        if scene.lights.is_empty() {
+            scene.lights = default_light_rig();
+        }
+        scene.camera = camera.unwrap_or_else(|| match world_bounds(self, &world_from_nodes) {
+            Some((lo, hi)) => framing_camera(lo, hi),
+            None => Camera::default(),
+        });
+        scene
+    }
+
+    /// Builds the model under `parent`: one entity per node (in [`Imported::nodes`] order, which
+    /// is what the returned ids follow), a model entity per instance as the node's child, and
+    /// cameras and lights as children at the node's origin looking down its −Z. Meshes, textures
+    /// and materials are added to the world's assets, with texture references re-pointed.
+    pub fn instantiate(&self, world: &World, parent: EntityId) -> Result<Vec<EntityId>, InstantiateError> {
+        let texture_ids: Vec<usize> = self.textures.iter().map(|t| world.add_texture(t.clone()).0 as usize).collect();
+        let remap = |t: Option<usize>| t.and_then(|t| texture_ids.get(t).copied());
+        let material_ids: Vec<_> = self
+            .materials
+            .iter()
+            .map(|m| {
+                let mut m = m.clone();
+                m.diffuse_texture = remap(m.diffuse_texture);
+                m.normal_texture = remap(m.normal_texture);
+                m.emissive_texture = remap(m.emissive_texture);
+                m.occlusion_texture = remap(m.occlusion_texture);
+                m.metallic_roughness_texture = remap(m.metallic_roughness_texture);
+                world.add_material(m)
+            })
+            .collect();
+        let mesh_ids: Vec<_> = self.meshes.iter().map(|m| world.add_mesh(m.mesh.clone())).collect();
+
+        let mut entities: Vec<EntityId> = Vec::with_capacity(self.nodes.len());
+        for node in &self.nodes {
+            let node_parent = node.parent.and_then(|p| entities.get(p).copied()).unwrap_or(parent);
+            let id = world.spawn(node_parent, EntityKind::Entity, &node.name)?;
+            world.set(id, props::POSITION, Value::Vec3(node.translation))?;
+            world.set(id, props::ROTATION, Value::Quat(node.rotation))?;
+            world.set(id, props::SCALE, Value::Vec3(node.scale))?;
+            for (k, &(mesh, material)) in node.instances.iter().enumerate() {
+                let (Some(&mesh_id), Some(&material_id)) = (mesh_ids.get(mesh), material_ids.get(material)) else {
+                    continue;
+                };
+                let name = self.meshes.get(mesh).map_or_else(|| format!("{}#{k}", node.name), |m| m.name.clone());
+                world.spawn_model(id, &name, mesh_id, material_id)?;
+            }
+            if let Some(light) = &node.light {
+                let light_id = match light.kind {
+                    ImportedLightKind::Point => world.spawn_point_light(id, &light.name, Vec3::ZERO, light.color)?,
+                    ImportedLightKind::Directional => {
+                        world.spawn_directional_light(id, &light.name, Vec3::NEG_Z, light.color)?
+                    }
+                    ImportedLightKind::Spot { inner_angle, outer_angle } => {
+                        let l = world.spawn_spot_light(id, &light.name, Vec3::ZERO, Vec3::NEG_Z, light.color)?;
+                        world.set(l, props::INNER_ANGLE, Value::Float(inner_angle))?;
+                        world.set(l, props::OUTER_ANGLE, Value::Float(outer_angle))?;
+                        l
+                    }
+                };
+                world.set(light_id, props::INTENSITY, Value::Float(light.intensity))?;
+                let a = INVERSE_SQUARE;
+                world.set(light_id, props::ATTENUATION, Value::Vec3(Vec3::new(a.constant, a.linear, a.quadratic)))?;
+            }
+            if let Some(camera) = &node.camera {
+                let (fov_y, near, far, ortho) = match camera.projection {
+                    Projection::Perspective { fov_y, near, far } => (fov_y, near, far, None),
+                    Projection::Orthographic { height, near, far } => (AUTO_FOV_Y, near, far, Some(height)),
+                };
+                let c = world.spawn_camera(id, &camera.name, Vec3::ZERO, Vec3::NEG_Z, fov_y)?;
+                world.set(c, props::NEAR, Value::Float(near))?;
+                world.set(c, props::FAR, Value::Float(far))?;
+                if let Some(height) = ortho {
+                    world.set(c, props::ORTHO_HEIGHT, Value::Float(height))?;
+                }
+            }
+            entities.push(id);
+        }
+        Ok(entities)
+    }
+}

@@ -1,0 +1,64 @@
+//! Shared by the integration tests: the asset corpus, an orthographic normal-view renderer, and
+//! where failing image tests write their images.
+
+#![allow(dead_code, clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use relief_core::scene::Scene;
+use relief_core::{Camera, Projection};
+use relief_render::{BackendChoice, FrameOptions, GpuContext, OffscreenTarget, RenderTarget, Renderer, ViewMode};
+
+/// The shared corpus (`/work/shared/assets` here), or `None` with a printed notice. In CI
+/// (`CI=true`) a missing corpus fails the test instead, so it can never be skipped silently.
+pub fn corpus() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
+    if dir.join("MANIFEST.md").is_file() {
+        return Some(dir);
+    }
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
+    assert!(!ci, "the asset corpus is missing at {} (CI=true requires it)", dir.display());
+    eprintln!("\n*** NOTICE: asset corpus not found at {}; corpus tests SKIPPED\n", dir.display());
+    None
+}
+
+/// The GL context (llvmpipe on a machine without a GPU), or `None` with a notice when there is no
+/// GL at all and `RELIEF_REQUIRE_BACKENDS` does not name it.
+pub fn gl() -> Option<GpuContext> {
+    match GpuContext::new(BackendChoice::Gl) {
+        Ok(ctx) => Some(ctx),
+        Err(e) => {
+            let required = std::env::var("RELIEF_REQUIRE_BACKENDS").unwrap_or_default();
+            assert!(!required.to_ascii_lowercase().contains("gl"), "GL is required but unavailable: {e}");
+            eprintln!("\n*** NOTICE: GL backend unavailable, image tests SKIPPED: {e}\n");
+            None
+        }
+    }
+}
+
+/// An orthographic camera looking down −Z at `center`, `height` scene units tall.
+pub fn ortho_camera(center: Vec3, height: f32) -> Camera {
+    Camera {
+        position: center + Vec3::Z * 10.0,
+        target: center,
+        up: Vec3::Y,
+        projection: Projection::Orthographic { height, near: 0.1, far: 30.0 },
+    }
+}
+
+pub fn render(ctx: &GpuContext, scene: &Scene, view: ViewMode, width: u32, height: u32) -> image::RgbaImage {
+    let target = OffscreenTarget::new(ctx, width, height, 1).unwrap();
+    let mut renderer = Renderer::new(ctx, target.format(), target.sample_count());
+    let mut gpu = renderer.upload(ctx, scene).unwrap();
+    let options = FrameOptions { view, clear_color: Vec3::ZERO, ..FrameOptions::default() };
+    renderer.render(ctx, &mut gpu, scene, &target, &options).unwrap();
+    ctx.wait_idle();
+    target.read_rgba8(ctx).unwrap()
+}
+
+pub fn artifact_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/test-artifacts");
+    let _ = std::fs::create_dir_all(&dir);
+    dir
+}

@@ -1,0 +1,137 @@
+//! Every glTF and OBJ asset of the shared corpus imports into valid meshes, materials and scenes,
+//! and facts the corpus's MANIFEST states hold after import.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use relief_core::texture::ColorSpace;
+use relief_core::world::{EntityKind, World};
+
+fn files(dir: &Path, extensions: &[&str], out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+    entries.sort();
+    for path in entries {
+        if path.is_dir() {
+            files(&path, extensions, out);
+        } else if path.extension().and_then(|e| e.to_str()).is_some_and(|e| extensions.contains(&e)) {
+            out.push(path);
+        }
+    }
+}
+
+#[test]
+fn every_gltf_and_obj_asset_imports() {
+    let Some(corpus) = common::corpus() else { return };
+    let mut paths = Vec::new();
+    files(&corpus, &["gltf", "glb", "obj"], &mut paths);
+    assert!(paths.len() >= 20, "expected the whole corpus, found {} files", paths.len());
+    for path in &paths {
+        let imported = relief_assets::import(path).unwrap_or_else(|e| panic!("{e}"));
+        let name = path.strip_prefix(&corpus).unwrap().display().to_string();
+        assert!(!imported.meshes.is_empty(), "{name}: no meshes");
+        for m in &imported.meshes {
+            m.mesh.validate().unwrap_or_else(|e| panic!("{name}: {}: {e}", m.name));
+            assert!(m.mesh.triangle_count() > 0, "{name}: {} has no triangles", m.name);
+            assert!(m.mesh.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-2), "{name}: unit normals");
+        }
+        let scene = imported.to_scene();
+        scene.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!scene.objects.is_empty() && !scene.lights.is_empty(), "{name}: drawable with lights");
+        let triangles: usize = imported.meshes.iter().map(|m| m.mesh.triangle_count()).sum();
+        println!(
+            "{name}: {} meshes, {triangles} triangles, {} textures, {} warnings {:?}",
+            imported.meshes.len(),
+            imported.textures.len(),
+            imported.warnings.len(),
+            imported.warnings
+        );
+        // The corpus is complete: nothing in it should need a fallback texture.
+        assert!(!imported.warnings.iter().any(|w| w.contains("checker")), "{name}: {:?}", imported.warnings);
+    }
+}
+
+#[test]
+fn manifest_facts_hold_after_import() {
+    let Some(corpus) = common::corpus() else { return };
+    let gltf = corpus.join("gltf");
+    let triangles = |i: &relief_assets::Imported| i.meshes.iter().map(|m| m.mesh.triangle_count()).sum::<usize>();
+
+    let ntt = relief_assets::import(gltf.join("NormalTangentTest/glTF/NormalTangentTest.gltf")).unwrap();
+    assert_eq!(triangles(&ntt), 7774);
+    for form in ["glTF-Binary/NormalTangentTest.glb", "glTF-Embedded/NormalTangentTest.gltf"] {
+        let other = relief_assets::import(gltf.join("NormalTangentTest").join(form)).unwrap();
+        assert_eq!(other.meshes, ntt.meshes, "{form}: the same geometry as the .gltf + .bin form");
+        assert_eq!(other.textures, ntt.textures, "{form}: the same textures");
+    }
+
+    let helmet = relief_assets::import(gltf.join("DamagedHelmet/glTF-Binary/DamagedHelmet.glb")).unwrap();
+    assert_eq!(triangles(&helmet), 15452);
+    let m = &helmet.materials[0];
+    // Colour space follows use: base colour and emissive sRGB, the rest linear.
+    let space = |t: Option<usize>| helmet.textures[t.unwrap()].color_space;
+    assert_eq!(space(m.diffuse_texture), ColorSpace::Srgb);
+    assert_eq!(space(m.emissive_texture), ColorSpace::Srgb);
+    assert_eq!(space(m.normal_texture), ColorSpace::Linear);
+    assert_eq!(space(m.occlusion_texture), ColorSpace::Linear);
+    assert_eq!(space(m.metallic_roughness_texture), ColorSpace::Linear);
+    assert!(!helmet.meshes[0].tangents_supplied, "generated with MikkTSpace");
+
+    let bottle = relief_assets::import(gltf.join("WaterBottle/glTF/WaterBottle.gltf")).unwrap();
+    let mirrored: usize = bottle.meshes.iter().map(|m| m.mesh.tangents.iter().filter(|t| t.w < 0.0).count()).sum();
+    assert_eq!(mirrored, 82, "82 of 2,549 vertices have w = −1");
+    assert_eq!(bottle.meshes[0].mesh.vertex_count(), 2549);
+
+    let flight = relief_assets::import(gltf.join("FlightHelmet/glTF-512px/FlightHelmet.gltf")).unwrap();
+    assert_eq!(triangles(&flight), 94722);
+    assert_eq!(flight.materials.len(), 6);
+    assert!(flight.materials.iter().all(|m| m.normal_texture.is_some()));
+    assert!(flight.materials.iter().any(|m| m.is_blended()), "the lenses blend");
+
+    let bunny = relief_assets::import(corpus.join("meshes/stanford-bunny.obj")).unwrap();
+    assert_eq!(triangles(&bunny), 69451);
+}
+
+#[test]
+fn instantiate_builds_the_node_tree_as_entities() {
+    let Some(corpus) = common::corpus() else { return };
+    let imported = relief_assets::import(corpus.join("gltf/FlightHelmet/glTF-512px/FlightHelmet.gltf")).unwrap();
+    let world = World::new();
+    let group = world.spawn(world.root(), EntityKind::Entity, "helmet").unwrap();
+    let entities = imported.instantiate(&world, group).unwrap();
+    assert_eq!(entities.len(), imported.nodes.len());
+    for (node, &id) in imported.nodes.iter().zip(&entities) {
+        assert_eq!(world.name(id).unwrap(), node.name);
+        let parent = node.parent.map_or(group, |p| entities[p]);
+        assert_eq!(world.parent(id).unwrap(), Some(parent));
+        let models = world.children(id).unwrap().into_iter().filter(|&c| world.kind(c).unwrap() == EntityKind::Model);
+        assert_eq!(models.count(), node.instances.len());
+    }
+    let snapshot = world.snapshot();
+    snapshot.validate().unwrap();
+    let direct = imported.to_scene();
+    assert_eq!(snapshot.objects.len(), direct.objects.len());
+    for (a, b) in snapshot.objects.iter().zip(&direct.objects) {
+        assert!(a.world_from_local.abs_diff_eq(b.world_from_local, 1e-5));
+        assert_eq!(*snapshot.meshes[a.mesh], *direct.meshes[b.mesh]);
+    }
+}
+
+/// NormalTangentMirrorTest's TANGENT accessor, read by the `gltf` crate's own reader, is exactly
+/// what the import hands to the renderer.
+#[test]
+fn supplied_tangents_are_the_accessor_data_unchanged() {
+    let Some(corpus) = common::corpus() else { return };
+    let path = corpus.join("gltf/NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb");
+    let gltf = gltf::Gltf::open(&path).unwrap();
+    let blob = gltf.blob.as_deref().unwrap();
+    let primitive = gltf.meshes().next().unwrap().primitives().next().unwrap();
+    let reader = primitive.reader(|_| Some(blob));
+    let stored: Vec<glam::Vec4> = reader.read_tangents().unwrap().map(glam::Vec4::from_array).collect();
+    let imported = relief_assets::import(&path).unwrap();
+    assert_eq!(imported.meshes[0].mesh.tangents, stored);
+    assert_eq!(stored.iter().filter(|t| t.w < 0.0).count(), 80, "the MANIFEST's 80 mirrored vertices");
+}

@@ -1,0 +1,445 @@
+//! Hand-made files, written to a temporary folder: the glTF forms and attribute types the corpus
+//! does not cover (u8/u32 and non-indexed geometry, TEXCOORD_1, COLOR_0, supplied tangents, data
+//! URIs, missing textures), and broken files, each of which must give a typed error naming the file
+//! (or the documented sanitising), never a panic.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use glam::{Vec2, Vec3, Vec4};
+use relief_assets::{ImportError, import};
+use relief_core::texture::ColorSpace;
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("relief-assets-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn base64(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for chunk in bytes.chunks(3) {
+        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for k in 0..4 {
+            out.push(if k <= chunk.len() { ALPHABET[(n >> (18 - 6 * k) & 63) as usize] as char } else { '=' });
+        }
+    }
+    out
+}
+
+fn floats(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// A unit quad in the XY plane facing +Z: positions, normals, UV0, UV1, COLOR_0 (u8 normalised)
+/// and TANGENT with w = −1, indices of `index_type` (5121 u8, 5123 u16, 5125 u32, or None for
+/// non-indexed), and a normal-mapped material whose images are `image_uri`.
+struct Quad {
+    index_type: Option<u32>,
+    positions: Vec<f32>,
+    indices: Vec<u32>,
+    /// Overrides of the JSON (accessor 0's byteOffset etc.) by plain text replacement.
+    edits: Vec<(String, String)>,
+    image_uri: String,
+    required: Vec<String>,
+    with_tangents: bool,
+    /// TEXCOORD_0 for each vertex; the default repeats the quad's corners.
+    uvs: Option<Vec<f32>>,
+}
+
+impl Default for Quad {
+    fn default() -> Self {
+        Self {
+            index_type: Some(5123),
+            positions: vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0],
+            indices: vec![0, 1, 2, 0, 2, 3],
+            edits: Vec::new(),
+            image_uri: "missing.png".into(),
+            required: Vec::new(),
+            with_tangents: true,
+            uvs: None,
+        }
+    }
+}
+
+const TANGENTS: [f32; 16] = [0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0, 0.6, 0.8, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0];
+
+impl Quad {
+    fn vertex_count(&self) -> usize {
+        self.positions.len() / 3
+    }
+
+    /// The binary buffer and the JSON that describes it.
+    fn build(&self) -> (Vec<u8>, String) {
+        let n = self.vertex_count();
+        let mut bin = Vec::new();
+        let mut views = Vec::new();
+        let mut add = |bytes: Vec<u8>, bin: &mut Vec<u8>| {
+            while !bin.len().is_multiple_of(4) {
+                bin.push(0);
+            }
+            views.push(format!(r#"{{"buffer":0,"byteOffset":{},"byteLength":{}}}"#, bin.len(), bytes.len()));
+            bin.extend(bytes);
+        };
+        add(floats(&self.positions), &mut bin);
+        add(floats(&[0.0, 0.0, 1.0].repeat(n)), &mut bin);
+        let uvs = self
+            .uvs
+            .clone()
+            .unwrap_or_else(|| [0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0].repeat(n.div_ceil(4))[..2 * n].to_vec());
+        add(floats(&uvs), &mut bin);
+        add(floats(&[0.5, 0.25].repeat(n)), &mut bin);
+        add([255u8, 0, 0, 255, 0, 255, 0, 255].repeat(n.div_ceil(2))[..4 * n].to_vec(), &mut bin);
+        add(floats(&TANGENTS.repeat(n.div_ceil(4))[..4 * n]), &mut bin);
+        let index_bytes: Vec<u8> = match self.index_type {
+            Some(5121) => self.indices.iter().map(|&i| i as u8).collect(),
+            Some(5125) => self.indices.iter().flat_map(|i| i.to_le_bytes()).collect(),
+            _ => self.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect(),
+        };
+        add(index_bytes, &mut bin);
+        let accessor = |view: usize, component: u32, count: usize, ty: &str, normalized: bool| {
+            format!(
+                r#"{{"bufferView":{view},"componentType":{component},"count":{count},"type":"{ty}"{}}}"#,
+                if normalized { r#","normalized":true"# } else { "" }
+            )
+        };
+        // POSITION must carry its bounds; NaN (which JSON cannot hold) is left out of them.
+        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        for p in self.positions.chunks_exact(3).map(Vec3::from_slice) {
+            let p = Vec3::select(p.is_finite_mask(), p, Vec3::ZERO);
+            (lo, hi) = (lo.min(p), hi.max(p));
+        }
+        let position = accessor(0, 5126, n, "VEC3", false).replacen(
+            '}',
+            &format!(r#","min":[{},{},{}],"max":[{},{},{}]}}"#, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z),
+            1,
+        );
+        let mut accessors = vec![
+            position,
+            accessor(1, 5126, n, "VEC3", false),
+            accessor(2, 5126, n, "VEC2", false),
+            accessor(3, 5126, n, "VEC2", false),
+            accessor(4, 5121, n, "VEC4", true),
+            accessor(5, 5126, n, "VEC4", false),
+        ];
+        let indices = match self.index_type {
+            Some(t) => {
+                accessors.push(accessor(6, t, self.indices.len(), "SCALAR", false));
+                r#","indices":6"#.to_string()
+            }
+            None => String::new(),
+        };
+        let tangent = if self.with_tangents { r#","TANGENT":5"# } else { "" };
+        let required = if self.required.is_empty() {
+            String::new()
+        } else {
+            format!(
+                r#","extensionsRequired":[{0}],"extensionsUsed":[{0}]"#,
+                self.required.iter().map(|e| format!("\"{e}\"")).collect::<Vec<_>>().join(",")
+            )
+        };
+        let mut json = format!(
+            r#"{{"asset":{{"version":"2.0"}}{required},
+"buffers":[{{"byteLength":{len}BUFFER_URI}}],
+"bufferViews":[{views}],
+"accessors":[{accessors}],
+"images":[{{"uri":"{image}"}}],
+"samplers":[{{"magFilter":9728,"minFilter":9728,"wrapS":33071,"wrapT":33071}}],
+"textures":[{{"source":0,"sampler":0}}],
+"materials":[{{"name":"quad","pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}},"normalTexture":{{"index":0,"scale":0.5}},"alphaMode":"MASK","alphaCutoff":0.3,"doubleSided":true,"emissiveFactor":[1,0.5,0],"extensions":{{"KHR_materials_emissive_strength":{{"emissiveStrength":4}}}}}}],
+"meshes":[{{"name":"quad","primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2,"TEXCOORD_1":3,"COLOR_0":4{tangent}}}{indices},"material":0}}]}}],
+"nodes":[{{"name":"parent","translation":[1,2,3],"children":[1]}},{{"name":"child","mesh":0,"scale":[2,2,2]}}],
+"scenes":[{{"nodes":[0]}}],"scene":0}}"#,
+            len = bin.len(),
+            views = views.join(","),
+            accessors = accessors.join(","),
+            image = self.image_uri,
+        );
+        for (from, to) in &self.edits {
+            assert!(json.contains(from.as_str()), "edit `{from}` matches nothing");
+            json = json.replacen(from.as_str(), to, 1);
+        }
+        (bin, json)
+    }
+
+    fn write_gltf(&self, dir: &Path, name: &str) -> PathBuf {
+        let (bin, json) = self.build();
+        let json =
+            json.replace("BUFFER_URI", &format!(r#","uri":"data:application/octet-stream;base64,{}""#, base64(&bin)));
+        let path = dir.join(name);
+        std::fs::write(&path, json).unwrap();
+        path
+    }
+
+    fn glb_bytes(&self) -> Vec<u8> {
+        let (mut bin, json) = self.build();
+        let mut json = json.replace("BUFFER_URI", "").into_bytes();
+        while !json.len().is_multiple_of(4) {
+            json.push(b' ');
+        }
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+        let total = 12 + 8 + json.len() + 8 + bin.len();
+        let mut out = Vec::new();
+        out.extend(b"glTF");
+        out.extend(2u32.to_le_bytes());
+        out.extend((total as u32).to_le_bytes());
+        out.extend((json.len() as u32).to_le_bytes());
+        out.extend(b"JSON");
+        out.extend(json);
+        out.extend((bin.len() as u32).to_le_bytes());
+        out.extend(b"BIN\0");
+        out.extend(bin);
+        out
+    }
+}
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+/// A 2×2 PNG: red, green / blue, white.
+fn png() -> Vec<u8> {
+    let image =
+        image::RgbaImage::from_raw(2, 2, vec![255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255])
+            .unwrap();
+    let mut bytes = Vec::new();
+    image.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png).unwrap();
+    bytes
+}
+
+#[test]
+fn every_index_type_and_non_indexed_geometry_give_the_same_quad() {
+    let dir = temp_dir("index-types");
+    let mut meshes = Vec::new();
+    for index_type in [Some(5121), Some(5123), Some(5125)] {
+        let quad = Quad { index_type, ..Quad::default() };
+        let imported = import(quad.write_gltf(&dir, &format!("quad-{index_type:?}.gltf"))).unwrap();
+        meshes.push(imported.meshes[0].mesh.clone());
+    }
+    assert!(meshes.windows(2).all(|w| w[0] == w[1]));
+    assert_eq!(meshes[0].indices, vec![0, 1, 2, 0, 2, 3]);
+    // Non-indexed: six vertices, one per corner.
+    let corners = [0usize, 1, 2, 0, 2, 3];
+    let positions: Vec<f32> =
+        corners.iter().flat_map(|&i| Quad::default().positions[i * 3..i * 3 + 3].to_vec()).collect();
+    let quad = Quad { index_type: None, positions, ..Quad::default() };
+    let imported = import(quad.write_gltf(&dir, "non-indexed.gltf")).unwrap();
+    let mesh = &imported.meshes[0].mesh;
+    assert_eq!(mesh.indices, (0..6).collect::<Vec<u32>>());
+    let corner_positions: Vec<Vec3> = meshes[0].indices.iter().map(|&i| meshes[0].positions[i as usize]).collect();
+    assert_eq!(mesh.positions, corner_positions);
+}
+
+#[test]
+fn glb_and_data_uri_forms_read_every_attribute_and_material_field() {
+    let dir = temp_dir("forms");
+    write(&dir, "image.png", &png());
+    let quad = Quad { image_uri: "image.png".into(), ..Quad::default() };
+    let glb = import(write(&dir, "quad.glb", &quad.glb_bytes())).unwrap();
+    let embedded = import(quad.write_gltf(&dir, "quad.gltf")).unwrap();
+    assert_eq!(glb.meshes, embedded.meshes);
+    assert!(glb.warnings.is_empty(), "{:?}", glb.warnings);
+    let m = &glb.meshes[0];
+    assert_eq!(m.uv1.as_deref(), Some(&[Vec2::new(0.5, 0.25); 4][..]));
+    let colors = m.colors.as_ref().unwrap();
+    assert_eq!(colors[0], Vec4::new(1.0, 0.0, 0.0, 1.0));
+    assert_eq!(colors[1], Vec4::new(0.0, 1.0, 0.0, 1.0));
+    // Supplied tangents are used exactly as stored, w = −1 included.
+    assert!(m.tangents_supplied);
+    let stored: Vec<Vec4> = TANGENTS.chunks_exact(4).map(Vec4::from_slice).collect();
+    assert_eq!(m.mesh.tangents, stored);
+
+    let material = &glb.materials[0];
+    assert_eq!(material.normal_scale, 0.5);
+    assert_eq!(material.alpha_mode, relief_core::AlphaMode::Mask);
+    assert_eq!(material.alpha_cutoff, 0.3);
+    assert!(material.double_sided);
+    assert_eq!(material.emissive, Vec3::new(4.0, 2.0, 0.0), "factor × KHR_materials_emissive_strength");
+    // One image used as colour and as normal map: two textures, one per colour space, with the
+    // sampler's clamp and nearest filter.
+    let (colour, normal) = (material.diffuse_texture.unwrap(), material.normal_texture.unwrap());
+    assert_ne!(colour, normal);
+    assert_eq!(glb.textures[colour].color_space, ColorSpace::Srgb);
+    assert_eq!(glb.textures[normal].color_space, ColorSpace::Linear);
+    assert_eq!(glb.textures[colour].rgba8, glb.textures[normal].rgba8);
+    assert_eq!(glb.textures[colour].wrap, relief_core::texture::Wrap::ClampToEdge);
+    assert_eq!(glb.textures[colour].filter, relief_core::texture::Filter::Nearest);
+    assert!(!glb.textures[colour].mipmaps);
+    // The node tree: child under parent, TRS as given.
+    assert_eq!(glb.nodes.len(), 2);
+    assert_eq!(glb.nodes[1].parent, Some(0));
+    assert_eq!(glb.nodes[0].translation, Vec3::new(1.0, 2.0, 3.0));
+    assert_eq!(glb.nodes[1].scale, Vec3::splat(2.0));
+    assert_eq!(glb.nodes[1].instances, vec![(0, 0)]);
+}
+
+#[test]
+fn normal_mapped_primitives_without_tangents_get_mikktspace_and_keep_extras_in_step() {
+    let dir = temp_dir("generated");
+    let quad = Quad { with_tangents: false, ..Quad::default() };
+    let imported = import(quad.write_gltf(&dir, "quad.gltf")).unwrap();
+    let m = &imported.meshes[0];
+    assert!(!m.tangents_supplied);
+    for (t, n) in m.mesh.tangents.iter().zip(&m.mesh.normals) {
+        // UV v runs down the image as y rises, so +u is +x and the bitangent (up the image) is +y.
+        assert!(t.truncate().abs_diff_eq(Vec3::X, 1e-5) && t.w == 1.0, "{t}");
+        assert!(n.cross(t.truncate()).abs_diff_eq(Vec3::Y, 1e-5));
+    }
+    assert_eq!(m.uv1.as_ref().unwrap().len(), m.mesh.vertex_count());
+}
+
+#[test]
+fn a_missing_texture_is_a_warning_and_a_visible_checker() {
+    let dir = temp_dir("missing-texture");
+    let imported = import(Quad::default().write_gltf(&dir, "quad.gltf")).unwrap();
+    assert!(
+        imported.warnings.iter().any(|w| w.contains("missing.png") && w.contains("checker")),
+        "{:?}",
+        imported.warnings
+    );
+    let t = &imported.textures[imported.materials[0].diffuse_texture.unwrap()];
+    assert_eq!((t.texel(0, 0), t.texel(1, 0)), ([255, 0, 255, 255], [0, 0, 0, 255]));
+    // A corrupt image file is the same: a warning, not a failure.
+    write(&dir, "corrupt.png", b"\x89PNG\r\n\x1a\nthis is not the rest of a png");
+    let quad = Quad { image_uri: "corrupt.png".into(), ..Quad::default() };
+    let imported = import(quad.write_gltf(&dir, "corrupt.gltf")).unwrap();
+    assert!(imported.warnings.iter().any(|w| w.contains("checker")));
+}
+
+fn expect_error(result: Result<relief_assets::Imported, ImportError>, path: &Path, needle: &str) -> ImportError {
+    let error = result.expect_err("must fail");
+    let message = error.to_string();
+    assert!(message.contains(&path.display().to_string()), "names the file: {message}");
+    assert!(message.contains(needle), "says what is wrong (`{needle}`): {message}");
+    error
+}
+
+#[test]
+fn broken_files_give_typed_errors_naming_the_file() {
+    let dir = temp_dir("broken");
+    let glb = Quad::default().glb_bytes();
+    for cut in [5, 12, 30, glb.len() - 10] {
+        let path = write(&dir, &format!("truncated-{cut}.glb"), &glb[..cut]);
+        let e = expect_error(import(&path), &path, "glTF");
+        assert!(matches!(e, ImportError::Gltf { .. }), "{e:?}");
+    }
+
+    let path = Quad {
+        edits: vec![(
+            r#""bufferView":0,"componentType":5126"#.into(),
+            r#""bufferView":0,"byteOffset":4000,"componentType":5126"#.into(),
+        )],
+        ..Quad::default()
+    }
+    .write_gltf(&dir, "bad-offset.gltf");
+    assert!(matches!(expect_error(import(&path), &path, "accessor 0"), ImportError::Primitive { .. }));
+
+    // A header claiming four billion vertices is refused before anything is allocated.
+    let path = Quad {
+        edits: vec![(
+            r#""componentType":5126,"count":4,"type":"VEC3""#.into(),
+            r#""componentType":5126,"count":4000000000,"type":"VEC3""#.into(),
+        )],
+        ..Quad::default()
+    }
+    .write_gltf(&dir, "absurd-count.gltf");
+    expect_error(import(&path), &path, "4000000000 elements");
+
+    let path = Quad { edits: vec![(r#""byteLength":"#.into(), r#""byteLength":1"#.into())], ..Quad::default() }
+        .write_gltf(&dir, "short-buffer.gltf");
+    assert!(matches!(expect_error(import(&path), &path, "bytes but only"), ImportError::Buffer { .. }));
+
+    let path = Quad { indices: vec![0, 1, 2, 0, 2, 9], ..Quad::default() }.write_gltf(&dir, "index-range.gltf");
+    expect_error(import(&path), &path, "index 9 at position 5 is out of range for 4 vertices");
+
+    let mut positions = Quad::default().positions;
+    positions[4] = f32::NAN;
+    let path = Quad { positions, ..Quad::default() }.write_gltf(&dir, "nan.gltf");
+    expect_error(import(&path), &path, "vertex 1 has a non-finite position");
+
+    let path =
+        Quad { required: vec!["KHR_draco_mesh_compression".into()], ..Quad::default() }.write_gltf(&dir, "draco.gltf");
+    let e = expect_error(import(&path), &path, "KHR_draco_mesh_compression");
+    assert!(matches!(e, ImportError::RequiredExtension { .. }));
+    // A required extension Relief does support is fine.
+    let path =
+        Quad { required: vec!["KHR_texture_transform".into()], ..Quad::default() }.write_gltf(&dir, "transform.gltf");
+    assert!(import(&path).is_ok());
+
+    let path = write(&dir, "garbage.gltf", b"{ this is not json");
+    assert!(matches!(expect_error(import(&path), &path, "glTF"), ImportError::Gltf { .. }));
+    let path = write(&dir, "model.fbx", b"");
+    let e = expect_error(import(&path), &path, ".fbx");
+    assert!(e.to_string().contains(".gltf, .glb, .obj"));
+    let path = dir.join("does-not-exist.glb");
+    assert!(matches!(expect_error(import(&path), &path, "cannot read"), ImportError::Io { .. }));
+}
+
+#[test]
+fn zero_area_and_degenerate_uv_triangles_import_without_nan() {
+    let dir = temp_dir("degenerate");
+    // Triangle 0 has zero area (a repeated corner); triangle 1 (vertices 0, 2, 3) has all three
+    // UVs equal, so its UVs define no tangent direction.
+    let quad = Quad {
+        indices: vec![0, 1, 1, 0, 2, 3],
+        with_tangents: false,
+        uvs: Some(vec![0.5, 0.5, 0.0, 0.0, 0.5, 0.5, 0.5, 0.5]),
+        ..Quad::default()
+    };
+    let imported = import(quad.write_gltf(&dir, "degenerate.gltf")).unwrap();
+    let m = &imported.meshes[0].mesh;
+    m.validate().unwrap();
+    assert!(m.tangents.iter().all(|t| t.is_finite() && (t.w == 1.0 || t.w == -1.0)));
+    assert!(m.normals.iter().all(|n| n.is_finite()));
+}
+
+#[test]
+fn obj_reads_mtl_fields_flips_v_once_and_survives_bad_files() {
+    let dir = temp_dir("obj");
+    std::fs::create_dir_all(dir.join("materials")).unwrap();
+    write(&dir, "beside.png", &png());
+    write(
+        &dir,
+        "materials/lib.mtl",
+        b"newmtl shiny\nKa 0.1 0.2 0.3\nKd 0.4 0.5 0.6\nKs 0.7 0.8 0.9\nNs 64\nTr 0.25\nKe 1 0 0\nmap_Kd C:\\\\Users\\\\someone\\\\beside.png\nmap_Bump -bm 0.5 beside.png\n",
+    );
+    let obj = b"mtllib materials/lib.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl shiny\nf 1/1 2/2 3/3 4/4\n";
+    let path = write(&dir, "quad.obj", obj);
+    let imported = import(&path).unwrap();
+    assert!(imported.warnings.is_empty(), "{:?}", imported.warnings);
+    let m = &imported.materials[0];
+    assert_eq!(
+        (m.ambient, m.diffuse, m.specular),
+        (Vec3::new(0.1, 0.2, 0.3), Vec3::new(0.4, 0.5, 0.6), Vec3::new(0.7, 0.8, 0.9))
+    );
+    assert_eq!((m.shininess, m.opacity, m.emissive), (64.0, 0.75, Vec3::X));
+    assert!(m.is_blended());
+    assert_eq!(m.normal_scale, 0.5, "-bm on a colour (normal) map is its scale");
+    assert_eq!(imported.textures[m.diffuse_texture.unwrap()].color_space, ColorSpace::Srgb);
+    assert_eq!(imported.textures[m.normal_texture.unwrap()].color_space, ColorSpace::Linear);
+    let mesh = &imported.meshes[0].mesh;
+    assert_eq!(mesh.triangle_count(), 2, "the quad is triangulated");
+    // vt (0, 0) is the image's bottom-left: UV (0, 1) here.
+    let corner = mesh.positions.iter().position(|&p| p == Vec3::ZERO).unwrap();
+    assert_eq!(mesh.uvs[corner], Vec2::new(0.0, 1.0));
+    assert!(mesh.normals.iter().all(|&n| n.abs_diff_eq(Vec3::Z, 1e-6)), "smooth normals generated");
+
+    let path = write(&dir, "bad-index.obj", b"v 0 0 0\nv 1 0 0\nf 1 2 7\n");
+    let error = import(&path).expect_err("out of range");
+    assert!(error.to_string().contains("bad-index.obj"), "{error}");
+    let path = write(&dir, "nan.obj", b"v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n");
+    assert!(import(&path).is_err());
+    let path = write(&dir, "missing-mtl.obj", b"mtllib nowhere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    let imported = import(&path).unwrap();
+    assert!(imported.warnings.iter().any(|w| w.contains("material library")));
+}
