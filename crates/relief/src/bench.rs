@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use relief_core::demo::{self, DemoOptions};
-use relief_render::{FrameOptions, NormalPath, RenderTarget, Renderer};
+use relief_render::{FrameOptions, NormalPath, Pipeline, RenderTarget, Renderer};
 
 use crate::{GpuArgs, open_target};
 
@@ -18,6 +18,17 @@ pub struct BenchArgs {
     /// Extra coloured point lights beside the demo's one (a second table row set uses 7 more).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=4096))]
     pub extra_lights: u32,
+    /// Which measurement: `normal-mapping` (the demo: diffuse only vs both normal-mapping paths) or
+    /// `lights` (the many-lights room at 1 to 16,384 lights: forward without culling, forward+,
+    /// deferred; MSAA is forced to 1 there, as deferred needs).
+    #[arg(long, default_value = "normal-mapping", value_parser = ["normal-mapping", "lights"])]
+    pub suite: String,
+    /// Light counts for `--suite lights`, comma-separated.
+    #[arg(long, default_value = "1,16,256,1024,4096,16384", value_delimiter = ',')]
+    pub lights: Vec<u32>,
+    /// Forward rendering without culling is skipped above this many lights (it becomes unbearable).
+    #[arg(long, default_value_t = 1024)]
+    pub unculled_max: u32,
 }
 
 struct Case {
@@ -39,6 +50,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    if args.suite == "lights" {
+        return run_lights(args);
+    }
     let (ctx, target) = open_target(&args.gpu)?;
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
     println!(
@@ -88,6 +102,72 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         println!("ratio b/a (cost of normal mapping, tangent path): {:.3}", medians[1] / medians[0]);
         println!("ratio c/b (world-space path vs tangent-space path): {:.3}", medians[2] / medians[1]);
+    }
+    Ok(())
+}
+
+/// Frame times of the many-lights room: forward without culling, forward+ and deferred, per count.
+fn run_lights(args: &BenchArgs) -> anyhow::Result<()> {
+    if let Some(&zero) = args.lights.iter().find(|&&n| n == 0 || n > 1 << 20) {
+        anyhow::bail!("--lights {zero}: each count must be between 1 and 1048576");
+    }
+    let gpu = GpuArgs { msaa: 1, ..args.gpu.clone() };
+    let (ctx, target) = open_target(&gpu)?;
+    let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
+    println!(
+        "relief bench --suite lights: {}×{}, MSAA 1, {} timed frames per cell (fewer above 4096 lights), {}",
+        gpu.width,
+        gpu.height,
+        args.frames,
+        ctx.describe()
+    );
+    let modes = [
+        ("forward, no culling", Pipeline::Forward, false),
+        ("forward+ (clustered)", Pipeline::Forward, true),
+        ("deferred (clustered)", Pipeline::Deferred, true),
+    ];
+    let mut rows: Vec<(u32, Vec<Option<f64>>)> = Vec::new();
+    for &n in &args.lights {
+        let scene = demo::lights_scene(&demo::LightsOptions { lights: n, time: 0.5 });
+        let mut gpu_scene = renderer.upload(&ctx, &scene)?;
+        let frames = if n > 4096 { (args.frames / 4).max(3) } else { args.frames };
+        let mut times: Vec<Vec<f64>> = vec![Vec::new(); modes.len()];
+        let active: Vec<bool> = modes.iter().map(|&(_, _, culled)| culled || n <= args.unculled_max).collect();
+        for round in 0..frames + 2 {
+            for (m, &(_, pipeline, culling)) in modes.iter().enumerate() {
+                if !active[m] {
+                    continue;
+                }
+                let options =
+                    FrameOptions { pipeline, culling, normal_path: NormalPath::WorldSpace, ..FrameOptions::default() };
+                let start = Instant::now();
+                renderer.render(&ctx, &mut gpu_scene, &scene, &target, &options)?;
+                ctx.wait_idle();
+                if round >= 2 {
+                    times[m].push(start.elapsed().as_secs_f64() * 1000.0);
+                }
+            }
+        }
+        rows.push((n, times.into_iter().map(|t| (!t.is_empty()).then(|| median(t))).collect()));
+    }
+    println!();
+    println!(
+        "| lights | {} |",
+        modes.iter().map(|m| format!("{} ms (× 1-light)", m.0)).collect::<Vec<_>>().join(" | ")
+    );
+    println!("|---:|{}", "---:|".repeat(modes.len()));
+    let base: Vec<Option<f64>> = rows.first().map(|r| r.1.clone()).unwrap_or_default();
+    for (n, cells) in &rows {
+        let cells: Vec<String> = cells
+            .iter()
+            .zip(&base)
+            .map(|(c, b)| match (c, b) {
+                (Some(c), Some(b)) => format!("{c:.2} ({:.2}×)", c / b),
+                (Some(c), None) => format!("{c:.2}"),
+                _ => "skipped".into(),
+            })
+            .collect();
+        println!("| {n} | {} |", cells.join(" | "));
     }
     Ok(())
 }

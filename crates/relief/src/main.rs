@@ -1,19 +1,23 @@
-//! `relief`: the command-line program. `render` draws the built-in demo to a PNG; `bench` measures
-//! the cost of normal mapping on it.
+//! `relief`: the command-line program. `render` draws the built-in demo, or a Lua scene script, to
+//! PNGs; `bench` measures the cost of normal mapping on the demo.
 
 mod bench;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Duration;
 
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
 use relief_core::TangentMethod;
 use relief_core::demo::{self, DemoOptions};
+use relief_core::scene::Scene;
+use relief_core::world::World;
 use relief_core::{LightKind, ShadingModel};
 use relief_render::{
     BackendChoice, FrameOptions, GpuContext, NormalPath, OffscreenTarget, RenderTarget, Renderer, ViewMode,
 };
+use relief_script::{Script, ScriptOptions};
 
 #[derive(Parser, Debug)]
 #[command(name = "relief", version, about = "Relief: dynamic lighting and normal mapping on wgpu")]
@@ -40,8 +44,10 @@ pub struct GpuArgs {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Render the built-in demo (the thesis's Picture 13) to a PNG.
+    /// Render the built-in demo (the thesis's Picture 13), or a Lua scene script, to a PNG.
     Render {
+        /// A Lua scene script (`.lua`) to render instead of the built-in demo.
+        scene: Option<PathBuf>,
         #[command(flatten)]
         gpu: GpuArgs,
         /// Output PNG path.
@@ -56,6 +62,12 @@ enum Command {
         /// Frames per second of the sequence written by --frames.
         #[arg(long, default_value_t = 12.0, value_parser = parse_fps)]
         fps: f32,
+        /// Render only frame K (0-based) of the animation, after K + 1 updates, to OUT.
+        #[arg(long, value_name = "K", conflicts_with = "frames", value_parser = clap::value_parser!(u32).range(0..=1_000_000))]
+        frame: Option<u32>,
+        /// A folder (besides the script's own) the script may read textures from; repeatable.
+        #[arg(long = "allow-path", value_name = "DIR")]
+        allow_path: Vec<PathBuf>,
         /// What to draw: shaded, normals, tangents, uv, albedo, diffuse or specular.
         #[arg(long, default_value = "shaded", value_parser = parse_view)]
         view: ViewMode,
@@ -65,7 +77,7 @@ enum Command {
         /// Reflection model for every material: blinn-phong or phong (default: each material's own).
         #[arg(long, value_parser = parse_shading)]
         shading: Option<ShadingModel>,
-        /// Tangent generation: mikktspace or per-triangle (the thesis's equation 23).
+        /// Tangent generation for the built-in demo: mikktspace or per-triangle (the thesis's equation 23).
         #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
         tangents: TangentMethod,
     },
@@ -134,23 +146,39 @@ pub fn open_target(gpu: &GpuArgs) -> anyhow::Result<(GpuContext, OffscreenTarget
     Ok((ctx, target))
 }
 
-fn frame_path(out: &std::path::Path, index: u32) -> PathBuf {
+fn frame_path(out: &Path, index: u32) -> PathBuf {
     let stem = out.file_stem().map_or_else(|| "relief".into(), |s| s.to_string_lossy().into_owned());
     out.with_file_name(format!("{stem}-{index:04}.png"))
 }
 
-#[allow(clippy::too_many_arguments)]
-fn render(
-    gpu: &GpuArgs,
-    out: &std::path::Path,
+/// What `render` was asked to draw and how.
+#[derive(Debug)]
+struct RenderJob<'a> {
+    gpu: &'a GpuArgs,
+    out: &'a Path,
     time: f32,
     frames: u32,
     fps: f32,
-    view: ViewMode,
-    normal_path: NormalPath,
-    shading: Option<ShadingModel>,
+    frame: Option<u32>,
+    options: FrameOptions,
     tangents: TangentMethod,
-) -> anyhow::Result<()> {
+}
+
+impl RenderJob<'_> {
+    /// The frame indices to write, and whether OUT is numbered.
+    fn frames(&self) -> (std::ops::Range<u32>, bool) {
+        match self.frame {
+            Some(k) => (k..k + 1, false),
+            None => (0..self.frames, self.frames > 1),
+        }
+    }
+
+    fn path(&self, frame: u32, numbered: bool) -> PathBuf {
+        if numbered { frame_path(self.out, frame) } else { self.out.to_path_buf() }
+    }
+}
+
+fn check_out(out: &Path) -> anyhow::Result<()> {
     if out.extension().is_none_or(|e| !e.eq_ignore_ascii_case("png")) {
         bail!("--out {}: the output must be a .png file", out.display());
     }
@@ -159,21 +187,96 @@ fn render(
     {
         bail!("--out {}: the folder {} does not exist", out.display(), dir.display());
     }
-    let (ctx, target) = open_target(gpu)?;
+    Ok(())
+}
+
+/// Draws one scene and writes it.
+fn write_frame(
+    ctx: &GpuContext,
+    target: &OffscreenTarget,
+    renderer: &mut Renderer,
+    gpu_scene: &mut Option<relief_render::GpuScene>,
+    scene: &Scene,
+    job: &RenderJob<'_>,
+    path: &Path,
+) -> anyhow::Result<()> {
+    let gpu = match gpu_scene {
+        Some(g) => g,
+        None => gpu_scene.insert(renderer.upload(ctx, scene)?),
+    };
+    renderer.render(ctx, gpu, scene, target, &job.options)?;
+    let image = target.read_rgba8(ctx)?;
+    image.save(path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+fn render_demo(job: &RenderJob<'_>) -> anyhow::Result<()> {
+    let (ctx, target) = open_target(job.gpu)?;
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
-    let mut scene = demo::demo_scene(&DemoOptions { time, tangents, ..DemoOptions::default() });
-    let mut gpu_scene = renderer.upload(&ctx, &scene)?;
-    let options = FrameOptions { normal_path, view, shading_override: shading, ..FrameOptions::default() };
-    for frame in 0..frames {
-        let t = time + frame as f32 / fps;
+    let mut scene = demo::demo_scene(&DemoOptions { time: job.time, tangents: job.tangents, ..DemoOptions::default() });
+    let mut gpu_scene = None;
+    let (frames, numbered) = job.frames();
+    for frame in frames {
+        let t = job.time + frame as f32 / job.fps;
         if let LightKind::Point { position, .. } = &mut scene.lights[0].kind {
             *position = demo::light_position(t);
         }
-        renderer.render(&ctx, &mut gpu_scene, &scene, &target, &options)?;
-        let image = target.read_rgba8(&ctx)?;
-        let path = if frames == 1 { out.to_path_buf() } else { frame_path(out, frame) };
-        image.save(&path).with_context(|| format!("writing {}", path.display()))?;
+        let path = job.path(frame, numbered);
+        write_frame(&ctx, &target, &mut renderer, &mut gpu_scene, &scene, job, &path)?;
+        let gpu = job.gpu;
         println!("wrote {} ({}×{}, {}, light at t = {t:.3} s)", path.display(), gpu.width, gpu.height, ctx.describe());
+    }
+    Ok(())
+}
+
+/// How long to let spawned script threads finish what they were doing before a frame is drawn.
+const SETTLE: Duration = Duration::from_secs(10);
+
+/// Runs a scene script and renders its frames: before frame i, `update(1/fps, time + i/fps)`.
+fn render_script(job: &RenderJob<'_>, path: &Path, allow: &[PathBuf]) -> anyhow::Result<()> {
+    if path.extension().is_none_or(|e| !e.eq_ignore_ascii_case("lua")) {
+        bail!("{}: a SCENE must be a Lua script (.lua)", path.display());
+    }
+    for dir in allow {
+        if !dir.is_dir() {
+            bail!("--allow-path {}: no such folder", dir.display());
+        }
+    }
+    // The script runs before the GPU opens, so a broken script fails fast and without a GPU.
+    let world = World::new();
+    let options = ScriptOptions { allowed_paths: allow.to_vec(), ..ScriptOptions::default() };
+    let mut script = Script::load(path, world.clone(), options)?;
+    let (frames, numbered) = job.frames();
+    let dt = 1.0 / job.fps;
+    let mut ready = None;
+    for frame in 0..frames.end {
+        script.update(dt, job.time + frame as f32 * dt)?;
+        script.settle(SETTLE);
+        script.check_threads()?;
+        if !frames.contains(&frame) {
+            continue;
+        }
+        let (ctx, target, renderer, gpu_scene) = match &mut ready {
+            Some(r) => r,
+            None => {
+                let (ctx, target) = open_target(job.gpu)?;
+                let renderer = Renderer::new(&ctx, target.format(), target.sample_count());
+                ready.insert((ctx, target, renderer, None))
+            }
+        };
+        let scene = world.snapshot();
+        let out = job.path(frame, numbered);
+        write_frame(ctx, target, renderer, gpu_scene, &scene, job, &out)?;
+        let t = job.time + frame as f32 * dt;
+        let gpu = job.gpu;
+        println!(
+            "wrote {} ({}×{}, {}, {} frame {frame} at t = {t:.3} s)",
+            out.display(),
+            gpu.width,
+            gpu.height,
+            ctx.describe(),
+            path.display()
+        );
     }
     Ok(())
 }
@@ -181,8 +284,40 @@ fn render(
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Render { gpu, out, time, frames, fps, view, normal_path, shading, tangents } => {
-            render(gpu, out, *time, *frames, *fps, *view, *normal_path, *shading, *tangents)
+        Command::Render {
+            scene,
+            gpu,
+            out,
+            time,
+            frames,
+            fps,
+            frame,
+            allow_path,
+            view,
+            normal_path,
+            shading,
+            tangents,
+        } => {
+            let job = RenderJob {
+                gpu,
+                out,
+                time: *time,
+                frames: *frames,
+                fps: *fps,
+                frame: *frame,
+                options: FrameOptions {
+                    normal_path: *normal_path,
+                    view: *view,
+                    shading_override: *shading,
+                    ..FrameOptions::default()
+                },
+                tangents: *tangents,
+            };
+            check_out(out).and_then(|()| match scene {
+                Some(path) => render_script(&job, path, allow_path),
+                None if !allow_path.is_empty() => bail!("--allow-path only applies when rendering a SCENE script"),
+                None => render_demo(&job),
+            })
         }
         Command::Bench(args) => bench::run(args),
     };

@@ -1,0 +1,297 @@
+//! [`Script`]: the main Lua state of a scene script, its frame callbacks, and the threads it
+//! started.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use mlua::{Function, Lua, ObjectLike, Value as LuaValue};
+use relief_core::property::{MaterialId, TextureId};
+use relief_core::world::World;
+
+use crate::convert::to_lua;
+use crate::entity::{instance, instance_ids, push_entity};
+use crate::error::{Location, ScriptError, from_lua};
+use crate::sandbox::{Budget, new_state};
+
+/// Limits and permissions of a script.
+#[derive(Clone, Debug)]
+pub struct ScriptOptions {
+    /// Folders besides the script's own that `relief.texture.load` may read (`--allow-path`).
+    pub allowed_paths: Vec<PathBuf>,
+    /// Lua VM instructions one callback (the main chunk, one `update`, one event) may run.
+    pub instructions_per_callback: u64,
+    /// Wall time one callback may take.
+    pub time_per_callback: Duration,
+    /// Memory of each Lua state (the main one and each spawned thread's), in bytes.
+    pub memory_limit_bytes: usize,
+}
+
+impl Default for ScriptOptions {
+    fn default() -> Self {
+        Self {
+            allowed_paths: Vec::new(),
+            instructions_per_callback: 50_000_000,
+            time_per_callback: Duration::from_secs(2),
+            memory_limit_bytes: 256 * 1024 * 1024,
+        }
+    }
+}
+
+/// What every Lua state of one script shares.
+#[derive(Debug)]
+pub(crate) struct Shared {
+    pub world: World,
+    pub script_dir: PathBuf,
+    /// Canonical folders readable by the engine's loaders (the script's folder first).
+    pub allowed: Vec<PathBuf>,
+    pub options: ScriptOptions,
+    /// The script's file as Lua names it in messages.
+    pub chunk_file: String,
+    pub stop: Arc<AtomicBool>,
+    pub threads: Mutex<Vec<JoinHandle<()>>>,
+    /// Spawned threads alive and not in `relief.sleep`.
+    pub busy: AtomicUsize,
+    pub errors: Mutex<Vec<ScriptError>>,
+    pub builtin_textures: Mutex<HashMap<&'static str, TextureId>>,
+    pub default_material: Mutex<Option<MaterialId>>,
+}
+
+/// Per-state data behind `Lua::app_data`.
+struct StateData {
+    shared: Arc<Shared>,
+    budget: Arc<Budget>,
+    main: bool,
+}
+
+pub(crate) fn shared(lua: &Lua) -> mlua::Result<Arc<Shared>> {
+    lua.app_data_ref::<StateData>()
+        .map(|d| d.shared.clone())
+        .ok_or_else(|| mlua::Error::runtime("internal: the Lua state has no Relief context"))
+}
+
+pub(crate) fn state_budget(lua: &Lua) -> mlua::Result<(Arc<Budget>, bool)> {
+    lua.app_data_ref::<StateData>()
+        .map(|d| (d.budget.clone(), d.main))
+        .ok_or_else(|| mlua::Error::runtime("internal: the Lua state has no Relief context"))
+}
+
+/// A sandboxed state with the whole API installed.
+pub(crate) fn new_lua(shared: Arc<Shared>, main: bool) -> mlua::Result<(Lua, Arc<Budget>)> {
+    let o = &shared.options;
+    let budget = Arc::new(Budget::new(o.instructions_per_callback, o.time_per_callback, shared.stop.clone()));
+    let lua = new_state(budget.clone(), o.memory_limit_bytes)?;
+    lua.set_app_data(StateData { shared: shared.clone(), budget: budget.clone(), main });
+    crate::math::install(&lua)?;
+    crate::api::install(&lua)?;
+    Ok((lua, budget))
+}
+
+/// A running scene script: its main Lua state, the world it builds, and the threads it spawned.
+/// Dropping it stops and joins the threads.
+pub struct Script {
+    lua: Lua,
+    budget: Arc<Budget>,
+    shared: Arc<Shared>,
+}
+
+impl std::fmt::Debug for Script {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Script").field("file", &self.shared.chunk_file).finish_non_exhaustive()
+    }
+}
+
+impl Script {
+    /// Reads and runs the script at `path` against `world`. Lua names the chunk by `path` as given,
+    /// so errors read `scene.lua:12: …`.
+    pub fn load(path: impl AsRef<Path>, world: World, options: ScriptOptions) -> Result<Self, ScriptError> {
+        let path = path.as_ref();
+        let source =
+            std::fs::read(path).map_err(|e| ScriptError::Read { path: path.to_path_buf(), message: e.to_string() })?;
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        Self::from_source(&path.display().to_string(), &source, &dir, world, options)
+    }
+
+    /// Runs `source` as if read from a file called `name` in folder `dir` (the folder textures are
+    /// read from).
+    pub fn from_source(
+        name: &str,
+        source: &[u8],
+        dir: &Path,
+        world: World,
+        options: ScriptOptions,
+    ) -> Result<Self, ScriptError> {
+        let canonical = |p: &Path| {
+            p.canonicalize().map_err(|e| ScriptError::Read {
+                path: p.to_path_buf(),
+                message: format!("cannot use it as a folder scripts may read: {e}"),
+            })
+        };
+        let script_dir = canonical(dir)?;
+        let mut allowed = vec![script_dir.clone()];
+        for p in &options.allowed_paths {
+            allowed.push(canonical(p)?);
+        }
+        let shared = Arc::new(Shared {
+            world,
+            script_dir,
+            allowed,
+            options,
+            chunk_file: name.to_string(),
+            stop: Arc::new(AtomicBool::new(false)),
+            threads: Mutex::new(Vec::new()),
+            busy: AtomicUsize::new(0),
+            errors: Mutex::new(Vec::new()),
+            builtin_textures: Mutex::new(HashMap::new()),
+            default_material: Mutex::new(None),
+        });
+        let limit = shared.options.memory_limit_bytes;
+        let file = Location { file: name.to_string(), line: 0 };
+        let (lua, budget) = new_lua(shared.clone(), true).map_err(|e| from_lua(&e, &file, limit))?;
+        let script = Self { lua, budget, shared };
+        // Binary chunks can crash the interpreter, so even the main file must be text.
+        let chunk = script.lua.load(source).set_name(format!("@{name}")).set_mode(mlua::chunk::ChunkMode::Text);
+        script.budget.reset();
+        chunk.exec().map_err(|e| script.error(&e))?;
+        Ok(script)
+    }
+
+    fn error(&self, e: &mlua::Error) -> ScriptError {
+        let fallback =
+            self.budget.last_seen().unwrap_or_else(|| Location { file: self.shared.chunk_file.clone(), line: 0 });
+        from_lua(e, &fallback, self.shared.options.memory_limit_bytes)
+    }
+
+    pub fn world(&self) -> &World {
+        &self.shared.world
+    }
+
+    /// Whether the script defines a global `update` or any class instances (so frames differ).
+    pub fn is_animated(&self) -> bool {
+        matches!(self.lua.globals().get::<LuaValue>("update"), Ok(LuaValue::Function(_)))
+            || instance_ids(&self.lua).is_ok_and(|ids| !ids.is_empty())
+    }
+
+    /// One frame: the global `update(dt, t)` if there is one, then `update(self, dt)` of every
+    /// class instance in hierarchy order (parents first), then `on_property_changed(self, name,
+    /// old, new)` for each property change of an instance recorded since the last frame. Each call
+    /// gets its own budget. `dt` and `t` are seconds.
+    pub fn update(&mut self, dt: f32, t: f32) -> Result<(), ScriptError> {
+        let lua = &self.lua;
+        if let LuaValue::Function(f) = lua.globals().get::<LuaValue>("update").map_err(|e| self.error(&e))? {
+            self.budget.reset();
+            f.call::<()>((dt, t)).map_err(|e| self.error(&e))?;
+        }
+        let world = self.shared.world.clone();
+        let mut result = Ok(());
+        world.update(|id| {
+            if result.is_err() {
+                return;
+            }
+            result = (|| -> mlua::Result<()> {
+                if instance(lua, id)?.is_none() {
+                    return Ok(());
+                }
+                let ud = push_entity(lua, id)?;
+                if let LuaValue::Function(f) = ud.get::<LuaValue>("update")? {
+                    self.budget.reset();
+                    f.call::<()>((&ud, dt))?;
+                }
+                Ok(())
+            })();
+        });
+        result.map_err(|e| self.error(&e))?;
+        for change in world.take_changes() {
+            let deliver = || -> mlua::Result<()> {
+                if instance(lua, change.entity)?.is_none() || !world.exists(change.entity) {
+                    return Ok(());
+                }
+                let ud = push_entity(lua, change.entity)?;
+                let LuaValue::Function(f) = ud.get::<LuaValue>("on_property_changed")? else {
+                    return Ok(());
+                };
+                let old = match &change.old {
+                    Some(v) => to_lua(lua, v)?,
+                    None => LuaValue::Nil,
+                };
+                let new = to_lua(lua, &change.new)?;
+                self.budget.reset();
+                f.call::<()>((&ud, change.name.as_str(), old, new))
+            };
+            deliver().map_err(|e| self.error(&e))?;
+        }
+        Ok(())
+    }
+
+    /// Calls a global function of the script by name (for hosts and tests); `Ok(false)` when the
+    /// script defines none.
+    pub fn call_global(&mut self, name: &str) -> Result<bool, ScriptError> {
+        match self.lua.globals().get::<LuaValue>(name).map_err(|e| self.error(&e))? {
+            LuaValue::Function(f) => {
+                let f: Function = f;
+                self.budget.reset();
+                f.call::<()>(()).map_err(|e| self.error(&e))?;
+                Ok(true)
+            }
+            _ => Ok(false),
+        }
+    }
+
+    /// Waits until every spawned thread has finished or is inside `relief.sleep`, at most
+    /// `timeout`; returns whether that happened. Headless rendering calls this before each frame
+    /// so work that threads were asked to do (loading, building) shows up in it.
+    pub fn settle(&self, timeout: Duration) -> bool {
+        let until = Instant::now() + timeout;
+        loop {
+            if self.shared.busy.load(Ordering::SeqCst) == 0 {
+                return true;
+            }
+            if Instant::now() >= until {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    /// Errors of spawned threads collected so far (each is reported once).
+    pub fn take_thread_errors(&self) -> Vec<ScriptError> {
+        std::mem::take(&mut *self.shared.errors.lock().unwrap_or_else(|e| e.into_inner()))
+    }
+
+    /// The first error of a spawned thread, if any occurred.
+    pub fn check_threads(&self) -> Result<(), ScriptError> {
+        match self.take_thread_errors().into_iter().next() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// Spawned threads still running.
+    pub fn running_threads(&self) -> usize {
+        let mut threads = self.shared.threads.lock().unwrap_or_else(|e| e.into_inner());
+        threads.retain(|h| !h.is_finished());
+        threads.len()
+    }
+}
+
+impl Drop for Script {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+        // Threads may spawn threads until they see the flag, so drain until none is left.
+        loop {
+            let handles = std::mem::take(&mut *self.shared.threads.lock().unwrap_or_else(|e| e.into_inner()));
+            if handles.is_empty() {
+                break;
+            }
+            for h in handles {
+                let _ = h.join();
+            }
+        }
+    }
+}

@@ -1,0 +1,216 @@
+//! `relief.spawn`: a function runs on a new OS thread in a fresh sandboxed Lua state that shares
+//! the world. The function travels as bytecode (`Function::dump`), which carries code but not
+//! upvalues, so a function that uses locals of the code around it is refused up front instead of
+//! meeting `nil` in the thread; arguments are copied (numbers, strings, booleans, vectors,
+//! handles, entities, and tables of those).
+
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use mlua::chunk::ChunkMode;
+use mlua::{Function, Lua, Table, Value as LuaValue, Variadic};
+use relief_core::property::Value;
+use relief_core::world::EntityId;
+
+use crate::convert::{from_lua, to_lua, type_name};
+use crate::entity::{EntityHandle, push_entity};
+use crate::error::{Location, ScriptError, from_lua as error_from_lua};
+use crate::script::{Shared, new_lua, shared, state_budget};
+use crate::{caller_location, where_error};
+
+/// At most this many spawned threads run at once, so a runaway loop of spawns cannot exhaust the
+/// machine.
+const MAX_THREADS: usize = 64;
+const MAX_DEPTH: usize = 32;
+
+/// A Lua value copied between states.
+#[derive(Debug)]
+enum Transfer {
+    Nil,
+    Bool(bool),
+    Int(i64),
+    Num(f64),
+    Str(Vec<u8>),
+    Prop(Value),
+    Entity(EntityId),
+    Table(Vec<(Transfer, Transfer)>),
+}
+
+fn pack(lua: &Lua, v: &LuaValue, depth: usize) -> mlua::Result<Transfer> {
+    if depth > MAX_DEPTH {
+        return Err(where_error(lua, "relief.spawn: an argument nests tables too deeply (or refers to itself)"));
+    }
+    Ok(match v {
+        LuaValue::Nil => Transfer::Nil,
+        LuaValue::Boolean(b) => Transfer::Bool(*b),
+        LuaValue::Integer(i) => Transfer::Int(*i),
+        LuaValue::Number(n) => Transfer::Num(*n),
+        LuaValue::String(s) => Transfer::Str(s.as_bytes().to_vec()),
+        LuaValue::Table(t) => {
+            let mut out = Vec::new();
+            for pair in t.pairs::<LuaValue, LuaValue>() {
+                let (k, v) = pair?;
+                out.push((pack(lua, &k, depth + 1)?, pack(lua, &v, depth + 1)?));
+            }
+            Transfer::Table(out)
+        }
+        LuaValue::UserData(ud) if ud.is::<EntityHandle>() => Transfer::Entity(ud.borrow::<EntityHandle>()?.0),
+        other => match from_lua(other, None) {
+            Ok(Some(p)) => Transfer::Prop(p),
+            _ => {
+                return Err(where_error(
+                    lua,
+                    format!(
+                        "relief.spawn: a {} cannot be passed to a thread; pass numbers, strings, booleans, vectors, colours, handles, entities or tables of those",
+                        type_name(other)
+                    ),
+                ));
+            }
+        },
+    })
+}
+
+fn unpack(lua: &Lua, t: &Transfer) -> mlua::Result<LuaValue> {
+    Ok(match t {
+        Transfer::Nil => LuaValue::Nil,
+        Transfer::Bool(b) => LuaValue::Boolean(*b),
+        Transfer::Int(i) => LuaValue::Integer(*i),
+        Transfer::Num(n) => LuaValue::Number(*n),
+        Transfer::Str(s) => LuaValue::String(lua.create_string(s)?),
+        Transfer::Prop(p) => to_lua(lua, p)?,
+        Transfer::Entity(id) => LuaValue::UserData(push_entity(lua, *id)?),
+        Transfer::Table(pairs) => {
+            let table = lua.create_table()?;
+            for (k, v) in pairs {
+                table.raw_set(unpack(lua, k)?, unpack(lua, v)?)?;
+            }
+            LuaValue::Table(table)
+        }
+    })
+}
+
+/// Counts a thread as busy for [`crate::Script::settle`] while alive and not sleeping.
+struct Busy(Arc<Shared>);
+
+impl Busy {
+    fn new(shared: Arc<Shared>) -> Self {
+        shared.busy.fetch_add(1, Ordering::SeqCst);
+        Self(shared)
+    }
+}
+
+impl Drop for Busy {
+    fn drop(&mut self) {
+        self.0.busy.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+fn run_thread(shared: &Arc<Shared>, bytecode: &[u8], args: &[Transfer]) -> Result<(), ScriptError> {
+    let fallback = Location { file: shared.chunk_file.clone(), line: 0 };
+    let limit = shared.options.memory_limit_bytes;
+    let (lua, budget) = new_lua(shared.clone(), false).map_err(|e| error_from_lua(&e, &fallback, limit))?;
+    let run = || -> mlua::Result<()> {
+        let f = lua.load(bytecode).set_mode(ChunkMode::Binary).into_function()?;
+        f.set_environment(lua.globals())?;
+        let mut values = Vec::with_capacity(args.len());
+        for a in args {
+            values.push(unpack(&lua, a)?);
+        }
+        budget.reset();
+        f.call::<()>(Variadic::from_iter(values))
+    };
+    run().map_err(|e| {
+        let fallback = budget.last_seen().unwrap_or(fallback.clone());
+        error_from_lua(&e, &fallback, limit)
+    })
+}
+
+fn spawn(lua: &Lua, f: LuaValue, args: Variadic<LuaValue>) -> mlua::Result<()> {
+    let LuaValue::Function(f) = f else {
+        return Err(where_error(lua, format!("relief.spawn(fn, ...) needs a function first, not a {}", type_name(&f))));
+    };
+    let info = f.info();
+    if info.what == "C" {
+        return Err(where_error(lua, "relief.spawn needs a Lua function written in the script, not a built-in"));
+    }
+    let has_env = f.environment().is_some();
+    let captured = usize::from(info.num_upvalues).saturating_sub(usize::from(has_env));
+    if captured > 0 {
+        return Err(where_error(
+            lua,
+            format!(
+                "relief.spawn: the function uses {captured} local variable(s) of the code around it (upvalues); a spawned function runs in its own Lua state and cannot see them. Pass them as arguments, relief.spawn(function(a, b) … end, a, b), or share them through entities and their properties"
+            ),
+        ));
+    }
+    let shared = shared(lua)?;
+    if shared.stop.load(Ordering::SeqCst) {
+        return Err(where_error(lua, "relief.spawn: the scene is shutting down"));
+    }
+    let packed: Vec<Transfer> = args.iter().map(|a| pack(lua, a, 0)).collect::<mlua::Result<_>>()?;
+    let bytecode = dump(&f);
+    let spawned_at = caller_location(lua).unwrap_or(Location { file: shared.chunk_file.clone(), line: 0 });
+    let mut threads = shared.threads.lock().unwrap_or_else(|e| e.into_inner());
+    threads.retain(|h| !h.is_finished());
+    if threads.len() >= MAX_THREADS {
+        return Err(where_error(lua, format!("relief.spawn: {MAX_THREADS} threads are already running")));
+    }
+    let busy = Busy::new(shared.clone());
+    let thread_shared = shared.clone();
+    let handle = std::thread::Builder::new()
+        .name("relief-script".into())
+        .spawn(move || {
+            let _busy = busy;
+            if let Err(error) = run_thread(&thread_shared, &bytecode, &packed) {
+                // Stopping at shutdown is the owner's doing, not the script's fault.
+                if !thread_shared.stop.load(Ordering::SeqCst) {
+                    thread_shared
+                        .errors
+                        .lock()
+                        .unwrap_or_else(|e| e.into_inner())
+                        .push(ScriptError::Thread { spawned_at, error: Box::new(error) });
+                }
+            }
+        })
+        .map_err(|e| where_error(lua, format!("relief.spawn: the system refused a new thread: {e}")))?;
+    threads.push(handle);
+    Ok(())
+}
+
+/// Keeps debug information (`strip = false`) so errors in the thread still name file and line.
+fn dump(f: &Function) -> Vec<u8> {
+    f.dump(false)
+}
+
+/// `relief.sleep(seconds)`: waits, waking early when the scene shuts down. In a spawned thread the
+/// callback budget starts again afterwards, so a loop that sleeps each step may run indefinitely.
+fn sleep(lua: &Lua, seconds: f64) -> mlua::Result<()> {
+    if !(seconds.is_finite() && seconds >= 0.0) {
+        return Err(where_error(lua, format!("relief.sleep takes seconds ≥ 0, not {seconds}")));
+    }
+    let shared = shared(lua)?;
+    let (budget, main) = state_budget(lua)?;
+    let until = Instant::now() + Duration::from_secs_f64(seconds.min(86_400.0));
+    if !main {
+        shared.busy.fetch_sub(1, Ordering::SeqCst);
+    }
+    while !shared.stop.load(Ordering::SeqCst) {
+        let now = Instant::now();
+        if now >= until {
+            break;
+        }
+        std::thread::sleep((until - now).min(Duration::from_millis(10)));
+    }
+    if !main {
+        shared.busy.fetch_add(1, Ordering::SeqCst);
+        budget.reset();
+    }
+    Ok(())
+}
+
+pub(crate) fn install(lua: &Lua, relief: &Table) -> mlua::Result<()> {
+    relief.set("spawn", lua.create_function(|lua, (f, args): (LuaValue, Variadic<LuaValue>)| spawn(lua, f, args))?)?;
+    relief.set("sleep", lua.create_function(|lua, seconds: f64| sleep(lua, seconds))?)?;
+    Ok(())
+}

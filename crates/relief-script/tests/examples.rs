@@ -1,0 +1,106 @@
+//! Every `examples/*.lua` loads, animates and renders: small frames on GL (llvmpipe wherever Mesa
+//! is), checked to show something besides the clear colour.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+
+use relief_core::world::World;
+use relief_render::{BackendChoice, FrameOptions, GpuContext, OffscreenTarget, RenderTarget, Renderer};
+use relief_script::{Script, ScriptOptions};
+
+fn examples_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn gl_context() -> Option<GpuContext> {
+    match GpuContext::new(BackendChoice::Gl) {
+        Ok(ctx) => Some(ctx),
+        Err(e) => {
+            let required = std::env::var("RELIEF_REQUIRE_BACKENDS").unwrap_or_default();
+            assert!(!required.split(',').any(|b| b.trim() == "gl"), "GL is required but unavailable: {e}");
+            eprintln!("\n*** NOTICE: GL unavailable, the example renders are SKIPPED here: {e}\n");
+            None
+        }
+    }
+}
+
+/// Loads an example, runs three frames of updates and renders the last one at 160×90.
+fn render_example(ctx: &GpuContext, name: &str) -> (World, image::RgbaImage) {
+    let path = examples_dir().join(name);
+    let world = World::new();
+    let mut script = Script::load(&path, world.clone(), ScriptOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    for frame in 0..3 {
+        script.update(1.0 / 12.0, frame as f32 / 12.0).unwrap_or_else(|e| panic!("{e}"));
+    }
+    assert!(script.settle(std::time::Duration::from_secs(10)));
+    script.check_threads().unwrap_or_else(|e| panic!("{e}"));
+    let target = OffscreenTarget::new(ctx, 160, 90, 1).unwrap();
+    let mut renderer = Renderer::new(ctx, target.format(), target.sample_count());
+    let scene = world.snapshot();
+    let mut gpu = renderer.upload(ctx, &scene).unwrap();
+    renderer.render(ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap();
+    (world, target.read_rgba8(ctx).unwrap())
+}
+
+/// Pixels that are not the clear colour (corner pixel taken as the background).
+fn covered(image: &image::RgbaImage) -> usize {
+    let bg = *image.get_pixel(0, 0);
+    image.pixels().filter(|p| p.0.iter().zip(bg.0).any(|(&a, b)| a.abs_diff(b) > 6)).count()
+}
+
+#[test]
+fn every_example_renders() {
+    let Some(ctx) = gl_context() else { return };
+    let mut names: Vec<String> = std::fs::read_dir(examples_dir())
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".lua"))
+        .collect();
+    names.sort();
+    for required in ["demo.lua", "orbit_light.lua", "fifty_lights.lua", "hierarchy.lua"] {
+        assert!(names.iter().any(|n| n == required), "examples/{required} is missing");
+    }
+    for name in &names {
+        let (world, image) = render_example(&ctx, name);
+        let n = covered(&image);
+        assert!(n > 160 * 90 / 20, "{name}: only {n} pixels differ from the background");
+        let scene = world.snapshot();
+        assert!(!scene.objects.is_empty() && !scene.lights.is_empty(), "{name}: no models or no lights");
+        if name == "demo.lua" {
+            assert_eq!(scene.objects.len(), 2, "demo: two cubes");
+            assert_eq!(scene.lights.len(), 1, "demo: one light");
+            let mapped: Vec<bool> =
+                scene.objects.iter().map(|o| scene.materials[o.material].normal_texture.is_some()).collect();
+            assert_eq!(mapped, vec![false, true], "demo: the left cube diffuse only, the right normal-mapped");
+        }
+        if name == "fifty_lights.lua" {
+            assert_eq!(scene.lights.len(), 50);
+        }
+    }
+}
+
+#[test]
+fn the_demo_script_matches_the_built_in_demo() {
+    let Some(ctx) = gl_context() else { return };
+    let (world, from_script) = render_example(&ctx, "demo.lua");
+    // Three updates ran; the last at t = 2/12 s.
+    let t = 2.0 / 12.0;
+    let scene = world.snapshot();
+    let light = &scene.lights[0];
+    let relief_core::LightKind::Point { position, .. } = light.kind else { panic!("demo light is a point light") };
+    assert!((position - relief_core::demo::light_position(t)).length() < 1e-4, "{position}");
+
+    let builtin = relief_core::demo::demo_scene(&relief_core::demo::DemoOptions { time: t, ..Default::default() });
+    let target = OffscreenTarget::new(&ctx, 160, 90, 1).unwrap();
+    let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
+    let mut gpu = renderer.upload(&ctx, &builtin).unwrap();
+    renderer.render(&ctx, &mut gpu, &builtin, &target, &FrameOptions::default()).unwrap();
+    let reference = target.read_rgba8(&ctx).unwrap();
+    let differing = from_script
+        .pixels()
+        .zip(reference.pixels())
+        .filter(|(a, b)| a.0.iter().zip(b.0).any(|(&x, y)| x.abs_diff(y) > 3))
+        .count();
+    assert!(differing < 160 * 90 / 100, "{differing} pixels differ between demo.lua and the built-in demo");
+}
