@@ -437,9 +437,21 @@ impl Importer {
             out.diffuse_uv = transform(info.tex_coord(), info.texture_transform());
         }
         if let Some(info) = pbr.metallic_roughness_texture() {
-            out.metallic_roughness_texture =
-                Some(self.texture(&info.texture(), ColorSpace::Linear, "metallic-roughness", &name));
+            let id = self.texture(&info.texture(), ColorSpace::Linear, "metallic-roughness", &name);
+            out.metallic_roughness_texture = Some(id);
             out.metallic_roughness_uv = transform(info.tex_coord(), info.texture_transform());
+            // The factors multiply per-texel values the Blinn-Phong stand-in cannot sample; use the
+            // texture's average (roughness in G, metalness in B) so a metal-flagged material is not
+            // taken as a mirror-smooth or fully metallic one everywhere.
+            if let Some(t) = self.out.textures.get(id) {
+                let n = (t.rgba8.len() / 4).max(1) as f32;
+                let mean = |c: usize| t.rgba8.iter().skip(c).step_by(4).map(|&v| v as f32 / 255.0).sum::<f32>() / n;
+                let textured =
+                    from_metallic_roughness(base, a, pbr.metallic_factor() * mean(2), pbr.roughness_factor() * mean(1));
+                out.diffuse = textured.diffuse;
+                out.specular = textured.specular;
+                out.shininess = textured.shininess;
+            }
         }
         if let Some(normal) = m.normal_texture() {
             out.normal_texture = Some(self.texture(&normal.texture(), ColorSpace::Linear, "normal", &name));
@@ -630,14 +642,15 @@ impl Importer {
 }
 
 /// The metallic-roughness parameters, plus the Blinn-Phong approximation the current renderer
-/// draws until the PBR model exists: diffuse = base colour, specular from F0 = lerp(0.04, base,
-/// metallic), shininess 2/α² − 2 with α = roughness² (the Blinn-Phong lobe of matching width).
+/// draws until the PBR model exists: diffuse = base colour × (1 − metallic) (metals reflect only
+/// specularly), specular from F0 = lerp(0.04, base, metallic), shininess 2/α² − 2 with α =
+/// roughness² (the Blinn-Phong lobe of matching width).
 fn from_metallic_roughness(base: Vec3, alpha: f32, metallic: f32, roughness: f32) -> Material {
     let metallic = metallic.clamp(0.0, 1.0);
     let roughness = roughness.clamp(0.0, 1.0);
     let alpha_ggx = (roughness * roughness).max(1e-3);
     Material {
-        diffuse: base,
+        diffuse: base * (1.0 - metallic),
         opacity: alpha,
         specular: Vec3::splat(0.04).lerp(base, metallic),
         shininess: (2.0 / (alpha_ggx * alpha_ggx) - 2.0).clamp(1.0, 1024.0),

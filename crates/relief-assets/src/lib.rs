@@ -147,6 +147,9 @@ impl Imported {
     }
 }
 
+/// File extensions [`import`] understands (lower case, without the dot).
+pub const MODEL_EXTENSIONS: &[&str] = &["gltf", "glb", "obj"];
+
 /// Imports a model file, choosing the importer by extension: `.gltf`, `.glb` or `.obj` (ASCII case
 /// ignored).
 pub fn import(path: impl AsRef<Path>) -> Result<Imported, ImportError> {

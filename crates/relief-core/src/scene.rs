@@ -45,7 +45,16 @@ impl Scene {
             m.validate().map_err(|source| SceneError::Mesh { mesh, source })?;
         }
         for (material, m) in self.materials.iter().enumerate() {
-            for texture in [m.diffuse_texture, m.normal_texture].into_iter().flatten() {
+            for texture in [
+                m.diffuse_texture,
+                m.normal_texture,
+                m.emissive_texture,
+                m.occlusion_texture,
+                m.metallic_roughness_texture,
+            ]
+            .into_iter()
+            .flatten()
+            {
                 if texture >= self.textures.len() {
                     return Err(SceneError::MissingTexture { material, texture, count: self.textures.len() });
                 }

@@ -453,7 +453,16 @@ impl World {
         let m = assets.materials.get_mut(id.0 as usize).ok_or(WorldError::NoAsset { kind: "material", id: id.0 })?;
         let mut edited = m.clone();
         let r = f(&mut edited);
-        for t in [edited.diffuse_texture, edited.normal_texture].into_iter().flatten() {
+        for t in [
+            edited.diffuse_texture,
+            edited.normal_texture,
+            edited.emissive_texture,
+            edited.occlusion_texture,
+            edited.metallic_roughness_texture,
+        ]
+        .into_iter()
+        .flatten()
+        {
             if t >= texture_count {
                 return Err(WorldError::NoAsset { kind: "texture", id: t as u32 });
             }

@@ -245,9 +245,10 @@ impl Renderer {
         });
         let [d0, d1] = texture_entries(1);
         let [n0, n1] = texture_entries(3);
+        let [e0, e1] = texture_entries(5);
         let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief material"),
-            entries: &[uniform_entry(0, vf), d0, d1, n0, n1],
+            entries: &[uniform_entry(0, vf), d0, d1, n0, n1, e0, e1],
         });
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief object"),
@@ -445,6 +446,7 @@ impl Renderer {
             }
             let diffuse = m.diffuse_texture.map_or(&self.white, |t| &gpu.textures[t].1);
             let normal = m.normal_texture.map_or(&self.flat_normal, |t| &gpu.textures[t].1);
+            let emissive = m.emissive_texture.map_or(&self.white, |t| &gpu.textures[t].1);
             let raw = MaterialRaw::from_material(m, m.normal_texture.is_some());
             let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(&format!("relief material {i}")),
@@ -460,6 +462,8 @@ impl Renderer {
                     wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&diffuse.sampler) },
                     wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&normal.view) },
                     wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&normal.sampler) },
+                    wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&emissive.view) },
+                    wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(&emissive.sampler) },
                 ],
             });
             let uploaded = GpuMaterial { source: m.clone(), bind_group, blended: m.is_blended() };

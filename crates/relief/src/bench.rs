@@ -53,13 +53,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     if args.suite == "lights" {
         return run_lights(args);
     }
-    let (ctx, target) = open_target(&args.gpu)?;
+    let (ctx, target) = open_target(&args.gpu, Pipeline::Forward)?;
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
     println!(
         "relief bench: demo at {}×{}, MSAA {}, {} timed frames per case, {}",
         args.gpu.width,
         args.gpu.height,
-        args.gpu.msaa,
+        args.gpu.samples(Pipeline::Forward),
         args.frames,
         ctx.describe()
     );
@@ -111,8 +111,8 @@ fn run_lights(args: &BenchArgs) -> anyhow::Result<()> {
     if let Some(&zero) = args.lights.iter().find(|&&n| n == 0 || n > 1 << 20) {
         anyhow::bail!("--lights {zero}: each count must be between 1 and 1048576");
     }
-    let gpu = GpuArgs { msaa: 1, ..args.gpu.clone() };
-    let (ctx, target) = open_target(&gpu)?;
+    let gpu = GpuArgs { msaa: Some(1), ..args.gpu.clone() };
+    let (ctx, target) = open_target(&gpu, Pipeline::Deferred)?;
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
     println!(
         "relief bench --suite lights: {}×{}, MSAA 1, {} timed frames per cell (fewer above 4096 lights), {}",

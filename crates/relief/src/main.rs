@@ -15,7 +15,7 @@ use relief_core::scene::Scene;
 use relief_core::world::World;
 use relief_core::{LightKind, ShadingModel};
 use relief_render::{
-    BackendChoice, FrameOptions, GpuContext, NormalPath, OffscreenTarget, RenderTarget, Renderer, ViewMode,
+    BackendChoice, FrameOptions, GpuContext, NormalPath, OffscreenTarget, Pipeline, RenderTarget, Renderer, ViewMode,
 };
 use relief_script::{Script, ScriptOptions};
 
@@ -37,17 +37,41 @@ pub struct GpuArgs {
     /// Image height in pixels.
     #[arg(long, default_value_t = 1080, value_parser = clap::value_parser!(u32).range(1..=65_536))]
     pub height: u32,
-    /// Multisample anti-aliasing: 1 (off) or 4.
-    #[arg(long, default_value_t = 4, value_parser = parse_msaa)]
-    pub msaa: u32,
+    /// Multisample anti-aliasing: 1 (off) or 4. Default: 4 forward, 1 deferred (which needs 1).
+    #[arg(long, value_parser = parse_msaa)]
+    pub msaa: Option<u32>,
+}
+
+impl GpuArgs {
+    /// The sample count for `pipeline`, defaulting to what it supports best.
+    pub fn samples(&self, pipeline: Pipeline) -> u32 {
+        self.msaa.unwrap_or(match pipeline {
+            Pipeline::Forward => 4,
+            Pipeline::Deferred => 1,
+        })
+    }
 }
 
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Render the built-in demo (the thesis's Picture 13), or a Lua scene script, to a PNG.
     Render {
-        /// A Lua scene script (`.lua`) to render instead of the built-in demo.
+        /// A Lua scene script (`.lua`) or a model (`.glb`, `.gltf`, `.obj`) to render instead of the
+        /// built-in demo.
         scene: Option<PathBuf>,
+        /// Built-in scene when no SCENE is given: `cubes` (the thesis's Picture 13) or `lights` (a
+        /// brick room lit by --lights moving coloured point lights).
+        #[arg(long, default_value = "cubes", value_parser = ["cubes", "lights"])]
+        demo: String,
+        /// Number of point lights in `--demo lights`.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_048_576))]
+        lights: Option<u32>,
+        /// Rendering pipeline: forward or deferred.
+        #[arg(long, default_value = "forward", value_parser = parse_pipeline)]
+        pipeline: Pipeline,
+        /// Clustered light culling: on (forward+ / tiled deferred) or off (every light on every pixel).
+        #[arg(long, default_value = "on", value_parser = ["on", "off"])]
+        culling: String,
         #[command(flatten)]
         gpu: GpuArgs,
         /// Output PNG path.
@@ -68,7 +92,7 @@ enum Command {
         /// A folder (besides the script's own) the script may read textures from; repeatable.
         #[arg(long = "allow-path", value_name = "DIR")]
         allow_path: Vec<PathBuf>,
-        /// What to draw: shaded, normals, tangents, uv, albedo, diffuse or specular.
+        /// What to draw: shaded, normals, tangents, uv, albedo, diffuse, specular or light-count.
         #[arg(long, default_value = "shaded", value_parser = parse_view)]
         view: ViewMode,
         /// Normal-mapping path: tangent (the thesis's) or world.
@@ -96,6 +120,10 @@ fn parse_backend(s: &str) -> Result<BackendChoice, String> {
 fn parse_view(s: &str) -> Result<ViewMode, String> {
     let names: Vec<&str> = ViewMode::ALL.iter().map(|(n, _)| *n).collect();
     one_of(s, "view", &names, ViewMode::parse)
+}
+
+fn parse_pipeline(s: &str) -> Result<Pipeline, String> {
+    one_of(s, "pipeline", &["forward", "deferred"], Pipeline::parse)
 }
 
 fn parse_path(s: &str) -> Result<NormalPath, String> {
@@ -139,10 +167,14 @@ fn parse_fps(s: &str) -> Result<f32, String> {
 }
 
 /// Opens the GPU and an offscreen target, with errors that name the option at fault.
-pub fn open_target(gpu: &GpuArgs) -> anyhow::Result<(GpuContext, OffscreenTarget)> {
+pub fn open_target(gpu: &GpuArgs, pipeline: Pipeline) -> anyhow::Result<(GpuContext, OffscreenTarget)> {
+    let samples = gpu.samples(pipeline);
+    if pipeline == Pipeline::Deferred && samples != 1 {
+        bail!("--msaa {samples}: the deferred pipeline renders without MSAA; use --msaa 1 or --pipeline forward");
+    }
     let ctx = GpuContext::new(gpu.backend)?;
-    let target = OffscreenTarget::new(&ctx, gpu.width, gpu.height, gpu.msaa)
-        .with_context(|| format!("--width {} --height {} --msaa {}", gpu.width, gpu.height, gpu.msaa))?;
+    let target = OffscreenTarget::new(&ctx, gpu.width, gpu.height, samples)
+        .with_context(|| format!("--width {} --height {} --msaa {samples}", gpu.width, gpu.height))?;
     Ok((ctx, target))
 }
 
@@ -162,6 +194,8 @@ struct RenderJob<'a> {
     frame: Option<u32>,
     options: FrameOptions,
     tangents: TangentMethod,
+    demo: &'a str,
+    lights: Option<u32>,
 }
 
 impl RenderJob<'_> {
@@ -211,7 +245,13 @@ fn write_frame(
 }
 
 fn render_demo(job: &RenderJob<'_>) -> anyhow::Result<()> {
-    let (ctx, target) = open_target(job.gpu)?;
+    if job.demo == "lights" {
+        return render_lights_demo(job);
+    }
+    if job.lights.is_some() {
+        bail!("--lights applies to --demo lights only");
+    }
+    let (ctx, target) = open_target(job.gpu, job.options.pipeline)?;
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
     let mut scene = demo::demo_scene(&DemoOptions { time: job.time, tangents: job.tangents, ..DemoOptions::default() });
     let mut gpu_scene = None;
@@ -229,13 +269,78 @@ fn render_demo(job: &RenderJob<'_>) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn render_lights_demo(job: &RenderJob<'_>) -> anyhow::Result<()> {
+    let lights = job.lights.unwrap_or(256);
+    let (ctx, target) = open_target(job.gpu, job.options.pipeline)?;
+    let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
+    let mut gpu_scene = None;
+    let (frames, numbered) = job.frames();
+    for frame in frames {
+        let t = job.time + frame as f32 / job.fps;
+        let scene = demo::lights_scene(&demo::LightsOptions { lights, time: t });
+        let path = job.path(frame, numbered);
+        write_frame(&ctx, &target, &mut renderer, &mut gpu_scene, &scene, job, &path)?;
+        let gpu = job.gpu;
+        println!(
+            "wrote {} ({}×{}, {}, {lights} lights, {:?}, t = {t:.3} s)",
+            path.display(),
+            gpu.width,
+            gpu.height,
+            ctx.describe(),
+            job.options.pipeline
+        );
+    }
+    Ok(())
+}
+
+/// Imports a model file and renders it (with a default light rig and framing camera when the file
+/// has none).
+fn render_model(job: &RenderJob<'_>, path: &Path) -> anyhow::Result<()> {
+    let imported = relief_assets::import(path)?;
+    for warning in &imported.warnings {
+        eprintln!("relief: warning: {}: {warning}", path.display());
+    }
+    let scene = imported.to_scene();
+    let (ctx, target) = open_target(job.gpu, job.options.pipeline)?;
+    let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
+    let mut gpu_scene = None;
+    let (frames, numbered) = job.frames();
+    for frame in frames {
+        let out = job.path(frame, numbered);
+        write_frame(&ctx, &target, &mut renderer, &mut gpu_scene, &scene, job, &out)?;
+        let gpu = job.gpu;
+        println!(
+            "wrote {} ({}×{}, {}, {}: {} objects, {} lights)",
+            out.display(),
+            gpu.width,
+            gpu.height,
+            ctx.describe(),
+            path.display(),
+            scene.objects.len(),
+            scene.lights.len()
+        );
+    }
+    Ok(())
+}
+
 /// How long to let spawned script threads finish what they were doing before a frame is drawn.
 const SETTLE: Duration = Duration::from_secs(10);
 
 /// Runs a scene script and renders its frames: before frame i, `update(1/fps, time + i/fps)`.
 fn render_script(job: &RenderJob<'_>, path: &Path, allow: &[PathBuf]) -> anyhow::Result<()> {
-    if path.extension().is_none_or(|e| !e.eq_ignore_ascii_case("lua")) {
-        bail!("{}: a SCENE must be a Lua script (.lua)", path.display());
+    let extension = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    if relief_assets::MODEL_EXTENSIONS.contains(&extension.as_str()) {
+        if !allow.is_empty() {
+            bail!("--allow-path applies to Lua scripts only");
+        }
+        return render_model(job, path);
+    }
+    if extension != "lua" {
+        bail!(
+            "{}: a SCENE must be a Lua script (.lua) or a model ({})",
+            path.display(),
+            relief_assets::MODEL_EXTENSIONS.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(", ")
+        );
     }
     for dir in allow {
         if !dir.is_dir() {
@@ -259,7 +364,7 @@ fn render_script(job: &RenderJob<'_>, path: &Path, allow: &[PathBuf]) -> anyhow:
         let (ctx, target, renderer, gpu_scene) = match &mut ready {
             Some(r) => r,
             None => {
-                let (ctx, target) = open_target(job.gpu)?;
+                let (ctx, target) = open_target(job.gpu, job.options.pipeline)?;
                 let renderer = Renderer::new(&ctx, target.format(), target.sample_count());
                 ready.insert((ctx, target, renderer, None))
             }
@@ -286,6 +391,10 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Render {
             scene,
+            demo,
+            lights,
+            pipeline,
+            culling,
             gpu,
             out,
             time,
@@ -306,14 +415,21 @@ fn main() -> ExitCode {
                 fps: *fps,
                 frame: *frame,
                 options: FrameOptions {
+                    pipeline: *pipeline,
+                    culling: culling == "on",
                     normal_path: *normal_path,
                     view: *view,
                     shading_override: *shading,
                     ..FrameOptions::default()
                 },
                 tangents: *tangents,
+                demo,
+                lights: *lights,
             };
             check_out(out).and_then(|()| match scene {
+                Some(_) if demo != "cubes" || lights.is_some() => {
+                    bail!("--demo and --lights choose a built-in scene; they cannot be combined with a SCENE file")
+                }
                 Some(path) => render_script(&job, path, allow_path),
                 None if !allow_path.is_empty() => bail!("--allow-path only applies when rendering a SCENE script"),
                 None => render_demo(&job),

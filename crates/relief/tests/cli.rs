@@ -248,3 +248,76 @@ fn normals_view_shows_unit_normals_on_the_right_cube() {
     assert!(n[2] > 0.2, "right cube centre normal {n:?} does not face the camera (+z)");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn lights_demo_renders_deferred_and_forward_plus() {
+    let dir = scratch_dir("lights");
+    for pipeline in ["deferred", "forward"] {
+        let out = dir.join(format!("{pipeline}.png"));
+        let run =
+            relief(&small_render_args(path_str(&out), &["--demo", "lights", "--lights", "64", "--pipeline", pipeline]));
+        assert_success(&run);
+        assert!(run.stdout.contains("64 lights"), "{}", run.stdout);
+        let image = open_rgb(&out);
+        let lit = image.pixels().filter(|p| !is_background(p) && p.0.iter().any(|&c| c > 40)).count();
+        assert!(lit > 100, "{pipeline}: the lights show ({lit} lit pixels)");
+    }
+}
+
+#[test]
+fn pipeline_and_scene_options_are_checked() {
+    let dir = scratch_dir("pipeline-options");
+    let out = dir.join("x.png");
+    let out = path_str(&out);
+    for (args, words) in [
+        (vec!["--pipeline", "sideways"], vec!["pipeline", "sideways"]),
+        (vec!["--culling", "maybe"], vec!["culling", "maybe"]),
+        (vec!["--demo", "teapot"], vec!["demo", "teapot"]),
+        (vec!["--lights", "0", "--demo", "lights"], vec!["lights", "0"]),
+    ] {
+        let mut all = vec!["render", "--out", out];
+        all.extend(args.iter().copied());
+        assert_refused(&all, &[], 2, &words);
+    }
+    for (args, words) in [
+        (vec!["--pipeline", "deferred", "--msaa", "4"], vec!["deferred", "--msaa 1"]),
+        (vec!["--lights", "5"], vec!["--lights", "--demo lights"]),
+        (vec!["model.fbx"], vec!["model.fbx", ".lua", ".glb"]),
+    ] {
+        let mut all = vec!["render", "--backend", "gl", "--out", out];
+        all.extend(args.iter().copied());
+        assert_refused(&all, &[], 1, &words);
+    }
+}
+
+#[test]
+fn model_files_render_with_a_default_rig() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/assets/gltf/NormalTangentTest/glTF-Binary/NormalTangentTest.glb");
+    if !corpus.exists() {
+        assert!(std::env::var("CI").is_err(), "the asset corpus is missing in CI: {}", corpus.display());
+        eprintln!("\n*** NOTICE: asset corpus not found at {}; model render test SKIPPED\n", corpus.display());
+        return;
+    }
+    let dir = scratch_dir("model");
+    let out = dir.join("model.png");
+    let run = relief(&[
+        "render",
+        path_str(&corpus),
+        "--backend",
+        "gl",
+        "--width",
+        "96",
+        "--height",
+        "96",
+        "--msaa",
+        "1",
+        "--out",
+        path_str(&out),
+    ]);
+    assert_success(&run);
+    assert!(run.stdout.contains("2 lights"), "default key and fill lights: {}", run.stdout);
+    let image = open_rgb(&out);
+    let lit = image.pixels().filter(|p| !is_background(p)).count();
+    assert!(lit > 96 * 96 / 6, "the framed model fills much of the view ({lit} pixels)");
+}

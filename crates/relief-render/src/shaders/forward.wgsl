@@ -12,6 +12,8 @@
 @group(1) @binding(2) var diffuse_sampler: sampler;
 @group(1) @binding(3) var normal_texture: texture_2d<f32>;
 @group(1) @binding(4) var normal_sampler: sampler;
+@group(1) @binding(5) var emissive_texture: texture_2d<f32>;
+@group(1) @binding(6) var emissive_sampler: sampler;
 @group(2) @binding(0) var<uniform> object: Object;
 
 // TANGENT_LIGHTS (1, 2, 4 or 8) is defined by the Rust side per pipeline variant, with the
@@ -59,6 +61,8 @@ fn shading_model() -> u32 {
 struct Sampled {
     albedo: vec4<f32>,
     normal_texel: vec3<f32>,
+    // Emissive colour × emissive texture (white when the material has none).
+    emissive: vec3<f32>,
 };
 
 // Both textures are sampled before any branch or discard, as uniform control flow requires.
@@ -67,6 +71,7 @@ fn sample_material(uv: vec2<f32>) -> Sampled {
     let texel = textureSample(diffuse_texture, diffuse_sampler, uv);
     s.albedo = vec4<f32>(texel.rgb * material.diffuse.rgb, texel.a * material.diffuse.a);
     s.normal_texel = textureSample(normal_texture, normal_sampler, uv).rgb;
+    s.emissive = material.emissive.rgb * textureSample(emissive_texture, emissive_sampler, uv).rgb;
     return s;
 }
 
@@ -87,11 +92,12 @@ fn mapped_normal_world(texel: vec3<f32>, t: vec3<f32>, b: vec3<f32>, n: vec3<f32
 }
 
 // Emission plus the frame's summed ambient light (equation 16 over all lights at once).
-fn unlit(albedo: vec3<f32>) -> vec3<f32> {
-    return material.emissive.rgb + frame.ambient.rgb * albedo * material.ambient.rgb;
+fn unlit(s: Sampled) -> vec3<f32> {
+    return s.emissive + frame.ambient.rgb * s.albedo.rgb * material.ambient.rgb;
 }
 
-fn output(acc: Terms, light_count: u32, albedo: vec4<f32>, n_world: vec3<f32>, t_world: vec3<f32>, w: f32, uv: vec2<f32>) -> vec4<f32> {
+fn output(acc: Terms, light_count: u32, s: Sampled, n_world: vec3<f32>, t_world: vec3<f32>, w: f32, uv: vec2<f32>) -> vec4<f32> {
+    let albedo = s.albedo;
     let alpha = select(albedo.a, 1.0, material.flags.w == ALPHA_OPAQUE);
     switch frame.params.y {
         case VIEW_NORMALS: {
@@ -116,7 +122,7 @@ fn output(acc: Terms, light_count: u32, albedo: vec4<f32>, n_world: vec3<f32>, t
             return vec4<f32>(heat(light_count), 1.0);
         }
         default: {
-            return vec4<f32>(unlit(albedo.rgb) + acc.diffuse + acc.specular, alpha);
+            return vec4<f32>(unlit(s) + acc.diffuse + acc.specular, alpha);
         }
     }
 }
@@ -170,7 +176,7 @@ fn fs_world(in: WorldVarying) -> @location(0) vec4<f32> {
     let identity = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
     let acc = light_all(in.clip.xy, in.position_world, identity, shading_model(), surface.n, v, s.albedo.rgb, material.specular.rgb, material.specular.a);
     let count = light_span(in.clip.xy, in.position_world).y;
-    return output(acc, count, s.albedo, surface.n, surface.t, surface.w, in.uv);
+    return output(acc, count, s, surface.n, surface.t, surface.w, in.uv);
 }
 
 // ---- deferred G-buffer ----
@@ -199,7 +205,7 @@ fn fs_gbuffer(in: WorldVarying) -> GBuffer {
     out.albedo = vec4<f32>(s.albedo.rgb, 1.0);
     out.normal = vec4<f32>(oct_encode(surface.n), material.specular.a, f32(shading_model()));
     out.specular = vec4<f32>(material.specular.rgb, 1.0);
-    out.unlit = vec4<f32>(unlit(s.albedo.rgb), 1.0);
+    out.unlit = vec4<f32>(unlit(s), 1.0);
     out.depth = bitcast<u32>(in.clip.z);
     return out;
 }
@@ -306,5 +312,5 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
         }
     }
     let n_world = t * n_tangent.x + b * n_tangent.y + n_geo * n_tangent.z;
-    return output(acc, count, s.albedo, n_world, t, w, in.uv);
+    return output(acc, count, s, n_world, t, w, in.uv);
 }
