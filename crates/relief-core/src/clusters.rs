@@ -14,7 +14,7 @@ use glam::{Mat4, UVec3, Vec3, Vec4Swizzles};
 use crate::{Light, LightKind};
 
 /// Screen-tile side in pixels.
-pub const TILE_PX: u32 = 32;
+pub const TILE_PX: u32 = 16;
 /// Depth slices between the near and far planes.
 pub const SLICES: u32 = 32;
 
@@ -265,7 +265,7 @@ mod tests {
     #[test]
     fn slices_are_exponential_and_cover_near_to_far() {
         let grid = ClusterGrid::new(1920, 1080, 0.1, 100.0);
-        assert_eq!((grid.tiles_x, grid.tiles_y, grid.slices), (60, 34, 32));
+        assert_eq!((grid.tiles_x, grid.tiles_y, grid.slices), (120, 68, 32));
         assert_eq!(grid.slice_of_depth(0.05), 0);
         assert_eq!(grid.slice_of_depth(0.1001), 0);
         assert_eq!(grid.slice_of_depth(99.9), 31);

@@ -27,7 +27,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "1,16,256,1024,4096,16384", value_delimiter = ',')]
     pub lights: Vec<u32>,
     /// Forward rendering without culling is skipped above this many lights (it becomes unbearable).
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, default_value_t = 256)]
     pub unculled_max: u32,
 }
 
@@ -135,7 +135,9 @@ fn run_lights(args: &BenchArgs) -> anyhow::Result<()> {
         let active: Vec<bool> = modes.iter().map(|&(_, _, culled)| culled || n <= args.unculled_max).collect();
         for round in 0..frames + 2 {
             for (m, &(_, pipeline, culling)) in modes.iter().enumerate() {
-                if !active[m] {
+                // Seconds per frame without culling at hundreds of lights: three timed frames do.
+                let enough = !culling && n >= 256 && round >= 5;
+                if !active[m] || enough {
                     continue;
                 }
                 let options =

@@ -139,8 +139,13 @@ fn light_all(
     let span = light_span(frag_xy, position_world);
     for (var i = 0u; i < span.y; i++) {
         let light = lights[light_at(span, i)];
-        let l = space_from_world * light_direction_world(light, position_world);
         let factor = light_factor(light, position_world);
+        // Listed lights whose range ends short of this pixel (clusters are boxes, ranges spheres)
+        // add nothing; skip their shading.
+        if factor <= 0.0 {
+            continue;
+        }
+        let l = space_from_world * light_direction_world(light, position_world);
         let t = light_terms(light, model, n, l, v, factor, albedo, specular, shininess);
         acc.diffuse += t.diffuse;
         acc.specular += t.specular;
