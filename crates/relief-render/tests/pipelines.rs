@@ -220,3 +220,22 @@ fn cpu_fallback_culling_draws_the_same_image() {
         assert!(max <= 1, "{backend}: compute and CPU culling images differ by {max}");
     }
 }
+
+#[test]
+fn sixty_five_thousand_lights_render_in_both_pipelines() {
+    // The cap is memory, not a shader constant: 65,536 lights in one scene.
+    let scene = demo::lights_scene(&LightsOptions { lights: 65_536, time: 0.0 });
+    assert_eq!(scene.lights.len(), 65_536);
+    let (backend, ctx) = common::contexts().swap_remove(0);
+    let mut images = Vec::new();
+    for pipeline in [Pipeline::Forward, Pipeline::Deferred] {
+        let image = render(&ctx, &scene, FrameOptions { pipeline, ..FrameOptions::default() });
+        // 65,536 lights of range 0.12 are small bright spots on the walls and floor.
+        let lit = image.pixels().filter(|p| p[0].max(p[1]).max(p[2]) > 30).count();
+        eprintln!("{backend} {pipeline:?}: {lit} lit pixels at 65,536 lights");
+        assert!(lit > (W * H / 4) as usize, "{backend} {pipeline:?}: the lights show ({lit} lit pixels)");
+        images.push(image);
+    }
+    let fd = flip_mean(&images[0], &images[1]);
+    assert!(fd <= 0.01, "{backend}: forward+ and deferred agree at 65,536 lights (FLIP {fd})");
+}

@@ -66,12 +66,14 @@ enum Command {
         /// Number of point lights in `--demo lights`.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_048_576))]
         lights: Option<u32>,
-        /// Rendering pipeline: forward or deferred.
-        #[arg(long, default_value = "forward", value_parser = parse_pipeline)]
-        pipeline: Pipeline,
-        /// Clustered light culling: on (forward+ / tiled deferred) or off (every light on every pixel).
-        #[arg(long, default_value = "on", value_parser = ["on", "off"])]
-        culling: String,
+        /// Rendering pipeline: forward or deferred (default: forward, or what a script sets in
+        /// `relief.root.pipeline`).
+        #[arg(long, value_parser = parse_pipeline)]
+        pipeline: Option<Pipeline>,
+        /// Clustered light culling: on (forward+ / tiled deferred) or off (every light on every
+        /// pixel) (default: on, or a script's `relief.root.culling`).
+        #[arg(long, value_parser = ["on", "off"])]
+        culling: Option<String>,
         #[command(flatten)]
         gpu: GpuArgs,
         /// Output PNG path.
@@ -196,6 +198,9 @@ struct RenderJob<'a> {
     tangents: TangentMethod,
     demo: &'a str,
     lights: Option<u32>,
+    /// Whether --pipeline / --culling were given; otherwise a script may choose.
+    pipeline_given: bool,
+    culling_given: bool,
 }
 
 impl RenderJob<'_> {
@@ -327,6 +332,30 @@ fn render_model(job: &RenderJob<'_>, path: &Path) -> anyhow::Result<()> {
 const SETTLE: Duration = Duration::from_secs(10);
 
 /// Runs a scene script and renders its frames: before frame i, `update(1/fps, time + i/fps)`.
+/// A script chooses its pipeline per scene through properties of the root entity
+/// (`relief.root.pipeline = "deferred"`, `relief.root.culling = false`); flags given on the command
+/// line win.
+fn scene_settings<'a>(job: &RenderJob<'a>, world: &World, path: &Path) -> anyhow::Result<RenderJob<'a>> {
+    let mut options = job.options;
+    let root = world.root();
+    if !job.pipeline_given
+        && let Ok(name) = world.get_as::<std::sync::Arc<str>>(root, "pipeline")
+    {
+        options.pipeline = Pipeline::parse(&name).with_context(|| {
+            format!(
+                "{}: relief.root.pipeline = \"{name}\" is not a pipeline; use \"forward\" or \"deferred\"",
+                path.display()
+            )
+        })?;
+    }
+    if !job.culling_given
+        && let Ok(on) = world.get_as::<bool>(root, "culling")
+    {
+        options.culling = on;
+    }
+    Ok(RenderJob { options, ..*job })
+}
+
 fn render_script(job: &RenderJob<'_>, path: &Path, allow: &[PathBuf]) -> anyhow::Result<()> {
     let extension = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     if relief_assets::MODEL_EXTENSIONS.contains(&extension.as_str()) {
@@ -351,6 +380,7 @@ fn render_script(job: &RenderJob<'_>, path: &Path, allow: &[PathBuf]) -> anyhow:
     let world = World::new();
     let options = ScriptOptions { allowed_paths: allow.to_vec(), ..ScriptOptions::default() };
     let mut script = Script::load(path, world.clone(), options)?;
+    let job = &scene_settings(job, &world, path)?;
     let (frames, numbered) = job.frames();
     let dt = 1.0 / job.fps;
     let mut ready = None;
@@ -415,8 +445,8 @@ fn main() -> ExitCode {
                 fps: *fps,
                 frame: *frame,
                 options: FrameOptions {
-                    pipeline: *pipeline,
-                    culling: culling == "on",
+                    pipeline: pipeline.unwrap_or_default(),
+                    culling: culling.as_deref() != Some("off"),
                     normal_path: *normal_path,
                     view: *view,
                     shading_override: *shading,
@@ -425,6 +455,8 @@ fn main() -> ExitCode {
                 tangents: *tangents,
                 demo,
                 lights: *lights,
+                pipeline_given: pipeline.is_some(),
+                culling_given: culling.is_some(),
             };
             check_out(out).and_then(|()| match scene {
                 Some(_) if demo != "cubes" || lights.is_some() => {

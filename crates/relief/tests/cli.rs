@@ -321,3 +321,53 @@ fn model_files_render_with_a_default_rig() {
     let lit = image.pixels().filter(|p| !is_background(p)).count();
     assert!(lit > 96 * 96 / 6, "the framed model fills much of the view ({lit} pixels)");
 }
+
+#[test]
+fn scripts_choose_their_pipeline_through_the_root_entity() {
+    let dir = scratch_dir("script-pipeline");
+    let script = dir.join("scene.lua");
+    std::fs::write(
+        &script,
+        "relief.model{ mesh = relief.mesh.cube(1), material = relief.material{} }\n\
+         relief.camera{ position = vec3(0, 0, 4), target = vec3(0, 0, 0) }\n\
+         relief.point_light{ position = vec3(1, 1, 3), color = rgb(1, 1, 1) }\n\
+         relief.root.pipeline = \"deferred\"\n",
+    )
+    .unwrap();
+    let out = dir.join("x.png");
+    let (script, out) = (path_str(&script), path_str(&out));
+    // Deferred needs one sample: the script's choice shows in the refusal of --msaa 4 ...
+    assert_refused(
+        &["render", script, "--backend", "gl", "--msaa", "4", "--out", out],
+        &[],
+        1,
+        &["deferred", "--msaa 1"],
+    );
+    // ... and in the default sample count, which it lowers to 1, so this render succeeds.
+    assert_success(&relief(&["render", script, "--backend", "gl", "--width", "32", "--height", "32", "--out", out]));
+    // The command line wins over the script.
+    assert_success(&relief(&[
+        "render",
+        script,
+        "--backend",
+        "gl",
+        "--pipeline",
+        "forward",
+        "--msaa",
+        "4",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--out",
+        out,
+    ]));
+    std::fs::write(dir.join("bad.lua"), "relief.root.pipeline = \"raytraced\"\n").unwrap();
+    let bad = dir.join("bad.lua");
+    assert_refused(
+        &["render", path_str(&bad), "--backend", "gl", "--out", out],
+        &[],
+        1,
+        &["bad.lua", "raytraced", "deferred"],
+    );
+}
