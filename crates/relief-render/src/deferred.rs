@@ -104,22 +104,32 @@ pub fn gbuffer_bind_group(ctx: &GpuContext, layout: &wgpu::BindGroupLayout, gbuf
     })
 }
 
-/// The pipeline that fills the G-buffer from the forward module's world-space vertex stage.
-pub fn gbuffer_pipeline(
+/// How a pipeline that draws scene meshes differs from the others; everything else (vertex layout,
+/// back-face culling, depth test) is shared by [`mesh_pipeline`].
+#[derive(Debug)]
+pub struct MeshPipeline<'a> {
+    pub label: &'a str,
+    pub vertex_entry: &'a str,
+    pub fragment_entry: &'a str,
+    pub targets: &'a [Option<wgpu::ColorTargetState>],
+    pub depth_write: bool,
+    pub sample_count: u32,
+}
+
+/// The one builder for every pipeline that draws meshes: forward (opaque and blended, both
+/// normal-mapping paths) and the G-buffer pass.
+pub fn mesh_pipeline(
     ctx: &GpuContext,
     layout: &wgpu::PipelineLayout,
     module: &wgpu::ShaderModule,
+    p: &MeshPipeline<'_>,
 ) -> wgpu::RenderPipeline {
-    let targets: Vec<Option<wgpu::ColorTargetState>> = GBUFFER_FORMATS
-        .iter()
-        .map(|&format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL }))
-        .collect();
     ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("relief g-buffer"),
+        label: Some(p.label),
         layout: Some(layout),
         vertex: wgpu::VertexState {
             module,
-            entry_point: Some("vs_world"),
+            entry_point: Some(p.vertex_entry),
             compilation_options: Default::default(),
             buffers: &[Some(VertexRaw::layout())],
         },
@@ -131,21 +141,46 @@ pub fn gbuffer_pipeline(
         },
         depth_stencil: Some(wgpu::DepthStencilState {
             format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
+            depth_write_enabled: Some(p.depth_write),
             depth_compare: Some(wgpu::CompareFunction::Less),
             stencil: Default::default(),
             bias: Default::default(),
         }),
-        multisample: wgpu::MultisampleState::default(),
+        multisample: wgpu::MultisampleState { count: p.sample_count, ..Default::default() },
         fragment: Some(wgpu::FragmentState {
             module,
-            entry_point: Some("fs_gbuffer"),
+            entry_point: Some(p.fragment_entry),
             compilation_options: Default::default(),
-            targets: &targets,
+            targets: p.targets,
         }),
         multiview_mask: None,
         cache: None,
     })
+}
+
+/// The pipeline that fills the G-buffer from the forward module's world-space vertex stage.
+pub fn gbuffer_pipeline(
+    ctx: &GpuContext,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+) -> wgpu::RenderPipeline {
+    let targets: Vec<Option<wgpu::ColorTargetState>> = GBUFFER_FORMATS
+        .iter()
+        .map(|&format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL }))
+        .collect();
+    mesh_pipeline(
+        ctx,
+        layout,
+        module,
+        &MeshPipeline {
+            label: "relief g-buffer",
+            vertex_entry: "vs_world",
+            fragment_entry: "fs_gbuffer",
+            targets: &targets,
+            depth_write: true,
+            sample_count: 1,
+        },
+    )
 }
 
 /// The full-screen lighting pipeline, writing the target's colour.

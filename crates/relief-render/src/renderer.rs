@@ -16,7 +16,7 @@ use crate::cull::{self, GpuCuller};
 use crate::deferred::{self, GBuffer};
 use crate::gpu_types::{FrameRaw, FrameSettings, LightRaw, MaterialRaw, ObjectRaw, VertexRaw, ViewMode};
 use crate::storage::GrowBuffer;
-use crate::target::{DEPTH_FORMAT, RenderTarget};
+use crate::target::RenderTarget;
 use crate::texture::{self, GpuTexture, TextureTooLarge};
 use crate::{GpuContext, shader};
 
@@ -344,42 +344,24 @@ impl Renderer {
             NormalPath::WorldSpace => ("vs_world", "fs_world"),
         };
         let blended = key.blended;
-        let pipeline = ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(if blended { "relief forward blended" } else { "relief forward opaque" }),
-            layout: Some(&self.pipeline_layout),
-            vertex: wgpu::VertexState {
-                module,
-                entry_point: Some(vs),
-                compilation_options: Default::default(),
-                buffers: &[Some(VertexRaw::layout())],
+        let targets = [Some(wgpu::ColorTargetState {
+            format: self.format,
+            blend: blended.then_some(wgpu::BlendState::ALPHA_BLENDING),
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let pipeline = deferred::mesh_pipeline(
+            ctx,
+            &self.pipeline_layout,
+            module,
+            &deferred::MeshPipeline {
+                label: if blended { "relief forward blended" } else { "relief forward opaque" },
+                vertex_entry: vs,
+                fragment_entry: fs,
+                targets: &targets,
+                depth_write: !blended,
+                sample_count: self.sample_count,
             },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: Some(wgpu::Face::Back),
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(!blended),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState { count: self.sample_count, ..Default::default() },
-            fragment: Some(wgpu::FragmentState {
-                module,
-                entry_point: Some(fs),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: self.format,
-                    blend: blended.then_some(wgpu::BlendState::ALPHA_BLENDING),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         self.pipelines.insert(key, pipeline);
     }
 
