@@ -158,6 +158,7 @@ pub fn demo_scene(options: &DemoOptions) -> Scene {
             up: Vec3::Y,
             projection: Projection::Perspective { fov_y: 40f32.to_radians(), near: 0.1, far: 50.0 },
         },
+        user_uniforms: Vec::new(),
     }
 }
 
@@ -276,5 +277,6 @@ pub fn lights_scene(options: &LightsOptions) -> Scene {
             up: Vec3::Y,
             projection: Projection::Perspective { fov_y: 60f32.to_radians(), near: 0.1, far: 60.0 },
         },
+        user_uniforms: Vec::new(),
     }
 }

@@ -103,6 +103,10 @@ pub struct Material {
     /// The normal map follows the DirectX convention (+Y down the image): green is flipped on read.
     pub normal_green_down: bool,
     pub shading: ShadingModel,
+    /// WGSL defining `fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32>`, applied to the
+    /// lit colour in the forward pass; `c.user[i]` are the object's forward-masked properties (see
+    /// `relief_core::scene::Scene::user_uniforms`). `None`: the built-in shading as is.
+    pub custom_shader: Option<std::sync::Arc<str>>,
     /// Metallic-roughness parameters (glTF), kept for the PBR shading model; the Blinn-Phong and
     /// Phong models read `specular` and `shininess` instead.
     pub metallic: f32,
@@ -142,6 +146,7 @@ impl Default for Material {
             normal_scale: 1.0,
             normal_green_down: false,
             shading: ShadingModel::BlinnPhong,
+            custom_shader: None,
             metallic: 0.0,
             roughness: 0.5,
             metallic_roughness_texture: None,

@@ -24,7 +24,15 @@ pub struct Scene {
     pub objects: Vec<Object>,
     pub lights: Vec<Light>,
     pub camera: Camera,
+    /// Per object (by index; missing entries mean none): the values of its properties whose render
+    /// mask includes the forward pass, in property-name order, each widened to a vec4 (a float or
+    /// integer fills x, a bool is 0 or 1, vec2/vec3 fill xy/xyz, vec4, colours and quaternions all
+    /// four). At most [`USER_UNIFORMS`] reach the shader; they are `c.user[0..]` in a custom shader.
+    pub user_uniforms: Vec<Vec<(Arc<str>, glam::Vec4)>>,
 }
+
+/// How many forward-masked properties of one object reach its custom shader.
+pub const USER_UNIFORMS: usize = 8;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SceneError {

@@ -643,6 +643,7 @@ impl World {
                             material: material.0 as usize,
                             world_from_local: m,
                         });
+                        scene.user_uniforms.push(user_uniforms(&c.properties));
                     }
                 }
                 EntityKind::Light if visible => {
@@ -667,6 +668,26 @@ impl World {
         }
         scene
     }
+}
+
+/// An object's forward-masked properties as shader values (see `Scene::user_uniforms`).
+fn user_uniforms(p: &PropertyStore) -> Vec<(Arc<str>, Vec4)> {
+    p.for_pass(RenderMask::FORWARD)
+        .filter_map(|(name, value)| {
+            let v = match value {
+                Value::Bool(b) => Vec4::new(f32::from(u8::from(*b)), 0.0, 0.0, 0.0),
+                Value::Int(i) => Vec4::new(*i as f32, 0.0, 0.0, 0.0),
+                Value::Float(f) => Vec4::new(*f, 0.0, 0.0, 0.0),
+                Value::Vec2(v) => v.extend(0.0).extend(0.0),
+                Value::Vec3(v) => v.extend(0.0),
+                Value::Vec4(v) | Value::Color(v) => *v,
+                Value::Quat(q) => Vec4::from(*q),
+                _ => return None,
+            };
+            Some((Arc::from(name), v))
+        })
+        .take(crate::scene::USER_UNIFORMS)
+        .collect()
 }
 
 /// The rotation that turns local −Z (the way lights and cameras face) towards `direction`.

@@ -73,6 +73,8 @@ pub struct FrameSettings<'a> {
     /// Lights come from the cluster lists (forward+ and deferred) rather than all of them.
     pub culled: bool,
     pub grid: &'a ClusterGrid,
+    /// Seconds, passed to custom shaders.
+    pub time: f32,
 }
 
 impl FrameRaw {
@@ -95,7 +97,7 @@ impl FrameRaw {
             params: [settings.lights.len() as u32, settings.view.code(), shading, u32::from(settings.culled)],
             cluster_grid: [grid.tiles_x, grid.tiles_y, grid.slices, grid.tile_px],
             cluster_depth: [grid.near, grid.far, grid.slice_scale(), 0.0],
-            viewport: [grid.width as f32, grid.height as f32, 0.0, 0.0],
+            viewport: [grid.width as f32, grid.height as f32, settings.time, 0.0],
         }
     }
 }
@@ -186,10 +188,16 @@ pub struct ObjectRaw {
     /// WGSL's mat3x3<f32>: three columns, each padded to 16 bytes.
     pub normal_from_local: [[f32; 4]; 3],
     pub params: [f32; 4],
+    /// The object's forward-masked properties, for custom shaders (`CustomInput::user`).
+    pub user: [[f32; 4]; relief_core::scene::USER_UNIFORMS],
 }
 
 impl ObjectRaw {
-    pub fn new(world_from_local: Mat4) -> Self {
+    pub fn new(world_from_local: Mat4, user: &[(std::sync::Arc<str>, glam::Vec4)]) -> Self {
+        let mut slots = [[0.0; 4]; relief_core::scene::USER_UNIFORMS];
+        for (slot, (_, v)) in slots.iter_mut().zip(user) {
+            *slot = v.to_array();
+        }
         let linear = Mat3::from_mat4(world_from_local);
         // Computed once here, never per vertex: the inverse transpose keeps normals perpendicular
         // under non-uniform scale (the thesis's swapped transforms, corrected).
@@ -199,6 +207,7 @@ impl ObjectRaw {
             world_from_local: world_from_local.to_cols_array_2d(),
             normal_from_local: [c(normal_from_local.x_axis), c(normal_from_local.y_axis), c(normal_from_local.z_axis)],
             params: [if linear.determinant() < 0.0 { -1.0 } else { 1.0 }, 0.0, 0.0, 0.0],
+            user: slots,
         }
     }
 }

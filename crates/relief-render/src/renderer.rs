@@ -71,6 +71,8 @@ pub struct FrameOptions {
     pub shading_override: Option<ShadingModel>,
     /// Linear RGB.
     pub clear_color: Vec3,
+    /// Seconds, for materials' custom shaders (`CustomInput::time`).
+    pub time: f32,
 }
 
 impl Default for FrameOptions {
@@ -82,6 +84,7 @@ impl Default for FrameOptions {
             view: ViewMode::Shaded,
             shading_override: None,
             clear_color: Vec3::splat(0.02),
+            time: 0.0,
         }
     }
 }
@@ -98,6 +101,8 @@ pub enum RenderError {
     TargetMismatch(wgpu::TextureFormat, u32),
     #[error("the deferred pipeline renders without MSAA: use a target with one sample (--msaa 1)")]
     DeferredMsaa,
+    #[error("material {material}: its custom shader does not compile: {message}")]
+    Shader { material: usize, message: String },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -105,6 +110,16 @@ struct PipelineKey {
     path: NormalPath,
     blended: bool,
     tangent_lights: u32,
+    /// Hash of the material's custom shader, 0 for the built-in shading.
+    shader: u64,
+}
+
+/// The pipeline-key hash of a custom shader source.
+fn shader_id(source: &str) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    source.hash(&mut h);
+    h.finish().max(1)
 }
 
 #[derive(Debug)]
@@ -162,7 +177,9 @@ pub struct Renderer {
     pipeline_layout: wgpu::PipelineLayout,
     /// One module per tangent-light variant (see `shader::TANGENT_LIGHT_VARIANTS`), compiled on
     /// first use.
-    modules: HashMap<u32, wgpu::ShaderModule>,
+    modules: HashMap<(u32, u64), wgpu::ShaderModule>,
+    /// Custom shader sources by id, validated once.
+    custom_shaders: HashMap<u64, Arc<str>>,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     frame_buffer: wgpu::Buffer,
     lights: GrowBuffer,
@@ -288,6 +305,7 @@ impl Renderer {
             object_layout,
             pipeline_layout,
             modules: HashMap::new(),
+            custom_shaders: HashMap::new(),
             pipelines: HashMap::new(),
             frame_buffer,
             lights,
@@ -321,16 +339,39 @@ impl Renderer {
     }
 
     fn module<'a>(
-        modules: &'a mut HashMap<u32, wgpu::ShaderModule>,
+        modules: &'a mut HashMap<(u32, u64), wgpu::ShaderModule>,
+        custom: &HashMap<u64, Arc<str>>,
         ctx: &GpuContext,
         tangent_lights: u32,
+        shader: u64,
     ) -> &'a wgpu::ShaderModule {
-        modules.entry(tangent_lights).or_insert_with(|| {
+        modules.entry((tangent_lights, shader)).or_insert_with(|| {
+            let custom_shade = custom.get(&shader).map_or(shader::DEFAULT_CUSTOM_SHADE, |s| s);
             ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("relief forward.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(shader::forward_source(tangent_lights).into()),
+                source: wgpu::ShaderSource::Wgsl(shader::forward_source_with(tangent_lights, custom_shade).into()),
             })
         })
+    }
+
+    /// Checks a material's custom shader with naga before wgpu sees it, so a script's typo is an
+    /// error naming the material, not a panic in the device's error handler.
+    fn register_custom_shader(&mut self, material: usize, source: &Arc<str>) -> Result<u64, RenderError> {
+        let id = shader_id(source);
+        if self.custom_shaders.contains_key(&id) {
+            return Ok(id);
+        }
+        let full = shader::forward_source_with(8, source);
+        let module = wgpu::naga::front::wgsl::parse_str(&full)
+            .map_err(|e| RenderError::Shader { material, message: e.emit_to_string(&full) })?;
+        wgpu::naga::valid::Validator::new(
+            wgpu::naga::valid::ValidationFlags::all(),
+            wgpu::naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .map_err(|e| RenderError::Shader { material, message: e.emit_to_string(&full) })?;
+        self.custom_shaders.insert(id, source.clone());
+        Ok(id)
     }
 
     /// Compiles the pipeline for `key` unless it exists.
@@ -338,7 +379,7 @@ impl Renderer {
         if self.pipelines.contains_key(&key) {
             return;
         }
-        let module = Self::module(&mut self.modules, ctx, key.tangent_lights);
+        let module = Self::module(&mut self.modules, &self.custom_shaders, ctx, key.tangent_lights, key.shader);
         let (vs, fs) = match key.path {
             NormalPath::TangentSpace => ("vs_tangent", "fs_tangent"),
             NormalPath::WorldSpace => ("vs_world", "fs_world"),
@@ -508,10 +549,20 @@ impl Renderer {
             shading_override: options.shading_override,
             culled: options.culling,
             grid: &grid,
+            time: options.time,
         };
         ctx.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&FrameRaw::new(&scene.camera, &settings)));
-        for (object, g) in scene.objects.iter().zip(&gpu.objects) {
-            ctx.queue.write_buffer(&g.buffer, 0, bytemuck::bytes_of(&ObjectRaw::new(object.world_from_local)));
+        for (i, (object, g)) in scene.objects.iter().zip(&gpu.objects).enumerate() {
+            let user = scene.user_uniforms.get(i).map_or(&[][..], |u| u.as_slice());
+            ctx.queue.write_buffer(&g.buffer, 0, bytemuck::bytes_of(&ObjectRaw::new(object.world_from_local, user)));
+        }
+        // Each material's shader id (0: built-in), checked by naga on first sight.
+        let mut material_shaders = Vec::with_capacity(scene.materials.len());
+        for (i, m) in scene.materials.iter().enumerate() {
+            material_shaders.push(match &m.custom_shader {
+                Some(source) => self.register_custom_shader(i, source)?,
+                None => 0,
+            });
         }
 
         // Opaque first in scene order, then blended ones far to near, as blending needs.
@@ -524,21 +575,31 @@ impl Renderer {
         let (mut blended, opaque): (Vec<usize>, Vec<usize>) =
             (0..scene.objects.len()).partition(|&i| gpu.materials[scene.objects[i].material].blended);
         blended.sort_by(|&a, &b| depth_of(a).total_cmp(&depth_of(b)));
+        let shader_of = |i: usize| material_shaders[scene.objects[i].material];
+        // The G-buffer has no place for a custom shader's result: in deferred mode such opaque
+        // objects are drawn forward after the lighting pass, depth-tested against the G-buffer's.
+        let (custom_opaque, plain_opaque): (Vec<usize>, Vec<usize>) = opaque.iter().partition(|&&i| shader_of(i) != 0);
 
         // Per-vertex light vectors only help without culling: culled lights vary per cluster.
         let tangent_lights = match (options.normal_path, options.culling) {
             (NormalPath::TangentSpace, false) => shader::tangent_light_variant(scene.lights.len()),
             _ => 1,
         };
-        let key = |blended| PipelineKey { path: options.normal_path, blended, tangent_lights };
-        self.ensure_pipeline(ctx, key(false));
-        self.ensure_pipeline(ctx, key(true));
+        let key = |blended, shader| PipelineKey { path: options.normal_path, blended, tangent_lights, shader };
+        for &shader in std::iter::once(&0).chain(&material_shaders) {
+            self.ensure_pipeline(ctx, key(false, shader));
+            self.ensure_pipeline(ctx, key(true, shader));
+        }
+        if deferred {
+            self.ensure_deferred(ctx, (width, height));
+        }
+        let pipelines = &self.pipelines;
+        let pick = |blended: bool| move |i: usize| &pipelines[&key(blended, shader_of(i))];
 
         let attachments = target.attachments();
         let c = options.clear_color;
         let clear = wgpu::Color { r: c.x as f64, g: c.y as f64, b: c.z as f64, a: 1.0 };
         if deferred {
-            self.ensure_deferred(ctx, (width, height));
             let state = self.deferred.as_ref().expect("ensure_deferred created it");
             let (Some(gbuffer), Some(gbuffer_group)) = (&state.gbuffer, &state.bind_group) else {
                 unreachable!("ensure_deferred sized the g-buffer");
@@ -573,8 +634,8 @@ impl Renderer {
                     multiview_mask: None,
                 });
                 pass.set_bind_group(0, &self.frame_bind_group, &[]);
-                pass.set_pipeline(&state.gbuffer_pipeline);
-                draw_objects(&mut pass, gpu, scene, &opaque);
+                let gbuffer_pipeline = &state.gbuffer_pipeline;
+                draw_objects(&mut pass, gpu, scene, &plain_opaque, |_| gbuffer_pipeline);
             }
             {
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -595,7 +656,7 @@ impl Renderer {
                 pass.set_bind_group(1, gbuffer_group, &[]);
                 pass.draw(0..3, 0..1);
             }
-            if !blended.is_empty() {
+            if !blended.is_empty() || !custom_opaque.is_empty() {
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("relief deferred transparent"),
                     color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -614,8 +675,8 @@ impl Renderer {
                     multiview_mask: None,
                 });
                 pass.set_bind_group(0, &self.frame_bind_group, &[]);
-                pass.set_pipeline(&self.pipelines[&key(true)]);
-                draw_objects(&mut pass, gpu, scene, &blended);
+                draw_objects(&mut pass, gpu, scene, &custom_opaque, pick(false));
+                draw_objects(&mut pass, gpu, scene, &blended, pick(true));
             }
         } else {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -636,12 +697,8 @@ impl Renderer {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
-            for (group, is_blended) in [(&opaque, false), (&blended, true)] {
-                if !group.is_empty() {
-                    pass.set_pipeline(&self.pipelines[&key(is_blended)]);
-                    draw_objects(&mut pass, gpu, scene, group);
-                }
-            }
+            draw_objects(&mut pass, gpu, scene, &opaque, pick(false));
+            draw_objects(&mut pass, gpu, scene, &blended, pick(true));
         }
         Ok(ctx.queue.submit([encoder.finish()]))
     }
@@ -655,7 +712,7 @@ impl Renderer {
                 bind_group_layouts: &[Some(&self.frame_layout), Some(&gbuffer_layout)],
                 immediate_size: 0,
             });
-            let module = Self::module(&mut self.modules, ctx, 1);
+            let module = Self::module(&mut self.modules, &self.custom_shaders, ctx, 1, 0);
             self.deferred = Some(DeferredState {
                 gbuffer_pipeline: deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module),
                 lighting_pipeline: deferred::lighting_pipeline(ctx, &lighting_layout, self.format),
@@ -766,8 +823,21 @@ impl Renderer {
     }
 }
 
-fn draw_objects(pass: &mut wgpu::RenderPass<'_>, gpu: &GpuScene, scene: &Scene, order: &[usize]) {
+/// Draws `order`, switching to `pipeline(object)` whenever it changes.
+fn draw_objects<'p>(
+    pass: &mut wgpu::RenderPass<'_>,
+    gpu: &GpuScene,
+    scene: &Scene,
+    order: &[usize],
+    pipeline: impl Fn(usize) -> &'p wgpu::RenderPipeline,
+) {
+    let mut current: Option<&wgpu::RenderPipeline> = None;
     for &i in order {
+        let p = pipeline(i);
+        if current.is_none_or(|c| !std::ptr::eq(c, p)) {
+            pass.set_pipeline(p);
+            current = Some(p);
+        }
         let object = &scene.objects[i];
         let mesh = &gpu.meshes[object.mesh];
         if mesh.index_count == 0 {

@@ -32,8 +32,18 @@ pub fn deferred_source() -> String {
     [CONVENTIONS, FRAME_BINDINGS, LIGHTING, DEFERRED].join("\n")
 }
 
-/// The forward module with `tangent_lights` interpolated light vectors on the tangent-space path.
+/// The forward pass's `custom_shade` when a material has no custom shader: the lit colour as is.
+pub const DEFAULT_CUSTOM_SHADE: &str =
+    "fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32> {\n    return color;\n}\n";
+
+/// The forward module with `tangent_lights` interpolated light vectors on the tangent-space path
+/// and the built-in (identity) `custom_shade`.
 pub fn forward_source(tangent_lights: u32) -> String {
+    forward_source_with(tangent_lights, DEFAULT_CUSTOM_SHADE)
+}
+
+/// The forward module with a material's own `custom_shade` (WGSL that defines that function).
+pub fn forward_source_with(tangent_lights: u32, custom_shade: &str) -> String {
     let varyings: String =
         (0..tangent_lights).map(|i| format!("    @location({}) l{i}: vec3<f32>,\n", 5 + i)).collect();
     let vertex: String = (0..tangent_lights)
@@ -43,7 +53,8 @@ pub fn forward_source(tangent_lights: u32) -> String {
     let forward = FORWARD
         .replace("    // @tangent-lights-varyings\n", &varyings)
         .replace("    // @tangent-lights-vertex\n", &vertex)
-        .replace("        // @tangent-lights-fragment\n", &fragment);
+        .replace("        // @tangent-lights-fragment\n", &fragment)
+        .replace("// @custom-shade\n", custom_shade);
     [CONVENTIONS, FRAME_BINDINGS, LIGHTING, &format!("const TANGENT_LIGHTS: u32 = {tangent_lights}u;\n"), &forward]
         .join("\n")
 }
@@ -64,7 +75,10 @@ mod tests {
     #[test]
     fn every_marker_is_expanded() {
         for (name, source) in modules() {
-            assert!(!source.contains("@tangent-lights"), "{name} still has a marker");
+            assert!(
+                !source.contains("@tangent-lights") && !source.contains("@custom-shade"),
+                "{name} still has a marker"
+            );
         }
         assert!(forward_source(2).contains("@location(6) l1: vec3<f32>,"));
         assert!(!forward_source(2).contains(" l2:"));

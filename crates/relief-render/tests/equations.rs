@@ -111,6 +111,7 @@ fn scene(filter: Filter, world_from_local: Mat4, camera: Camera) -> Scene {
         objects: vec![Object { mesh: 0, material: 0, world_from_local }],
         lights: lights(),
         camera,
+        user_uniforms: Vec::new(),
     }
 }
 
@@ -174,6 +175,7 @@ fn render_mode(
         view: ViewMode::Shaded,
         shading_override: Some(model),
         clear_color: Vec3::ZERO,
+        time: 0.0,
     };
     renderer.render(ctx, &mut gpu, scene, &target, &options).unwrap();
     target.read_rgba8(ctx).unwrap()

@@ -121,6 +121,7 @@ fn normal_view_centre(ctx: &GpuContext, material: Material, map: Texture, world_
         objects: vec![Object { mesh: 0, material: 0, world_from_local }],
         lights: vec![Light::point(Vec3::new(0.0, 0.0, 2.0), Vec3::ONE)],
         camera: ortho_camera(),
+        user_uniforms: Vec::new(),
     };
     let p = *render(ctx, &scene, ViewMode::Normals).get_pixel(SIZE / 2, SIZE / 2);
     Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 255.0 * 2.0 - Vec3::ONE
@@ -154,4 +155,68 @@ fn directx_flag_flips_green_only() {
         assert!((n_gl - tilt).length() < 0.02, "{backend}: {n_gl}");
         assert!((n_dx - Vec3::new(tilt.x, -tilt.y, tilt.z)).length() < 0.02, "{backend}: {n_dx}");
     }
+}
+
+const ADD_USER: &str = "fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32> {\n    return vec4<f32>(color.rgb + c.user[0].xyz, color.a);\n}\n";
+
+#[test]
+fn forward_masked_properties_reach_a_custom_shader() {
+    use relief_core::property::{RenderMask, Value};
+    use relief_core::world::{World, props};
+    use relief_render::Pipeline;
+    // A user property on an entity, masked for the forward pass, is the shader's c.user[0].
+    let world = World::new();
+    let mesh = world.add_mesh(primitives::quad(2.0, 2.0));
+    let material = world
+        .add_material(Material { custom_shader: Some(ADD_USER.into()), ..glow(Vec3::ZERO, 1.0, AlphaMode::Opaque) });
+    let quad = world.spawn_model(world.root(), "quad", mesh, material).unwrap();
+    let camera = world.spawn_camera(world.root(), "camera", Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO, 0.8).unwrap();
+    world.set(camera, props::ORTHO_HEIGHT, Value::Float(2.0)).unwrap();
+    world.set_with_mask(quad, "tint", Value::Vec3(Vec3::new(0.25, 0.5, 0.0)), RenderMask::FORWARD).unwrap();
+    // Not masked for the forward pass: must not take a slot.
+    world.set(quad, "aaa_script_only", Value::Float(9.0)).unwrap();
+    for (backend, ctx) in common::contexts() {
+        for pipeline in [Pipeline::Forward, Pipeline::Deferred] {
+            let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
+            let mut renderer = Renderer::new(&ctx, target.format(), 1);
+            let scene = world.snapshot();
+            let mut gpu = renderer.upload(&ctx, &scene).unwrap();
+            let options = FrameOptions { pipeline, clear_color: Vec3::ZERO, ..FrameOptions::default() };
+            renderer.render(&ctx, &mut gpu, &scene, &target, &options).unwrap();
+            let p = *target.read_rgba8(&ctx).unwrap().get_pixel(SIZE / 2, SIZE / 2);
+            let expected = encode_srgb8(Vec3::new(0.25, 0.5, 0.0));
+            assert!(close(&p, expected, 1), "{backend} {pipeline:?}: {p:?}, expected {expected:?}");
+            // The next frame sees a new value.
+            world.set(quad, "tint", Value::Vec3(Vec3::new(0.0, 0.0, 1.0))).unwrap();
+            let scene = world.snapshot();
+            renderer.render(&ctx, &mut gpu, &scene, &target, &options).unwrap();
+            let p = *target.read_rgba8(&ctx).unwrap().get_pixel(SIZE / 2, SIZE / 2);
+            assert!(close(&p, [0, 0, 255], 1), "{backend} {pipeline:?}: {p:?} after the change");
+            world.set(quad, "tint", Value::Vec3(Vec3::new(0.25, 0.5, 0.0))).unwrap();
+        }
+    }
+}
+
+#[test]
+fn a_broken_custom_shader_is_an_error_naming_the_material() {
+    let (_, ctx) = common::contexts().swap_remove(0);
+    let scene = Scene {
+        meshes: vec![primitives::quad(2.0, 2.0).into()],
+        materials: vec![
+            Material::default(),
+            Material {
+                custom_shader: Some("fn custom_shade(color: vec4<f32>) -> f32 { return oops; }".into()),
+                ..Material::default()
+            },
+        ],
+        objects: vec![Object { mesh: 0, material: 1, world_from_local: Mat4::IDENTITY }],
+        camera: ortho_camera(),
+        ..Scene::default()
+    };
+    let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
+    let mut renderer = Renderer::new(&ctx, target.format(), 1);
+    let mut gpu = renderer.upload(&ctx, &scene).unwrap();
+    let err = renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap_err().to_string();
+    assert!(err.contains("material 1") && err.contains("custom shader"), "{err}");
+    assert!(err.contains("oops"), "naga's message points at the problem: {err}");
 }

@@ -92,7 +92,7 @@ fn material_layout() -> RustLayout {
 }
 
 fn object_layout() -> RustLayout {
-    rust_layout!(ObjectRaw { world_from_local, normal_from_local, params })
+    rust_layout!(ObjectRaw { world_from_local, normal_from_local, params, user })
 }
 
 #[test]
@@ -131,7 +131,7 @@ fn gpu_structs_match_their_wgsl_twins() {
 
     // Known values, so a change that moved both sides in step (e.g. a new field) is still noticed.
     let sizes: Vec<usize> = pairs.iter().map(|(_, r)| r.size).collect();
-    assert_eq!(sizes, [288, 80, 80, 128]);
+    assert_eq!(sizes, [288, 80, 80, 256]);
     assert_eq!(offset_of!(ObjectRaw, params), 112, "mat3x3 columns are padded to 16 bytes");
 
     // The comparison must catch a reordered field: swap two offsets and it has to complain.

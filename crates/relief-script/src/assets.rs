@@ -55,6 +55,7 @@ pub(crate) const MATERIAL_FIELDS: &[&str] = &[
     "normal_scale",
     "normal_green_down",
     "shading",
+    "shader",
 ];
 
 fn colour3(value: &LuaValue, field: &str) -> Result<Vec3, String> {
@@ -141,6 +142,20 @@ pub(crate) fn set_material_field(
             LuaValue::Boolean(b) => m.normal_green_down = *b,
             other => return Err(format!("material `{field}` must be true or false, not a {}", type_name(other))),
         },
+        "shader" => {
+            m.custom_shader = match value {
+                LuaValue::Nil => None,
+                LuaValue::String(source) => {
+                    Some(source.to_str().map_err(|e| format!("material `shader`: {e}"))?.as_ref().into())
+                }
+                other => {
+                    return Err(format!(
+                        "material `shader` must be WGSL source defining custom_shade (a string) or nil, not a {}",
+                        type_name(other)
+                    ));
+                }
+            }
+        }
         "diffuse_texture" => m.diffuse_texture = texture(value, field, texture_count)?,
         "normal_texture" => m.normal_texture = texture(value, field, texture_count)?,
         _ => return Err(format!("materials have no field `{field}`; they have: {}", MATERIAL_FIELDS.join(", "))),
@@ -167,6 +182,10 @@ fn get_material_field(lua: &Lua, m: &Material, field: &str) -> mlua::Result<LuaV
         "alpha_cutoff" => Ok(LuaValue::Number(m.alpha_cutoff as f64)),
         "normal_scale" => Ok(LuaValue::Number(m.normal_scale as f64)),
         "normal_green_down" => Ok(LuaValue::Boolean(m.normal_green_down)),
+        "shader" => match &m.custom_shader {
+            Some(source) => s(source),
+            None => Ok(LuaValue::Nil),
+        },
         "alpha_mode" => s(match m.alpha_mode {
             AlphaMode::Opaque => "opaque",
             AlphaMode::Mask => "mask",

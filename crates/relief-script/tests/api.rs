@@ -276,3 +276,29 @@ fn materials_are_handles_edited_in_place() {
     let (_, text) = failure("bad-material", "local m = relief.material{}\nm.normal_mode = 'sideways'\n");
     assert!(text.contains("scene.lua:2:") && text.contains("tangent, object, none"), "{text}");
 }
+
+#[test]
+fn a_forward_masked_property_reaches_the_material_shader() {
+    let (world, script) = common::run(
+        "custom-shader",
+        r#"
+        local glow = relief.material{ shader = [[
+            fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32> {
+                return vec4<f32>(color.rgb + c.user[0].xyz, color.a);
+            }
+        ]] }
+        cube = relief.model{ mesh = relief.mesh.cube(1), material = glow }
+        cube.tint = vec3(0.25, 0.5, 0.0)
+        cube:set_mask("tint", "forward")
+        cube.private = 3.0
+        assert(glow.shader:find("custom_shade"))
+        "#,
+    );
+    script.unwrap();
+    let scene = world.snapshot();
+    assert_eq!(scene.user_uniforms.len(), 1);
+    let names: Vec<&str> = scene.user_uniforms[0].iter().map(|(n, _)| n.as_ref()).collect();
+    assert_eq!(names, ["tint"], "only forward-masked properties reach the shader");
+    assert_eq!(scene.user_uniforms[0][0].1, glam::Vec4::new(0.25, 0.5, 0.0, 0.0));
+    assert!(scene.materials[0].custom_shader.as_deref().is_some_and(|s| s.contains("c.user[0]")));
+}

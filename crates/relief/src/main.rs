@@ -401,8 +401,9 @@ fn render_script(job: &RenderJob<'_>, path: &Path, allow: &[PathBuf]) -> anyhow:
         };
         let scene = world.snapshot();
         let out = job.path(frame, numbered);
-        write_frame(ctx, target, renderer, gpu_scene, &scene, job, &out)?;
         let t = job.time + frame as f32 * dt;
+        let timed = RenderJob { options: FrameOptions { time: t, ..job.options }, ..*job };
+        write_frame(ctx, target, renderer, gpu_scene, &scene, &timed, &out)?;
         let gpu = job.gpu;
         println!(
             "wrote {} ({}×{}, {}, {} frame {frame} at t = {t:.3} s)",

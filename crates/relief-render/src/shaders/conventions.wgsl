@@ -21,7 +21,7 @@ struct Frame {
     cluster_grid: vec4<u32>,
     // x: near, y: far, z: slices / ln(far / near).
     cluster_depth: vec4<f32>,
-    // x, y: target size in pixels.
+    // x, y: target size in pixels; z: time in seconds (for custom shaders).
     viewport: vec4<f32>,
 };
 
@@ -58,6 +58,8 @@ struct Object {
     normal_from_local: mat3x3<f32>,
     // x: -1 when world_from_local mirrors (flips tangent handedness), else 1.
     params: vec4<f32>,
+    // The object's forward-masked properties in name order (relief_core::scene::Scene::user_uniforms).
+    user: array<vec4<f32>, 8>,
 };
 
 const VIEW_SHADED: u32 = 0u;

@@ -16,6 +16,31 @@
 @group(1) @binding(6) var emissive_sampler: sampler;
 @group(2) @binding(0) var<uniform> object: Object;
 
+// What a material's custom shader sees (see relief_core::Material::custom_shader).
+struct CustomInput {
+    uv: vec2<f32>,
+    position_world: vec3<f32>,
+    // The shading normal in world space, after normal mapping.
+    n_world: vec3<f32>,
+    time: f32,
+    user: array<vec4<f32>, 8>,
+};
+
+// @custom-shade
+
+fn apply_custom(color: vec4<f32>, uv: vec2<f32>, position_world: vec3<f32>, n_world: vec3<f32>) -> vec4<f32> {
+    if frame.params.y != VIEW_SHADED {
+        return color;
+    }
+    var c: CustomInput;
+    c.uv = uv;
+    c.position_world = position_world;
+    c.n_world = n_world;
+    c.time = frame.viewport.z;
+    c.user = object.user;
+    return custom_shade(color, c);
+}
+
 // TANGENT_LIGHTS (1, 2, 4 or 8) is defined by the Rust side per pipeline variant, with the
 // tangent-lights markers below expanded to match, so a scene with one light interpolates one vector.
 
@@ -176,7 +201,8 @@ fn fs_world(in: WorldVarying) -> @location(0) vec4<f32> {
     let identity = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
     let acc = light_all(in.clip.xy, in.position_world, identity, shading_model(), surface.n, v, s.albedo.rgb, material.specular.rgb, material.specular.a);
     let count = light_span(in.clip.xy, in.position_world).y;
-    return output(acc, count, s, surface.n, surface.t, surface.w, in.uv);
+    let color = output(acc, count, s, surface.n, surface.t, surface.w, in.uv);
+    return apply_custom(color, in.uv, in.position_world, surface.n);
 }
 
 // ---- deferred G-buffer ----
@@ -312,5 +338,6 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
         }
     }
     let n_world = t * n_tangent.x + b * n_tangent.y + n_geo * n_tangent.z;
-    return output(acc, count, s, n_world, t, w, in.uv);
+    let color = output(acc, count, s, n_world, t, w, in.uv);
+    return apply_custom(color, in.uv, in.position_world, normalize(n_world));
 }
