@@ -197,6 +197,15 @@ pub struct LightsOptions {
     pub lights: u32,
     /// Seconds; every light circles its own home position.
     pub time: f32,
+    /// About how many lights reach any point of the walls and floor once there are enough of
+    /// them: each light's range is chosen from the count so this stays constant.
+    pub reach: f32,
+}
+
+impl Default for LightsOptions {
+    fn default() -> Self {
+        Self { lights: 256, time: 0.0, reach: 8.0 }
+    }
 }
 
 /// Room size of the lights demo: a floor `ROOM`×`ROOM` and walls `ROOM / 2` high.
@@ -238,9 +247,9 @@ pub fn lights_scene(options: &LightsOptions) -> Scene {
     let mut objects = vec![Object { mesh: 0, material: 0, world_from_local: Mat4::IDENTITY }];
     objects.extend(walls.iter().map(|&m| Object { mesh: 1, material: 0, world_from_local: m }));
 
-    // Lit area (floor and three walls) shared so that about 8 ranges overlap any point.
+    // Lit area (floor and three walls) shared so that about `reach` ranges overlap any point.
     let area = ROOM * ROOM + 3.0 * ROOM * half;
-    let range = (8.0 * area / (std::f32::consts::PI * n as f32)).sqrt().min(6.0);
+    let range = (options.reach.max(0.1) * area / (std::f32::consts::PI * n as f32)).sqrt().min(6.0);
     let mut lights = Vec::with_capacity(n as usize);
     for i in 0..n {
         let (a, b, c) = (hash(i, 1), hash(i, 2), hash(i, 3));

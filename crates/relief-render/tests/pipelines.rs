@@ -67,7 +67,7 @@ fn transparency_scene() -> Scene {
 fn scenes() -> Vec<(&'static str, Scene)> {
     vec![
         ("demo", demo::demo_scene(&DemoOptions::default())),
-        ("64 lights", demo::lights_scene(&LightsOptions { lights: 64, time: 0.7 })),
+        ("64 lights", demo::lights_scene(&LightsOptions { lights: 64, time: 0.7, ..Default::default() })),
         ("transparency", transparency_scene()),
     ]
 }
@@ -94,7 +94,7 @@ fn culling_is_conservative() {
     // range window makes lights contribute exactly nothing past their range, so the two images may
     // differ only by rounding — a light missing from a cluster would show as a dark tile.
     for (backend, ctx) in common::contexts() {
-        let scene = demo::lights_scene(&LightsOptions { lights: 256, time: 1.3 });
+        let scene = demo::lights_scene(&LightsOptions { lights: 256, time: 1.3, ..Default::default() });
         for pipeline in [Pipeline::Forward, Pipeline::Deferred] {
             let base = FrameOptions { pipeline, normal_path: NormalPath::WorldSpace, ..FrameOptions::default() };
             let all = render(&ctx, &scene, FrameOptions { culling: false, ..base });
@@ -108,7 +108,7 @@ fn culling_is_conservative() {
 
 #[test]
 fn light_count_view_shows_culling() {
-    let scene = demo::lights_scene(&LightsOptions { lights: 512, time: 0.0 });
+    let scene = demo::lights_scene(&LightsOptions { lights: 512, time: 0.0, ..Default::default() });
     let (_, ctx) = common::contexts().swap_remove(0);
     for pipeline in [Pipeline::Forward, Pipeline::Deferred] {
         let view = |culling| {
@@ -169,7 +169,7 @@ fn deferred_refuses_msaa_targets() {
 
 #[test]
 fn compute_culling_matches_the_cpu_reference() {
-    let scene = demo::lights_scene(&LightsOptions { lights: 1024, time: 0.25 });
+    let scene = demo::lights_scene(&LightsOptions { lights: 1024, time: 0.25, ..Default::default() });
     for (backend, ctx) in common::contexts() {
         let target = OffscreenTarget::new(&ctx, W, H, 1).unwrap();
         let mut renderer = Renderer::new(&ctx, target.format(), 1);
@@ -205,7 +205,7 @@ fn compute_culling_matches_the_cpu_reference() {
 
 #[test]
 fn cpu_fallback_culling_draws_the_same_image() {
-    let scene = demo::lights_scene(&LightsOptions { lights: 300, time: 2.0 });
+    let scene = demo::lights_scene(&LightsOptions { lights: 300, time: 2.0, ..Default::default() });
     for (backend, ctx) in common::contexts() {
         let target = OffscreenTarget::new(&ctx, W, H, 1).unwrap();
         let mut images = Vec::new();
@@ -224,7 +224,7 @@ fn cpu_fallback_culling_draws_the_same_image() {
 #[test]
 fn sixty_five_thousand_lights_render_in_both_pipelines() {
     // The cap is memory, not a shader constant: 65,536 lights in one scene.
-    let scene = demo::lights_scene(&LightsOptions { lights: 65_536, time: 0.0 });
+    let scene = demo::lights_scene(&LightsOptions { lights: 65_536, time: 0.0, ..Default::default() });
     assert_eq!(scene.lights.len(), 65_536);
     let (backend, ctx) = common::contexts().swap_remove(0);
     let mut images = Vec::new();

@@ -318,6 +318,19 @@ pub(crate) fn install(lua: &Lua) -> mlua::Result<()> {
         })?,
     )?;
     relief.set(
+        "load_model",
+        lua.create_function(|lua, (path, parent): (LuaValue, Option<LuaValue>)| {
+            let LuaValue::String(path) = path else {
+                return Err(where_error(lua, "relief.load_model needs a path (a string)"));
+            };
+            let parent = match parent {
+                None | Some(LuaValue::Nil) => None,
+                Some(p) => Some(entity_arg(lua, &p, "relief.load_model(path, parent): parent")?),
+            };
+            assets::load_model(lua, &path.to_string_lossy(), parent)
+        })?,
+    )?;
+    relief.set(
         "set_active_camera",
         lua.create_function(|lua, cam: LuaValue| {
             let id = entity_arg(lua, &cam, "relief.set_active_camera(camera): camera")?;

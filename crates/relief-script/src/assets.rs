@@ -417,6 +417,27 @@ fn load_texture(lua: &Lua, path: &str, options: Option<&Table>) -> mlua::Result<
     Ok(TextureHandle(shared.world.add_texture(texture)))
 }
 
+/// `relief.load_model(path [, parent])`: imports a glTF or OBJ file found below the script's folder
+/// (or an `--allow-path` folder) into the hierarchy, under a new entity named after the file, and
+/// returns that entity.
+pub(crate) fn load_model(
+    lua: &Lua,
+    path: &str,
+    parent: Option<relief_core::world::EntityId>,
+) -> mlua::Result<LuaValue> {
+    let shared = shared(lua)?;
+    let fail = |m: String| where_error(lua, format!("relief.load_model(\"{path}\"): {m}"));
+    let resolved = resolve_readable(&shared.script_dir, &shared.allowed, path).map_err(fail)?;
+    let imported = relief_assets::import(&resolved).map_err(|e| fail(e.to_string()))?;
+    let world = &shared.world;
+    let name = resolved.file_stem().map_or_else(|| "model".to_string(), |s| s.to_string_lossy().into_owned());
+    let group = world
+        .spawn(parent.unwrap_or_else(|| world.root()), relief_core::world::EntityKind::Entity, &name)
+        .map_err(|e| fail(e.to_string()))?;
+    imported.instantiate(world, group).map_err(|e| fail(e.to_string()))?;
+    Ok(LuaValue::UserData(crate::entity::push_entity(lua, group)?))
+}
+
 fn builtin_texture(lua: &Lua, name: &'static str, make: fn() -> Texture) -> mlua::Result<TextureHandle> {
     let shared = shared(lua)?;
     let mut cache = shared.builtin_textures.lock().unwrap_or_else(|e| e.into_inner());

@@ -302,3 +302,39 @@ fn a_forward_masked_property_reaches_the_material_shader() {
     assert_eq!(scene.user_uniforms[0][0].1, glam::Vec4::new(0.25, 0.5, 0.0, 0.0));
     assert!(scene.materials[0].custom_shader.as_deref().is_some_and(|s| s.contains("c.user[0]")));
 }
+
+#[test]
+fn models_load_into_the_hierarchy_from_the_scripts_folder() {
+    let dir = common::scratch("load-model");
+    // A unit quad as OBJ (V up, as OBJ has it), beside the script.
+    std::fs::write(
+        dir.join("tile.obj"),
+        "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+    )
+    .unwrap();
+    let script = dir.join("scene.lua");
+    std::fs::write(
+        &script,
+        "local holder = relief.entity{ name = \"holder\", position = vec3(0, 2, 0) }\n\
+         tile = relief.load_model(\"tile.obj\", holder)\n\
+         assert(tile.name == \"tile\")\n\
+         assert(tile:parent().name == \"holder\")\n",
+    )
+    .unwrap();
+    let world = relief_core::world::World::new();
+    relief_script::Script::load(&script, world.clone(), relief_script::ScriptOptions::default()).unwrap();
+    let scene = world.snapshot();
+    assert_eq!(scene.objects.len(), 1, "the OBJ's one mesh became a model");
+    assert_eq!(scene.meshes.last().map(|m| m.triangle_count()), Some(2), "the quad was triangulated");
+    let y = scene.objects[0].world_from_local.transform_point3(glam::Vec3::ZERO).y;
+    assert!((y - 2.0).abs() < 1e-5, "it sits under its parent ({y})");
+
+    std::fs::write(&script, "relief.load_model(\"../outside.obj\")\n").unwrap();
+    let Err(err) =
+        relief_script::Script::load(&script, relief_core::world::World::new(), relief_script::ScriptOptions::default())
+    else {
+        panic!("a model outside the folder is refused");
+    };
+    let err = err.to_string();
+    assert!(err.contains("scene.lua:1") && err.contains("outside"), "{err}");
+}

@@ -26,6 +26,9 @@ pub struct BenchArgs {
     /// Light counts for `--suite lights`, comma-separated.
     #[arg(long, default_value = "1,16,256,1024,4096,16384", value_delimiter = ',')]
     pub lights: Vec<u32>,
+    /// About how many lights reach each point of the lights room (`--suite lights`).
+    #[arg(long, default_value_t = 8.0)]
+    pub reach: f32,
     /// Forward rendering without culling is skipped above this many lights (it becomes unbearable).
     #[arg(long, default_value_t = 256)]
     pub unculled_max: u32,
@@ -111,13 +114,17 @@ fn run_lights(args: &BenchArgs) -> anyhow::Result<()> {
     if let Some(&zero) = args.lights.iter().find(|&&n| n == 0 || n > 1 << 20) {
         anyhow::bail!("--lights {zero}: each count must be between 1 and 1048576");
     }
+    if !(0.1..=1000.0).contains(&args.reach) {
+        anyhow::bail!("--reach {}: must be between 0.1 and 1000", args.reach);
+    }
     let gpu = GpuArgs { msaa: Some(1), ..args.gpu.clone() };
     let (ctx, target) = open_target(&gpu, Pipeline::Deferred)?;
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
     println!(
-        "relief bench --suite lights: {}×{}, MSAA 1, {} timed frames per cell (fewer above 4096 lights), {}",
+        "relief bench --suite lights: {}×{}, MSAA 1, about {} lights reaching each point, {} timed frames per cell (fewer above 4096 lights), {}",
         gpu.width,
         gpu.height,
+        args.reach,
         args.frames,
         ctx.describe()
     );
@@ -128,7 +135,7 @@ fn run_lights(args: &BenchArgs) -> anyhow::Result<()> {
     ];
     let mut rows: Vec<(u32, Vec<Option<f64>>)> = Vec::new();
     for &n in &args.lights {
-        let scene = demo::lights_scene(&demo::LightsOptions { lights: n, time: 0.5 });
+        let scene = demo::lights_scene(&demo::LightsOptions { lights: n, time: 0.5, reach: args.reach });
         let mut gpu_scene = renderer.upload(&ctx, &scene)?;
         let frames = if n > 4096 { (args.frames / 4).max(3) } else { args.frames };
         let mut times: Vec<Vec<f64>> = vec![Vec::new(); modes.len()];

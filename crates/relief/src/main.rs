@@ -66,6 +66,9 @@ enum Command {
         /// Number of point lights in `--demo lights`.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_048_576))]
         lights: Option<u32>,
+        /// About how many lights reach each point in `--demo lights` (their ranges follow).
+        #[arg(long, default_value_t = 8.0, value_parser = parse_reach)]
+        reach: f32,
         /// Rendering pipeline: forward or deferred (default: forward, or what a script sets in
         /// `relief.root.pipeline`).
         #[arg(long, value_parser = parse_pipeline)]
@@ -156,6 +159,14 @@ fn parse_finite(s: &str, what: &str) -> Result<f32, String> {
     Ok(v)
 }
 
+fn parse_reach(s: &str) -> Result<f32, String> {
+    let v = parse_finite(s, "reach")?;
+    if !(0.1..=1000.0).contains(&v) {
+        return Err(format!("reach `{s}` must be between 0.1 and 1000"));
+    }
+    Ok(v)
+}
+
 fn parse_time(s: &str) -> Result<f32, String> {
     parse_finite(s, "time")
 }
@@ -198,6 +209,7 @@ struct RenderJob<'a> {
     tangents: TangentMethod,
     demo: &'a str,
     lights: Option<u32>,
+    reach: f32,
     /// Whether --pipeline / --culling were given; otherwise a script may choose.
     pipeline_given: bool,
     culling_given: bool,
@@ -282,7 +294,7 @@ fn render_lights_demo(job: &RenderJob<'_>) -> anyhow::Result<()> {
     let (frames, numbered) = job.frames();
     for frame in frames {
         let t = job.time + frame as f32 / job.fps;
-        let scene = demo::lights_scene(&demo::LightsOptions { lights, time: t });
+        let scene = demo::lights_scene(&demo::LightsOptions { lights, time: t, reach: job.reach });
         let path = job.path(frame, numbered);
         write_frame(&ctx, &target, &mut renderer, &mut gpu_scene, &scene, job, &path)?;
         let gpu = job.gpu;
@@ -424,6 +436,7 @@ fn main() -> ExitCode {
             scene,
             demo,
             lights,
+            reach,
             pipeline,
             culling,
             gpu,
@@ -456,6 +469,7 @@ fn main() -> ExitCode {
                 tangents: *tangents,
                 demo,
                 lights: *lights,
+                reach: *reach,
                 pipeline_given: pipeline.is_some(),
                 culling_given: culling.is_some(),
             };
