@@ -20,7 +20,7 @@ use gltf::mesh::Mode;
 use gltf::texture::{MagFilter, MinFilter, WrappingMode};
 use relief_core::material::UvTransform;
 use relief_core::texture::{ColorSpace, Filter, TextureId, Wrap};
-use relief_core::{AlphaMode, Material, NormalMapMode, Projection};
+use relief_core::{AlphaMode, Material, NormalMapMode, Projection, ShadingModel};
 
 use crate::geometry::{self, GeometryError, MissingNormals, RawPrimitive, Shading};
 use crate::images::{self, Decoded};
@@ -39,7 +39,8 @@ const INFINITE_FAR: f32 = 1000.0;
 const MAX_VIEWLESS_ELEMENTS: usize = 1 << 24;
 
 pub fn import(path: &Path) -> Result<Imported, ImportError> {
-    let bytes = std::fs::read(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
+    let bytes =
+        crate::uri::read_bounded(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
     let gltf_error = |source| ImportError::Gltf { path: path.to_path_buf(), source };
     let gltf = gltf::Gltf::from_slice_without_validation(&bytes).map_err(gltf_error)?;
     drop(bytes);
@@ -90,7 +91,7 @@ fn load_buffers(
             gltf::buffer::Source::Uri(u) => match uri::resolve(u, base_dir).map_err(&fail)? {
                 UriSource::Data { bytes, .. } => bytes,
                 UriSource::File(file) => {
-                    std::fs::read(&file).map_err(|e| fail(format!("cannot read {}: {e}", file.display())))?
+                    crate::uri::read_bounded(&file).map_err(|e| fail(format!("cannot read {}: {e}", file.display())))?
                 }
             },
         };
@@ -440,18 +441,7 @@ impl Importer {
             let id = self.texture(&info.texture(), ColorSpace::Linear, "metallic-roughness", &name);
             out.metallic_roughness_texture = Some(id);
             out.metallic_roughness_uv = transform(info.tex_coord(), info.texture_transform());
-            // The factors multiply per-texel values the Blinn-Phong stand-in cannot sample; use the
-            // texture's average (roughness in G, metalness in B) so a metal-flagged material is not
-            // taken as a mirror-smooth or fully metallic one everywhere.
-            if let Some(t) = self.out.textures.get(id) {
-                let n = (t.rgba8.len() / 4).max(1) as f32;
-                let mean = |c: usize| t.rgba8.iter().skip(c).step_by(4).map(|&v| v as f32 / 255.0).sum::<f32>() / n;
-                let textured =
-                    from_metallic_roughness(base, a, pbr.metallic_factor() * mean(2), pbr.roughness_factor() * mean(1));
-                out.diffuse = textured.diffuse;
-                out.specular = textured.specular;
-                out.shininess = textured.shininess;
-            }
+            // The renderer multiplies the factors by this texture per texel (blue metal, green rough).
         }
         if let Some(normal) = m.normal_texture() {
             out.normal_texture = Some(self.texture(&normal.texture(), ColorSpace::Linear, "normal", &name));
@@ -641,16 +631,17 @@ impl Importer {
     }
 }
 
-/// The metallic-roughness parameters, plus the Blinn-Phong approximation the current renderer
-/// draws until the PBR model exists: diffuse = base colour × (1 − metallic) (metals reflect only
-/// specularly), specular from F0 = lerp(0.04, base, metallic), shininess 2/α² − 2 with α =
-/// roughness² (the Blinn-Phong lobe of matching width).
+/// A glTF material: PBR shading from the base colour, metallic and roughness. The Blinn-Phong
+/// fields hold the documented conversion (`relief_core::shading::surface_params`: specular =
+/// lerp(0.04, base, metallic), shininess = 2/α² − 2 with α = roughness²) for tools that read
+/// them; the renderer converts per pixel, with the textures applied, when Blinn-Phong is forced.
 fn from_metallic_roughness(base: Vec3, alpha: f32, metallic: f32, roughness: f32) -> Material {
     let metallic = metallic.clamp(0.0, 1.0);
     let roughness = roughness.clamp(0.0, 1.0);
     let alpha_ggx = (roughness * roughness).max(1e-3);
     Material {
-        diffuse: base * (1.0 - metallic),
+        diffuse: base,
+        shading: ShadingModel::Pbr,
         opacity: alpha,
         specular: Vec3::splat(0.04).lerp(base, metallic),
         shininess: (2.0 / (alpha_ggx * alpha_ggx) - 2.0).clamp(1.0, 1024.0),

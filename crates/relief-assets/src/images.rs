@@ -85,7 +85,7 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, String> {
 
 /// Reads and decodes an image file.
 pub fn decode_file(path: &Path) -> Result<Decoded, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let bytes = crate::uri::read_bounded(path).map_err(|e| format!("{}: {e}", path.display()))?;
     decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))
 }
 

@@ -171,6 +171,7 @@ fn height_to_normal_texture(decoded: &Decoded, multiplier: f32) -> Texture {
 }
 
 pub fn import(path: &Path) -> Result<Imported, ImportError> {
+    crate::uri::check_readable(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
     let file = std::fs::File::open(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
     let model_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
@@ -180,6 +181,10 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
     let (models, materials) = tobj::load_obj_buf(&mut std::io::BufReader::new(file), &options, |mtl| {
         let mtl_path = model_dir.join(mtl);
         mtl_dirs.borrow_mut().push(mtl_path.parent().map(Path::to_path_buf).unwrap_or_default());
+        // A device or an oversized file is refused before tobj reads it (it reads to the end).
+        if crate::uri::check_readable(&mtl_path).is_err() {
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
         tobj::load_mtl(&mtl_path)
     })
     .map_err(|source| ImportError::Obj { path: path.to_path_buf(), source })?;

@@ -84,6 +84,39 @@ pub fn decode_base64(s: &str) -> Result<Vec<u8>, String> {
     Ok(out)
 }
 
+/// The most a model file, buffer or image may take: far beyond any real asset, and a bound on what
+/// a hostile file can make the importer allocate.
+pub const MAX_FILE_BYTES: u64 = 1 << 31;
+
+/// Checks that `path` is a regular file of at most `MAX_FILE_BYTES`, so a URI naming a device
+/// (`/dev/zero`) or a pipe can never make a read run forever or exhaust memory.
+pub fn check_readable(path: &std::path::Path) -> std::io::Result<u64> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("{} bytes is more than the {MAX_FILE_BYTES}-byte limit", meta.len()),
+        ));
+    }
+    Ok(meta.len())
+}
+
+/// Reads a whole file after [`check_readable`], never more than its checked size (plus one byte, to
+/// notice a file that grows while it is read).
+pub fn read_bounded(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let len = check_readable(path)?;
+    let mut out = Vec::with_capacity(len as usize);
+    std::fs::File::open(path)?.take(len + 1).read_to_end(&mut out)?;
+    if out.len() as u64 > len {
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidData, "the file grew while it was read"));
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -443,3 +443,21 @@ fn obj_reads_mtl_fields_flips_v_once_and_survives_bad_files() {
     let imported = import(&path).unwrap();
     assert!(imported.warnings.iter().any(|w| w.contains("material library")));
 }
+
+#[test]
+fn uris_naming_devices_are_refused_not_read_forever() {
+    // /dev/zero would be an endless read: the importer must check for a regular file first.
+    let dir = std::env::temp_dir().join(format!("relief-devzero-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("devzero.gltf");
+    std::fs::write(&path, r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":36,"uri":"/dev/zero"}]}"#).unwrap();
+    let start = std::time::Instant::now();
+    let err = relief_assets::import(&path).map(|_| ()).unwrap_err().to_string();
+    assert!(err.contains("/dev/zero") && err.contains("regular file"), "{err}");
+    assert!(start.elapsed() < std::time::Duration::from_secs(5), "refused at once");
+    let obj = dir.join("devzero.obj");
+    std::fs::write(&obj, "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    // A material library that cannot be read is a warning or an error, but never a hang.
+    let _ = relief_assets::import(&obj);
+    assert!(start.elapsed() < std::time::Duration::from_secs(5));
+}

@@ -25,6 +25,9 @@ pub enum ShadingModel {
     BlinnPhong,
     /// Thesis equation 18.
     Phong,
+    /// Cook-Torrance with the GGX distribution, height-correlated Smith visibility and Schlick's
+    /// Fresnel, as the glTF specification's appendix B describes, from `metallic` and `roughness`.
+    Pbr,
 }
 
 impl ShadingModel {
@@ -32,6 +35,7 @@ impl ShadingModel {
         match s {
             "blinn-phong" => Some(Self::BlinnPhong),
             "phong" => Some(Self::Phong),
+            "pbr" => Some(Self::Pbr),
             _ => None,
         }
     }

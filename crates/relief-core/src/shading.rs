@@ -87,6 +87,122 @@ pub fn smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
+/// Blinn-Phong exponent with the lobe width of a GGX lobe of perceptual `roughness` (α = r²):
+/// `2/α² − 2`, clamped to 1..4096. Used when a metallic-roughness material is drawn with
+/// Blinn-Phong or Phong.
+pub fn roughness_to_shininess(roughness: f32) -> f32 {
+    let a = (roughness * roughness).max(1e-3);
+    (2.0 / (a * a) - 2.0).clamp(1.0, 4096.0)
+}
+
+/// Inverse of [`roughness_to_shininess`]: the perceptual roughness whose GGX lobe matches a
+/// Blinn-Phong exponent, for Blinn-Phong materials drawn with the PBR model.
+pub fn shininess_to_roughness(shininess: f32) -> f32 {
+    (2.0 / (shininess.max(0.0) + 2.0)).sqrt().sqrt().clamp(0.03, 1.0)
+}
+
+/// The parameters one reflection model needs at a surface point, after converting a material
+/// authored for another model (the conversions are documented in the README):
+/// - metallic-roughness → Blinn-Phong/Phong: diffuse = base × (1 − metallic), specular =
+///   lerp(0.04, base, metallic), shininess = [`roughness_to_shininess`];
+/// - Blinn-Phong/Phong → PBR: base = diffuse, metallic = 0, roughness = [`shininess_to_roughness`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceParams {
+    /// Diffuse colour (Blinn-Phong, Phong) or base colour (PBR), linear.
+    pub albedo: Vec3,
+    pub specular: Vec3,
+    pub shininess: f32,
+    pub metallic: f32,
+    pub roughness: f32,
+}
+
+/// `albedo` is the textured diffuse/base colour; `authored` the model the material was made for.
+pub fn surface_params(material: &Material, albedo: Vec3, model: ShadingModel) -> SurfaceParams {
+    let authored_pbr = material.shading == ShadingModel::Pbr;
+    let (metallic, roughness) = (material.metallic.clamp(0.0, 1.0), material.roughness.clamp(0.0, 1.0));
+    match (model, authored_pbr) {
+        (ShadingModel::Pbr, true) => {
+            SurfaceParams { albedo, specular: Vec3::ZERO, shininess: 0.0, metallic, roughness }
+        }
+        (ShadingModel::Pbr, false) => SurfaceParams {
+            albedo,
+            specular: Vec3::ZERO,
+            shininess: 0.0,
+            metallic: 0.0,
+            roughness: shininess_to_roughness(material.shininess),
+        },
+        (_, true) => SurfaceParams {
+            albedo: albedo * (1.0 - metallic),
+            specular: Vec3::splat(0.04).lerp(albedo, metallic),
+            shininess: roughness_to_shininess(roughness),
+            metallic,
+            roughness,
+        },
+        (_, false) => SurfaceParams {
+            albedo,
+            specular: material.specular,
+            shininess: material.shininess,
+            metallic: 0.0,
+            roughness: 0.0,
+        },
+    }
+}
+
+/// The colour the ambient term lights. Under PBR ambient stands for a uniform environment, which a
+/// surface reflects as its diffuse colour plus its specular F0, so metals are not black where no
+/// light reaches.
+pub fn ambient_albedo(model: ShadingModel, p: &SurfaceParams) -> Vec3 {
+    match model {
+        ShadingModel::Pbr => p.albedo * (1.0 - p.metallic) + Vec3::splat(0.04).lerp(p.albedo, p.metallic),
+        ShadingModel::BlinnPhong | ShadingModel::Phong => p.albedo,
+    }
+}
+
+/// The GGX normal distribution for α = roughness².
+pub fn ggx_distribution(n_dot_h: f32, alpha: f32) -> f32 {
+    let a2 = alpha * alpha;
+    let d = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;
+    a2 / (std::f32::consts::PI * d * d)
+}
+
+/// Height-correlated Smith visibility, `G / (4 |n·l| |n·v|)`, as glTF's appendix B has it.
+pub fn smith_visibility(n_dot_l: f32, n_dot_v: f32, alpha: f32) -> f32 {
+    let a2 = alpha * alpha;
+    let gv = n_dot_l * (n_dot_v * n_dot_v * (1.0 - a2) + a2).sqrt();
+    let gl = n_dot_v * (n_dot_l * n_dot_l * (1.0 - a2) + a2).sqrt();
+    let sum = gv + gl;
+    if sum > 0.0 { 0.5 / sum } else { 0.0 }
+}
+
+/// Schlick's Fresnel.
+pub fn fresnel_schlick(f0: Vec3, v_dot_h: f32) -> Vec3 {
+    f0 + (Vec3::ONE - f0) * (1.0 - v_dot_h.clamp(0.0, 1.0)).powi(5)
+}
+
+/// Cook-Torrance diffuse and specular for one light of `light_color` (glTF appendix B). Light
+/// colours are scaled by π so that a white Lambertian surface lit head-on reflects exactly the
+/// light's colour, as it does under Blinn-Phong; the two models then agree on diffuse brightness.
+pub fn pbr_terms(n: Vec3, l: Vec3, v: Vec3, p: &SurfaceParams, light_color: Vec3) -> (Vec3, Vec3) {
+    let n_dot_l = n.dot(l);
+    if n_dot_l <= 0.0 {
+        return (Vec3::ZERO, Vec3::ZERO);
+    }
+    let n_dot_v = n.dot(v).abs().max(1e-4);
+    let h = (v + l).normalize_or_zero();
+    let alpha = (p.roughness * p.roughness).max(1e-3);
+    let f0 = Vec3::splat(0.04).lerp(p.albedo, p.metallic);
+    let f = fresnel_schlick(f0, v.dot(h));
+    let c_diff = p.albedo * (1.0 - p.metallic);
+    let diffuse = (Vec3::ONE - f) * c_diff * light_color * n_dot_l;
+    let specular = std::f32::consts::PI
+        * f
+        * ggx_distribution(n.dot(h).max(0.0), alpha)
+        * smith_visibility(n_dot_l, n_dot_v, alpha)
+        * light_color
+        * n_dot_l;
+    (diffuse, specular)
+}
+
 /// What one surface point looks like to the lighting code.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Surface {
@@ -141,16 +257,27 @@ fn window(light: &Light, d: f32) -> f32 {
 pub fn shade(surface: &Surface, material: &Material, model: ShadingModel, camera: Vec3, lights: &[Light]) -> Shaded {
     let v = (camera - surface.position).normalize_or_zero();
     let n = surface.normal;
+    let p = surface_params(material, surface.albedo, model);
     let mut out = Shaded { emissive: material.emissive, ..Shaded::default() };
     for light in lights {
         let (l, factor) = light_incidence(light, surface.position);
-        out.ambient += ambient(light.color, surface.albedo, material.ambient, light.ambient);
-        out.diffuse += factor * diffuse(n, l, light.color, surface.albedo);
-        let s = match model {
-            ShadingModel::BlinnPhong => specular_coefficient_blinn_phong(n, l, v, material.shininess),
-            ShadingModel::Phong => specular_coefficient_phong(n, l, v, material.shininess),
-        };
-        out.specular += factor * s * material.specular * light.color;
+        out.ambient += ambient(light.color, ambient_albedo(model, &p), material.ambient, light.ambient);
+        match model {
+            ShadingModel::Pbr => {
+                let (d, s) = pbr_terms(n, l, v, &p, light.color);
+                out.diffuse += factor * d;
+                out.specular += factor * s;
+            }
+            ShadingModel::BlinnPhong | ShadingModel::Phong => {
+                out.diffuse += factor * diffuse(n, l, light.color, p.albedo);
+                let s = if model == ShadingModel::Phong {
+                    specular_coefficient_phong(n, l, v, p.shininess)
+                } else {
+                    specular_coefficient_blinn_phong(n, l, v, p.shininess)
+                };
+                out.specular += factor * s * p.specular * light.color;
+            }
+        }
     }
     out
 }
@@ -413,6 +540,56 @@ mod tests {
             assert!((oct_decode(oct_encode(n)) - n).length() < 1e-6, "{n}");
         }
         assert!(worst < 1e-3, "worst component error {worst}");
+    }
+
+    #[test]
+    fn ggx_is_normalised_over_the_hemisphere() {
+        // ∫ D(h) (n·h) dω = 1 for every roughness: the distribution conserves microfacet area.
+        for roughness in [0.2f32, 0.5, 0.9] {
+            let alpha = roughness * roughness;
+            let (steps_t, steps_p) = (2000, 16);
+            let mut sum = 0.0f64;
+            for i in 0..steps_t {
+                let theta = (i as f32 + 0.5) / steps_t as f32 * std::f32::consts::FRAC_PI_2;
+                let d_omega = theta.sin() * (std::f32::consts::FRAC_PI_2 / steps_t as f32) * std::f32::consts::TAU;
+                sum += (ggx_distribution(theta.cos(), alpha) * theta.cos() * d_omega) as f64 / steps_p as f64
+                    * steps_p as f64;
+            }
+            assert!((sum - 1.0).abs() < 0.01, "roughness {roughness}: ∫ D cosθ dω = {sum}");
+        }
+    }
+
+    #[test]
+    fn pbr_fresnel_metals_and_the_light_behind() {
+        let dielectric =
+            SurfaceParams { albedo: Vec3::ONE, specular: Vec3::ZERO, shininess: 0.0, metallic: 0.0, roughness: 0.5 };
+        // Head-on: F = F0 = 0.04, so the diffuse is 96 % of the Lambertian colour.
+        let (d, _) = pbr_terms(Vec3::Z, Vec3::Z, Vec3::Z, &dielectric, Vec3::ONE);
+        assert!((d.x - 0.96).abs() < 1e-5, "{d}");
+        let metal = SurfaceParams { metallic: 1.0, albedo: Vec3::new(1.0, 0.8, 0.3), ..dielectric };
+        let (d, s) = pbr_terms(Vec3::Z, Vec3::Z, Vec3::Z, &metal, Vec3::ONE);
+        assert_eq!(d, Vec3::ZERO, "metals have no diffuse");
+        assert!(s.y < s.x && s.z < s.y, "a gold-coloured metal reflects gold: {s}");
+        let (d, s) = pbr_terms(Vec3::Z, Vec3::new(0.0, 0.3, -1.0).normalize(), Vec3::Z, &metal, Vec3::ONE);
+        assert_eq!((d, s), (Vec3::ZERO, Vec3::ZERO), "light behind the surface adds nothing");
+    }
+
+    #[test]
+    fn model_conversions_round_trip() {
+        for r in [0.2f32, 0.3, 0.6, 0.8] {
+            let back = shininess_to_roughness(roughness_to_shininess(r));
+            assert!((back - r).abs() < 1e-3, "{r} → {back}");
+        }
+        let gold = Material { shading: ShadingModel::Pbr, metallic: 1.0, roughness: 0.4, ..Material::default() };
+        let base = Vec3::new(1.0, 0.8, 0.3);
+        let as_blinn = surface_params(&gold, base, ShadingModel::BlinnPhong);
+        assert_eq!(as_blinn.albedo, Vec3::ZERO);
+        assert_eq!(as_blinn.specular, base);
+        assert!((as_blinn.shininess - roughness_to_shininess(0.4)).abs() < 1e-4);
+        let plastic = Material { shininess: 64.0, ..Material::default() };
+        let as_pbr = surface_params(&plastic, Vec3::ONE, ShadingModel::Pbr);
+        assert_eq!(as_pbr.metallic, 0.0);
+        assert!((as_pbr.roughness - shininess_to_roughness(64.0)).abs() < 1e-6);
     }
 
     #[test]

@@ -84,6 +84,7 @@ impl FrameRaw {
             None => 0,
             Some(ShadingModel::BlinnPhong) => 1,
             Some(ShadingModel::Phong) => 2,
+            Some(ShadingModel::Pbr) => 3,
         };
         let aspect = grid.width as f32 / grid.height as f32;
         let clip_from_world = camera.clip_from_world(aspect);
@@ -151,6 +152,8 @@ pub struct MaterialRaw {
     pub specular: [f32; 4],
     pub emissive: [f32; 4],
     pub flags: [u32; 4],
+    /// Metallic, roughness, occlusion strength.
+    pub pbr: [f32; 4],
 }
 
 impl MaterialRaw {
@@ -170,6 +173,7 @@ impl MaterialRaw {
         let shading = match m.shading {
             ShadingModel::BlinnPhong => 0,
             ShadingModel::Phong => 1,
+            ShadingModel::Pbr => 2,
         };
         Self {
             diffuse: m.diffuse.extend(m.opacity).to_array(),
@@ -177,6 +181,7 @@ impl MaterialRaw {
             specular: m.specular.extend(m.shininess).to_array(),
             emissive: m.emissive.extend(m.normal_scale).to_array(),
             flags: [normal_mode, u32::from(m.normal_green_down), shading, alpha_mode],
+            pbr: [m.metallic.clamp(0.0, 1.0), m.roughness.clamp(0.0, 1.0), m.occlusion_strength.clamp(0.0, 1.0), 0.0],
         }
     }
 }

@@ -193,6 +193,8 @@ pub struct Renderer {
     /// Cluster boxes for the last grid and projection, which rarely change between frames.
     cluster_aabbs: Option<ClusterBoxes>,
     white: GpuTexture,
+    /// 1×1 white in linear space, for data maps (metallic-roughness, occlusion) that are absent.
+    white_linear: GpuTexture,
     flat_normal: GpuTexture,
 }
 
@@ -263,9 +265,11 @@ impl Renderer {
         let [d0, d1] = texture_entries(1);
         let [n0, n1] = texture_entries(3);
         let [e0, e1] = texture_entries(5);
+        let [m0, m1] = texture_entries(7);
+        let [o0, o1] = texture_entries(9);
         let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief material"),
-            entries: &[uniform_entry(0, vf), d0, d1, n0, n1, e0, e1],
+            entries: &[uniform_entry(0, vf), d0, d1, n0, n1, e0, e1, m0, m1, o0, o1],
         });
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief object"),
@@ -289,6 +293,9 @@ impl Renderer {
             Self::frame_bind_group(ctx, &frame_layout, &frame_buffer, [&lights, &cluster_headers, &cluster_indices]);
         let white =
             texture::upload(ctx, usize::MAX, &solid_texture([255; 4], ColorSpace::Srgb), "relief default white")
+                .expect("1×1 fits any adapter");
+        let white_linear =
+            texture::upload(ctx, usize::MAX, &solid_texture([255; 4], ColorSpace::Linear), "relief default white data")
                 .expect("1×1 fits any adapter");
         let flat_normal = texture::upload(
             ctx,
@@ -317,6 +324,7 @@ impl Renderer {
             force_cpu_culling: false,
             cluster_aabbs: None,
             white,
+            white_linear,
             flat_normal,
         }
     }
@@ -470,6 +478,8 @@ impl Renderer {
             let diffuse = m.diffuse_texture.map_or(&self.white, |t| &gpu.textures[t].1);
             let normal = m.normal_texture.map_or(&self.flat_normal, |t| &gpu.textures[t].1);
             let emissive = m.emissive_texture.map_or(&self.white, |t| &gpu.textures[t].1);
+            let metallic_roughness = m.metallic_roughness_texture.map_or(&self.white_linear, |t| &gpu.textures[t].1);
+            let occlusion = m.occlusion_texture.map_or(&self.white_linear, |t| &gpu.textures[t].1);
             let raw = MaterialRaw::from_material(m, m.normal_texture.is_some());
             let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(&format!("relief material {i}")),
@@ -487,6 +497,16 @@ impl Renderer {
                     wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&normal.sampler) },
                     wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&emissive.view) },
                     wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(&emissive.sampler) },
+                    wgpu::BindGroupEntry {
+                        binding: 7,
+                        resource: wgpu::BindingResource::TextureView(&metallic_roughness.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 8,
+                        resource: wgpu::BindingResource::Sampler(&metallic_roughness.sampler),
+                    },
+                    wgpu::BindGroupEntry { binding: 9, resource: wgpu::BindingResource::TextureView(&occlusion.view) },
+                    wgpu::BindGroupEntry { binding: 10, resource: wgpu::BindingResource::Sampler(&occlusion.sampler) },
                 ],
             });
             let uploaded = GpuMaterial { source: m.clone(), bind_group, blended: m.is_blended() };

@@ -140,7 +140,7 @@ fn expected(
 fn cases() -> Vec<(NormalPath, ShadingModel, (Pipeline, bool))> {
     let mut out = Vec::new();
     for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
-        for model in [ShadingModel::BlinnPhong, ShadingModel::Phong] {
+        for model in [ShadingModel::BlinnPhong, ShadingModel::Phong, ShadingModel::Pbr] {
             for mode in MODES {
                 out.push((path, model, mode));
             }
@@ -419,6 +419,42 @@ fn twenty_lights_in_one_pass_match_the_equations() {
                 Some(expected(&scene, position, uv, ShadingModel::BlinnPhong, shading::sample_nearest))
             });
             assert!(c.max_diff <= 2, "{backend} {path:?}: pixel {:?} differs by {} levels", c.worst, c.max_diff);
+        }
+    }
+}
+
+#[test]
+fn metallic_roughness_materials_match_the_equations() {
+    // Authored for PBR: drawn with it, and converted to Blinn-Phong when that is forced.
+    let camera = Camera {
+        position: Vec3::new(0.0, 0.0, 3.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
+    };
+    let mut scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
+    scene.materials[0] =
+        Material { shading: ShadingModel::Pbr, metallic: 0.6, roughness: 0.35, ..scene.materials[0].clone() };
+    for (backend, ctx) in common::contexts() {
+        for model in [ShadingModel::Pbr, ShadingModel::BlinnPhong] {
+            for mode in MODES {
+                let image = render_mode(&ctx, &scene, NormalPath::WorldSpace, model, mode);
+                let c = compare(&image, |x, y| {
+                    let uv = Vec2::new((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
+                    let position = Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0);
+                    Some(expected(&scene, position, uv, model, shading::sample_nearest))
+                });
+                eprintln!("pbr-authored {backend} {model:?} {mode:?}: max diff {} at {:?}", c.max_diff, c.worst);
+                // The G-buffer keeps the base colour at 8-bit sRGB; metals tint their highlights with
+                // it (F0), which moves a highlight pixel by up to one level more than forward.
+                let tolerance = if mode.0 == Pipeline::Deferred { 3 } else { 2 };
+                assert!(
+                    c.max_diff <= tolerance,
+                    "{backend} {model:?} {mode:?}: pixel {:?} differs by {}",
+                    c.worst,
+                    c.max_diff
+                );
+            }
         }
     }
 }

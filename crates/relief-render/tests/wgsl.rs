@@ -88,7 +88,7 @@ fn light_layout() -> RustLayout {
 }
 
 fn material_layout() -> RustLayout {
-    rust_layout!(MaterialRaw { diffuse, ambient, specular, emissive, flags })
+    rust_layout!(MaterialRaw { diffuse, ambient, specular, emissive, flags, pbr })
 }
 
 fn object_layout() -> RustLayout {
@@ -131,7 +131,7 @@ fn gpu_structs_match_their_wgsl_twins() {
 
     // Known values, so a change that moved both sides in step (e.g. a new field) is still noticed.
     let sizes: Vec<usize> = pairs.iter().map(|(_, r)| r.size).collect();
-    assert_eq!(sizes, [288, 80, 80, 256]);
+    assert_eq!(sizes, [288, 80, 96, 256]);
     assert_eq!(offset_of!(ObjectRaw, params), 112, "mat3x3 columns are padded to 16 bytes");
 
     // The comparison must catch a reordered field: swap two offsets and it has to complain.

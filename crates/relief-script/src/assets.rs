@@ -56,6 +56,8 @@ pub(crate) const MATERIAL_FIELDS: &[&str] = &[
     "normal_green_down",
     "shading",
     "shader",
+    "metallic",
+    "roughness",
 ];
 
 fn colour3(value: &LuaValue, field: &str) -> Result<Vec3, String> {
@@ -120,6 +122,8 @@ pub(crate) fn set_material_field(
         "opacity" => m.opacity = number(value, field)?.clamp(0.0, 1.0),
         "alpha_cutoff" => m.alpha_cutoff = number(value, field)?.clamp(0.0, 1.0),
         "normal_scale" => m.normal_scale = number(value, field)?,
+        "metallic" => m.metallic = number(value, field)?.clamp(0.0, 1.0),
+        "roughness" => m.roughness = number(value, field)?.clamp(0.0, 1.0),
         "alpha_mode" => {
             m.alpha_mode = match word(value, field, &["opaque", "mask", "blend"])? {
                 "mask" => AlphaMode::Mask,
@@ -135,7 +139,7 @@ pub(crate) fn set_material_field(
             }
         }
         "shading" => {
-            let s = word(value, field, &["blinn-phong", "phong"])?;
+            let s = word(value, field, &["blinn-phong", "phong", "pbr"])?;
             m.shading = ShadingModel::parse(s).unwrap_or_default();
         }
         "normal_green_down" => match value {
@@ -181,6 +185,8 @@ fn get_material_field(lua: &Lua, m: &Material, field: &str) -> mlua::Result<LuaV
         "opacity" => Ok(LuaValue::Number(m.opacity as f64)),
         "alpha_cutoff" => Ok(LuaValue::Number(m.alpha_cutoff as f64)),
         "normal_scale" => Ok(LuaValue::Number(m.normal_scale as f64)),
+        "metallic" => Ok(LuaValue::Number(m.metallic as f64)),
+        "roughness" => Ok(LuaValue::Number(m.roughness as f64)),
         "normal_green_down" => Ok(LuaValue::Boolean(m.normal_green_down)),
         "shader" => match &m.custom_shader {
             Some(source) => s(source),
@@ -199,6 +205,7 @@ fn get_material_field(lua: &Lua, m: &Material, field: &str) -> mlua::Result<LuaV
         "shading" => s(match m.shading {
             ShadingModel::BlinnPhong => "blinn-phong",
             ShadingModel::Phong => "phong",
+            ShadingModel::Pbr => "pbr",
         }),
         "diffuse_texture" => tex(m.diffuse_texture),
         "normal_texture" => tex(m.normal_texture),

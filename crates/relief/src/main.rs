@@ -103,7 +103,7 @@ enum Command {
         /// Normal-mapping path: tangent (the thesis's) or world.
         #[arg(long, default_value = "tangent", value_parser = parse_path)]
         normal_path: NormalPath,
-        /// Reflection model for every material: blinn-phong or phong (default: each material's own).
+        /// Reflection model for every material: blinn-phong, phong or pbr (default: each material's own).
         #[arg(long, value_parser = parse_shading)]
         shading: Option<ShadingModel>,
         /// Tangent generation for the built-in demo: mikktspace or per-triangle (the thesis's equation 23).
@@ -136,7 +136,7 @@ fn parse_path(s: &str) -> Result<NormalPath, String> {
 }
 
 fn parse_shading(s: &str) -> Result<ShadingModel, String> {
-    one_of(s, "shading model", &["blinn-phong", "phong"], ShadingModel::parse)
+    one_of(s, "shading model", &["blinn-phong", "phong", "pbr"], ShadingModel::parse)
 }
 
 fn parse_tangents(s: &str) -> Result<TangentMethod, String> {

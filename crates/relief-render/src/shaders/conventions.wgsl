@@ -14,7 +14,7 @@ struct Frame {
     // rgb: sum over all lights of ambient coefficient x colour. Ambient is not attenuated (thesis
     // equation 16), so it is summed once on the CPU rather than per light, and culling cannot drop it.
     ambient: vec4<f32>,
-    // x: light count, y: view mode, z: shading override (0 per material, 1 Blinn-Phong, 2 Phong),
+    // x: light count, y: view mode, z: shading override (0 per material, 1 Blinn-Phong, 2 Phong, 3 PBR),
     // w: 1 when lights come from the cluster lists, 0 when every light is applied to every pixel.
     params: vec4<u32>,
     // x, y: tiles across and down; z: depth slices; w: tile side in pixels.
@@ -49,8 +49,11 @@ struct Material {
     // rgb: emissive colour; a: normal scale.
     emissive: vec4<f32>,
     // x: normal mode (0 none, 1 tangent space, 2 object space); y: green points down (DirectX);
-    // z: shading model (0 Blinn-Phong, 1 Phong); w: alpha mode (0 opaque, 1 mask, 2 blend).
+    // z: shading model the material was made for (0 Blinn-Phong, 1 Phong, 2 PBR);
+    // w: alpha mode (0 opaque, 1 mask, 2 blend).
     flags: vec4<u32>,
+    // x: metallic, y: perceptual roughness, z: occlusion strength.
+    pbr: vec4<f32>,
 };
 
 struct Object {

@@ -34,7 +34,17 @@ fn fs_deferred(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let position_world = world.xyz / world.w;
     let v = normalize(frame.camera_position.xyz - position_world);
     let identity = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
-    let acc = light_all(frag.xy, position_world, identity, u32(packed.w + 0.5), n, v, albedo, specular, packed.z);
+    let model = u32(packed.w + 0.5);
+    var p: SurfaceParams;
+    p.albedo = albedo;
+    if model == MODEL_PBR {
+        p.metallic = specular.x;
+        p.roughness = packed.z;
+    } else {
+        p.specular = specular;
+        p.shininess = packed.z;
+    }
+    let acc = light_all(frag.xy, position_world, identity, model, n, v, p);
     switch frame.params.y {
         case VIEW_NORMALS: {
             return data_color(n * 0.5 + 0.5);

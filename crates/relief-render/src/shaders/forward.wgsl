@@ -14,6 +14,10 @@
 @group(1) @binding(4) var normal_sampler: sampler;
 @group(1) @binding(5) var emissive_texture: texture_2d<f32>;
 @group(1) @binding(6) var emissive_sampler: sampler;
+@group(1) @binding(7) var metallic_roughness_texture: texture_2d<f32>;
+@group(1) @binding(8) var metallic_roughness_sampler: sampler;
+@group(1) @binding(9) var occlusion_texture: texture_2d<f32>;
+@group(1) @binding(10) var occlusion_sampler: sampler;
 @group(2) @binding(0) var<uniform> object: Object;
 
 // What a material's custom shader sees (see relief_core::Material::custom_shader).
@@ -75,10 +79,13 @@ fn vertex_basis(v: VertexIn) -> Basis {
 
 fn shading_model() -> u32 {
     if frame.params.z == 1u {
-        return 0u;
+        return MODEL_BLINN_PHONG;
     }
     if frame.params.z == 2u {
-        return 1u;
+        return MODEL_PHONG;
+    }
+    if frame.params.z == 3u {
+        return MODEL_PBR;
     }
     return material.flags.z;
 }
@@ -88,6 +95,11 @@ struct Sampled {
     normal_texel: vec3<f32>,
     // Emissive colour × emissive texture (white when the material has none).
     emissive: vec3<f32>,
+    // Metallic and roughness factors × the metallic-roughness texture (blue, green).
+    metallic: f32,
+    roughness: f32,
+    // 1 where nothing occludes; blends the occlusion texture's red by the material's strength.
+    occlusion: f32,
 };
 
 // Both textures are sampled before any branch or discard, as uniform control flow requires.
@@ -97,7 +109,17 @@ fn sample_material(uv: vec2<f32>) -> Sampled {
     s.albedo = vec4<f32>(texel.rgb * material.diffuse.rgb, texel.a * material.diffuse.a);
     s.normal_texel = textureSample(normal_texture, normal_sampler, uv).rgb;
     s.emissive = material.emissive.rgb * textureSample(emissive_texture, emissive_sampler, uv).rgb;
+    let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, uv);
+    s.metallic = material.pbr.x * mr.b;
+    s.roughness = material.pbr.y * mr.g;
+    let ao = textureSample(occlusion_texture, occlusion_sampler, uv).r;
+    s.occlusion = 1.0 + material.pbr.z * (ao - 1.0);
     return s;
+}
+
+// The chosen model's parameters for this material at this pixel.
+fn surface_of(s: Sampled, model: u32) -> SurfaceParams {
+    return convert_surface(material.flags.z, model, s.albedo.rgb, material.specular.rgb, material.specular.a, s.metallic, s.roughness);
 }
 
 fn alpha_rejected(alpha: f32) -> bool {
@@ -116,9 +138,12 @@ fn mapped_normal_world(texel: vec3<f32>, t: vec3<f32>, b: vec3<f32>, n: vec3<f32
     return n;
 }
 
-// Emission plus the frame's summed ambient light (equation 16 over all lights at once).
+// Emission plus the frame's summed ambient light (equation 16 over all lights at once), darkened
+// by the occlusion map.
 fn unlit(s: Sampled) -> vec3<f32> {
-    return s.emissive + frame.ambient.rgb * s.albedo.rgb * material.ambient.rgb;
+    let model = shading_model();
+    let albedo = ambient_albedo(model, surface_of(s, model));
+    return s.emissive + frame.ambient.rgb * albedo * material.ambient.rgb * s.occlusion;
 }
 
 fn output(acc: Terms, light_count: u32, s: Sampled, n_world: vec3<f32>, t_world: vec3<f32>, w: f32, uv: vec2<f32>) -> vec4<f32> {
@@ -199,7 +224,8 @@ fn fs_world(in: WorldVarying) -> @location(0) vec4<f32> {
     let surface = world_surface(in, s);
     let v = normalize(frame.camera_position.xyz - in.position_world);
     let identity = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
-    let acc = light_all(in.clip.xy, in.position_world, identity, shading_model(), surface.n, v, s.albedo.rgb, material.specular.rgb, material.specular.a);
+    let model = shading_model();
+    let acc = light_all(in.clip.xy, in.position_world, identity, model, surface.n, v, surface_of(s, model));
     let count = light_span(in.clip.xy, in.position_world).y;
     let color = output(acc, count, s, surface.n, surface.t, surface.w, in.uv);
     return apply_custom(color, in.uv, in.position_world, surface.n);
@@ -208,11 +234,12 @@ fn fs_world(in: WorldVarying) -> @location(0) vec4<f32> {
 // ---- deferred G-buffer ----
 
 struct GBuffer {
-    // rgb: albedo (sRGB target); a: 1 where geometry was drawn.
+    // rgb: diffuse colour (Blinn-Phong, Phong) or base colour (PBR), sRGB target; a: 1 where drawn.
     @location(0) albedo: vec4<f32>,
-    // xy: octahedral world normal after normal mapping; z: shininess; w: shading model.
+    // xy: octahedral world normal after normal mapping; z: shininess (roughness under PBR);
+    // w: shading model.
     @location(1) normal: vec4<f32>,
-    // rgb: specular colour.
+    // rgb: specular colour (Blinn-Phong, Phong) or (metallic, 0, 0) (PBR).
     @location(2) specular: vec4<f32>,
     // rgb: emission plus the frame's ambient light on this surface, already final.
     @location(3) unlit: vec4<f32>,
@@ -228,9 +255,13 @@ fn fs_gbuffer(in: WorldVarying) -> GBuffer {
     }
     let surface = world_surface(in, s);
     var out: GBuffer;
-    out.albedo = vec4<f32>(s.albedo.rgb, 1.0);
-    out.normal = vec4<f32>(oct_encode(surface.n), material.specular.a, f32(shading_model()));
-    out.specular = vec4<f32>(material.specular.rgb, 1.0);
+    let model = shading_model();
+    let p = surface_of(s, model);
+    out.albedo = vec4<f32>(p.albedo, 1.0);
+    // Roughness shapes highlights sharply, so under PBR it takes the 16-bit slot of shininess.
+    let pbr = model == MODEL_PBR;
+    out.normal = vec4<f32>(oct_encode(surface.n), select(p.shininess, p.roughness, pbr), f32(model));
+    out.specular = vec4<f32>(select(p.specular, vec3<f32>(p.metallic, 0.0, 0.0), pbr), 1.0);
     out.unlit = vec4<f32>(unlit(s), 1.0);
     out.depth = bitcast<u32>(in.clip.z);
     return out;
@@ -317,7 +348,7 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
     var acc: Terms;
     var count = frame.params.x;
     if culled {
-        acc = light_all(in.clip.xy, in.position_world, tangent_from_world, model, n_tangent, v, s.albedo.rgb, material.specular.rgb, material.specular.a);
+        acc = light_all(in.clip.xy, in.position_world, tangent_from_world, model, n_tangent, v, surface_of(s, model));
         count = light_span(in.clip.xy, in.position_world).y;
     } else {
         var interpolated = array<vec3<f32>, TANGENT_LIGHTS>(
@@ -332,7 +363,7 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
                 l = tangent_from_world * light_direction_world(light, in.position_world);
             }
             let factor = light_factor(light, in.position_world);
-            let terms = light_terms(light, model, n_tangent, l, v, factor, s.albedo.rgb, material.specular.rgb, material.specular.a);
+            let terms = light_terms(light, model, n_tangent, l, v, factor, surface_of(s, model));
             acc.diffuse += terms.diffuse;
             acc.specular += terms.specular;
         }

@@ -7,6 +7,89 @@ struct Terms {
     specular: vec3<f32>,
 };
 
+const MODEL_BLINN_PHONG: u32 = 0u;
+const MODEL_PHONG: u32 = 1u;
+const MODEL_PBR: u32 = 2u;
+const PI: f32 = 3.14159265;
+
+// What the chosen reflection model needs at a pixel (relief_core::shading::SurfaceParams).
+struct SurfaceParams {
+    // Diffuse colour (Blinn-Phong, Phong) or base colour (PBR), linear.
+    albedo: vec3<f32>,
+    specular: vec3<f32>,
+    shininess: f32,
+    metallic: f32,
+    roughness: f32,
+};
+
+fn roughness_to_shininess(roughness: f32) -> f32 {
+    let a = max(roughness * roughness, 1e-3);
+    return clamp(2.0 / (a * a) - 2.0, 1.0, 4096.0);
+}
+
+fn shininess_to_roughness(shininess: f32) -> f32 {
+    return clamp(sqrt(sqrt(2.0 / (max(shininess, 0.0) + 2.0))), 0.03, 1.0);
+}
+
+// Converts a material authored for one model into the parameters of `model`
+// (relief_core::shading::surface_params).
+fn convert_surface(authored: u32, model: u32, albedo: vec3<f32>, specular: vec3<f32>, shininess: f32, metallic: f32, roughness: f32) -> SurfaceParams {
+    var p: SurfaceParams;
+    let authored_pbr = authored == MODEL_PBR;
+    if model == MODEL_PBR {
+        p.albedo = albedo;
+        p.metallic = select(0.0, metallic, authored_pbr);
+        p.roughness = select(shininess_to_roughness(shininess), roughness, authored_pbr);
+    } else if authored_pbr {
+        p.albedo = albedo * (1.0 - metallic);
+        p.specular = mix(vec3<f32>(0.04), albedo, metallic);
+        p.shininess = roughness_to_shininess(roughness);
+        p.metallic = metallic;
+        p.roughness = roughness;
+    } else {
+        p.albedo = albedo;
+        p.specular = specular;
+        p.shininess = shininess;
+    }
+    return p;
+}
+
+// The colour the ambient term lights. Under PBR, ambient stands for a uniform environment, which
+// a surface reflects as its diffuse colour plus its specular F0 (so metals are not black where no
+// light reaches) — relief_core::shading::ambient_albedo.
+fn ambient_albedo(model: u32, p: SurfaceParams) -> vec3<f32> {
+    let pbr = p.albedo * (1.0 - p.metallic) + mix(vec3<f32>(0.04), p.albedo, p.metallic);
+    return select(p.albedo, pbr, model == MODEL_PBR);
+}
+
+// Cook-Torrance (glTF appendix B): GGX, height-correlated Smith, Schlick. Light colours are
+// scaled by pi so a white Lambertian surface lit head-on reflects the light's colour, as under
+// Blinn-Phong (relief_core::shading::pbr_terms).
+fn pbr_terms(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, p: SurfaceParams, light_color: vec3<f32>) -> Terms {
+    var out: Terms;
+    let n_dot_l = dot(n, l);
+    if n_dot_l <= 0.0 {
+        return out;
+    }
+    let n_dot_v = max(abs(dot(n, v)), 1e-4);
+    let h_sum = v + l;
+    let h_len = length(h_sum);
+    let h = select(vec3<f32>(0.0), h_sum / h_len, h_len > 0.0);
+    let alpha = max(p.roughness * p.roughness, 1e-3);
+    let a2 = alpha * alpha;
+    let f0 = mix(vec3<f32>(0.04), p.albedo, p.metallic);
+    let f = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - clamp(dot(v, h), 0.0, 1.0), 5.0);
+    let n_dot_h = max(dot(n, h), 0.0);
+    let dd = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;
+    let d = a2 / (PI * dd * dd);
+    let gv = n_dot_l * sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2);
+    let gl = n_dot_v * sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2);
+    let vis = select(0.0, 0.5 / (gv + gl), gv + gl > 0.0);
+    out.diffuse = (vec3<f32>(1.0) - f) * p.albedo * (1.0 - p.metallic) * light_color * n_dot_l;
+    out.specular = PI * f * d * vis * light_color * n_dot_l;
+    return out;
+}
+
 fn pow_positive(x: f32, e: f32) -> f32 {
     if x <= 0.0 {
         return 0.0;
@@ -64,34 +147,30 @@ fn light_factor(light: Light, position_world: vec3<f32>) -> f32 {
     return factor;
 }
 
-// One light's diffuse and specular terms (equations 17-19). n, l, v share one space and are unit
-// length; factor is light_factor's result.
-fn light_terms(
-    light: Light,
-    model: u32,
-    n: vec3<f32>,
-    l: vec3<f32>,
-    v: vec3<f32>,
-    factor: f32,
-    albedo: vec3<f32>,
-    specular: vec3<f32>,
-    shininess: f32,
-) -> Terms {
+// One light's diffuse and specular terms (equations 17-19, or Cook-Torrance). n, l, v share one
+// space and are unit length; factor is light_factor's result.
+fn light_terms(light: Light, model: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, factor: f32, p: SurfaceParams) -> Terms {
     var out: Terms;
+    if model == MODEL_PBR {
+        let t = pbr_terms(n, l, v, p, light.color.rgb);
+        out.diffuse = factor * t.diffuse;
+        out.specular = factor * t.specular;
+        return out;
+    }
     let n_dot_l = dot(n, l);
-    out.diffuse = factor * max(0.0, n_dot_l) * light.color.rgb * albedo;
+    out.diffuse = factor * max(0.0, n_dot_l) * light.color.rgb * p.albedo;
     var s = 0.0;
     if n_dot_l > 0.0 {
-        if model == 1u {
-            s = pow_positive(dot(v, reflect(-l, n)), shininess);
+        if model == MODEL_PHONG {
+            s = pow_positive(dot(v, reflect(-l, n)), p.shininess);
         } else {
             let h_sum = v + l;
             let h_len = length(h_sum);
             let h = select(vec3<f32>(0.0), h_sum / h_len, h_len > 0.0);
-            s = pow_positive(dot(n, h), shininess);
+            s = pow_positive(dot(n, h), p.shininess);
         }
     }
-    out.specular = factor * s * specular * light.color.rgb;
+    out.specular = factor * s * p.specular * light.color.rgb;
     return out;
 }
 
@@ -131,9 +210,7 @@ fn light_all(
     model: u32,
     n: vec3<f32>,
     v: vec3<f32>,
-    albedo: vec3<f32>,
-    specular: vec3<f32>,
-    shininess: f32,
+    p: SurfaceParams,
 ) -> Terms {
     var acc: Terms;
     let span = light_span(frag_xy, position_world);
@@ -146,7 +223,7 @@ fn light_all(
             continue;
         }
         let l = space_from_world * light_direction_world(light, position_world);
-        let t = light_terms(light, model, n, l, v, factor, albedo, specular, shininess);
+        let t = light_terms(light, model, n, l, v, factor, p);
         acc.diffuse += t.diffuse;
         acc.specular += t.specular;
     }
