@@ -16,6 +16,7 @@ mod error;
 mod geometry;
 mod gltf_import;
 mod images;
+pub mod manager;
 pub mod obj;
 mod scene_build;
 mod uri;
@@ -29,6 +30,7 @@ use relief_core::{Material, Mesh, Projection};
 pub use error::{ImportError, InstantiateError};
 pub use gltf_import::SUPPORTED_EXTENSIONS;
 pub use images::fallback_texture;
+pub use manager::{AssetManager, AssetState, Handle};
 pub use scene_build::{AUTO_FOV_Y, default_light_rig, framing_camera};
 
 /// One primitive's geometry with the attributes `Mesh` has no slot for yet.

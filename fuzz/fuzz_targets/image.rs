@@ -1,0 +1,8 @@
+//! `cargo +nightly fuzz run image fuzz/corpus/image`: see fuzz/README.md and [`relief_fuzz::image`].
+
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    // Errors are the expected outcome for most inputs; only a panic, abort or runaway allocation is a finding.
+    let _ = relief_fuzz::image(data);
+});
