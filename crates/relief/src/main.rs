@@ -313,7 +313,15 @@ fn render_lights_demo(job: &RenderJob<'_>) -> anyhow::Result<()> {
 /// Imports a model file and renders it (with a default light rig and framing camera when the file
 /// has none).
 fn render_model(job: &RenderJob<'_>, path: &Path) -> anyhow::Result<()> {
-    let imported = relief_assets::import(path)?;
+    // Through the asset manager, so a slow load shows a progress bar on stderr.
+    let manager = relief_assets::AssetManager::new().context("starting the asset loader threads")?;
+    let handle = manager.load_model(path);
+    let _bar = manager.progress_bar();
+    let imported = match handle.wait(Duration::from_secs(600)) {
+        relief_assets::AssetState::Ready(imported) => imported,
+        relief_assets::AssetState::Failed(message) => bail!("{message}"),
+        _ => bail!("{}: still loading after 10 minutes", path.display()),
+    };
     for warning in &imported.warnings {
         eprintln!("relief: warning: {}: {warning}", path.display());
     }
