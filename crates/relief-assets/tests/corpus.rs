@@ -135,3 +135,23 @@ fn supplied_tangents_are_the_accessor_data_unchanged() {
     assert_eq!(imported.meshes[0].mesh.tangents, stored);
     assert_eq!(stored.iter().filter(|t| t.w < 0.0).count(), 80, "the MANIFEST's 80 mirrored vertices");
 }
+
+#[test]
+fn every_gltf_and_obj_asset_renders() {
+    // Imported, framed by the default camera and light rig, drawn: each must cover a fair share of
+    // the image with lit pixels, so a model that imports but draws nothing (or black) fails.
+    let Some(corpus) = common::corpus() else { return };
+    let Some(ctx) = common::gl() else { return };
+    let mut paths = Vec::new();
+    files(&corpus, &["gltf", "glb", "obj"], &mut paths);
+    for path in &paths {
+        let name = path.strip_prefix(&corpus).unwrap().display().to_string();
+        let scene = relief_assets::import(path).unwrap_or_else(|e| panic!("{e}")).to_scene();
+        let image = common::render(&ctx, &scene, relief_render::ViewMode::Shaded, 96, 96);
+        let background = image.get_pixel(0, 0).0;
+        let drawn = image.pixels().filter(|p| p.0[..3] != background[..3]).count();
+        let lit = image.pixels().filter(|p| p.0[..3].iter().any(|&c| c > 40)).count();
+        assert!(drawn > 96 * 96 / 20, "{name}: only {drawn} pixels drawn");
+        assert!(lit > drawn / 10, "{name}: only {lit} of {drawn} drawn pixels are lit");
+    }
+}
