@@ -115,6 +115,22 @@ fn scene(filter: Filter, world_from_local: Mat4, camera: Camera) -> Scene {
     }
 }
 
+/// An orthographic camera whose view is exactly the 2×2 quad at the origin.
+fn ortho_camera() -> Camera {
+    Camera {
+        position: Vec3::new(0.0, 0.0, 3.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
+    }
+}
+
+/// The world position and UV that pixel (x, y)'s centre sees on the quad under [`ortho_camera`].
+fn ortho_point(x: u32, y: u32) -> (Vec3, Vec2) {
+    let uv = Vec2::new((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
+    (Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0), uv)
+}
+
 /// What the CPU mirror says the pixel at a surface point with texture coordinate `uv` is.
 fn expected(
     scene: &Scene,
@@ -205,20 +221,14 @@ fn compare(image: &image::RgbaImage, mut expect: impl FnMut(u32, u32) -> Option<
 fn orthographic_quad_matches_the_equations_at_every_pixel() {
     // The quad fills the target exactly and its textures have one texel per pixel, so each pixel
     // centre is a texel centre with a known UV and world position.
-    let camera = Camera {
-        position: Vec3::new(0.0, 0.0, 3.0),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
-    };
+    let camera = ortho_camera();
     let scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
     for (backend, ctx) in common::contexts() {
         for (path, model, mode) in cases() {
             {
                 let image = render_mode(&ctx, &scene, path, model, mode);
                 let c = compare(&image, |x, y| {
-                    let uv = Vec2::new((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
-                    let position = Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0);
+                    let (position, uv) = ortho_point(x, y);
                     Some(expected(&scene, position, uv, model, shading::sample_nearest))
                 });
                 eprintln!(
@@ -320,12 +330,7 @@ fn both_normal_paths_draw_the_demo_alike() {
 
 #[test]
 fn normal_view_writes_the_mapped_world_normal() {
-    let camera = Camera {
-        position: Vec3::new(0.0, 0.0, 3.0),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
-    };
+    let camera = ortho_camera();
     let scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
     for (backend, ctx) in common::contexts() {
         let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
@@ -350,23 +355,14 @@ fn normal_view_writes_the_mapped_world_normal() {
 fn the_comparison_catches_flipped_green_and_the_thesis_gamma() {
     // Proof that the per-pixel comparison above has teeth: the two classic mistakes the thesis makes
     // (or invites) must push pixels far beyond the 2-level tolerance.
-    let camera = Camera {
-        position: Vec3::new(0.0, 0.0, 3.0),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
-    };
+    let camera = ortho_camera();
     let scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
     let mut flipped = scene.clone();
     flipped.materials[0].normal_green_down = true;
     let (_, ctx) = common::contexts().swap_remove(0);
     let image = render(&ctx, &scene, NormalPath::TangentSpace, ShadingModel::BlinnPhong);
-    let uv_pos = |x: u32, y: u32| {
-        let uv = Vec2::new((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
-        (Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0), uv)
-    };
     let green = compare(&image, |x, y| {
-        let (p, uv) = uv_pos(x, y);
+        let (p, uv) = ortho_point(x, y);
         Some(expected(&flipped, p, uv, ShadingModel::BlinnPhong, shading::sample_nearest))
     });
     assert!(green.max_diff > 10, "a flipped green channel must be visible (max diff {})", green.max_diff);
@@ -380,7 +376,7 @@ fn the_comparison_catches_flipped_green_and_the_thesis_gamma() {
         }
     }
     let gamma = compare(&image, |x, y| {
-        let (p, uv) = uv_pos(x, y);
+        let (p, uv) = ortho_point(x, y);
         let srgb = expected(&thesis, p, uv, ShadingModel::BlinnPhong, shading::sample_nearest);
         Some(srgb.map(|c| (shading::srgb_to_linear(c as f32 / 255.0) * 255.0).round() as u8))
     });
@@ -390,12 +386,7 @@ fn the_comparison_catches_flipped_green_and_the_thesis_gamma() {
 #[test]
 fn twenty_lights_in_one_pass_match_the_equations() {
     // More lights than the tangent path interpolates (8), so its per-fragment fallback is checked too.
-    let camera = Camera {
-        position: Vec3::new(0.0, 0.0, 3.0),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
-    };
+    let camera = ortho_camera();
     let mut scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
     for i in 0..16 {
         let a = i as f32 / 16.0 * std::f32::consts::TAU;
@@ -414,8 +405,7 @@ fn twenty_lights_in_one_pass_match_the_equations() {
         for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
             let image = render(&ctx, &scene, path, ShadingModel::BlinnPhong);
             let c = compare(&image, |x, y| {
-                let uv = Vec2::new((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
-                let position = Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0);
+                let (position, uv) = ortho_point(x, y);
                 Some(expected(&scene, position, uv, ShadingModel::BlinnPhong, shading::sample_nearest))
             });
             assert!(c.max_diff <= 2, "{backend} {path:?}: pixel {:?} differs by {} levels", c.worst, c.max_diff);
@@ -426,12 +416,7 @@ fn twenty_lights_in_one_pass_match_the_equations() {
 #[test]
 fn metallic_roughness_materials_match_the_equations() {
     // Authored for PBR: drawn with it, and converted to Blinn-Phong when that is forced.
-    let camera = Camera {
-        position: Vec3::new(0.0, 0.0, 3.0),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 },
-    };
+    let camera = ortho_camera();
     let mut scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
     scene.materials[0] =
         Material { shading: ShadingModel::Pbr, metallic: 0.6, roughness: 0.35, ..scene.materials[0].clone() };
@@ -440,8 +425,7 @@ fn metallic_roughness_materials_match_the_equations() {
             for mode in MODES {
                 let image = render_mode(&ctx, &scene, NormalPath::WorldSpace, model, mode);
                 let c = compare(&image, |x, y| {
-                    let uv = Vec2::new((x as f32 + 0.5) / SIZE as f32, (y as f32 + 0.5) / SIZE as f32);
-                    let position = Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0);
+                    let (position, uv) = ortho_point(x, y);
                     Some(expected(&scene, position, uv, model, shading::sample_nearest))
                 });
                 eprintln!("pbr-authored {backend} {model:?} {mode:?}: max diff {} at {:?}", c.max_diff, c.worst);
