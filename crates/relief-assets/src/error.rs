@@ -35,6 +35,16 @@ pub enum ImportError {
     Obj { path: PathBuf, source: tobj::LoadError },
     #[error("{}: object `{name}`: {why}", path.display())]
     ObjMesh { path: PathBuf, name: String, why: String },
+    /// Assimp refused the file (its message) or a mesh in it is unusable.
+    #[error("{}: Assimp cannot import it: {message}", path.display())]
+    Assimp { path: PathBuf, message: String },
+    #[error(
+        "{}: `{extension}` files are read through Assimp, which this build leaves out: build with \
+         `--features assimp` (relief-assets), which needs the Debian packages {}",
+        path.display(),
+        crate::ASSIMP_DEBIAN_PACKAGES
+    )]
+    AssimpNotBuilt { path: PathBuf, extension: String },
 }
 
 /// [`crate::Imported::instantiate`] failed: the world refused an entity or property.

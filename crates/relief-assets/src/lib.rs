@@ -12,6 +12,8 @@
 //! survives (an unreadable texture, replaced by a magenta/black checker; an optional extension it
 //! ignores; sanitised attributes) is listed in [`Imported::warnings`] and logged with `tracing`.
 
+#[cfg(feature = "assimp")]
+mod assimp;
 mod error;
 mod geometry;
 mod gltf_import;
@@ -149,20 +151,52 @@ impl Imported {
     }
 }
 
-/// File extensions [`import`] understands (lower case, without the dot).
+/// File extensions [`import`] understands without the `assimp` feature (lower case, without the dot);
+/// [`model_extensions`] lists those of this build.
 pub const MODEL_EXTENSIONS: &[&str] = &["gltf", "glb", "obj"];
 
-/// Imports a model file, choosing the importer by extension: `.gltf`, `.glb` or `.obj` (ASCII case
-/// ignored).
+/// File extensions read through Assimp when the `assimp` feature is on (an error saying how to get
+/// it when it is off).
+pub const ASSIMP_EXTENSIONS: &[&str] = &[
+    "fbx", "dae", "3ds", "blend", "ply", "stl", "x", "ms3d", "lwo", "lws", "ase", "off", "ac", "b3d", "md2", "md3",
+    "smd",
+];
+
+/// The Debian packages the `assimp` feature builds against.
+pub const ASSIMP_DEBIAN_PACKAGES: &str = "libassimp-dev libclang1-14 libclang-common-14-dev";
+
+/// Every extension [`import`] reads in this build: [`MODEL_EXTENSIONS`], plus
+/// [`ASSIMP_EXTENSIONS`] with the `assimp` feature.
+pub fn model_extensions() -> Vec<&'static str> {
+    let mut all = MODEL_EXTENSIONS.to_vec();
+    if cfg!(feature = "assimp") {
+        all.extend_from_slice(ASSIMP_EXTENSIONS);
+    }
+    all
+}
+
+/// Imports a model file, choosing the importer by extension: `.gltf`, `.glb` or `.obj`, and with
+/// the `assimp` feature FBX and the other [`ASSIMP_EXTENSIONS`] (ASCII case ignored).
 pub fn import(path: impl AsRef<Path>) -> Result<Imported, ImportError> {
     let path = path.as_ref();
     let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match extension.as_str() {
         "gltf" | "glb" => gltf_import::import(path),
         "obj" => obj::import(path),
+        e if ASSIMP_EXTENSIONS.contains(&e) => import_assimp(path, e),
         _ => Err(ImportError::UnsupportedFormat {
             path: path.to_path_buf(),
             extension: if extension.is_empty() { "(none)".into() } else { format!(".{extension}") },
         }),
     }
+}
+
+#[cfg(feature = "assimp")]
+fn import_assimp(path: &Path, _extension: &str) -> Result<Imported, ImportError> {
+    assimp::import(path)
+}
+
+#[cfg(not(feature = "assimp"))]
+fn import_assimp(path: &Path, extension: &str) -> Result<Imported, ImportError> {
+    Err(ImportError::AssimpNotBuilt { path: path.to_path_buf(), extension: format!(".{extension}") })
 }

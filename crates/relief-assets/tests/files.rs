@@ -378,9 +378,16 @@ fn broken_files_give_typed_errors_naming_the_file() {
 
     let path = write(&dir, "garbage.gltf", b"{ this is not json");
     assert!(matches!(expect_error(import(&path), &path, "glTF"), ImportError::Gltf { .. }));
-    let path = write(&dir, "model.fbx", b"");
-    let e = expect_error(import(&path), &path, ".fbx");
+    let path = write(&dir, "model.xyz", b"");
+    let e = expect_error(import(&path), &path, ".xyz");
     assert!(e.to_string().contains(".gltf, .glb, .obj"));
+    // An Assimp format without the feature says how to get it.
+    if !cfg!(feature = "assimp") {
+        let path = write(&dir, "model.fbx", b"");
+        let e = expect_error(import(&path), &path, ".fbx");
+        assert!(matches!(e, ImportError::AssimpNotBuilt { .. }), "{e}");
+        assert!(e.to_string().contains("--features assimp"), "{e}");
+    }
     let path = dir.join("does-not-exist.glb");
     assert!(matches!(expect_error(import(&path), &path, "cannot read"), ImportError::Io { .. }));
 }

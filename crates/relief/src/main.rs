@@ -378,7 +378,10 @@ fn scene_settings<'a>(job: &RenderJob<'a>, world: &World, path: &Path) -> anyhow
 
 fn render_script(job: &RenderJob<'_>, path: &Path, allow: &[PathBuf]) -> anyhow::Result<()> {
     let extension = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    if relief_assets::MODEL_EXTENSIONS.contains(&extension.as_str()) {
+    // Assimp formats go to the importer even when the feature is off: it answers with how to enable it.
+    let model = relief_assets::MODEL_EXTENSIONS.contains(&extension.as_str())
+        || relief_assets::ASSIMP_EXTENSIONS.contains(&extension.as_str());
+    if model {
         if !allow.is_empty() {
             bail!("--allow-path applies to Lua scripts only");
         }
@@ -388,7 +391,7 @@ fn render_script(job: &RenderJob<'_>, path: &Path, allow: &[PathBuf]) -> anyhow:
         bail!(
             "{}: a SCENE must be a Lua script (.lua) or a model ({})",
             path.display(),
-            relief_assets::MODEL_EXTENSIONS.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(", ")
+            relief_assets::model_extensions().iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(", ")
         );
     }
     for dir in allow {

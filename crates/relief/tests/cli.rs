@@ -282,7 +282,8 @@ fn pipeline_and_scene_options_are_checked() {
     for (args, words) in [
         (vec!["--pipeline", "deferred", "--msaa", "4"], vec!["deferred", "--msaa 1"]),
         (vec!["--lights", "5"], vec!["--lights", "--demo lights"]),
-        (vec!["model.fbx"], vec!["model.fbx", ".lua", ".glb"]),
+        (vec!["model.xyz"], vec!["model.xyz", ".lua", ".glb"]),
+        (vec!["model.fbx"], vec!["model.fbx", "--features assimp", "libassimp-dev"]),
     ] {
         let mut all = vec!["render", "--backend", "gl", "--out", out];
         all.extend(args.iter().copied());
