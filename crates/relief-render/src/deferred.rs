@@ -114,6 +114,8 @@ pub struct MeshPipeline<'a> {
     pub targets: &'a [Option<wgpu::ColorTargetState>],
     pub depth_write: bool,
     pub sample_count: u32,
+    /// Draw back faces too (double-sided materials).
+    pub double_sided: bool,
 }
 
 /// The one builder for every pipeline that draws meshes: forward (opaque and blended, both
@@ -136,7 +138,7 @@ pub fn mesh_pipeline(
         primitive: wgpu::PrimitiveState {
             topology: wgpu::PrimitiveTopology::TriangleList,
             front_face: wgpu::FrontFace::Ccw,
-            cull_mode: Some(wgpu::Face::Back),
+            cull_mode: if p.double_sided { None } else { Some(wgpu::Face::Back) },
             ..Default::default()
         },
         depth_stencil: Some(wgpu::DepthStencilState {
@@ -163,6 +165,7 @@ pub fn gbuffer_pipeline(
     ctx: &GpuContext,
     layout: &wgpu::PipelineLayout,
     module: &wgpu::ShaderModule,
+    double_sided: bool,
 ) -> wgpu::RenderPipeline {
     let targets: Vec<Option<wgpu::ColorTargetState>> = GBUFFER_FORMATS
         .iter()
@@ -179,6 +182,7 @@ pub fn gbuffer_pipeline(
             targets: &targets,
             depth_write: true,
             sample_count: 1,
+            double_sided,
         },
     )
 }

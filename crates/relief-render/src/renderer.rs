@@ -112,6 +112,7 @@ struct PipelineKey {
     tangent_lights: u32,
     /// Hash of the material's custom shader, 0 for the built-in shading.
     shader: u64,
+    double_sided: bool,
 }
 
 /// The pipeline-key hash of a custom shader source.
@@ -161,7 +162,8 @@ type ClusterBoxes = (ClusterGrid, Mat4, Vec<(Vec3, Vec3)>);
 #[derive(Debug)]
 struct DeferredState {
     gbuffer_layout: wgpu::BindGroupLayout,
-    gbuffer_pipeline: wgpu::RenderPipeline,
+    /// Single-sided, then double-sided.
+    gbuffer_pipelines: [wgpu::RenderPipeline; 2],
     lighting_pipeline: wgpu::RenderPipeline,
     gbuffer: Option<GBuffer>,
     bind_group: Option<wgpu::BindGroup>,
@@ -409,6 +411,7 @@ impl Renderer {
                 targets: &targets,
                 depth_write: !blended,
                 sample_count: self.sample_count,
+                double_sided: key.double_sided,
             },
         );
         self.pipelines.insert(key, pipeline);
@@ -605,16 +608,23 @@ impl Renderer {
             (NormalPath::TangentSpace, false) => shader::tangent_light_variant(scene.lights.len()),
             _ => 1,
         };
-        let key = |blended, shader| PipelineKey { path: options.normal_path, blended, tangent_lights, shader };
-        for &shader in std::iter::once(&0).chain(&material_shaders) {
-            self.ensure_pipeline(ctx, key(false, shader));
-            self.ensure_pipeline(ctx, key(true, shader));
+        let two_sided = |i: usize| scene.materials[scene.objects[i].material].double_sided;
+        let key = |blended, shader, double_sided| PipelineKey {
+            path: options.normal_path,
+            blended,
+            tangent_lights,
+            shader,
+            double_sided,
+        };
+        for (&shader, m) in material_shaders.iter().zip(&scene.materials) {
+            self.ensure_pipeline(ctx, key(false, shader, m.double_sided));
+            self.ensure_pipeline(ctx, key(true, shader, m.double_sided));
         }
         if deferred {
             self.ensure_deferred(ctx, (width, height));
         }
         let pipelines = &self.pipelines;
-        let pick = |blended: bool| move |i: usize| &pipelines[&key(blended, shader_of(i))];
+        let pick = |blended: bool| move |i: usize| &pipelines[&key(blended, shader_of(i), two_sided(i))];
 
         let attachments = target.attachments();
         let c = options.clear_color;
@@ -654,8 +664,8 @@ impl Renderer {
                     multiview_mask: None,
                 });
                 pass.set_bind_group(0, &self.frame_bind_group, &[]);
-                let gbuffer_pipeline = &state.gbuffer_pipeline;
-                draw_objects(&mut pass, gpu, scene, &plain_opaque, |_| gbuffer_pipeline);
+                let gbuffer_pipelines = &state.gbuffer_pipelines;
+                draw_objects(&mut pass, gpu, scene, &plain_opaque, |i| &gbuffer_pipelines[usize::from(two_sided(i))]);
             }
             {
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -734,7 +744,10 @@ impl Renderer {
             });
             let module = Self::module(&mut self.modules, &self.custom_shaders, ctx, 1, 0);
             self.deferred = Some(DeferredState {
-                gbuffer_pipeline: deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module),
+                gbuffer_pipelines: [
+                    deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module, false),
+                    deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module, true),
+                ],
                 lighting_pipeline: deferred::lighting_pipeline(ctx, &lighting_layout, self.format),
                 gbuffer_layout,
                 gbuffer: None,

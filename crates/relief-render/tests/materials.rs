@@ -220,3 +220,54 @@ fn a_broken_custom_shader_is_an_error_naming_the_material() {
     assert!(err.contains("material 1") && err.contains("custom shader"), "{err}");
     assert!(err.contains("oops"), "naga's message points at the problem: {err}");
 }
+
+#[test]
+fn double_sided_materials_show_and_light_their_back_faces() {
+    use relief_render::{NormalPath, Pipeline};
+    // A quad turned away from the camera, lit from the camera's side: single-sided it is culled;
+    // double-sided its back is drawn and lit as if it faced the light, like its front would be.
+    let turned = Mat4::from_rotation_y(std::f32::consts::PI);
+    let lit = Light::point(Vec3::new(0.0, 0.0, 2.0), Vec3::ONE).with_attenuation(relief_core::Attenuation::NONE);
+    let scene_with = |double_sided: bool, world_from_local: Mat4| Scene {
+        meshes: vec![primitives::quad(2.0, 2.0).into()],
+        materials: vec![Material { double_sided, specular: Vec3::ZERO, ..Material::default() }],
+        objects: vec![Object { mesh: 0, material: 0, world_from_local }],
+        lights: vec![lit],
+        camera: ortho_camera(),
+        ..Scene::default()
+    };
+    for (backend, ctx) in common::contexts() {
+        for (pipeline, path) in [
+            (Pipeline::Forward, NormalPath::TangentSpace),
+            (Pipeline::Forward, NormalPath::WorldSpace),
+            (Pipeline::Deferred, NormalPath::WorldSpace),
+        ] {
+            for culling in [false, true] {
+                let options = FrameOptions {
+                    pipeline,
+                    normal_path: path,
+                    culling,
+                    clear_color: Vec3::ZERO,
+                    ..FrameOptions::default()
+                };
+                let draw = |scene: &Scene| {
+                    let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
+                    let mut renderer = Renderer::new(&ctx, target.format(), 1);
+                    let mut gpu = renderer.upload(&ctx, scene).unwrap();
+                    renderer.render(&ctx, &mut gpu, scene, &target, &options).unwrap();
+                    *target.read_rgba8(&ctx).unwrap().get_pixel(SIZE / 2, SIZE / 2)
+                };
+                let front = draw(&scene_with(false, Mat4::IDENTITY));
+                let culled = draw(&scene_with(false, turned));
+                let back = draw(&scene_with(true, turned));
+                let what = format!("{backend} {pipeline:?} {path:?} culling {culling}");
+                assert!(front[0] > 200, "{what}: the front faces the light ({front:?})");
+                assert!(close(&culled, [0, 0, 0], 0), "{what}: single-sided back faces are culled ({culled:?})");
+                assert!(
+                    close(&back, [front[0], front[1], front[2]], 2),
+                    "{what}: the back is lit like the front ({back:?} vs {front:?})"
+                );
+            }
+        }
+    }
+}

@@ -205,8 +205,10 @@ struct WorldSurface {
     w: f32,
 };
 
-fn world_surface(in: WorldVarying, s: Sampled) -> WorldSurface {
-    let n_geo = normalize(in.n_world);
+// `front` is false only for double-sided materials seen from behind (single-sided back faces are
+// culled): their geometric normal, and with it the tangent frame's bitangent, is turned around.
+fn world_surface(in: WorldVarying, s: Sampled, front: bool) -> WorldSurface {
+    let n_geo = select(-1.0, 1.0, front) * normalize(in.n_world);
     var out: WorldSurface;
     out.t = orthogonal_tangent(n_geo, in.t_world.xyz);
     out.w = select(1.0, -1.0, in.t_world.w < 0.0);
@@ -216,12 +218,12 @@ fn world_surface(in: WorldVarying, s: Sampled) -> WorldSurface {
 }
 
 @fragment
-fn fs_world(in: WorldVarying) -> @location(0) vec4<f32> {
+fn fs_world(in: WorldVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = sample_material(in.uv);
     if alpha_rejected(s.albedo.a) {
         discard;
     }
-    let surface = world_surface(in, s);
+    let surface = world_surface(in, s, front);
     let v = normalize(frame.camera_position.xyz - in.position_world);
     let identity = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
     let model = shading_model();
@@ -248,12 +250,12 @@ struct GBuffer {
 };
 
 @fragment
-fn fs_gbuffer(in: WorldVarying) -> GBuffer {
+fn fs_gbuffer(in: WorldVarying, @builtin(front_facing) front: bool) -> GBuffer {
     let s = sample_material(in.uv);
     if alpha_rejected(s.albedo.a) {
         discard;
     }
-    let surface = world_surface(in, s);
+    let surface = world_surface(in, s, front);
     var out: GBuffer;
     let model = shading_model();
     let p = surface_of(s, model);
@@ -315,7 +317,7 @@ fn safe_normalize(x: vec3<f32>) -> vec3<f32> {
 }
 
 @fragment
-fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
+fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = sample_material(in.uv);
     if alpha_rejected(s.albedo.a) {
         discard;
@@ -330,8 +332,11 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
     var b = vec3<f32>(0.0, 1.0, 0.0);
     var n_geo = vec3<f32>(0.0, 0.0, 1.0);
     var w = 1.0;
+    // Seen from behind (double-sided only), the frame turns around N; in its tangent coordinates a
+    // vector's y and z change sign (B = cross(N, T) * w flips with N).
+    let facing = select(vec3<f32>(1.0, -1.0, -1.0), vec3<f32>(1.0), front);
     if needs_frame {
-        n_geo = normalize(in.n_world);
+        n_geo = select(-1.0, 1.0, front) * normalize(in.n_world);
         t = orthogonal_tangent(n_geo, in.t_world.xyz);
         w = select(1.0, -1.0, in.t_world.w < 0.0);
         b = cross(n_geo, t) * w;
@@ -343,7 +348,7 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
     } else if material.flags.x == NORMAL_OBJECT {
         n_tangent = normalize(tangent_from_world * mapped_normal_world(s.normal_texel, t, b, n_geo));
     }
-    let v = normalize(in.v_tangent);
+    let v = normalize(in.v_tangent * facing);
     let model = shading_model();
     var acc: Terms;
     var count = frame.params.x;
@@ -358,7 +363,7 @@ fn fs_tangent(in: TangentVarying) -> @location(0) vec4<f32> {
             let light = lights[i];
             var l: vec3<f32>;
             if i < TANGENT_LIGHTS {
-                l = safe_normalize(interpolated[i]);
+                l = safe_normalize(interpolated[i] * facing);
             } else {
                 l = tangent_from_world * light_direction_world(light, in.position_world);
             }
