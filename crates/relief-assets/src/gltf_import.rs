@@ -469,19 +469,6 @@ impl Importer {
         };
         out.alpha_cutoff = m.alpha_cutoff().unwrap_or(0.5);
         out.double_sided = m.double_sided();
-        let unread = [("base colour", &out.diffuse_uv), ("normal", &out.normal_uv)]
-            .into_iter()
-            .filter(|(_, uv)| uv.set != 0 || !uv.is_identity())
-            .map(|(slot, _)| slot)
-            .collect::<Vec<_>>();
-        if !unread.is_empty() {
-            let message = format!(
-                "{}: material `{name}`: the {} texture uses a second UV set or KHR_texture_transform, which is stored on the material but not applied by the renderer yet",
-                self.path.display(),
-                unread.join(" and ")
-            );
-            self.out.warn(message);
-        }
         out
     }
 

@@ -49,6 +49,14 @@ pub struct ImportedMesh {
     pub tangents_supplied: bool,
 }
 
+impl ImportedMesh {
+    /// The second UV set and vertex colours, for the renderer, when the file has either.
+    pub fn extras(&self) -> Option<relief_core::scene::MeshExtras> {
+        (self.uv1.is_some() || self.colors.is_some())
+            .then(|| relief_core::scene::MeshExtras { uv1: self.uv1.clone(), colors: self.colors.clone() })
+    }
+}
+
 /// A camera as the file describes it; it looks down its node's local −Z with +Y up.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImportedCamera {

@@ -90,6 +90,7 @@ impl Imported {
         let world_from_nodes = self.world_from_nodes();
         let mut scene = Scene {
             meshes: self.meshes.iter().map(|m| Arc::new(m.mesh.clone())).collect(),
+            mesh_extras: self.meshes.iter().map(|m| m.extras().map(Arc::new)).collect(),
             textures: self.textures.iter().cloned().map(Arc::new).collect(),
             materials: self.materials.clone(),
             ..Scene::default()
@@ -143,7 +144,8 @@ impl Imported {
                 world.add_material(m)
             })
             .collect();
-        let mesh_ids: Vec<_> = self.meshes.iter().map(|m| world.add_mesh(m.mesh.clone())).collect();
+        let mesh_ids: Vec<_> =
+            self.meshes.iter().map(|m| world.add_mesh_with_extras(m.mesh.clone(), m.extras())).collect();
 
         let mut entities: Vec<EntityId> = Vec::with_capacity(self.nodes.len());
         for node in &self.nodes {

@@ -159,6 +159,7 @@ pub fn demo_scene(options: &DemoOptions) -> Scene {
             projection: Projection::Perspective { fov_y: 40f32.to_radians(), near: 0.1, far: 50.0 },
         },
         user_uniforms: Vec::new(),
+        mesh_extras: Vec::new(),
     }
 }
 
@@ -287,5 +288,6 @@ pub fn lights_scene(options: &LightsOptions) -> Scene {
             projection: Projection::Perspective { fov_y: 60f32.to_radians(), near: 0.1, far: 60.0 },
         },
         user_uniforms: Vec::new(),
+        mesh_extras: Vec::new(),
     }
 }

@@ -56,7 +56,7 @@ pub enum AlphaMode {
 /// `KHR_texture_transform`): `uv' = translate(offset) · rotate(rotation) · scale(scale) · uv`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UvTransform {
-    /// 0 reads the mesh's `uvs`; 1 the second set (not yet a `Mesh` attribute).
+    /// 0 reads the mesh's `uvs`; 1 the second set (`relief_core::scene::MeshExtras::uv1`).
     pub set: u32,
     pub offset: Vec2,
     /// Radians; the specification's matrix `[cos −sin; sin cos]` applied to (u, v).

@@ -29,6 +29,17 @@ pub struct Scene {
     /// integer fills x, a bool is 0 or 1, vec2/vec3 fill xy/xyz, vec4, colours and quaternions all
     /// four). At most [`USER_UNIFORMS`] reach the shader; they are `c.user[0..]` in a custom shader.
     pub user_uniforms: Vec<Vec<(Arc<str>, glam::Vec4)>>,
+    /// Per mesh (by index; missing entries mean none): extra vertex attributes.
+    pub mesh_extras: Vec<Option<Arc<MeshExtras>>>,
+}
+
+/// Vertex attributes beyond the [`Mesh`] layout that some models carry: a second UV set (glTF's
+/// `TEXCOORD_1`, which occlusion maps often use) and vertex colours (`COLOR_0`, linear RGBA,
+/// multiplying the base colour). Each, when present, has one entry per mesh vertex.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshExtras {
+    pub uv1: Option<Vec<glam::Vec2>>,
+    pub colors: Option<Vec<glam::Vec4>>,
 }
 
 /// How many forward-masked properties of one object reach its custom shader.

@@ -126,6 +126,7 @@ struct Node {
 #[derive(Debug, Default)]
 struct Assets {
     meshes: Vec<Arc<Mesh>>,
+    mesh_extras: Vec<Option<Arc<crate::scene::MeshExtras>>>,
     textures: Vec<Arc<Texture>>,
     materials: Vec<Material>,
 }
@@ -421,8 +422,14 @@ impl World {
     // ---- assets ----
 
     pub fn add_mesh(&self, mesh: Mesh) -> MeshId {
+        self.add_mesh_with_extras(mesh, None)
+    }
+
+    /// A mesh with a second UV set or vertex colours (see [`crate::scene::MeshExtras`]).
+    pub fn add_mesh_with_extras(&self, mesh: Mesh, extras: Option<crate::scene::MeshExtras>) -> MeshId {
         let mut assets = write(&self.inner.assets);
         assets.meshes.push(Arc::new(mesh));
+        assets.mesh_extras.push(extras.map(Arc::new));
         MeshId(assets.meshes.len() as u32 - 1)
     }
 
@@ -620,6 +627,7 @@ impl World {
         let assets = read(&self.inner.assets);
         let mut scene = Scene {
             meshes: assets.meshes.clone(),
+            mesh_extras: assets.mesh_extras.clone(),
             textures: assets.textures.clone(),
             materials: assets.materials.clone(),
             ..Scene::default()

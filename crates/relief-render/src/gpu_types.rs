@@ -154,6 +154,10 @@ pub struct MaterialRaw {
     pub flags: [u32; 4],
     /// Metallic, roughness, occlusion strength.
     pub pbr: [f32; 4],
+    /// Per texture (diffuse, normal, emissive, metallic-roughness, occlusion) two rows of its UV
+    /// transform, `(a, b, tx, set)` and `(c, d, ty, 0)`: uv' = (a·u + b·v + tx, c·u + d·v + ty),
+    /// read from UV set `set` (KHR_texture_transform and TEXCOORD_1).
+    pub uv: [[f32; 4]; 10],
 }
 
 impl MaterialRaw {
@@ -182,8 +186,23 @@ impl MaterialRaw {
             emissive: m.emissive.extend(m.normal_scale).to_array(),
             flags: [normal_mode, u32::from(m.normal_green_down), shading, alpha_mode],
             pbr: [m.metallic.clamp(0.0, 1.0), m.roughness.clamp(0.0, 1.0), m.occlusion_strength.clamp(0.0, 1.0), 0.0],
+            uv: uv_rows([m.diffuse_uv, m.normal_uv, m.emissive_uv, m.metallic_roughness_uv, m.occlusion_uv]),
         }
     }
+}
+
+/// The affine matrices of five UV transforms, two rows each (see [`MaterialRaw::uv`]).
+fn uv_rows(transforms: [relief_core::material::UvTransform; 5]) -> [[f32; 4]; 10] {
+    let mut rows = [[0.0; 4]; 10];
+    for (i, t) in transforms.iter().enumerate() {
+        let origin = t.apply(glam::Vec2::ZERO);
+        let u = t.apply(glam::Vec2::X) - origin;
+        let v = t.apply(glam::Vec2::Y) - origin;
+        let set = if t.set == 1 { 1.0 } else { 0.0 };
+        rows[i * 2] = [u.x, v.x, origin.x, set];
+        rows[i * 2 + 1] = [u.y, v.y, origin.y, 0.0];
+    }
+    rows
 }
 
 #[repr(C)]
@@ -225,11 +244,16 @@ pub struct VertexRaw {
     pub normal: [f32; 3],
     pub uv: [f32; 2],
     pub tangent: [f32; 4],
+    /// The second UV set (the first again when the mesh has none).
+    pub uv1: [f32; 2],
+    /// Linear RGBA vertex colour, white when the mesh has none.
+    pub color: [f32; 4],
 }
 
 impl VertexRaw {
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 4] =
-        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4];
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
+        0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Float32x2, 5 => Float32x4
+    ];
 
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
         wgpu::VertexBufferLayout {
@@ -239,13 +263,19 @@ impl VertexRaw {
         }
     }
 
-    pub fn from_mesh(mesh: &relief_core::Mesh) -> Vec<VertexRaw> {
-        (0..mesh.vertex_count())
+    /// Extras whose length does not match the mesh are ignored (the defaults are used).
+    pub fn from_mesh(mesh: &relief_core::Mesh, extras: Option<&relief_core::scene::MeshExtras>) -> Vec<VertexRaw> {
+        let n = mesh.vertex_count();
+        let uv1 = extras.and_then(|e| e.uv1.as_ref()).filter(|v| v.len() == n);
+        let colors = extras.and_then(|e| e.colors.as_ref()).filter(|v| v.len() == n);
+        (0..n)
             .map(|i| VertexRaw {
                 position: mesh.positions[i].to_array(),
                 normal: mesh.normals[i].to_array(),
                 uv: mesh.uvs[i].to_array(),
                 tangent: mesh.tangents[i].to_array(),
+                uv1: uv1.map_or(mesh.uvs[i], |v| v[i]).to_array(),
+                color: colors.map_or(glam::Vec4::ONE, |c| c[i]).to_array(),
             })
             .collect()
     }

@@ -126,6 +126,7 @@ fn shader_id(source: &str) -> u64 {
 #[derive(Debug)]
 struct GpuMesh {
     source: Arc<relief_core::Mesh>,
+    extras: Option<Arc<relief_core::scene::MeshExtras>>,
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
@@ -433,16 +434,23 @@ impl Renderer {
         let device = &ctx.device;
         gpu.meshes.truncate(scene.meshes.len());
         for (i, mesh) in scene.meshes.iter().enumerate() {
-            if gpu.meshes.get(i).is_some_and(|g| Arc::ptr_eq(&g.source, mesh)) {
+            let extras = scene.mesh_extras.get(i).cloned().flatten();
+            let same_extras = |g: &GpuMesh| match (&g.extras, &extras) {
+                (None, None) => true,
+                (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+                _ => false,
+            };
+            if gpu.meshes.get(i).is_some_and(|g| Arc::ptr_eq(&g.source, mesh) && same_extras(g)) {
                 continue;
             }
             let label = format!("relief mesh {i}");
             let (min, max) = mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
             let uploaded = GpuMesh {
                 source: mesh.clone(),
+                extras: extras.clone(),
                 vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some(&label),
-                    contents: bytemuck::cast_slice(&VertexRaw::from_mesh(mesh)),
+                    contents: bytemuck::cast_slice(&VertexRaw::from_mesh(mesh, extras.as_deref())),
                     usage: wgpu::BufferUsages::VERTEX,
                 }),
                 indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {

@@ -45,7 +45,7 @@ pub fn forward_source(tangent_lights: u32) -> String {
 /// The forward module with a material's own `custom_shade` (WGSL that defines that function).
 pub fn forward_source_with(tangent_lights: u32, custom_shade: &str) -> String {
     let varyings: String =
-        (0..tangent_lights).map(|i| format!("    @location({}) l{i}: vec3<f32>,\n", 5 + i)).collect();
+        (0..tangent_lights).map(|i| format!("    @location({}) l{i}: vec3<f32>,\n", 7 + i)).collect();
     let vertex: String = (0..tangent_lights)
         .map(|i| format!("    out.l{i} = tangent_from_world * to_light_world({i}u, b.position_world);\n"))
         .collect();
@@ -80,7 +80,7 @@ mod tests {
                 "{name} still has a marker"
             );
         }
-        assert!(forward_source(2).contains("@location(6) l1: vec3<f32>,"));
+        assert!(forward_source(2).contains("@location(8) l1: vec3<f32>,"));
         assert!(!forward_source(2).contains(" l2:"));
     }
 }

@@ -112,6 +112,7 @@ fn scene(filter: Filter, world_from_local: Mat4, camera: Camera) -> Scene {
         lights: lights(),
         camera,
         user_uniforms: Vec::new(),
+        mesh_extras: Vec::new(),
     }
 }
 

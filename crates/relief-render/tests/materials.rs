@@ -122,6 +122,7 @@ fn normal_view_centre(ctx: &GpuContext, material: Material, map: Texture, world_
         lights: vec![Light::point(Vec3::new(0.0, 0.0, 2.0), Vec3::ONE)],
         camera: ortho_camera(),
         user_uniforms: Vec::new(),
+        mesh_extras: Vec::new(),
     };
     let p = *render(ctx, &scene, ViewMode::Normals).get_pixel(SIZE / 2, SIZE / 2);
     Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 255.0 * 2.0 - Vec3::ONE
@@ -269,5 +270,57 @@ fn double_sided_materials_show_and_light_their_back_faces() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn uv_transforms_second_uv_sets_and_vertex_colours_reach_the_texture_lookup() {
+    use relief_core::material::UvTransform;
+    use relief_core::scene::MeshExtras;
+    // Two texels: red on the left half of the image, green on the right.
+    let mut stripes = Texture::new(2, 1, vec![255, 0, 0, 255, 0, 255, 0, 255], ColorSpace::Srgb).unwrap();
+    stripes.filter = Filter::Nearest;
+    stripes.mipmaps = false;
+    let quad = primitives::quad(2.0, 2.0);
+    let flipped_u: Vec<glam::Vec2> = quad.uvs.iter().map(|uv| glam::Vec2::new(1.0 - uv.x, uv.y)).collect();
+    let n = quad.vertex_count();
+    let scene_with = |material: Material, extras: Option<MeshExtras>| Scene {
+        meshes: vec![quad.clone().into()],
+        mesh_extras: vec![extras.map(std::sync::Arc::new)],
+        textures: vec![stripes.clone().into()],
+        materials: vec![Material { diffuse_texture: Some(0), ..material }],
+        objects: vec![Object { mesh: 0, material: 0, world_from_local: Mat4::IDENTITY }],
+        camera: ortho_camera(),
+        ..Scene::default()
+    };
+    let at = |image: &image::RgbaImage, u: f32| *image.get_pixel((u * SIZE as f32) as u32, SIZE / 2);
+    for (backend, ctx) in common::contexts() {
+        let plain = render(&ctx, &scene_with(Material::default(), None), ViewMode::Albedo);
+        assert!(close(&at(&plain, 0.3), [255, 0, 0], 0), "{backend}: u = 0.3 is the red texel");
+        // Scale u by 2: u = 0.3 reads 0.6, the green texel.
+        let scaled = Material {
+            diffuse_uv: UvTransform { scale: glam::Vec2::new(2.0, 1.0), ..UvTransform::default() },
+            ..Material::default()
+        };
+        let image = render(&ctx, &scene_with(scaled, None), ViewMode::Albedo);
+        assert!(
+            close(&at(&image, 0.3), [0, 255, 0], 0),
+            "{backend}: the transform moved the lookup: {:?}",
+            at(&image, 0.3)
+        );
+        // The second UV set, mirrored in u, chosen for the diffuse texture.
+        let second = Material { diffuse_uv: UvTransform { set: 1, ..UvTransform::default() }, ..Material::default() };
+        let extras = MeshExtras { uv1: Some(flipped_u.clone()), colors: None };
+        let image = render(&ctx, &scene_with(second, Some(extras)), ViewMode::Albedo);
+        assert!(close(&at(&image, 0.3), [0, 255, 0], 0), "{backend}: TEXCOORD_1 is read: {:?}", at(&image, 0.3));
+        // Vertex colours multiply the base colour.
+        let tint = MeshExtras { uv1: None, colors: Some(vec![glam::Vec4::new(0.5, 1.0, 1.0, 1.0); n]) };
+        let image = render(&ctx, &scene_with(Material::default(), Some(tint)), ViewMode::Albedo);
+        let expected = encode_srgb8(Vec3::new(0.5, 0.0, 0.0));
+        assert!(
+            close(&at(&image, 0.3), expected, 1),
+            "{backend}: COLOR_0 tints: {:?} vs {expected:?}",
+            at(&image, 0.3)
+        );
     }
 }

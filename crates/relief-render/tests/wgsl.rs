@@ -88,7 +88,7 @@ fn light_layout() -> RustLayout {
 }
 
 fn material_layout() -> RustLayout {
-    rust_layout!(MaterialRaw { diffuse, ambient, specular, emissive, flags, pbr })
+    rust_layout!(MaterialRaw { diffuse, ambient, specular, emissive, flags, pbr, uv })
 }
 
 fn object_layout() -> RustLayout {
@@ -131,7 +131,7 @@ fn gpu_structs_match_their_wgsl_twins() {
 
     // Known values, so a change that moved both sides in step (e.g. a new field) is still noticed.
     let sizes: Vec<usize> = pairs.iter().map(|(_, r)| r.size).collect();
-    assert_eq!(sizes, [288, 80, 96, 256]);
+    assert_eq!(sizes, [288, 80, 256, 256]);
     assert_eq!(offset_of!(ObjectRaw, params), 112, "mat3x3 columns are padded to 16 bytes");
 
     // The comparison must catch a reordered field: swap two offsets and it has to complain.
@@ -156,9 +156,9 @@ fn gpu_structs_match_their_wgsl_twins() {
 
 #[test]
 fn vertex_layout_matches_struct_and_shader_inputs() {
-    assert_eq!(size_of::<VertexRaw>(), 48);
+    assert_eq!(size_of::<VertexRaw>(), 72);
     let layout = VertexRaw::layout();
-    assert_eq!(layout.array_stride, 48);
+    assert_eq!(layout.array_stride, 72);
     assert_eq!(layout.step_mode, wgpu::VertexStepMode::Vertex);
 
     let fields = [
@@ -166,9 +166,11 @@ fn vertex_layout_matches_struct_and_shader_inputs() {
         ("normal", offset_of!(VertexRaw, normal), wgpu::VertexFormat::Float32x3),
         ("uv", offset_of!(VertexRaw, uv), wgpu::VertexFormat::Float32x2),
         ("tangent", offset_of!(VertexRaw, tangent), wgpu::VertexFormat::Float32x4),
+        ("uv1", offset_of!(VertexRaw, uv1), wgpu::VertexFormat::Float32x2),
+        ("color", offset_of!(VertexRaw, color), wgpu::VertexFormat::Float32x4),
     ];
     let offsets: Vec<usize> = fields.iter().map(|f| f.1).collect();
-    assert_eq!(offsets, [0, 12, 24, 32]);
+    assert_eq!(offsets, [0, 12, 24, 32, 48, 56]);
     assert_eq!(VertexRaw::ATTRIBUTES.len(), fields.len());
     for (i, (attr, (name, offset, format))) in VertexRaw::ATTRIBUTES.iter().zip(fields).enumerate() {
         assert_eq!(attr.offset as usize, offset, "attribute {i} ({name}) offset");

@@ -54,6 +54,9 @@ struct Material {
     flags: vec4<u32>,
     // x: metallic, y: perceptual roughness, z: occlusion strength.
     pbr: vec4<f32>,
+    // Two rows per texture (diffuse, normal, emissive, metallic-roughness, occlusion) of its UV
+    // transform: (a, b, tx, set) and (c, d, ty, 0).
+    uv: array<vec4<f32>, 10>,
 };
 
 struct Object {

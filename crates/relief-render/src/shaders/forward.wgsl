@@ -53,6 +53,8 @@ struct VertexIn {
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) tangent: vec4<f32>,
+    @location(4) uv1: vec2<f32>,
+    @location(5) color: vec4<f32>,
 };
 
 // The world-space frame at a vertex: orthonormal, with handedness.
@@ -102,17 +104,33 @@ struct Sampled {
     occlusion: f32,
 };
 
-// Both textures are sampled before any branch or discard, as uniform control flow requires.
-fn sample_material(uv: vec2<f32>) -> Sampled {
+const TEX_DIFFUSE: u32 = 0u;
+const TEX_NORMAL: u32 = 1u;
+const TEX_EMISSIVE: u32 = 2u;
+const TEX_METALLIC_ROUGHNESS: u32 = 3u;
+const TEX_OCCLUSION: u32 = 4u;
+
+// Texture `slot`'s coordinate: its UV set, through its transform (KHR_texture_transform).
+fn tex_uv(slot: u32, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
+    let r0 = material.uv[slot * 2u];
+    let r1 = material.uv[slot * 2u + 1u];
+    let uv = select(uv0, uv1, r0.w > 0.5);
+    return vec2<f32>(dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z);
+}
+
+// Every texture is sampled before any branch or discard, as uniform control flow requires.
+// `color` is the vertex colour, which multiplies the base colour as glTF's COLOR_0 does.
+fn sample_material(uv0: vec2<f32>, uv1: vec2<f32>, color: vec4<f32>) -> Sampled {
     var s: Sampled;
-    let texel = textureSample(diffuse_texture, diffuse_sampler, uv);
+    let texel = textureSample(diffuse_texture, diffuse_sampler, tex_uv(TEX_DIFFUSE, uv0, uv1)) * color;
     s.albedo = vec4<f32>(texel.rgb * material.diffuse.rgb, texel.a * material.diffuse.a);
-    s.normal_texel = textureSample(normal_texture, normal_sampler, uv).rgb;
-    s.emissive = material.emissive.rgb * textureSample(emissive_texture, emissive_sampler, uv).rgb;
-    let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, uv);
+    s.normal_texel = textureSample(normal_texture, normal_sampler, tex_uv(TEX_NORMAL, uv0, uv1)).rgb;
+    s.emissive = material.emissive.rgb
+        * textureSample(emissive_texture, emissive_sampler, tex_uv(TEX_EMISSIVE, uv0, uv1)).rgb;
+    let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, tex_uv(TEX_METALLIC_ROUGHNESS, uv0, uv1));
     s.metallic = material.pbr.x * mr.b;
     s.roughness = material.pbr.y * mr.g;
-    let ao = textureSample(occlusion_texture, occlusion_sampler, uv).r;
+    let ao = textureSample(occlusion_texture, occlusion_sampler, tex_uv(TEX_OCCLUSION, uv0, uv1)).r;
     s.occlusion = 1.0 + material.pbr.z * (ao - 1.0);
     return s;
 }
@@ -185,6 +203,8 @@ struct WorldVarying {
     @location(1) position_world: vec3<f32>,
     @location(2) n_world: vec3<f32>,
     @location(3) t_world: vec4<f32>,
+    @location(4) uv1: vec2<f32>,
+    @location(5) color: vec4<f32>,
 };
 
 @vertex
@@ -193,6 +213,8 @@ fn vs_world(v: VertexIn) -> WorldVarying {
     var out: WorldVarying;
     out.clip = frame.clip_from_world * vec4<f32>(b.position_world, 1.0);
     out.uv = v.uv;
+    out.uv1 = v.uv1;
+    out.color = v.color;
     out.position_world = b.position_world;
     out.n_world = b.n_world;
     out.t_world = vec4<f32>(b.t_world, b.w);
@@ -219,7 +241,7 @@ fn world_surface(in: WorldVarying, s: Sampled, front: bool) -> WorldSurface {
 
 @fragment
 fn fs_world(in: WorldVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = sample_material(in.uv);
+    let s = sample_material(in.uv, in.uv1, in.color);
     if alpha_rejected(s.albedo.a) {
         discard;
     }
@@ -251,7 +273,7 @@ struct GBuffer {
 
 @fragment
 fn fs_gbuffer(in: WorldVarying, @builtin(front_facing) front: bool) -> GBuffer {
-    let s = sample_material(in.uv);
+    let s = sample_material(in.uv, in.uv1, in.color);
     if alpha_rejected(s.albedo.a) {
         discard;
     }
@@ -279,6 +301,8 @@ struct TangentVarying {
     @location(3) t_world: vec4<f32>,
     // Surface-to-camera, tangent space, not normalised (so it interpolates linearly).
     @location(4) v_tangent: vec3<f32>,
+    @location(5) uv1: vec2<f32>,
+    @location(6) color: vec4<f32>,
     // Surface-to-light for the first TANGENT_LIGHTS lights, tangent space, not normalised.
     // @tangent-lights-varyings
 };
@@ -307,6 +331,8 @@ fn vs_tangent(v: VertexIn) -> TangentVarying {
     out.n_world = b.n_world;
     out.t_world = vec4<f32>(b.t_world, b.w);
     out.v_tangent = tangent_from_world * (frame.camera_position.xyz - b.position_world);
+    out.uv1 = v.uv1;
+    out.color = v.color;
     // @tangent-lights-vertex
     return out;
 }
@@ -318,7 +344,7 @@ fn safe_normalize(x: vec3<f32>) -> vec3<f32> {
 
 @fragment
 fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = sample_material(in.uv);
+    let s = sample_material(in.uv, in.uv1, in.color);
     if alpha_rejected(s.albedo.a) {
         discard;
     }
