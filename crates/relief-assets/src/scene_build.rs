@@ -105,6 +105,8 @@ impl Imported {
                     kind: light_kind(light, m),
                     color: light.color * light.intensity,
                     ambient: 0.0,
+                    // glTF's range, where given, is where the light ends (with the smooth window).
+                    range: light.range.filter(|r| r.is_finite() && *r > 0.0),
                 });
             }
             if let (None, Some(c)) = (&camera, &node.camera) {
@@ -175,6 +177,9 @@ impl Imported {
                     }
                 };
                 world.set(light_id, props::INTENSITY, Value::Float(light.intensity))?;
+                if let Some(range) = light.range.filter(|r| r.is_finite() && *r > 0.0) {
+                    world.set(light_id, props::RANGE, Value::Float(range))?;
+                }
                 let a = INVERSE_SQUARE;
                 world.set(light_id, props::ATTENUATION, Value::Vec3(Vec3::new(a.constant, a.linear, a.quadratic)))?;
             }

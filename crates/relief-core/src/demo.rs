@@ -140,6 +140,7 @@ pub fn demo_scene(options: &DemoOptions) -> Scene {
         },
         color: Vec3::new(1.0, 0.95, 0.88) * 1.6,
         ambient: 0.06,
+        range: None,
     }];
     for i in 0..options.extra_lights {
         let a = i as f32 / options.extra_lights.max(1) as f32 * std::f32::consts::TAU;
@@ -273,6 +274,7 @@ pub fn lights_scene(options: &LightsOptions) -> Scene {
             kind: LightKind::Point { position, attenuation: Attenuation { constant: 1.0, linear: 0.0, quadratic } },
             color,
             ambient: 0.02 / n as f32,
+            range: None,
         });
     }
     Scene {

@@ -60,12 +60,18 @@ pub struct Light {
     pub color: Vec3,
     /// The thesis's ambient coefficient: this light adds `ambient · color · albedo` everywhere.
     pub ambient: f32,
+    /// Where the light is cut off (with the smooth window), as glTF's `range` sets it; `None`
+    /// derives it from the attenuation and [`LIGHT_CUTOFF`].
+    pub range: Option<f32>,
 }
 
 impl Light {
     /// Distance at which the light falls to [`LIGHT_CUTOFF`] of its brightest channel, or `None`
     /// when it never does (directional lights, and lights without linear or quadratic terms).
     pub fn range(&self) -> Option<f32> {
+        if let (Some(r), LightKind::Point { .. } | LightKind::Spot { .. }) = (self.range, self.kind) {
+            return Some(r.max(0.0));
+        }
         let attenuation = match self.kind {
             LightKind::Directional { .. } => return None,
             LightKind::Point { attenuation, .. } | LightKind::Spot { attenuation, .. } => attenuation,
@@ -90,11 +96,21 @@ impl Light {
     }
 
     pub fn point(position: Vec3, color: Vec3) -> Self {
-        Self { kind: LightKind::Point { position, attenuation: Attenuation::default() }, color, ambient: 0.0 }
+        Self {
+            kind: LightKind::Point { position, attenuation: Attenuation::default() },
+            color,
+            ambient: 0.0,
+            range: None,
+        }
     }
 
     pub fn directional(direction: Vec3, color: Vec3) -> Self {
-        Self { kind: LightKind::Directional { direction: direction.normalize_or(Vec3::NEG_Y) }, color, ambient: 0.0 }
+        Self {
+            kind: LightKind::Directional { direction: direction.normalize_or(Vec3::NEG_Y) },
+            color,
+            ambient: 0.0,
+            range: None,
+        }
     }
 
     pub fn with_ambient(mut self, ambient: f32) -> Self {
@@ -134,6 +150,9 @@ mod tests {
         assert_eq!(light.with_attenuation(Attenuation::NONE).range(), None);
         assert_eq!(Light::directional(Vec3::NEG_Y, Vec3::ONE).range(), None);
         assert_eq!(Light::point(Vec3::ZERO, Vec3::ZERO).range(), Some(0.0));
+        let explicit = Light { range: Some(4.5), ..light };
+        assert_eq!(explicit.range(), Some(4.5), "glTF's range overrides the cut-off");
+        assert_eq!(Light { range: Some(4.5), ..Light::directional(Vec3::NEG_Y, Vec3::ONE) }.range(), None);
     }
 
     #[test]

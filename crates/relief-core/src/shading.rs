@@ -441,6 +441,7 @@ mod tests {
             },
             color: Vec3::ONE,
             ambient: 0.1,
+            range: None,
         };
         let surface = Surface { position: Vec3::ZERO, normal: Vec3::Z, albedo: RED };
         let out = shade(&surface, &material, ShadingModel::BlinnPhong, Vec3::new(0.0, 0.0, 4.0), &[light]);
@@ -590,6 +591,16 @@ mod tests {
         let as_pbr = surface_params(&plastic, Vec3::ONE, ShadingModel::Pbr);
         assert_eq!(as_pbr.metallic, 0.0);
         assert!((as_pbr.roughness - shininess_to_roughness(64.0)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn an_explicit_range_ends_the_light_there() {
+        let material = Material::default();
+        let surface = Surface { position: Vec3::ZERO, normal: Vec3::Z, albedo: Vec3::ONE };
+        let far = Light { range: Some(1.0), ..Light::point(Vec3::new(0.0, 0.0, 1.5), Vec3::ONE) };
+        let near = Light { range: Some(2.0), ..far };
+        assert_eq!(shade(&surface, &material, ShadingModel::Pbr, Vec3::Z, &[far]).diffuse, Vec3::ZERO);
+        assert!(shade(&surface, &material, ShadingModel::Pbr, Vec3::Z, &[near]).diffuse.x > 0.0);
     }
 
     #[test]

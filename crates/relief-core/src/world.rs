@@ -45,6 +45,9 @@ pub mod props {
     pub const AMBIENT: &str = "ambient";
     /// Vec3: constant, linear and quadratic attenuation (equation 21).
     pub const ATTENUATION: &str = "attenuation";
+    /// Float, scene units: where a point or spot light ends (glTF's `range`); absent, the range
+    /// follows from the attenuation and the 1/256 cut-off.
+    pub const RANGE: &str = "range";
     /// Floats, radians: spot cone half-angles.
     pub const INNER_ANGLE: &str = "inner_angle";
     pub const OUTER_ANGLE: &str = "outer_angle";
@@ -727,7 +730,8 @@ fn light_from(p: &PropertyStore, world_from_local: Mat4) -> Option<Light> {
         "point" => LightKind::Point { position, attenuation },
         _ => return None,
     };
-    Some(Light { kind, color, ambient })
+    let range = p.get_as::<f32>(props::RANGE).ok().filter(|r| r.is_finite() && *r > 0.0);
+    Some(Light { kind, color, ambient, range })
 }
 
 fn camera_from(p: &PropertyStore, world_from_local: Mat4) -> Camera {

@@ -61,6 +61,7 @@ fn lights() -> Vec<Light> {
             },
             color: Vec3::new(1.0, 0.9, 0.8),
             ambient: 0.05,
+            range: None,
         },
         Light {
             kind: LightKind::Point {
@@ -69,11 +70,13 @@ fn lights() -> Vec<Light> {
             },
             color: Vec3::new(0.9, 0.2, 0.1),
             ambient: 0.0,
+            range: None,
         },
         Light {
             kind: LightKind::Directional { direction: Vec3::new(-0.4, -0.6, -1.0).normalize() },
             color: Vec3::new(0.1, 0.2, 0.5),
             ambient: 0.03,
+            range: None,
         },
         Light {
             kind: LightKind::Spot {
@@ -85,6 +88,7 @@ fn lights() -> Vec<Light> {
             },
             color: Vec3::new(0.2, 0.5, 0.2),
             ambient: 0.0,
+            range: None,
         },
     ]
 }
@@ -399,6 +403,7 @@ fn twenty_lights_in_one_pass_match_the_equations() {
             },
             color,
             ambient: 0.002,
+            range: None,
         });
     }
     assert_eq!(scene.lights.len(), 20);
