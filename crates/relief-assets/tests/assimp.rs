@@ -119,3 +119,21 @@ fn spider_fbx_renders_on_gl() {
     assert!(drawn > 96 * 96 / 20, "only {drawn} pixels drawn");
     assert!(lit > drawn / 10, "only {lit} of {drawn} drawn pixels are lit");
 }
+
+#[test]
+fn the_corpus_ply_meshes_import_and_render() {
+    let Some(corpus) = common::corpus() else { return };
+    let Some(ctx) = common::gl() else { return };
+    for name in ["bun_zipper_stanford.ply", "dragon_100k_vcg.ply"] {
+        let path = corpus.join("meshes").join(name);
+        let imported = import(&path);
+        assert!(triangles(&imported) > 50_000, "{name}: {} triangles", triangles(&imported));
+        for m in &imported.meshes {
+            m.mesh.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+        let image = common::render(&ctx, &imported.to_scene(), relief_render::ViewMode::Shaded, 96, 96);
+        let background = image.get_pixel(0, 0).0;
+        let drawn = image.pixels().filter(|p| p.0[..3] != background[..3]).count();
+        assert!(drawn > 96 * 96 / 20, "{name}: only {drawn} pixels drawn");
+    }
+}
