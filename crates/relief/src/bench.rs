@@ -77,7 +77,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                     ..DemoOptions::default()
                 });
                 let gpu_scene = renderer.upload(&ctx, &scene)?;
-                Ok((scene, gpu_scene, FrameOptions { normal_path: case.path, ..FrameOptions::default() }))
+                // Unculled, so the tangent-space path moves its lights per vertex as the thesis does
+                // (with culling, light lists vary per cluster and are moved per fragment instead).
+                let options = FrameOptions { normal_path: case.path, culling: false, ..FrameOptions::default() };
+                Ok((scene, gpu_scene, options))
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
         // Round-robin over the cases, so a slow spell on a shared machine hits all of them alike
