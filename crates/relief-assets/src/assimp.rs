@@ -34,14 +34,6 @@ use crate::geometry::{self, GeometryError, MissingNormals, RawPrimitive, Shading
 use crate::images::{self, Decoded};
 use crate::{ImportError, Imported, ImportedNode};
 
-/// Assimp's texture coordinate (origin bottom-left, v up) to Relief's (origin top-left, v down).
-/// The only place the flip happens.
-pub fn assimp_uv_to_relief(uv: Vec2) -> Vec2 {
-    Vec2::new(uv.x, 1.0 - uv.y)
-}
-
-/// Slope scale, in height units per texel, applied when a height-slot image holds heights (as OBJ).
-const BUMP_STRENGTH: f32 = 2.0;
 /// Raw embedded textures larger than this per side are refused (as decoded images are).
 const MAX_DIMENSION: u32 = 16384;
 
@@ -123,7 +115,7 @@ fn height_to_normal_texture(decoded: &Decoded, multiplier: f32) -> Texture {
     let field = HeightField::new(w, decoded.height, |x, y| {
         f32::from(decoded.rgba8[(y as usize * w as usize + x as usize) * 4]) / 255.0
     });
-    let rgba8 = normal_map_rgba8(&field, BUMP_STRENGTH * multiplier, NormalFilter::Sobel);
+    let rgba8 = normal_map_rgba8(&field, geometry::BUMP_STRENGTH * multiplier, NormalFilter::Sobel);
     Decoded { width: w, height: decoded.height, rgba8 }.to_texture(ColorSpace::Linear)
 }
 
@@ -406,7 +398,7 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
             m.texture_coords
                 .get(set)
                 .and_then(Option::as_ref)
-                .map(|uvs| uvs.iter().map(|t| assimp_uv_to_relief(Vec2::new(t.x, t.y))).collect())
+                .map(|uvs| uvs.iter().map(|t| geometry::v_up_uv_to_relief(Vec2::new(t.x, t.y))).collect())
         };
         let raw = RawPrimitive {
             name: name.clone(),
@@ -486,12 +478,6 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn uv_flip_maps_assimp_corners_to_image_corners() {
-        assert_eq!(assimp_uv_to_relief(Vec2::ZERO), Vec2::new(0.0, 1.0));
-        assert_eq!(assimp_uv_to_relief(Vec2::new(1.0, 1.0)), Vec2::new(1.0, 0.0));
-    }
 
     #[test]
     fn normal_maps_and_height_maps_are_told_apart() {

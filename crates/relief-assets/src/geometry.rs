@@ -8,6 +8,16 @@ use relief_core::normals::{flat_normals, smooth_normals};
 use relief_core::tangents::{TangentMethod, generate_tangents, orthonormal_fallback};
 use relief_core::{Mesh, MeshError};
 
+/// A V-up texture coordinate (origin bottom-left: OBJ's `vt`, Assimp's) to Relief's UV (origin
+/// top-left, v down). The one place that flip happens, for every importer that needs it.
+pub fn v_up_uv_to_relief(uv: glam::Vec2) -> glam::Vec2 {
+    glam::Vec2::new(uv.x, 1.0 - uv.y)
+}
+
+/// Slope scale, in height units per texel, applied when a grey bump/height image is turned into a
+/// normal map (OBJ's `map_Bump`, Assimp's height slot).
+pub const BUMP_STRENGTH: f32 = 2.0;
+
 use crate::ImportedMesh;
 
 /// What to do when a primitive has no normals.

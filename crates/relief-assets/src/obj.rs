@@ -19,15 +19,6 @@ use crate::geometry::{self, GeometryError, MissingNormals, RawPrimitive, Shading
 use crate::images::{self, Decoded};
 use crate::{ImportError, Imported, ImportedNode};
 
-/// OBJ's `vt` (origin bottom-left, v up) to Relief's UV (origin top-left, v down). The only place
-/// the flip happens.
-pub fn obj_uv_to_relief(vt: Vec2) -> Vec2 {
-    Vec2::new(vt.x, 1.0 - vt.y)
-}
-
-/// Slope scale, in height units per texel, applied when a grey `map_Bump` is a height map.
-const BUMP_STRENGTH: f32 = 2.0;
-
 /// A texture statement's options and file: `map_Bump -bm 0.5 -o 0 0 file name.png`.
 #[derive(Debug, PartialEq)]
 pub struct TextureStatement {
@@ -166,7 +157,7 @@ fn height_to_normal_texture(decoded: &Decoded, multiplier: f32) -> Texture {
     let field = HeightField::new(w, decoded.height, |x, y| {
         f32::from(decoded.rgba8[(y as usize * w as usize + x as usize) * 4]) / 255.0
     });
-    let rgba8 = normal_map_rgba8(&field, BUMP_STRENGTH * multiplier, NormalFilter::Sobel);
+    let rgba8 = normal_map_rgba8(&field, geometry::BUMP_STRENGTH * multiplier, NormalFilter::Sobel);
     Decoded { width: w, height: decoded.height, rgba8 }.to_texture(ColorSpace::Linear)
 }
 
@@ -239,7 +230,7 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
             positions: m.positions.chunks_exact(3).map(Vec3::from_slice).collect(),
             normals: attribute(&m.normals, 3, "normal")?.map(|v| v.chunks_exact(3).map(Vec3::from_slice).collect()),
             uv0: attribute(&m.texcoords, 2, "texture coordinate")?
-                .map(|v| v.chunks_exact(2).map(|c| obj_uv_to_relief(Vec2::from_slice(c))).collect()),
+                .map(|v| v.chunks_exact(2).map(|c| geometry::v_up_uv_to_relief(Vec2::from_slice(c))).collect()),
             colors: attribute(&m.vertex_color, 3, "colour")?
                 .map(|v| v.chunks_exact(3).map(|c| Vec3::from_slice(c).extend(1.0)).collect::<Vec<Vec4>>()),
             indices: m.indices.clone(),
@@ -271,8 +262,8 @@ mod tests {
     #[test]
     fn uv_flip_maps_obj_corners_to_image_corners() {
         // OBJ (0, 0) is the image's bottom-left: Relief's (0, 1).
-        assert_eq!(obj_uv_to_relief(Vec2::ZERO), Vec2::new(0.0, 1.0));
-        assert_eq!(obj_uv_to_relief(Vec2::new(1.0, 1.0)), Vec2::new(1.0, 0.0));
+        assert_eq!(geometry::v_up_uv_to_relief(Vec2::ZERO), Vec2::new(0.0, 1.0));
+        assert_eq!(geometry::v_up_uv_to_relief(Vec2::new(1.0, 1.0)), Vec2::new(1.0, 0.0));
     }
 
     #[test]
