@@ -4,7 +4,7 @@
 //! Assimp triangulates and merges identical vertices; everything else is done here as for OBJ:
 //! missing normals are generated smooth, tangents come from MikkTSpace where a normal map is used,
 //! and Assimp's texture coordinates (origin bottom-left, v up, like OBJ's) are flipped once, in
-//! [`assimp_uv_to_relief`] (no `FlipUVs` step is asked of Assimp, so the flip cannot happen twice).
+//! [`geometry::v_up_uv_to_relief`] (no `FlipUVs` step is asked of Assimp, so the flip cannot happen twice).
 //! Node transforms are decomposed into translation, rotation and scale.
 //!
 //! Materials take Assimp's Phong-style keys (diffuse, ambient, specular × shininess strength,

@@ -5,7 +5,7 @@
 //! This crate owns reading files and converting their conventions into Relief's; it never touches
 //! the GPU. Relief's conventions (right-handed, +Y up, UV (0, 0) at the image's top-left, tangent w
 //! with bitangent = cross(n, t) · w up the image) are glTF's, so glTF data is used as stored; OBJ's
-//! V-up texture coordinates are flipped once, in [`obj::obj_uv_to_relief`].
+//! V-up texture coordinates are flipped once, in [`geometry::v_up_uv_to_relief`].
 //!
 //! Bad input is an [`ImportError`] naming the file and the fault, never a panic, and claimed sizes
 //! are checked against the bytes actually present before anything is allocated. What an import

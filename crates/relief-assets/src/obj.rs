@@ -2,7 +2,7 @@
 //! d/Tr Ke`, `map_Kd`, and `norm` / `map_Bump` / `bump` with their `-bm` multiplier.
 //!
 //! OBJ's conventions differ from Relief's in one place only: `vt` has v pointing *up* the image
-//! (origin bottom-left), so every UV goes through [`obj_uv_to_relief`] once, here. Positions and
+//! (origin bottom-left), so every UV goes through [`geometry::v_up_uv_to_relief`] once, here. Positions and
 //! normals are already right-handed with +Y up. Missing normals are generated smooth (OBJ
 //! exporters that omit them mean a smooth surface); tangents come from MikkTSpace where a normal map
 //! is used. MTL colours are taken as linear RGB, as Blender writes them.
