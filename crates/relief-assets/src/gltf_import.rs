@@ -390,21 +390,13 @@ impl Importer {
             _ => Filter::Linear,
         };
         t.mipmaps = !matches!(sampler.min_filter(), Some(MinFilter::Nearest | MinFilter::Linear));
-        t.wrap = match sampler.wrap_s() {
+        let wrap = |mode| match mode {
             WrappingMode::Repeat => Wrap::Repeat,
             WrappingMode::ClampToEdge => Wrap::ClampToEdge,
             WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
         };
-        if sampler.wrap_t() != sampler.wrap_s() {
-            let message = format!(
-                "{}: texture {}: wrapS {:?} and wrapT {:?} differ; Relief textures have one wrap mode, wrapS is used",
-                self.path.display(),
-                texture.index(),
-                sampler.wrap_s(),
-                sampler.wrap_t()
-            );
-            self.out.warn(message);
-        }
+        t.wrap_u = wrap(sampler.wrap_s());
+        t.wrap_v = wrap(sampler.wrap_t());
         let id = self.out.textures.len();
         self.out.textures.push(t);
         self.textures.insert(key, id);

@@ -26,7 +26,8 @@ pub fn fallback_texture(color_space: ColorSpace) -> Texture {
         rgba8: rgba,
         color_space,
         filter: Filter::Nearest,
-        wrap: Default::default(),
+        wrap_u: Default::default(),
+        wrap_v: Default::default(),
         mipmaps: false,
     }
 }
@@ -47,7 +48,8 @@ impl Decoded {
             rgba8: self.rgba8.clone(),
             color_space,
             filter: Filter::Linear,
-            wrap: Default::default(),
+            wrap_u: Default::default(),
+            wrap_v: Default::default(),
             mipmaps: true,
         }
     }

@@ -571,7 +571,8 @@ impl AssetManagerBuilder {
                 rgba8: vec![128, 128, 128, 255],
                 color_space,
                 filter: Filter::Nearest,
-                wrap: Default::default(),
+                wrap_u: Default::default(),
+                wrap_v: Default::default(),
                 mipmaps: false,
             })
         };

@@ -150,7 +150,7 @@ impl Quad {
 "bufferViews":[{views}],
 "accessors":[{accessors}],
 "images":[{{"uri":"{image}"}}],
-"samplers":[{{"magFilter":9728,"minFilter":9728,"wrapS":33071,"wrapT":33071}}],
+"samplers":[{{"magFilter":9728,"minFilter":9728,"wrapS":33071,"wrapT":33648}}],
 "textures":[{{"source":0,"sampler":0}}],
 "materials":[{{"name":"quad","pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}},"normalTexture":{{"index":0,"scale":0.5}},"alphaMode":"MASK","alphaCutoff":0.3,"doubleSided":true,"emissiveFactor":[1,0.5,0],"extensions":{{"KHR_materials_emissive_strength":{{"emissiveStrength":4}}}}}}],
 "meshes":[{{"name":"quad","primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2,"TEXCOORD_1":3,"COLOR_0":4{tangent}}}{indices},"material":0}}]}}],
@@ -272,7 +272,8 @@ fn glb_and_data_uri_forms_read_every_attribute_and_material_field() {
     assert_eq!(glb.textures[colour].color_space, ColorSpace::Srgb);
     assert_eq!(glb.textures[normal].color_space, ColorSpace::Linear);
     assert_eq!(glb.textures[colour].rgba8, glb.textures[normal].rgba8);
-    assert_eq!(glb.textures[colour].wrap, relief_core::texture::Wrap::ClampToEdge);
+    assert_eq!(glb.textures[colour].wrap_u, relief_core::texture::Wrap::ClampToEdge);
+    assert_eq!(glb.textures[colour].wrap_v, relief_core::texture::Wrap::MirroredRepeat, "wrapT is its own mode");
     assert_eq!(glb.textures[colour].filter, relief_core::texture::Filter::Nearest);
     assert!(!glb.textures[colour].mipmaps);
     // The node tree: child under parent, TRS as given.

@@ -352,7 +352,7 @@ fn wrap_index(i: i64, size: u32, wrap: Wrap) -> u32 {
 pub fn sample_nearest(texture: &Texture, uv: glam::Vec2) -> Vec4 {
     let x = (uv.x * texture.width as f32).floor() as i64;
     let y = (uv.y * texture.height as f32).floor() as i64;
-    texel_linear(texture, wrap_index(x, texture.width, texture.wrap), wrap_index(y, texture.height, texture.wrap))
+    texel_linear(texture, wrap_index(x, texture.width, texture.wrap_u), wrap_index(y, texture.height, texture.wrap_v))
 }
 
 /// What a bilinear sampler returns at `uv` from mip level 0; sRGB texels are decoded before
@@ -364,7 +364,11 @@ pub fn sample_bilinear(texture: &Texture, uv: glam::Vec2) -> Vec4 {
     let (tx, ty) = (fx - x0, fy - y0);
     let (x0, y0) = (x0 as i64, y0 as i64);
     let at = |x: i64, y: i64| {
-        texel_linear(texture, wrap_index(x, texture.width, texture.wrap), wrap_index(y, texture.height, texture.wrap))
+        texel_linear(
+            texture,
+            wrap_index(x, texture.width, texture.wrap_u),
+            wrap_index(y, texture.height, texture.wrap_v),
+        )
     };
     let top = at(x0, y0).lerp(at(x0 + 1, y0), tx);
     let bottom = at(x0, y0 + 1).lerp(at(x0 + 1, y0 + 1), tx);
@@ -381,6 +385,25 @@ mod tests {
 
     fn close(a: Vec3, b: Vec3) -> bool {
         (a - b).abs().max_element() < 1e-6
+    }
+
+    #[test]
+    fn each_axis_wraps_by_its_own_mode() {
+        // 2×2 texels with distinct red levels; row 0 is 0 and 1, row 1 is 2 and 3 (×60).
+        let rgba8 = (0..4u8).flat_map(|i| [i * 60, 0, 0, 255]).collect();
+        let mut t = Texture::new(2, 2, rgba8, ColorSpace::Linear).unwrap();
+        t.wrap_u = Wrap::ClampToEdge;
+        t.wrap_v = Wrap::Repeat;
+        let red = |t: &Texture, u: f32, v: f32| (sample_nearest(t, glam::Vec2::new(u, v)).x * 255.0).round() as u8;
+        // u = 1.75 clamps to the last column; v = 1.25 repeats to row 0.
+        assert_eq!(red(&t, 1.75, 1.25), 60);
+        // v = -0.25 repeats to row 1; u = -3 clamps to column 0.
+        assert_eq!(red(&t, -3.0, -0.25), 120);
+        t.wrap_v = Wrap::MirroredRepeat;
+        // Mirrored: v in 1..2 runs backwards, so 1.25 reads row 1.
+        assert_eq!(red(&t, 0.25, 1.25), 120);
+        t.wrap_u = Wrap::Repeat;
+        assert_eq!(red(&t, 1.25, 0.25), 0);
     }
 
     #[test]

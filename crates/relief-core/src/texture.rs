@@ -33,7 +33,10 @@ pub struct Texture {
     pub rgba8: Vec<u8>,
     pub color_space: ColorSpace,
     pub filter: Filter,
-    pub wrap: Wrap,
+    /// How texture coordinates outside 0..1 are read, across (U) and down (V) the image; glTF
+    /// samplers set the two independently.
+    pub wrap_u: Wrap,
+    pub wrap_v: Wrap,
     /// Build a full mip chain at upload.
     pub mipmaps: bool,
 }
@@ -55,7 +58,16 @@ impl Texture {
         if rgba8.len() != expected {
             return Err(TextureError::Size { width, height, len: rgba8.len(), expected });
         }
-        Ok(Self { width, height, rgba8, color_space, filter: Filter::Linear, wrap: Wrap::Repeat, mipmaps: true })
+        Ok(Self {
+            width,
+            height,
+            rgba8,
+            color_space,
+            filter: Filter::Linear,
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+            mipmaps: true,
+        })
     }
 
     pub fn texel(&self, x: u32, y: u32) -> [u8; 4] {

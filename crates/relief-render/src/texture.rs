@@ -104,13 +104,12 @@ pub fn upload(ctx: &GpuContext, index: usize, texture: &Texture, label: &str) ->
         }
     }
     let view = gpu.create_view(&wgpu::TextureViewDescriptor::default());
-    let address = address_mode(texture.wrap);
     let filter = filter_mode(texture.filter);
     let sampler = ctx.device.create_sampler(&wgpu::SamplerDescriptor {
         label: Some(label),
-        address_mode_u: address,
-        address_mode_v: address,
-        address_mode_w: address,
+        address_mode_u: address_mode(texture.wrap_u),
+        address_mode_v: address_mode(texture.wrap_v),
+        address_mode_w: wgpu::AddressMode::ClampToEdge,
         mag_filter: filter,
         min_filter: filter,
         mipmap_filter: if texture.mipmaps && filter == wgpu::FilterMode::Linear {

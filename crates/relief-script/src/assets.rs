@@ -419,7 +419,8 @@ fn load_texture(lua: &Lua, path: &str, options: Option<&Table>) -> mlua::Result<
     let space = if srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
     let mut texture = Texture::new(w, h, image.into_raw(), space).map_err(|e| fail(format!("`{path}`: {e}")))?;
     texture.filter = filter;
-    texture.wrap = wrap;
+    texture.wrap_u = wrap;
+    texture.wrap_v = wrap;
     texture.mipmaps = mipmaps;
     Ok(TextureHandle(shared.world.add_texture(texture)))
 }
