@@ -56,7 +56,7 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
         out.warn(format!("{}: optional extension `{extension}` is not supported; ignored", path.display()));
     }
     let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let buffers = load_buffers(path, &base_dir, &document, blob)?;
+    let buffers = load_buffers(path, &base_dir, &document, blob, &mut out.dependencies)?;
     let mut importer = Importer {
         path: path.to_path_buf(),
         base_dir,
@@ -80,6 +80,7 @@ fn load_buffers(
     base_dir: &Path,
     document: &gltf::Document,
     mut blob: Option<Vec<u8>>,
+    dependencies: &mut Vec<PathBuf>,
 ) -> Result<Vec<Vec<u8>>, ImportError> {
     let mut buffers = Vec::new();
     for buffer in document.buffers() {
@@ -91,6 +92,7 @@ fn load_buffers(
             gltf::buffer::Source::Uri(u) => match uri::resolve(u, base_dir).map_err(&fail)? {
                 UriSource::Data { bytes, .. } => bytes,
                 UriSource::File(file) => {
+                    dependencies.push(file.clone());
                     crate::uri::read_bounded(&file).map_err(|e| fail(format!("cannot read {}: {e}", file.display())))?
                 }
             },
@@ -345,14 +347,20 @@ impl Importer {
             gltf::image::Source::View { view, .. } => self.view_bytes(&view).and_then(images::decode),
             gltf::image::Source::Uri { uri, .. } => match uri::resolve(uri, &self.base_dir) {
                 Ok(UriSource::Data { bytes, .. }) => images::decode(&bytes),
-                Ok(UriSource::File(file)) => images::decode_file(&file).or_else(|first| {
-                    // Exporters sometimes write absolute or foreign paths; the file beside the
-                    // model with the same name is what was meant.
-                    match file.file_name().map(|name| self.base_dir.join(name)) {
-                        Some(beside) if beside != file && beside.is_file() => images::decode_file(&beside),
-                        _ => Err(first),
-                    }
-                }),
+                Ok(UriSource::File(file)) => {
+                    self.out.dependencies.push(file.clone());
+                    images::decode_file(&file).or_else(|first| {
+                        // Exporters sometimes write absolute or foreign paths; the file beside the
+                        // model with the same name is what was meant.
+                        match file.file_name().map(|name| self.base_dir.join(name)) {
+                            Some(beside) if beside != file && beside.is_file() => {
+                                self.out.dependencies.push(beside.clone());
+                                images::decode_file(&beside)
+                            }
+                            _ => Err(first),
+                        }
+                    })
+                }
                 Err(e) => Err(e),
             },
         }

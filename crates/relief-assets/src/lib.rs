@@ -140,6 +140,9 @@ pub struct Imported {
     pub nodes: Vec<ImportedNode>,
     /// What the import survived (missing textures, ignored extensions, sanitised values).
     pub warnings: Vec<String>,
+    /// The other files the model names (buffers, images, MTL libraries), whether or not they could be
+    /// read, so that hot reload notices when one changes or a missing one appears.
+    pub dependencies: Vec<std::path::PathBuf>,
 }
 
 impl Imported {
