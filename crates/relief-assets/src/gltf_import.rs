@@ -32,6 +32,8 @@ use crate::{ImportError, Imported, ImportedCamera, ImportedLight, ImportedLightK
 pub const SUPPORTED_EXTENSIONS: &[&str] =
     &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform"];
 
+const TRANSFORM: &str = "KHR_texture_transform";
+
 /// A perspective camera without `zfar` is infinite; Relief's projections need a finite far plane.
 const INFINITE_FAR: f32 = 1000.0;
 
@@ -411,6 +413,25 @@ impl Importer {
         id
     }
 
+    /// `KHR_texture_transform` on a normal or occlusion texture, which the gltf crate leaves as
+    /// JSON. A malformed one is ignored with a warning, as the texture still reads sensibly without.
+    fn raw_transform(
+        &mut self,
+        value: Option<&gltf::json::Value>,
+        material: &str,
+    ) -> Option<gltf::json::extensions::texture::TextureTransform> {
+        let parsed = gltf::json::deserialize::from_value(value?.clone());
+        match parsed {
+            Ok(t) => Some(t),
+            Err(e) => {
+                let message =
+                    format!("{}: material `{material}`: {TRANSFORM} is malformed ({e}); ignored", self.path.display());
+                self.out.warn(message);
+                None
+            }
+        }
+    }
+
     fn materials(&mut self, document: &gltf::Document) {
         for m in document.materials() {
             let material = self.material(&m);
@@ -424,43 +445,54 @@ impl Importer {
         let [r, g, b, a] = pbr.base_color_factor();
         let base = Vec3::new(r, g, b);
         let mut out = from_metallic_roughness(base, a, pbr.metallic_factor(), pbr.roughness_factor());
-        let transform = |info_set: u32, t: Option<gltf::texture::TextureTransform>| match t {
+        let transform = |info_set: u32, t: Option<gltf::json::extensions::texture::TextureTransform>| match t {
             Some(t) => UvTransform {
-                set: t.tex_coord().unwrap_or(info_set),
-                offset: Vec2::from(t.offset()),
-                rotation: t.rotation(),
-                scale: Vec2::from(t.scale()),
+                set: t.tex_coord.unwrap_or(info_set),
+                offset: Vec2::from(t.offset.0),
+                rotation: t.rotation.0,
+                scale: Vec2::from(t.scale.0),
             },
             None => UvTransform { set: info_set, ..UvTransform::default() },
         };
+        // The gltf crate parses KHR_texture_transform only on plain texture infos; its public
+        // wrapper hides the parsed struct, so the same JSON is read back from each.
+        let parsed = |info: &gltf::texture::Info| {
+            info.texture_transform().map(|t| gltf::json::extensions::texture::TextureTransform {
+                offset: gltf::json::extensions::texture::TextureTransformOffset(t.offset()),
+                rotation: gltf::json::extensions::texture::TextureTransformRotation(t.rotation()),
+                scale: gltf::json::extensions::texture::TextureTransformScale(t.scale()),
+                tex_coord: t.tex_coord(),
+                extras: Default::default(),
+            })
+        };
         if let Some(info) = pbr.base_color_texture() {
             out.diffuse_texture = Some(self.texture(&info.texture(), ColorSpace::Srgb, "base colour", &name));
-            out.diffuse_uv = transform(info.tex_coord(), info.texture_transform());
+            out.diffuse_uv = transform(info.tex_coord(), parsed(&info));
         }
         if let Some(info) = pbr.metallic_roughness_texture() {
             let id = self.texture(&info.texture(), ColorSpace::Linear, "metallic-roughness", &name);
             out.metallic_roughness_texture = Some(id);
-            out.metallic_roughness_uv = transform(info.tex_coord(), info.texture_transform());
+            out.metallic_roughness_uv = transform(info.tex_coord(), parsed(&info));
             // The renderer multiplies the factors by this texture per texel (blue metal, green rough).
         }
         if let Some(normal) = m.normal_texture() {
             out.normal_texture = Some(self.texture(&normal.texture(), ColorSpace::Linear, "normal", &name));
             out.normal_mode = NormalMapMode::TangentSpace;
             out.normal_scale = normal.scale();
-            // The gltf crate does not expose KHR_texture_transform on normal and occlusion infos.
-            out.normal_uv = UvTransform { set: normal.tex_coord(), ..UvTransform::default() };
+            out.normal_uv = transform(normal.tex_coord(), self.raw_transform(normal.extension_value(TRANSFORM), &name));
         }
         if let Some(occlusion) = m.occlusion_texture() {
             out.occlusion_texture = Some(self.texture(&occlusion.texture(), ColorSpace::Linear, "occlusion", &name));
             out.occlusion_strength = occlusion.strength();
-            out.occlusion_uv = UvTransform { set: occlusion.tex_coord(), ..UvTransform::default() };
+            let t = self.raw_transform(occlusion.extension_value(TRANSFORM), &name);
+            out.occlusion_uv = transform(occlusion.tex_coord(), t);
         }
         // KHR_materials_emissive_strength scales the factor; emissive is HDR linear RGB, so the
         // product is stored and the renderer needs nothing new.
         out.emissive = Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
         if let Some(info) = m.emissive_texture() {
             out.emissive_texture = Some(self.texture(&info.texture(), ColorSpace::Srgb, "emissive", &name));
-            out.emissive_uv = transform(info.tex_coord(), info.texture_transform());
+            out.emissive_uv = transform(info.tex_coord(), parsed(&info));
         }
         out.alpha_mode = match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,

@@ -285,6 +285,48 @@ fn glb_and_data_uri_forms_read_every_attribute_and_material_field() {
 }
 
 #[test]
+fn texture_transforms_apply_to_every_texture_slot() {
+    let dir = temp_dir("transforms");
+    write(&dir, "image.png", &png());
+    let normal = r#""normalTexture":{"index":0,"scale":0.5}"#;
+    let with = |normal_ext: &str, occlusion_ext: &str| {
+        let edited = format!(
+            r#""normalTexture":{{"index":0,"scale":0.5,"extensions":{{"KHR_texture_transform":{normal_ext}}}}},"occlusionTexture":{{"index":0,"texCoord":1,"extensions":{{"KHR_texture_transform":{occlusion_ext}}}}}"#
+        );
+        Quad { image_uri: "image.png".into(), edits: vec![(normal.into(), edited)], ..Quad::default() }
+    };
+    let quad = with(
+        r#"{"offset":[0.25,0.5],"rotation":1.5,"scale":[2,3]}"#,
+        r#"{"offset":[0.1,0.2],"scale":[4,4],"texCoord":0}"#,
+    );
+    let imported = import(quad.write_gltf(&dir, "transforms.gltf")).unwrap();
+    assert!(imported.warnings.is_empty(), "{:?}", imported.warnings);
+    let m = &imported.materials[0];
+    assert_eq!(m.normal_uv.set, 0);
+    assert_eq!(m.normal_uv.offset, Vec2::new(0.25, 0.5));
+    assert_eq!(m.normal_uv.rotation, 1.5);
+    assert_eq!(m.normal_uv.scale, Vec2::new(2.0, 3.0));
+    // The extension's texCoord overrides the info's.
+    assert_eq!(m.occlusion_uv.set, 0);
+    assert_eq!(m.occlusion_uv.offset, Vec2::new(0.1, 0.2));
+    assert_eq!(m.occlusion_uv.scale, Vec2::splat(4.0));
+    assert_eq!(m.occlusion_uv.rotation, 0.0);
+
+    // A malformed transform is ignored with a warning naming it; the texture stays.
+    let quad = with(r#"{"offset":"left"}"#, r#"{}"#);
+    let imported = import(quad.write_gltf(&dir, "bad-transform.gltf")).unwrap();
+    let m = &imported.materials[0];
+    assert!(m.normal_texture.is_some());
+    assert_eq!(m.normal_uv.offset, Vec2::ZERO);
+    assert_eq!(m.occlusion_uv.set, 1, "no override in an empty transform");
+    assert!(
+        imported.warnings.iter().any(|w| w.contains("KHR_texture_transform is malformed") && w.contains("quad")),
+        "{:?}",
+        imported.warnings
+    );
+}
+
+#[test]
 fn normal_mapped_primitives_without_tangents_get_mikktspace_and_keep_extras_in_step() {
     let dir = temp_dir("generated");
     let quad = Quad { with_tangents: false, ..Quad::default() };
