@@ -18,6 +18,7 @@ pub mod light;
 pub mod material;
 pub mod mesh;
 pub mod normals;
+pub mod parallel;
 pub mod primitives;
 pub mod property;
 pub mod scene;

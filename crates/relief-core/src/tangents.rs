@@ -64,10 +64,26 @@ fn orthogonalise(n: Vec3, t: Vec3, w: f32) -> Vec4 {
 /// receive different tangents (a UV mirror seam, a change of handedness) that vertex is split and
 /// the affected indices re-pointed, rather than averaging the tangents away. The other attributes
 /// of a split vertex are copied.
+///
+/// A MikkTSpace run on a mesh of [`PARALLEL_MIN_TRIANGLES`] or more uses every available thread;
+/// [`generate_tangents_with_threads`] chooses the count.
 pub fn generate_tangents(mesh: &mut Mesh, method: TangentMethod) -> Result<(), MeshError> {
+    generate_tangents_with_threads(mesh, method, crate::parallel::available_threads())
+}
+
+/// Meshes with fewer triangles than this run MikkTSpace on one thread: below it, starting threads
+/// and the overlap between chunks cost more than they save.
+pub const PARALLEL_MIN_TRIANGLES: usize = 16_384;
+
+/// [`generate_tangents`] on at most `threads` threads. With more than one, a large mesh is cut
+/// into runs of consecutive triangles and each run goes to MikkTSpace together with every triangle
+/// that shares a vertex with it, so each vertex sees its whole fan. The result equals the
+/// single-threaded one (MikkTSpace's tangent at a vertex depends only on the triangles around it;
+/// the tests compare the two).
+pub fn generate_tangents_with_threads(mesh: &mut Mesh, method: TangentMethod, threads: usize) -> Result<(), MeshError> {
     check_inputs(mesh)?;
     match method {
-        TangentMethod::MikkTSpace => mikktspace(mesh),
+        TangentMethod::MikkTSpace => mikktspace(mesh, threads),
         TangentMethod::PerTriangle => mesh.tangents = per_triangle(mesh),
     }
     Ok(())
@@ -137,21 +153,24 @@ fn per_triangle(mesh: &Mesh) -> Vec<Vec4> {
         .collect()
 }
 
-/// Feeds MikkTSpace one entry per triangle corner and records what it returns per corner.
+/// Feeds MikkTSpace one entry per triangle corner (of every triangle, or of the listed ones) and
+/// records what it returns per corner.
 struct Corners<'a> {
     mesh: &'a Mesh,
+    triangles: Option<&'a [u32]>,
     tangents: Vec<Option<Vec4>>,
 }
 
 impl Corners<'_> {
     fn vertex(&self, face: usize, vert: usize) -> usize {
-        self.mesh.indices[face * 3 + vert] as usize
+        let triangle = self.triangles.map_or(face, |t| t[face] as usize);
+        self.mesh.indices[triangle * 3 + vert] as usize
     }
 }
 
 impl bevy_mikktspace::Geometry for Corners<'_> {
     fn num_faces(&self) -> usize {
-        self.mesh.indices.len() / 3
+        self.triangles.map_or(self.mesh.indices.len() / 3, <[u32]>::len)
     }
 
     fn num_vertices_of_face(&self, _face: usize) -> usize {
@@ -167,9 +186,7 @@ impl bevy_mikktspace::Geometry for Corners<'_> {
     }
 
     fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        // MikkTSpace's bitangent follows +v of what it sees; flipping v makes that "up the image".
-        let uv = self.mesh.uvs[self.vertex(face, vert)];
-        [uv.x, 1.0 - uv.y]
+        mikk_uv(self.mesh.uvs[self.vertex(face, vert)])
     }
 
     fn set_tangent(&mut self, tangent_space: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
@@ -187,13 +204,74 @@ fn same_tangent(a: Vec4, b: Vec4) -> bool {
     a.w == b.w && a.truncate().abs_diff_eq(b.truncate(), 1e-5)
 }
 
-fn mikktspace(mesh: &mut Mesh) {
-    let mut corners = Corners { mesh, tangents: vec![None; mesh.indices.len()] };
-    if bevy_mikktspace::generate_tangents(&mut corners).is_err() {
+/// MikkTSpace's bitangent follows +v of what it sees; flipping v makes that "up the image".
+fn mikk_uv(uv: Vec2) -> [f32; 2] {
+    [uv.x, 1.0 - uv.y]
+}
+
+/// MikkTSpace's tangent for every corner, or `None` when it gives up.
+fn corner_tangents(mesh: &Mesh, threads: usize) -> Option<Vec<Option<Vec4>>> {
+    let triangles = mesh.indices.len() / 3;
+    if threads <= 1 || triangles < PARALLEL_MIN_TRIANGLES {
+        let mut corners = Corners { mesh, triangles: None, tangents: vec![None; mesh.indices.len()] };
+        return bevy_mikktspace::generate_tangents(&mut corners).is_ok().then_some(corners.tangents);
+    }
+    let (welded, welded_count) = welded_vertices(mesh);
+    let chunks = threads.min(triangles.div_ceil(PARALLEL_MIN_TRIANGLES / 4)).max(1);
+    let per_chunk = triangles.div_ceil(chunks);
+    let parts = crate::parallel::run_chunks(chunks, |c| {
+        let own = c * per_chunk..((c + 1) * per_chunk).min(triangles);
+        let mut touched = vec![false; welded_count];
+        for &v in &mesh.indices[own.start * 3..own.end * 3] {
+            touched[welded[v as usize] as usize] = true;
+        }
+        // Original order is kept, so MikkTSpace meets each fan's triangles in the order a
+        // whole-mesh run does and sums them in that order.
+        let listed: Vec<u32> = (0..triangles)
+            .filter(|&t| {
+                own.contains(&t) || mesh.indices[t * 3..t * 3 + 3].iter().any(|&v| touched[welded[v as usize] as usize])
+            })
+            .map(|t| t as u32)
+            .collect();
+        let mut corners = Corners { mesh, triangles: Some(&listed), tangents: vec![None; listed.len() * 3] };
+        bevy_mikktspace::generate_tangents(&mut corners).ok()?;
+        let mut out = Vec::with_capacity(own.len() * 3);
+        for (local, &t) in listed.iter().enumerate() {
+            if own.contains(&(t as usize)) {
+                out.extend_from_slice(&corners.tangents[local * 3..local * 3 + 3]);
+            }
+        }
+        Some(out)
+    });
+    let mut all = Vec::with_capacity(mesh.indices.len());
+    for part in parts {
+        all.extend(part?);
+    }
+    Some(all)
+}
+
+/// For each vertex, an id shared by every vertex MikkTSpace would weld with it (equal position,
+/// normal and UV as it sees them), and the number of ids.
+fn welded_vertices(mesh: &Mesh) -> (Vec<u32>, usize) {
+    // +0.0 turns −0.0 into 0.0, which MikkTSpace's comparisons treat as equal.
+    let bits = |x: f32| (x + 0.0).to_bits();
+    let mut ids = std::collections::HashMap::with_capacity(mesh.positions.len());
+    let welded = (0..mesh.positions.len())
+        .map(|i| {
+            let (p, n, [u, v]) = (mesh.positions[i], mesh.normals[i], mikk_uv(mesh.uvs[i]));
+            let key = [p.x, p.y, p.z, n.x, n.y, n.z, u, v].map(bits);
+            let next = ids.len() as u32;
+            *ids.entry(key).or_insert(next)
+        })
+        .collect();
+    (welded, ids.len())
+}
+
+fn mikktspace(mesh: &mut Mesh, threads: usize) {
+    let Some(corner_tangents) = corner_tangents(mesh, threads) else {
         mesh.tangents = per_triangle(mesh);
         return;
-    }
-    let corner_tangents = corners.tangents;
+    };
 
     let original = mesh.positions.len();
     // Tangent variants already claimed at each original vertex: (tangent, vertex index holding it).
@@ -378,6 +456,80 @@ mod tests {
             assert_eq!(mesh.positions[i as usize], original.positions[j]);
             assert_eq!(mesh.uvs[i as usize], original.uvs[j]);
         }
+    }
+
+    /// A mesh big enough to be split, with mirror seams (so vertices split), flat spots and
+    /// duplicated vertices that MikkTSpace welds by value though their indices differ.
+    fn awkward_big_mesh() -> Mesh {
+        let mut mesh = primitives::torus(2.0, 0.7, 200, 100);
+        assert!(mesh.indices.len() / 3 >= 2 * PARALLEL_MIN_TRIANGLES);
+        for uv in &mut mesh.uvs {
+            // Folding u about 0.5 mirrors half of the torus: a handedness seam all around.
+            uv.x = 0.5 - (uv.x - 0.5).abs();
+        }
+        // A deterministic jitter breaks the torus's symmetry, under which a half fan and a whole
+        // one would give the same direction and hide a wrong split.
+        for (i, p) in mesh.positions.iter_mut().enumerate() {
+            let h = (i as u32).wrapping_mul(2_654_435_761);
+            let jitter = Vec3::new((h & 255) as f32, ((h >> 8) & 255) as f32, ((h >> 16) & 255) as f32);
+            *p += (jitter / 255.0 - 0.5) * 0.01;
+        }
+        // Every 97th triangle gets a fresh copy of its first corner (same values, new index).
+        for t in (0..mesh.indices.len() / 3).step_by(97) {
+            let v = mesh.indices[t * 3] as usize;
+            mesh.positions.push(mesh.positions[v]);
+            mesh.normals.push(mesh.normals[v]);
+            mesh.uvs.push(mesh.uvs[v]);
+            mesh.indices[t * 3] = (mesh.positions.len() - 1) as u32;
+        }
+        mesh
+    }
+
+    #[test]
+    fn threaded_mikktspace_equals_the_single_threaded_run() {
+        let source = awkward_big_mesh();
+        let mut single = source.clone();
+        generate_tangents_with_threads(&mut single, TangentMethod::MikkTSpace, 1).unwrap();
+        assert!(single.vertex_count() > source.vertex_count(), "the seam split vertices");
+        for threads in [2, 3, 8] {
+            let mut split = source.clone();
+            generate_tangents_with_threads(&mut split, TangentMethod::MikkTSpace, threads).unwrap();
+            assert_eq!(split.indices, single.indices, "{threads} threads: same vertex splits");
+            assert_eq!(split.positions, single.positions);
+            let worst = split
+                .tangents
+                .iter()
+                .zip(&single.tangents)
+                .map(|(a, b)| {
+                    assert_eq!(a.w, b.w);
+                    (*a - *b).abs().max_element()
+                })
+                .fold(0.0f32, f32::max);
+            assert!(worst <= 1e-6, "{threads} threads: tangents differ by {worst}");
+        }
+    }
+
+    #[test]
+    fn a_chunk_that_misses_a_vertex_fan_would_be_caught() {
+        // The comparison above is only worth something if cutting a fan changes the answer:
+        // run one chunk's triangles alone, without the neighbours it borrows, and check that its
+        // boundary corners then differ from the whole-mesh run.
+        let mesh = awkward_big_mesh();
+        let whole = corner_tangents(&mesh, 1).unwrap();
+        let half = mesh.indices.len() / 6;
+        let listed: Vec<u32> = (0..half as u32).collect();
+        let mut corners = Corners { mesh: &mesh, triangles: Some(&listed), tangents: vec![None; half * 3] };
+        bevy_mikktspace::generate_tangents(&mut corners).unwrap();
+        let differing = corners
+            .tangents
+            .iter()
+            .zip(&whole)
+            .filter(|(a, b)| match (a, b) {
+                (Some(a), Some(b)) => (*a - *b).abs().max_element() > 1e-6,
+                _ => true,
+            })
+            .count();
+        assert!(differing > 10, "only {differing} corners changed");
     }
 
     #[test]
