@@ -5,7 +5,9 @@
 
 use glam::{Vec2, Vec3, Vec4};
 use relief_core::normals::{flat_normals, smooth_normals};
-use relief_core::tangents::{TangentMethod, generate_tangents, orthonormal_fallback};
+use std::time::{Duration, Instant};
+
+use relief_core::tangents::{TangentMethod, generate_tangents_with_threads, orthonormal_fallback};
 use relief_core::{Mesh, MeshError};
 
 /// A V-up texture coordinate (origin bottom-left: OBJ's `vt`, Assimp's) to Relief's UV (origin
@@ -93,6 +95,39 @@ fn remap<T: Copy + Default>(values: &Option<Vec<T>>, map: &[usize]) -> Option<Ve
 /// out-of-range indices are errors, because no replacement would put the geometry where the file
 /// meant it.
 pub fn finish(raw: RawPrimitive, shading: Shading, warnings: &mut Vec<String>) -> Result<ImportedMesh, GeometryError> {
+    finish_with_threads(raw, shading, relief_core::parallel::available_threads(), warnings).map(|(mesh, _)| mesh)
+}
+
+/// One primitive's result from [`finish_all`]: the mesh or why not, what it survived, and the time
+/// its tangent generation took.
+pub type Finished = (Result<ImportedMesh, GeometryError>, Vec<String>, Duration);
+
+/// [`finish`] for every primitive of a model, spread over `threads` threads (across primitives,
+/// and within any primitive large enough to split its tangent generation). Results come back in
+/// the order given.
+pub fn finish_all(jobs: Vec<(RawPrimitive, Shading)>, threads: usize) -> Vec<Finished> {
+    relief_core::parallel::run_jobs(
+        jobs,
+        threads,
+        relief_core::tangents::PARALLEL_MIN_TRIANGLES,
+        |(raw, _)| raw.indices.len() / 3,
+        |(raw, shading), threads| {
+            let mut warnings = Vec::new();
+            match finish_with_threads(raw, shading, threads, &mut warnings) {
+                Ok((mesh, tangent_time)) => (Ok(mesh), warnings, tangent_time),
+                Err(e) => (Err(e), warnings, Duration::ZERO),
+            }
+        },
+    )
+}
+
+/// [`finish`] with tangent generation on at most `threads` threads; also returns how long that took.
+pub fn finish_with_threads(
+    raw: RawPrimitive,
+    shading: Shading,
+    threads: usize,
+    warnings: &mut Vec<String>,
+) -> Result<(ImportedMesh, Duration), GeometryError> {
     let vertex_count = raw.positions.len();
     if !raw.indices.len().is_multiple_of(3) {
         return Err(GeometryError::Invalid(format!(
@@ -130,10 +165,13 @@ pub fn finish(raw: RawPrimitive, shading: Shading, warnings: &mut Vec<String>) -
         }
     };
     if let Some(n) = normals.as_mut() {
-        let smooth = smooth_normals(&positions, &indices);
-        note("non-finite normals (by smooth normals)", sanitise(n, |v| v.is_finite(), |i| smooth[i]));
         // Zero-length normals carry no direction either; the shader would normalise them to NaN.
-        note("zero-length normals (by smooth normals)", sanitise(n, |v| v.length_squared() > 0.0, |i| smooth[i]));
+        let usable = |v: &Vec3| v.is_finite() && v.length_squared() > 0.0;
+        if !n.iter().all(usable) {
+            let smooth = smooth_normals(&positions, &indices);
+            note("non-finite normals (by smooth normals)", sanitise(n, |v| v.is_finite(), |i| smooth[i]));
+            note("zero-length normals (by smooth normals)", sanitise(n, |v| v.length_squared() > 0.0, |i| smooth[i]));
+        }
     }
     note("non-finite UVs (by 0, 0)", sanitise(&mut uvs, |v| v.is_finite(), |_| Vec2::ZERO));
     if let Some(u) = uv1.as_mut() {
@@ -162,6 +200,7 @@ pub fn finish(raw: RawPrimitive, shading: Shading, warnings: &mut Vec<String>) -
     }
 
     let tangents_supplied = tangents.is_some();
+    let mut tangent_time = Duration::ZERO;
     match tangents {
         Some(mut t) => {
             // Used exactly as given (handedness included); only unusable values are replaced.
@@ -178,7 +217,10 @@ pub fn finish(raw: RawPrimitive, shading: Shading, warnings: &mut Vec<String>) -
                 std::mem::swap(&mut mesh.uvs, u);
             }
             let before = mesh.indices.clone();
-            generate_tangents(&mut mesh, TangentMethod::MikkTSpace).map_err(GeometryError::Mesh)?;
+            let started = Instant::now();
+            generate_tangents_with_threads(&mut mesh, TangentMethod::MikkTSpace, threads)
+                .map_err(GeometryError::Mesh)?;
+            tangent_time = started.elapsed();
             let map = source_vertices(&before, &mesh.indices, mesh.positions.len());
             uv1 = remap(&uv1, &map);
             colors = remap(&colors, &map);
@@ -189,7 +231,7 @@ pub fn finish(raw: RawPrimitive, shading: Shading, warnings: &mut Vec<String>) -
         None => mesh.tangents = mesh.normals.iter().map(|&n| orthonormal_fallback(n)).collect(),
     }
     mesh.validate().map_err(GeometryError::Mesh)?;
-    Ok(ImportedMesh { name, mesh, uv1, colors, tangents_supplied })
+    Ok((ImportedMesh { name, mesh, uv1, colors, tangents_supplied }, tangent_time))
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
+use std::time::Instant;
 
 use glam::{Quat, Vec2, Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
@@ -25,7 +26,7 @@ use relief_core::{AlphaMode, Material, NormalMapMode, Projection, ShadingModel};
 use crate::geometry::{self, GeometryError, MissingNormals, RawPrimitive, Shading};
 use crate::images::{self, Decoded};
 use crate::uri::{self, UriSource};
-use crate::{ImportError, Imported, ImportedCamera, ImportedLight, ImportedLightKind, ImportedMesh, ImportedNode};
+use crate::{ImportError, ImportTimings, Imported, ImportedCamera, ImportedLight, ImportedLightKind, ImportedNode};
 
 /// Extensions whose data this importer reads. A file that *requires* any other is refused; one that
 /// merely *uses* another is imported without it, with a warning.
@@ -40,7 +41,8 @@ const INFINITE_FAR: f32 = 1000.0;
 /// Elements an accessor without a buffer view (all zeros, perhaps with sparse values) may claim.
 const MAX_VIEWLESS_ELEMENTS: usize = 1 << 24;
 
-pub fn import(path: &Path) -> Result<Imported, ImportError> {
+pub fn import(path: &Path, timings: &mut ImportTimings) -> Result<Imported, ImportError> {
+    let started = Instant::now();
     let bytes =
         crate::uri::read_bounded(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
     let gltf_error = |source| ImportError::Gltf { path: path.to_path_buf(), source };
@@ -68,9 +70,16 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
         out,
         default_material: None,
     };
+    let threads = relief_core::parallel::available_threads();
+    let read = started.elapsed();
+    let decoding = Instant::now();
+    importer.decode_images(&document, threads);
     importer.materials(&document);
-    let mesh_instances = importer.meshes(&document)?;
+    timings.decode = decoding.elapsed();
+    let mesh_instances = importer.meshes(&document, threads, timings)?;
     importer.nodes(&document, &mesh_instances)?;
+    // Reading accessors is parsing too; `meshes` timed it into `read_and_parse`.
+    timings.read_and_parse += read;
     if document.skins().next().is_some() || document.animations().next().is_some() {
         importer.out.warn(format!("{}: skins and animations are not imported yet; ignored", path.display()));
     }
@@ -341,34 +350,88 @@ impl Importer {
         Ok((0..layout.count).map(|i| unsigned(a.data_type(), layout.element(i)).unwrap_or(u32::MAX)).collect())
     }
 
-    fn image(&mut self, image: &gltf::Image) -> Result<Rc<Decoded>, String> {
-        if let Some(done) = self.images.get(&image.index()) {
-            return done.clone();
+    /// The decoded image, from the cache [`Importer::decode_images`] filled for every image a
+    /// material uses.
+    fn image(&self, image: &gltf::Image) -> Result<Rc<Decoded>, String> {
+        self.images
+            .get(&image.index())
+            .cloned()
+            .unwrap_or_else(|| Err(format!("image {} was not decoded", image.index())))
+    }
+
+    /// Decodes every image a material uses, in parallel, into the cache [`Importer::image`] reads.
+    /// Failures are cached too and reported by the texture that meets them.
+    fn decode_images(&mut self, document: &gltf::Document, threads: usize) {
+        enum Input<'b> {
+            Bytes(&'b [u8]),
+            Owned(Vec<u8>),
+            File { file: PathBuf, beside: Option<PathBuf> },
+            Failed(String),
         }
-        let decoded = match image.source() {
-            gltf::image::Source::View { view, .. } => self.view_bytes(&view).and_then(images::decode),
-            gltf::image::Source::Uri { uri, .. } => match uri::resolve(uri, &self.base_dir) {
-                Ok(UriSource::Data { bytes, .. }) => images::decode(&bytes),
-                Ok(UriSource::File(file)) => {
-                    self.out.dependencies.push(file.clone());
-                    images::decode_file(&file).or_else(|first| {
-                        // Exporters sometimes write absolute or foreign paths; the file beside the
-                        // model with the same name is what was meant.
-                        match file.file_name().map(|name| self.base_dir.join(name)) {
-                            Some(beside) if beside != file && beside.is_file() => {
-                                self.out.dependencies.push(beside.clone());
-                                images::decode_file(&beside)
-                            }
-                            _ => Err(first),
+        let mut used = Vec::new();
+        for m in document.materials() {
+            let pbr = m.pbr_metallic_roughness();
+            used.extend(pbr.base_color_texture().map(|i| i.texture().source()));
+            used.extend(pbr.metallic_roughness_texture().map(|i| i.texture().source()));
+            used.extend(m.normal_texture().map(|i| i.texture().source()));
+            used.extend(m.occlusion_texture().map(|i| i.texture().source()));
+            used.extend(m.emissive_texture().map(|i| i.texture().source()));
+        }
+        used.sort_by_key(gltf::Image::index);
+        used.dedup_by_key(|i| i.index());
+        let mut dependencies = Vec::new();
+        let inputs: Vec<(usize, Input)> = used
+            .iter()
+            .map(|image| {
+                let input = match image.source() {
+                    gltf::image::Source::View { view, .. } => match self.view_bytes(&view) {
+                        Ok(bytes) => Input::Bytes(bytes),
+                        Err(e) => Input::Failed(e),
+                    },
+                    gltf::image::Source::Uri { uri, .. } => match uri::resolve(uri, &self.base_dir) {
+                        Ok(UriSource::Data { bytes, .. }) => Input::Owned(bytes),
+                        Ok(UriSource::File(file)) => {
+                            // Exporters sometimes write absolute or foreign paths; the file beside
+                            // the model with the same name is what was meant. Both are watched, so
+                            // either appearing later reloads the model.
+                            let beside = file.file_name().map(|name| self.base_dir.join(name)).filter(|b| *b != file);
+                            dependencies.push(file.clone());
+                            dependencies.extend(beside.clone());
+                            Input::File { file, beside }
                         }
-                    })
-                }
-                Err(e) => Err(e),
+                        Err(e) => Input::Failed(e),
+                    },
+                };
+                (image.index(), input)
+            })
+            .collect();
+        let decoded = relief_core::parallel::run_jobs(
+            inputs,
+            threads,
+            usize::MAX,
+            |(_, input)| match input {
+                Input::Bytes(b) => b.len(),
+                Input::Owned(b) => b.len(),
+                Input::File { file, .. } => std::fs::metadata(file).map_or(0, |m| m.len() as usize),
+                Input::Failed(_) => 0,
             },
+            |(index, input), _| {
+                let result = match input {
+                    Input::Bytes(bytes) => images::decode(bytes),
+                    Input::Owned(bytes) => images::decode(&bytes),
+                    Input::File { file, beside } => images::decode_file(&file).or_else(|first| match beside {
+                        Some(beside) if beside.is_file() => images::decode_file(&beside),
+                        _ => Err(first),
+                    }),
+                    Input::Failed(e) => Err(e),
+                };
+                (index, result)
+            },
+        );
+        self.out.dependencies.extend(dependencies);
+        for (index, result) in decoded {
+            self.images.insert(index, result.map(Rc::new));
         }
-        .map(Rc::new);
-        self.images.insert(image.index(), decoded.clone());
-        decoded
     }
 
     /// The texture for one use, decoded and converted once per (texture, colour space).
@@ -512,26 +575,38 @@ impl Importer {
         })
     }
 
-    /// Imports every primitive; returns each glTF mesh's `(mesh, material)` instances.
-    fn meshes(&mut self, document: &gltf::Document) -> Result<Vec<Vec<(usize, usize)>>, ImportError> {
-        let mut instances = Vec::new();
+    /// Imports every primitive; returns each glTF mesh's `(mesh, material)` instances. Attributes
+    /// are read in order on this thread; validation, normals and tangents then run in parallel.
+    fn meshes(
+        &mut self,
+        document: &gltf::Document,
+        threads: usize,
+        timings: &mut ImportTimings,
+    ) -> Result<Vec<Vec<(usize, usize)>>, ImportError> {
+        let reading = Instant::now();
+        struct Pending {
+            mesh: usize,
+            mesh_name: String,
+            primitive: usize,
+            name: String,
+            material: usize,
+        }
+        let mut pending = Vec::new();
+        let mut jobs = Vec::new();
         for mesh in document.meshes() {
             let mesh_name = mesh.name().map_or_else(|| format!("mesh{}", mesh.index()), str::to_string);
             let primitive_count = mesh.primitives().len();
-            let mut these = Vec::new();
             for primitive in mesh.primitives() {
                 let name =
                     if primitive_count > 1 { format!("{mesh_name}#{}", primitive.index()) } else { mesh_name.clone() };
-                let path = self.path.clone();
-                let fail = |why: String| ImportError::Primitive {
-                    path: path.clone(),
-                    mesh: mesh.index(),
-                    name: mesh_name.clone(),
-                    primitive: primitive.index(),
-                    why,
-                };
                 let Some(raw) = self.primitive(&primitive, name.clone()).map_err(|e| match e {
-                    ImportError::Accessor { accessor, why, .. } => fail(format!("accessor {accessor}: {why}")),
+                    ImportError::Accessor { accessor, why, .. } => ImportError::Primitive {
+                        path: self.path.clone(),
+                        mesh: mesh.index(),
+                        name: mesh_name.clone(),
+                        primitive: primitive.index(),
+                        why: format!("accessor {accessor}: {why}"),
+                    },
                     other => other,
                 })?
                 else {
@@ -554,15 +629,37 @@ impl Importer {
                     normal_uv_set: m.normal_uv.set,
                     missing_normals: MissingNormals::Flat,
                 };
-                let imported: ImportedMesh =
-                    geometry::finish(raw, shading, &mut self.out.warnings).map_err(|e| match e {
-                        GeometryError::Invalid(why) => fail(why),
-                        GeometryError::Mesh(source) => ImportError::Mesh { path: path.clone(), name, source },
-                    })?;
-                these.push((self.out.meshes.len(), material));
-                self.out.meshes.push(imported);
+                pending.push(Pending {
+                    mesh: mesh.index(),
+                    mesh_name: mesh_name.clone(),
+                    primitive: primitive.index(),
+                    name,
+                    material,
+                });
+                jobs.push((raw, shading));
             }
-            instances.push(these);
+        }
+        timings.read_and_parse += reading.elapsed();
+
+        let building = Instant::now();
+        let finished = geometry::finish_all(jobs, threads);
+        timings.geometry = building.elapsed();
+        let mut instances = vec![Vec::new(); document.meshes().len()];
+        for (p, (result, warnings, tangent_time)) in pending.into_iter().zip(finished) {
+            timings.tangents_thread_time += tangent_time;
+            self.out.warnings.extend(warnings);
+            let imported = result.map_err(|e| match e {
+                GeometryError::Invalid(why) => ImportError::Primitive {
+                    path: self.path.clone(),
+                    mesh: p.mesh,
+                    name: p.mesh_name,
+                    primitive: p.primitive,
+                    why,
+                },
+                GeometryError::Mesh(source) => ImportError::Mesh { path: self.path.clone(), name: p.name, source },
+            })?;
+            instances[p.mesh].push((self.out.meshes.len(), p.material));
+            self.out.meshes.push(imported);
         }
         Ok(instances)
     }

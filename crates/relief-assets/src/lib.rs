@@ -186,20 +186,44 @@ pub fn model_extensions() -> Vec<&'static str> {
     all
 }
 
+/// Where an import's wall-clock time went, for `relief bench --suite models`. Only glTF imports
+/// fill the phases; for OBJ and Assimp files everything is in `total`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImportTimings {
+    /// Reading the file and its buffers, parsing, and reading the accessors.
+    pub read_and_parse: std::time::Duration,
+    /// Decoding the images (in parallel across images) and building the materials.
+    pub decode: std::time::Duration,
+    /// Validating geometry and generating normals and tangents (in parallel across primitives).
+    pub geometry: std::time::Duration,
+    /// Thread time inside tangent generation, summed over the threads that did it.
+    pub tangents_thread_time: std::time::Duration,
+    pub total: std::time::Duration,
+}
+
 /// Imports a model file, choosing the importer by extension: `.gltf`, `.glb` or `.obj`, and with
 /// the `assimp` feature FBX and the other [`ASSIMP_EXTENSIONS`] (ASCII case ignored).
 pub fn import(path: impl AsRef<Path>) -> Result<Imported, ImportError> {
+    import_timed(path).map(|(imported, _)| imported)
+}
+
+/// [`import`], also saying where the time went.
+pub fn import_timed(path: impl AsRef<Path>) -> Result<(Imported, ImportTimings), ImportError> {
     let path = path.as_ref();
+    let started = std::time::Instant::now();
+    let mut timings = ImportTimings::default();
     let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-    match extension.as_str() {
-        "gltf" | "glb" => gltf_import::import(path),
+    let imported = match extension.as_str() {
+        "gltf" | "glb" => gltf_import::import(path, &mut timings),
         "obj" => obj::import(path),
         e if ASSIMP_EXTENSIONS.contains(&e) => import_assimp(path, e),
         _ => Err(ImportError::UnsupportedFormat {
             path: path.to_path_buf(),
             extension: if extension.is_empty() { "(none)".into() } else { format!(".{extension}") },
         }),
-    }
+    }?;
+    timings.total = started.elapsed();
+    Ok((imported, timings))
 }
 
 #[cfg(feature = "assimp")]

@@ -285,6 +285,31 @@ fn glb_and_data_uri_forms_read_every_attribute_and_material_field() {
 }
 
 #[test]
+fn a_gltf_lists_the_files_it_names_even_missing_ones() {
+    let dir = temp_dir("dependencies");
+    let quad = Quad { image_uri: "sub/gone.png".into(), ..Quad::default() };
+    let (bin, json) = quad.build();
+    write(&dir, "quad.bin", &bin);
+    let path = write(&dir, "quad.gltf", json.replace("BUFFER_URI", r#","uri":"quad.bin""#).as_bytes());
+    let imported = import(&path).unwrap();
+    // Neither the named image nor the file of that name beside the model exists yet; both are
+    // watched, since either appearing would give the model its texture.
+    assert_eq!(imported.warnings.len(), 2, "{:?}", imported.warnings);
+    let mut expected = vec![dir.join("quad.bin"), dir.join("sub/gone.png"), dir.join("gone.png")];
+    assert_eq!(imported.dependencies, expected);
+    write(&dir, "gone.png", &png());
+    let imported = import(&path).unwrap();
+    assert!(imported.warnings.is_empty(), "the file beside the model stands in: {:?}", imported.warnings);
+    assert_eq!(imported.dependencies, expected);
+    // Data URIs and GLB chunks name no file.
+    expected.clear();
+    let embedded = Quad { image_uri: format!("data:image/png;base64,{}", base64(&png())), ..Quad::default() };
+    let imported = import(write(&dir, "embedded.glb", &embedded.glb_bytes())).unwrap();
+    assert!(imported.warnings.is_empty(), "{:?}", imported.warnings);
+    assert_eq!(imported.dependencies, expected);
+}
+
+#[test]
 fn texture_transforms_apply_to_every_texture_slot() {
     let dir = temp_dir("transforms");
     write(&dir, "image.png", &png());
