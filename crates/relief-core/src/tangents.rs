@@ -73,7 +73,7 @@ pub fn generate_tangents(mesh: &mut Mesh, method: TangentMethod) -> Result<(), M
 
 /// Meshes with fewer triangles than this run MikkTSpace on one thread: below it, starting threads
 /// and the overlap between chunks cost more than they save.
-pub const PARALLEL_MIN_TRIANGLES: usize = 16_384;
+pub const PARALLEL_MIN_TRIANGLES: usize = 4096;
 
 /// [`generate_tangents`] on at most `threads` threads. With more than one, a large mesh is cut
 /// into runs of consecutive triangles and each run goes to MikkTSpace together with every triangle

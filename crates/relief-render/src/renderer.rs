@@ -469,12 +469,24 @@ impl Renderer {
         }
         gpu.textures.truncate(scene.textures.len());
         let mut textures_changed = false;
-        for (i, texture) in scene.textures.iter().enumerate() {
-            if gpu.textures.get(i).is_some_and(|(source, _)| Arc::ptr_eq(source, texture)) {
-                continue;
-            }
+        let changed: Vec<usize> = (0..scene.textures.len())
+            .filter(|&i| !gpu.textures.get(i).is_some_and(|(source, _)| Arc::ptr_eq(source, &scene.textures[i])))
+            .collect();
+        // Mip chains are the CPU-heavy part of an upload; build them for all textures at once.
+        let mut chains = relief_core::parallel::run_jobs(
+            changed.iter().map(|&i| &scene.textures[i]).collect(),
+            relief_core::parallel::available_threads(),
+            usize::MAX,
+            |t| t.rgba8.len(),
+            |t, _| texture::mip_levels(t),
+        )
+        .into_iter();
+        for &i in &changed {
+            let texture = &scene.textures[i];
+            let levels = chains.next().unwrap_or_default();
             textures_changed = true;
-            let uploaded = (texture.clone(), texture::upload(ctx, i, texture, &format!("relief texture {i}"))?);
+            let uploaded =
+                (texture.clone(), texture::upload_with_mips(ctx, i, texture, &levels, &format!("relief texture {i}"))?);
             if i < gpu.textures.len() {
                 gpu.textures[i] = uploaded;
             } else {

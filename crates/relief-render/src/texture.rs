@@ -27,7 +27,14 @@ pub struct TextureTooLarge {
 /// `srgb`; alpha is always linear.
 pub fn downsample(width: u32, height: u32, data: &[u8], srgb: bool) -> (u32, u32, Vec<u8>) {
     let (w2, h2) = ((width / 2).max(1), (height / 2).max(1));
-    let decode = |c: u8| if srgb { srgb_to_linear(c as f32 / 255.0) } else { c as f32 / 255.0 };
+    // One table lookup per texel channel instead of a power function: the inputs are only 256 codes.
+    static DECODE: std::sync::OnceLock<[[f32; 256]; 2]> = std::sync::OnceLock::new();
+    let tables = DECODE.get_or_init(|| {
+        let linear: [f32; 256] = std::array::from_fn(|c| c as f32 / 255.0);
+        [linear, linear.map(srgb_to_linear)]
+    });
+    let table = &tables[usize::from(srgb)];
+    let decode = |c: u8| table[c as usize];
     let encode = |c: f32| ((if srgb { linear_to_srgb(c) } else { c.clamp(0.0, 1.0) }) * 255.0).round() as u8;
     let mut out = Vec::with_capacity(w2 as usize * h2 as usize * 4);
     for y in 0..h2 {
@@ -66,14 +73,42 @@ fn filter_mode(filter: Filter) -> wgpu::FilterMode {
     }
 }
 
+/// Mip levels 1 and up of a texture that wants mipmaps (none otherwise): CPU work only, so
+/// [`crate::Renderer::upload`] builds the chains of many textures in parallel.
+pub fn mip_levels(texture: &Texture) -> Vec<(u32, u32, Vec<u8>)> {
+    if !texture.mipmaps {
+        return Vec::new();
+    }
+    let srgb = texture.color_space == ColorSpace::Srgb;
+    let count = texture.width.max(texture.height).ilog2();
+    let mut levels: Vec<(u32, u32, Vec<u8>)> = Vec::with_capacity(count as usize);
+    for _ in 0..count {
+        let (w, h, data) =
+            levels.last().map_or((texture.width, texture.height, &texture.rgba8), |(w, h, d)| (*w, *h, d));
+        levels.push(downsample(w, h, data, srgb));
+    }
+    levels
+}
+
 pub fn upload(ctx: &GpuContext, index: usize, texture: &Texture, label: &str) -> Result<GpuTexture, TextureTooLarge> {
+    upload_with_mips(ctx, index, texture, &mip_levels(texture), label)
+}
+
+/// [`upload`] with the mip levels already built by [`mip_levels`].
+pub fn upload_with_mips(
+    ctx: &GpuContext,
+    index: usize,
+    texture: &Texture,
+    levels: &[(u32, u32, Vec<u8>)],
+    label: &str,
+) -> Result<GpuTexture, TextureTooLarge> {
     let max = ctx.device.limits().max_texture_dimension_2d;
     if texture.width > max || texture.height > max {
         return Err(TextureTooLarge { index, width: texture.width, height: texture.height, max });
     }
     let srgb = texture.color_space == ColorSpace::Srgb;
     let format = if srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
-    let mip_count = if texture.mipmaps { texture.width.max(texture.height).ilog2() + 1 } else { 1 };
+    let mip_count = levels.len() as u32 + 1;
     let gpu = ctx.device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width: texture.width, height: texture.height, depth_or_array_layers: 1 },
@@ -84,24 +119,20 @@ pub fn upload(ctx: &GpuContext, index: usize, texture: &Texture, label: &str) ->
         usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     });
-    let (mut w, mut h) = (texture.width, texture.height);
-    let mut level = std::borrow::Cow::Borrowed(texture.rgba8.as_slice());
-    for mip in 0..mip_count {
+    let level0 = (texture.width, texture.height, texture.rgba8.as_slice());
+    let all = std::iter::once(level0).chain(levels.iter().map(|(w, h, d)| (*w, *h, d.as_slice())));
+    for (mip, (w, h, data)) in all.enumerate() {
         ctx.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &gpu,
-                mip_level: mip,
+                mip_level: mip as u32,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
             },
-            &level,
+            data,
             wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(w * 4), rows_per_image: Some(h) },
             wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );
-        if mip + 1 < mip_count {
-            let (w2, h2, next) = downsample(w, h, &level, srgb);
-            (w, h, level) = (w2, h2, std::borrow::Cow::Owned(next));
-        }
     }
     let view = gpu.create_view(&wgpu::TextureViewDescriptor::default());
     let filter = filter_mode(texture.filter);
@@ -125,6 +156,19 @@ pub fn upload(ctx: &GpuContext, index: usize, texture: &Texture, label: &str) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mip_chains_run_down_to_one_texel() {
+        let rgba8: Vec<u8> = (0..8 * 2 * 4).map(|i| (i * 7 % 256) as u8).collect();
+        let mut t = Texture::new(8, 2, rgba8, ColorSpace::Srgb).unwrap();
+        let levels = mip_levels(&t);
+        let sizes: Vec<(u32, u32)> = levels.iter().map(|(w, h, _)| (*w, *h)).collect();
+        assert_eq!(sizes, vec![(4, 1), (2, 1), (1, 1)]);
+        assert_eq!(levels[0].2, downsample(8, 2, &t.rgba8, true).2);
+        assert_eq!(levels[2].2, downsample(2, 1, &levels[1].2, true).2);
+        t.mipmaps = false;
+        assert!(mip_levels(&t).is_empty());
+    }
 
     #[test]
     fn srgb_downsampling_averages_light_not_codes() {

@@ -18,11 +18,18 @@ pub struct BenchArgs {
     /// Extra coloured point lights beside the demo's one (a second table row set uses 7 more).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=4096))]
     pub extra_lights: u32,
-    /// Which measurement: `normal-mapping` (the demo: diffuse only vs both normal-mapping paths) or
+    /// Which measurement: `normal-mapping` (the demo: diffuse only vs both normal-mapping paths),
     /// `lights` (the many-lights room at 1 to 16,384 lights: forward without culling, forward+,
-    /// deferred; MSAA is forced to 1 there, as deferred needs).
-    #[arg(long, default_value = "normal-mapping", value_parser = ["normal-mapping", "lights"])]
+    /// deferred; MSAA is forced to 1 there, as deferred needs) or `models` (load time to first
+    /// frame of FlightHelmet, DamagedHelmet and the 100k dragon, and tangent generation alone).
+    #[arg(long, default_value = "normal-mapping", value_parser = ["normal-mapping", "lights", "models"])]
     pub suite: String,
+    /// The asset corpus, for `--suite models`.
+    #[arg(long, env = "RELIEF_ASSETS", default_value = "../shared/assets")]
+    pub assets: std::path::PathBuf,
+    /// Timed loads per model for `--suite models` (after one cold run, reported apart).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub runs: u32,
     /// Light counts for `--suite lights`, comma-separated.
     #[arg(long, default_value = "1,16,256,1024,4096,16384", value_delimiter = ',')]
     pub lights: Vec<u32>,
@@ -46,7 +53,7 @@ const CASES: [Case; 3] = [
     Case { name: "(c) normal-mapped, world-space path", normal_mapped: true, path: NormalPath::WorldSpace },
 ];
 
-fn median(mut v: Vec<f64>) -> f64 {
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
     if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
@@ -55,6 +62,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     if args.suite == "lights" {
         return run_lights(args);
+    }
+    if args.suite == "models" {
+        return crate::bench_models::run(args);
     }
     let (ctx, target) = open_target(&args.gpu, Pipeline::Forward)?;
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());

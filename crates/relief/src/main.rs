@@ -2,6 +2,7 @@
 //! PNGs; `bench` measures the cost of normal mapping on the demo.
 
 mod bench;
+mod bench_models;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
