@@ -10,20 +10,25 @@
 //! Life of an asset:
 //!
 //! - `load_*` returns at once. Until the loader thread finishes, [`Handle::get`] gives
-//!   [`AssetState::Loading`] with a placeholder (a 1×1 grey texture, or an empty [`Imported`]), then
-//!   [`AssetState::Ready`], or [`AssetState::Failed`] with a message naming the file. Nothing panics:
-//!   a loader that panics is caught and reported as `Failed`.
+//!   [`AssetState::Loading`] with a placeholder (an empty [`Imported`], or a 1×1 texture that reads
+//!   as neutral for its [`TextureUse`]: grey for colour, a flat normal for a normal map, white for
+//!   other data), then [`AssetState::Ready`], or [`AssetState::Failed`] with a message naming the
+//!   file ([`Handle::placeholder`] still gives something to draw). Nothing panics: a loader that
+//!   panics is caught and reported as `Failed`.
 //! - Every `get` marks the asset used at [`Clock::now`]. [`AssetManager::collect_idle`] (called once a
 //!   frame, or less) unloads a ready asset unused for the idle timeout, **unless** someone still holds
 //!   the `Arc<T>` a `get` returned: dropping the cache's reference would then free nothing, and a
 //!   later `get` would load a second copy. An unloaded asset keeps its slot, so every [`Handle`]
 //!   stays valid; the next `get` queues a background reload and returns the placeholder meanwhile.
 //!   An idle entry that no handle outside the cache refers to is forgotten altogether.
-//! - [`AssetManager::poll_changes`] compares each loaded file's modification time and size with
-//!   those seen when it was read and reloads changed files in the background. The old asset keeps
-//!   being served until the new one is ready, then is replaced in place (the generation increments);
-//!   a reload that fails keeps the old asset and logs a warning, because a file caught half-written
-//!   by an editor should not blank the viewer.
+//! - [`AssetManager::poll_changes`] compares the modification time and size of each loaded file,
+//!   and of every other file a model was made from ([`Imported::dependencies`]: buffers, images,
+//!   MTL libraries), with those seen when it was read, and reloads in the background when any
+//!   differs. A dependency that appears or disappears counts as a change, so a model whose texture
+//!   was missing picks it up once it is written; a texture loaded on its own watches only its file.
+//!   The old asset keeps being served until the new one is ready, then is replaced in place (the
+//!   generation increments); a reload that fails keeps the old asset and logs a warning, because a
+//!   file caught half-written by an editor should not blank the viewer.
 
 use std::collections::HashMap;
 use std::fmt;
@@ -154,6 +159,24 @@ struct FileStamp {
     len: u64,
 }
 
+/// One file an asset was made from and how it looked when it was read (`None`: it could not be
+/// stat'ed, typically because it does not exist yet).
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct Watched {
+    path: PathBuf,
+    stamp: Option<FileStamp>,
+}
+
+impl Watched {
+    fn now(path: &Path) -> Self {
+        Self { path: path.to_path_buf(), stamp: file_stamp(path) }
+    }
+
+    fn changed(&self) -> bool {
+        file_stamp(&self.path) != self.stamp
+    }
+}
+
 fn file_stamp(path: &Path) -> Option<FileStamp> {
     let metadata = std::fs::metadata(path).ok()?;
     Some(FileStamp { modified: metadata.modified().ok(), len: metadata.len() })
@@ -171,8 +194,10 @@ struct SlotState<T> {
     /// A hot reload is in flight while `status` keeps serving the old asset.
     reloading: bool,
     last_used: Duration,
-    /// The file as seen just before its last load started; `None` when it could not be stat'ed.
-    stamp: Option<FileStamp>,
+    /// The asset's own file first, then the other files its last load used. Empty until the first
+    /// load finishes. Replaced (never edited) by each load, so a poll that stat'ed a snapshot can
+    /// tell with `Arc::ptr_eq` whether a load finished meanwhile.
+    watched: Arc<[Watched]>,
 }
 
 /// One cached asset. Handles, the cache and in-flight jobs share it, so it outlives any of them.
@@ -180,6 +205,8 @@ struct Slot<T> {
     path: PathBuf,
     load: LoadFn<T>,
     placeholder: Arc<T>,
+    /// The other files a loaded asset names; a texture names none.
+    dependencies: fn(&T) -> &[PathBuf],
     clock: Arc<dyn Clock>,
     /// For reloads asked for through a handle; weak so handles do not keep the loader threads alive.
     manager: Weak<Inner>,
@@ -222,15 +249,34 @@ impl<T: Send + Sync + 'static> Slot<T> {
     /// Runs on a loader thread.
     fn run_load(&self, progress: &Progress) {
         // Stat before reading, so a write that lands during the read is seen as a change next poll.
-        let stamp = file_stamp(&self.path);
+        // That holds for the dependencies the previous load named too; ones first named by this
+        // load can only be stat'ed once it returns.
+        let previous: Vec<PathBuf> = lock(&self.state).watched.iter().skip(1).map(|w| w.path.clone()).collect();
+        let own = Watched::now(&self.path);
+        let before: Vec<Watched> = previous.iter().map(|path| Watched::now(path)).collect();
         let result = catch_unwind(AssertUnwindSafe(|| (self.load)(&self.path)))
             .unwrap_or_else(|_| Err("the loader panicked".to_string()))
             .map_err(|message| {
                 let path = self.path.display().to_string();
                 if message.contains(&path) { message } else { format!("{path}: {message}") }
             });
+        let mut watched = vec![own];
+        match &result {
+            Ok(asset) => {
+                for path in (self.dependencies)(asset) {
+                    if watched.iter().any(|w| &w.path == path) {
+                        continue;
+                    }
+                    let seen = before.iter().find(|w| &w.path == path).cloned();
+                    watched.push(seen.unwrap_or_else(|| Watched::now(path)));
+                }
+            }
+            // A failed load names no files, so keep watching those of the last good one: fixing
+            // any of them is a reason to try again.
+            Err(_) => watched.extend(before),
+        }
         let mut state = lock(&self.state);
-        state.stamp = stamp;
+        state.watched = watched.into();
         // A fresh asset gets a full idle period, however long its load took.
         state.last_used = self.clock.now();
         match result {
@@ -276,13 +322,25 @@ impl<T: Send + Sync + 'static> Slot<T> {
         Arc::strong_count(self) == 1 && !busy && now.saturating_sub(state.last_used) >= idle_timeout
     }
 
-    /// Queues a reload if the file changed since it was read; returns true when it did.
+    /// Queues a reload if the file, or another file the asset was made from, changed since it was
+    /// read; returns true when it did.
     fn poll_change(self: &Arc<Self>, inner: &Inner) -> bool {
-        let mut state = lock(&self.state);
-        if state.reloading || matches!(state.status, Status::Loading | Status::Unloaded) {
+        let idle =
+            |state: &SlotState<T>| !state.reloading && !matches!(state.status, Status::Loading | Status::Unloaded);
+        let watched = {
+            let state = lock(&self.state);
+            if !idle(&state) {
+                return false;
+            }
+            Arc::clone(&state.watched)
+        };
+        // Stat without the lock, so a frame calling `get` never waits on a model with many files.
+        if !watched.iter().any(Watched::changed) {
             return false;
         }
-        if file_stamp(&self.path) == state.stamp {
+        let mut state = lock(&self.state);
+        // A load that finished meanwhile stamped the files afresh; the next poll judges those.
+        if !Arc::ptr_eq(&state.watched, &watched) || !idle(&state) {
             return false;
         }
         if !inner.queue(Arc::clone(self)) {
@@ -358,6 +416,12 @@ impl<T: Send + Sync + 'static> Handle<T> {
 }
 
 impl<T> Handle<T> {
+    /// What [`AssetState::Loading`] carries: something to draw while the asset is not ready, and
+    /// after its load failed.
+    pub fn placeholder(&self) -> Arc<T> {
+        Arc::clone(&self.slot.placeholder)
+    }
+
     /// True when both handles refer to the same cached asset.
     pub fn ptr_eq(&self, other: &Self) -> bool {
         Arc::ptr_eq(&self.slot, &other.slot)
@@ -378,8 +442,46 @@ impl<T> Handle<T> {
 type Job = Box<dyn FnOnce() + Send>;
 /// One slot's loader, with any per-asset setting (a texture's colour space) already bound.
 type LoadFn<T> = Arc<dyn Fn(&Path) -> Result<T, String> + Send + Sync>;
-/// A texture's canonical path and whether its texels are sRGB.
-type TextureKey = (PathBuf, bool);
+/// A texture's canonical path and use (which fixes its colour space and placeholder).
+type TextureKey = (PathBuf, TextureUse);
+
+/// What a texture's texels mean to the shader. It decides the colour space the file is decoded in
+/// and the placeholder shown until it is ready, which is chosen to read as "no effect" for that
+/// use, so a model drawn while its textures load looks plain rather than wrong.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TextureUse {
+    /// Base colour, diffuse or emissive: sRGB. Placeholder: mid-grey (128, 128, 128), visibly
+    /// "not loaded yet" without hiding the lighting.
+    Color,
+    /// A tangent-space normal map: linear. Placeholder: (128, 128, 255), the flat normal (0, 0, 1)
+    /// to within 1/127, so the geometric normal shows through (grey would decode to a normal
+    /// lying in the surface).
+    NormalMap,
+    /// Other linear data (occlusion, metallic-roughness, height): linear. Placeholder: white, which
+    /// leaves the material's factors unchanged.
+    Data,
+}
+
+impl TextureUse {
+    /// In declaration order.
+    pub const ALL: [Self; 3] = [Self::Color, Self::NormalMap, Self::Data];
+
+    pub fn color_space(self) -> ColorSpace {
+        match self {
+            Self::Color => ColorSpace::Srgb,
+            Self::NormalMap | Self::Data => ColorSpace::Linear,
+        }
+    }
+
+    /// The 1×1 RGBA8 texel that stands in for a texture of this use.
+    pub fn placeholder_texel(self) -> [u8; 4] {
+        match self {
+            Self::Color => [128, 128, 128, 255],
+            Self::NormalMap => [128, 128, 255, 255],
+            Self::Data => [255, 255, 255, 255],
+        }
+    }
+}
 
 /// Loads queued and finished since the queue last ran dry, so a progress bar shows the current burst.
 #[derive(Debug, Default)]
@@ -412,9 +514,9 @@ struct Inner {
     progress: Arc<Progress>,
     texture_loader: TextureLoader,
     model_loader: ModelLoader,
-    texture_placeholders: [Arc<Texture>; 2],
+    /// Indexed by `TextureUse as usize`, so in [`TextureUse::ALL`] order.
+    texture_placeholders: [Arc<Texture>; 3],
     model_placeholder: Arc<Imported>,
-    /// Keyed by path and whether the texels are sRGB (`ColorSpace` is not `Hash`).
     textures: Mutex<HashMap<TextureKey, Arc<Slot<Texture>>>>,
     models: Mutex<HashMap<PathBuf, Arc<Slot<Imported>>>>,
 }
@@ -443,6 +545,7 @@ impl Inner {
         path: PathBuf,
         load: LoadFn<T>,
         placeholder: &Arc<T>,
+        dependencies: fn(&T) -> &[PathBuf],
     ) -> Handle<T> {
         let mut map = lock(map);
         if let Some(slot) = map.get(&key) {
@@ -457,13 +560,14 @@ impl Inner {
             path,
             load,
             placeholder: Arc::clone(placeholder),
+            dependencies,
             clock: Arc::clone(&self.clock),
             manager: Arc::downgrade(self),
             state: Mutex::new(SlotState {
                 status: Status::Loading,
                 reloading: false,
                 last_used: self.clock.now(),
-                stamp: None,
+                watched: Arc::new([]),
             }),
             finished: Condvar::new(),
             generation: AtomicU64::new(0),
@@ -564,12 +668,12 @@ impl AssetManagerBuilder {
             let receiver = Arc::clone(&receiver);
             thread::Builder::new().name(format!("relief-loader-{index}")).spawn(move || loader_thread(&receiver))?;
         }
-        let placeholder = |color_space| {
+        let placeholder = |texture_use: TextureUse| {
             Arc::new(Texture {
                 width: 1,
                 height: 1,
-                rgba8: vec![128, 128, 128, 255],
-                color_space,
+                rgba8: texture_use.placeholder_texel().to_vec(),
+                color_space: texture_use.color_space(),
                 filter: Filter::Nearest,
                 wrap_u: Default::default(),
                 wrap_v: Default::default(),
@@ -584,7 +688,7 @@ impl AssetManagerBuilder {
                 progress: Arc::default(),
                 texture_loader: self.texture_loader,
                 model_loader: self.model_loader,
-                texture_placeholders: [placeholder(ColorSpace::Srgb), placeholder(ColorSpace::Linear)],
+                texture_placeholders: TextureUse::ALL.map(placeholder),
                 model_placeholder: Arc::new(Imported::default()),
                 textures: Mutex::default(),
                 models: Mutex::default(),
@@ -621,23 +725,31 @@ impl AssetManager {
         AssetManagerBuilder::default()
     }
 
-    /// The texture at `path` decoded in `color_space` (the same file in the other colour space is a
-    /// separate asset, since its texels are interpreted differently).
+    /// The texture at `path` decoded in `color_space`: [`TextureUse::Color`] for sRGB,
+    /// [`TextureUse::Data`] for linear. A normal map wants [`AssetManager::load_normal_map`], whose
+    /// placeholder is a flat normal rather than white.
     pub fn load_texture(&self, path: impl AsRef<Path>, color_space: ColorSpace) -> Handle<Texture> {
+        let texture_use = match color_space {
+            ColorSpace::Srgb => TextureUse::Color,
+            ColorSpace::Linear => TextureUse::Data,
+        };
+        self.load_texture_for(path, texture_use)
+    }
+
+    /// A tangent-space normal map (linear, flat-normal placeholder).
+    pub fn load_normal_map(&self, path: impl AsRef<Path>) -> Handle<Texture> {
+        self.load_texture_for(path, TextureUse::NormalMap)
+    }
+
+    /// The texture at `path` for `texture_use`, which fixes its colour space and placeholder. The
+    /// same file for another use is a separate asset, since its texels are read differently.
+    pub fn load_texture_for(&self, path: impl AsRef<Path>, texture_use: TextureUse) -> Handle<Texture> {
         let path = canonical(path.as_ref());
         let loader = Arc::clone(&self.inner.texture_loader);
+        let color_space = texture_use.color_space();
         let load = Arc::new(move |path: &Path| loader(path, color_space));
-        let placeholder = match color_space {
-            ColorSpace::Srgb => &self.inner.texture_placeholders[0],
-            ColorSpace::Linear => &self.inner.texture_placeholders[1],
-        };
-        self.inner.get_or_insert(
-            &self.inner.textures,
-            (path.clone(), color_space == ColorSpace::Srgb),
-            path,
-            load,
-            placeholder,
-        )
+        let placeholder = &self.inner.texture_placeholders[texture_use as usize];
+        self.inner.get_or_insert(&self.inner.textures, (path.clone(), texture_use), path, load, placeholder, |_| &[])
     }
 
     /// The model file at `path` (`.gltf`, `.glb`, `.obj`), imported whole.
@@ -645,7 +757,9 @@ impl AssetManager {
         let path = canonical(path.as_ref());
         let loader = Arc::clone(&self.inner.model_loader);
         let load = Arc::new(move |path: &Path| loader(path));
-        self.inner.get_or_insert(&self.inner.models, path.clone(), path, load, &self.inner.model_placeholder)
+        self.inner.get_or_insert(&self.inner.models, path.clone(), path, load, &self.inner.model_placeholder, |m| {
+            &m.dependencies
+        })
     }
 
     /// Same as [`Handle::wait`].
@@ -670,8 +784,9 @@ impl AssetManager {
         unloaded
     }
 
-    /// Queues a background reload of every loaded (or failed) file whose modification time or size
-    /// changed since it was read. Returns how many were queued.
+    /// Queues a background reload of every loaded (or failed) asset whose file, or any other file
+    /// it was made from, changed in modification time or size (or appeared, or disappeared) since
+    /// it was read. Returns how many were queued.
     pub fn poll_changes(&self) -> usize {
         let textures: Vec<_> = lock(&self.inner.textures).values().cloned().collect();
         let models: Vec<_> = lock(&self.inner.models).values().cloned().collect();

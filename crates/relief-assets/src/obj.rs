@@ -1,17 +1,26 @@
-//! OBJ/MTL import through `tobj`: polygons triangulated (fans), one index per vertex, `Ka Kd Ks Ns
-//! d/Tr Ke`, `map_Kd`, and `norm` / `map_Bump` / `bump` with their `-bm` multiplier.
+//! OBJ/MTL import: polygons triangulated (fans), one vertex per distinct `v/vt/vn` corner, `Ka Kd
+//! Ks Ns d/Tr Ke`, `map_Kd`, and `norm` / `map_Bump` / `bump` with their `-bm` multiplier.
+//!
+//! The OBJ text is parsed here and only the MTL libraries go through `tobj`: exporters write faces
+//! whose corners carry different attributes (`f 1/1/1 2//1 3`), which `tobj`'s one-index output
+//! cannot hold, and its errors say nothing of where. Every error here names the file and line.
 //!
 //! OBJ's conventions differ from Relief's in one place only: `vt` has v pointing *up* the image
 //! (origin bottom-left), so every UV goes through [`geometry::v_up_uv_to_relief`] once, here. Positions and
-//! normals are already right-handed with +Y up. Missing normals are generated smooth (OBJ
-//! exporters that omit them mean a smooth surface); tangents come from MikkTSpace where a normal map
-//! is used. MTL colours are taken as linear RGB, as Blender writes them.
+//! normals are already right-handed with +Y up. A corner without `vn` gets the smooth normal of its
+//! position over the object's faces (OBJ exporters that omit normals mean a smooth surface); one
+//! without `vt` gets UV (0, 0), as a mesh without UVs does. Tangents come from MikkTSpace where a
+//! normal map is used. MTL colours are taken as linear RGB, as Blender writes them.
+//!
+//! [`Imported::dependencies`] lists each MTL library and every path a texture was looked for at,
+//! found or not, so hot reload notices when one is written.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use glam::{Vec2, Vec3, Vec4};
+use glam::{Vec2, Vec3};
 use relief_core::heightmap::{HeightField, NormalFilter, normal_map_rgba8};
+use relief_core::normals::{FALLBACK_NORMAL, smooth_normals};
 use relief_core::texture::{ColorSpace, Texture, TextureId};
 use relief_core::{AlphaMode, Material, NormalMapMode};
 
@@ -62,15 +71,23 @@ struct ObjImporter {
 
 impl ObjImporter {
     /// `file` relative to the MTL's folder; failing that, the same file name beside the model
-    /// (absolute and Windows paths from other machines point nowhere here).
-    fn resolve(&self, mtl_dir: &Path, file: &str) -> PathBuf {
+    /// (absolute and Windows paths from other machines point nowhere here). Both are recorded as
+    /// dependencies whether or not they exist, so either one appearing later triggers a reload.
+    fn resolve(&mut self, mtl_dir: &Path, file: &str) -> PathBuf {
         let file = file.replace('\\', "/");
         let direct = mtl_dir.join(&file);
+        let beside = Path::new(&file).file_name().map(|name| self.model_dir.join(name)).filter(|b| *b != direct);
+        // An empty name would make the folder itself a dependency, which changes with every file
+        // written into it.
+        if !file.trim().is_empty() {
+            self.out.dependencies.push(direct.clone());
+            self.out.dependencies.extend(beside.clone());
+        }
         if direct.is_file() {
             return direct;
         }
-        match Path::new(&file).file_name() {
-            Some(name) if self.model_dir.join(name).is_file() => self.model_dir.join(name),
+        match beside {
+            Some(beside) if beside.is_file() => beside,
             _ => direct,
         }
     }
@@ -161,81 +178,409 @@ fn height_to_normal_texture(decoded: &Decoded, multiplier: f32) -> Texture {
     Decoded { width: w, height: decoded.height, rgba8 }.to_texture(ColorSpace::Linear)
 }
 
-pub fn import(path: &Path) -> Result<Imported, ImportError> {
-    crate::uri::check_readable(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
-    let file = std::fs::File::open(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
-    let model_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    // Loading the MTL through this callback records where it is, since its textures are relative
-    // to it rather than to the OBJ.
-    let mtl_dirs: std::cell::RefCell<Vec<PathBuf>> = Default::default();
-    let (models, materials) = tobj::load_obj_buf(&mut std::io::BufReader::new(file), &options, |mtl| {
-        let mtl_path = model_dir.join(mtl);
-        mtl_dirs.borrow_mut().push(mtl_path.parent().map(Path::to_path_buf).unwrap_or_default());
-        // A device or an oversized file is refused before tobj reads it (it reads to the end).
-        if crate::uri::check_readable(&mtl_path).is_err() {
-            return Err(tobj::LoadError::OpenFileFailed);
-        }
-        tobj::load_mtl(&mtl_path)
-    })
-    .map_err(|source| ImportError::Obj { path: path.to_path_buf(), source })?;
+/// What objects are called before any `o` or `g` (the name `tobj` gave them, kept so that mesh
+/// names do not change).
+const UNNAMED_OBJECT: &str = "unnamed_object";
 
+/// A face corner after relative indices are resolved: 0-based indices into the file's `v`, `vt`
+/// and `vn` lists. Ranges are checked once the whole file is read, since nothing in OBJ forbids a
+/// face naming a vertex written after it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct Corner {
+    v: u32,
+    vt: Option<u32>,
+    vn: Option<u32>,
+}
+
+/// Consecutive faces sharing an object (or group) name and a material: one mesh.
+#[derive(Debug)]
+struct FaceRun {
+    name: String,
+    material: Option<String>,
+    /// Three per triangle; polygons are fanned from their first corner.
+    corners: Vec<Corner>,
+    /// The line each triangle was written on.
+    lines: Vec<usize>,
+}
+
+/// An OBJ file's statements, before any index is trusted.
+#[derive(Debug, Default)]
+struct ObjText {
+    positions: Vec<Vec3>,
+    /// Per position, the `r g b` of `v x y z r g b` where it was given.
+    colors: Vec<Option<Vec3>>,
+    /// As written (v up).
+    texcoords: Vec<Vec2>,
+    normals: Vec<Vec3>,
+    runs: Vec<FaceRun>,
+    /// The text after each `mtllib`, in order.
+    libraries: Vec<String>,
+    /// How many faces had fewer than three corners (skipped), and the line of the first.
+    short_faces: Option<(usize, usize)>,
+}
+
+/// A line that cannot be read: where, under which object, and why.
+#[derive(Debug)]
+struct LineError {
+    object: String,
+    line: usize,
+    why: String,
+}
+
+/// Cuts a `#` comment off, where `#` starts a word (a `#` inside a name is part of it).
+fn strip_comment(line: &str) -> &str {
+    let bytes = line.as_bytes();
+    match (0..bytes.len()).find(|&i| bytes[i] == b'#' && (i == 0 || bytes[i - 1].is_ascii_whitespace())) {
+        Some(at) => &line[..at],
+        None => line,
+    }
+}
+
+/// The numbers after a keyword, at most `N` of them, and how many there were.
+fn numbers<const N: usize>(keyword: &str, words: std::str::SplitWhitespace<'_>) -> Result<([f32; N], usize), String> {
+    let mut out = [0.0; N];
+    let mut count = 0;
+    for word in words {
+        let slot = out.get_mut(count).ok_or_else(|| format!("`{keyword}` takes at most {N} numbers"))?;
+        *slot = word.parse().map_err(|_| format!("`{keyword}`: `{word}` is not a number"))?;
+        count += 1;
+    }
+    Ok((out, count))
+}
+
+/// A 1-based index, or a negative one counting back from the `count` elements written so far.
+fn parse_index(text: &str, count: usize) -> Result<u32, String> {
+    let value: i64 = text.parse().map_err(|_| format!("`{text}` is not a whole number"))?;
+    let resolved = match value {
+        0 => return Err("0 is not an index (indices count from 1)".into()),
+        v if v > 0 => v - 1,
+        v => i64::try_from(count).unwrap_or(i64::MAX) + v,
+    };
+    if resolved < 0 {
+        return Err(format!("{value} reaches back past the first of the {count} written so far"));
+    }
+    u32::try_from(resolved).map_err(|_| format!("{value} is too large"))
+}
+
+/// One `v`, `v/vt`, `v//vn` or `v/vt/vn` corner; `counts` are the `v`, `vt` and `vn` lines so far.
+fn parse_corner(token: &str, counts: [usize; 3]) -> Result<Corner, String> {
+    const WHAT: [&str; 3] = ["position", "texture coordinate", "normal"];
+    let mut indices = [None; 3];
+    for (k, part) in token.split('/').enumerate() {
+        let (Some(slot), Some(what), Some(&count)) = (indices.get_mut(k), WHAT.get(k), counts.get(k)) else {
+            return Err(format!("face corner `{token}` has more than three indices (v/vt/vn)"));
+        };
+        if !part.is_empty() {
+            let index = parse_index(part, count).map_err(|why| format!("face corner `{token}`: {what} index {why}"))?;
+            *slot = Some(index);
+        }
+    }
+    match indices {
+        [Some(v), vt, vn] => Ok(Corner { v, vt, vn }),
+        _ => Err(format!("face corner `{token}` has no position index")),
+    }
+}
+
+/// Reads the statements Relief draws from: `v` (with optional vertex colour), `vt`, `vn`, `f`,
+/// `o`/`g`, `usemtl` and `mtllib`. Points, lines, smoothing groups, curves and surfaces are
+/// skipped. A trailing `\` continues a statement on the next line.
+fn parse_obj(text: &str) -> Result<ObjText, LineError> {
+    let mut out = ObjText::default();
+    let mut object = UNNAMED_OBJECT.to_string();
+    let mut material: Option<String> = None;
+    // The run faces are added to; a new one starts at every `o`/`g` and change of material.
+    let mut open_run: Option<usize> = None;
+    let mut corners = Vec::new();
+    let mut lines = text.lines().enumerate();
+    while let Some((index, first)) = lines.next() {
+        let line = index + 1;
+        // Comments go first, so a comment ending in `\` (a Windows folder) swallows no statement.
+        let mut statement = std::borrow::Cow::Borrowed(strip_comment(first).trim_end());
+        while let Some(head) = statement.strip_suffix('\\') {
+            let joined = match lines.next() {
+                Some((_, next)) => format!("{head} {}", strip_comment(next).trim_end()),
+                None => head.to_string(),
+            };
+            statement = std::borrow::Cow::Owned(joined);
+        }
+        let statement = statement.trim();
+        let fail = |why: String| LineError { object: object.clone(), line, why };
+        let mut words = statement.split_whitespace();
+        let Some(keyword) = words.next() else { continue };
+        // What follows the keyword, spaces and all: names may contain them.
+        let rest = statement[keyword.len()..].trim();
+        match keyword {
+            "v" => {
+                let (n, count) = numbers::<6>(keyword, words).map_err(fail)?;
+                let color = match count {
+                    // A fourth number is the weight of a rational curve, meaningless for polygons.
+                    3 | 4 => None,
+                    6 => Some(Vec3::new(n[3], n[4], n[5])),
+                    _ => {
+                        return Err(fail(format!(
+                            "`v` takes x y z, optionally followed by w or by r g b; found {count} numbers"
+                        )));
+                    }
+                };
+                out.positions.push(Vec3::new(n[0], n[1], n[2]));
+                out.colors.push(color);
+            }
+            "vt" => {
+                let (n, count) = numbers::<3>(keyword, words).map_err(fail)?;
+                if count == 0 {
+                    return Err(fail("`vt` takes u, optionally v and w; found no numbers".into()));
+                }
+                out.texcoords.push(Vec2::new(n[0], n[1]));
+            }
+            "vn" => {
+                let (n, count) = numbers::<3>(keyword, words).map_err(fail)?;
+                if count != 3 {
+                    return Err(fail(format!("`vn` takes x y z; found {count} numbers")));
+                }
+                out.normals.push(Vec3::from_array(n));
+            }
+            "f" => {
+                let counts = [out.positions.len(), out.texcoords.len(), out.normals.len()];
+                corners.clear();
+                for word in words {
+                    corners.push(parse_corner(word, counts).map_err(fail)?);
+                }
+                if corners.len() < 3 {
+                    out.short_faces.get_or_insert((0, line)).0 += 1;
+                    continue;
+                }
+                let run = match open_run {
+                    Some(run) => run,
+                    None => {
+                        out.runs.push(FaceRun {
+                            name: object.clone(),
+                            material: material.clone(),
+                            corners: Vec::new(),
+                            lines: Vec::new(),
+                        });
+                        *open_run.insert(out.runs.len() - 1)
+                    }
+                };
+                let run = &mut out.runs[run];
+                for pair in corners[1..].windows(2) {
+                    run.corners.extend([corners[0], pair[0], pair[1]]);
+                    run.lines.push(line);
+                }
+            }
+            "o" | "g" => {
+                object = if rest.is_empty() { UNNAMED_OBJECT.to_string() } else { rest.to_string() };
+                open_run = None;
+            }
+            "usemtl" => {
+                if rest.is_empty() {
+                    return Err(fail("`usemtl` names no material".into()));
+                }
+                if material.as_deref() != Some(rest) {
+                    material = Some(rest.to_string());
+                    open_run = None;
+                }
+            }
+            "mtllib" if !rest.is_empty() => out.libraries.push(rest.to_string()),
+            _ => {}
+        }
+    }
+    Ok(out)
+}
+
+/// Angle-weighted smooth normals by position index over `corners`' triangles: corners sharing a
+/// `v` share the normal whatever their `vt` and `vn`, so a UV seam does not crease a surface the
+/// file meant smooth. `corners` must be in range.
+fn welded_smooth_normals(positions: &[Vec3], corners: &[Corner]) -> HashMap<u32, Vec3> {
+    let mut local: HashMap<u32, u32> = HashMap::new();
+    let mut points = Vec::new();
+    let indices: Vec<u32> = corners
+        .iter()
+        .map(|c| {
+            *local.entry(c.v).or_insert_with(|| {
+                points.push(positions[c.v as usize]);
+                // No more distinct positions than corners, which the u32 vertex indices hold.
+                u32::try_from(points.len() - 1).unwrap_or(u32::MAX)
+            })
+        })
+        .collect();
+    let normals = smooth_normals(&points, &indices);
+    local.into_iter().map(|(v, i)| (v, normals.get(i as usize).copied().unwrap_or(FALLBACK_NORMAL))).collect()
+}
+
+/// One run's vertices (one per distinct corner, in order of first use), or the line of the first
+/// triangle that cannot be built and why.
+fn run_to_raw(text: &ObjText, run: &FaceRun) -> Result<RawPrimitive, (usize, String)> {
+    for (triangle, &line) in run.corners.chunks_exact(3).zip(&run.lines) {
+        for c in triangle {
+            let in_range = |index: Option<u32>, len: usize, what: &str| match index {
+                Some(i) if i as usize >= len => Err((
+                    line,
+                    format!("{what} index {} is out of range: the file has {len} {what}s", u64::from(i) + 1),
+                )),
+                _ => Ok(()),
+            };
+            in_range(Some(c.v), text.positions.len(), "position")?;
+            in_range(c.vt, text.texcoords.len(), "texture coordinate")?;
+            in_range(c.vn, text.normals.len(), "normal")?;
+            let p = text.positions[c.v as usize];
+            if !p.is_finite() {
+                return Err((line, format!("position {} is {p}, which is not finite", u64::from(c.v) + 1)));
+            }
+        }
+    }
+    let smooth = if run.corners.iter().any(|c| c.vn.is_none()) {
+        welded_smooth_normals(&text.positions, &run.corners)
+    } else {
+        HashMap::new()
+    };
+    let any_uv = run.corners.iter().any(|c| c.vt.is_some());
+    let any_color = run.corners.iter().any(|c| text.colors[c.v as usize].is_some());
+    let mut vertex_of: HashMap<Corner, u32> = HashMap::new();
+    let (mut positions, mut normals, mut uvs, mut colors) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut indices = Vec::with_capacity(run.corners.len());
+    for (c, &line) in run.corners.iter().zip(run.lines.iter().flat_map(|line| [line; 3])) {
+        let next = u32::try_from(positions.len()).map_err(|_| (line, "more than 2³² vertices".to_string()))?;
+        let index = *vertex_of.entry(*c).or_insert_with(|| {
+            positions.push(text.positions[c.v as usize]);
+            normals.push(match c.vn {
+                Some(n) => text.normals[n as usize],
+                None => smooth.get(&c.v).copied().unwrap_or(FALLBACK_NORMAL),
+            });
+            // A corner without `vt` gets Relief's (0, 0), as a mesh without any UVs does.
+            uvs.push(c.vt.map_or(Vec2::ZERO, |t| geometry::v_up_uv_to_relief(text.texcoords[t as usize])));
+            colors.push(text.colors[c.v as usize].unwrap_or(Vec3::ONE).extend(1.0));
+            next
+        });
+        indices.push(index);
+    }
+    Ok(RawPrimitive {
+        name: run.name.clone(),
+        positions,
+        normals: Some(normals),
+        uv0: any_uv.then_some(uvs),
+        colors: any_color.then_some(colors),
+        indices,
+        ..Default::default()
+    })
+}
+
+/// The files an `mtllib` statement names: its whole text when that is a file (names may contain
+/// spaces), else each word (a statement may list several libraries).
+fn library_paths(model_dir: &Path, text: &str) -> Vec<PathBuf> {
+    let text = text.replace('\\', "/");
+    let whole = model_dir.join(&text);
+    let words: Vec<&str> = text.split_whitespace().collect();
+    if whole.is_file() || words.len() < 2 { vec![whole] } else { words.iter().map(|w| model_dir.join(w)).collect() }
+}
+
+/// `tobj` panics on a colour statement with fewer than three numbers. The MTL specification lets
+/// `Ka`, `Kd`, `Ks` and `Ke` give r alone (g and b equal to it), so such lines are expanded; a
+/// statement with none or two is an error naming its line.
+fn expand_single_value_colors(text: &str) -> Result<String, String> {
+    let mut out = String::with_capacity(text.len() + 64);
+    for (index, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if let Some(keyword @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() {
+            match words.collect::<Vec<_>>()[..] {
+                [r] => {
+                    out.push_str(&format!("{keyword} {r} {r} {r}\n"));
+                    continue;
+                }
+                [_, _, _, ..] => {}
+                _ => return Err(format!("line {}: `{keyword}` needs r g b (or r alone)", index + 1)),
+            }
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+/// An MTL library's materials, read by `tobj`.
+fn load_mtl(path: &Path) -> Result<Vec<tobj::Material>, String> {
+    let bytes = crate::uri::read_bounded(path).map_err(|e| e.to_string())?;
+    // `tobj` gives up on the whole library at a byte that is not UTF-8; a stray Latin-1 byte in a
+    // name should cost that character only.
+    let text = expand_single_value_colors(&String::from_utf8_lossy(&bytes))?;
+    // Should another malformed line make it panic, that is a broken file, reported like any other.
+    let parsed = std::panic::catch_unwind(|| tobj::load_mtl_buf(&mut text.as_bytes()))
+        .map_err(|_| "a malformed line stopped the MTL parser".to_string())?;
+    parsed.map(|(materials, _)| materials).map_err(|e| e.to_string())
+}
+
+pub fn import(path: &Path) -> Result<Imported, ImportError> {
+    let bytes =
+        crate::uri::read_bounded(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
+    // Object and file names in old exports are often Latin-1; a stray byte should cost a
+    // character, not the file.
+    let text = String::from_utf8_lossy(&bytes);
+    let obj = parse_obj(&text).map_err(|e| ImportError::ObjMesh {
+        path: path.to_path_buf(),
+        name: e.object,
+        why: format!("line {}: {}", e.line, e.why),
+    })?;
+    let model_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut importer = ObjImporter {
         path: path.to_path_buf(),
         model_dir: model_dir.clone(),
         textures: HashMap::new(),
         out: Imported::default(),
     };
-    let materials = match materials {
-        Ok(m) => m,
-        Err(e) => {
-            importer
-                .out
-                .warn(format!("{}: material library cannot be read ({e}); default materials used", path.display()));
-            Vec::new()
+
+    let mut material_of: HashMap<String, usize> = HashMap::new();
+    let mut library_failed = false;
+    for library in &obj.libraries {
+        for mtl_path in library_paths(&model_dir, library) {
+            importer.out.dependencies.push(mtl_path.clone());
+            match load_mtl(&mtl_path) {
+                Ok(materials) => {
+                    // Textures are relative to the library, not to the OBJ.
+                    let mtl_dir = mtl_path.parent().map(Path::to_path_buf).unwrap_or_else(|| model_dir.clone());
+                    for m in &materials {
+                        let material = importer.material(m, &mtl_dir);
+                        // A name defined again means the later definition.
+                        material_of.insert(m.name.clone(), importer.out.materials.len());
+                        importer.out.materials.push(material);
+                    }
+                }
+                Err(e) => {
+                    library_failed = true;
+                    importer.out.warn(format!(
+                        "{}: material library {} cannot be read ({e}); default materials used",
+                        path.display(),
+                        mtl_path.display()
+                    ));
+                }
+            }
         }
-    };
-    let mtl_dir = mtl_dirs.borrow().last().cloned().unwrap_or_else(|| model_dir.clone());
-    for m in &materials {
-        let material = importer.material(m, &mtl_dir);
-        importer.out.materials.push(material);
     }
+
     let mut default_material = None;
+    let mut undefined = std::collections::HashSet::new();
     let mut root =
         ImportedNode::new(path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned()), None);
-    for model in models {
-        let m = &model.mesh;
-        if m.indices.is_empty() {
-            importer.out.warn(format!("{}: object `{}` has no faces; skipped", path.display(), model.name));
-            continue;
-        }
-        let material = match m.material_id.filter(|&i| i < importer.out.materials.len()) {
-            Some(i) => i,
-            None => *default_material.get_or_insert_with(|| {
-                importer.out.materials.push(Material::default());
-                importer.out.materials.len() - 1
-            }),
-        };
-        let fail = |why: String| ImportError::ObjMesh { path: path.to_path_buf(), name: model.name.clone(), why };
-        let vertex_count = m.positions.len() / 3;
-        let attribute = |values: &[f32], n: usize, name: &str| -> Result<Option<Vec<f32>>, ImportError> {
-            match values.len() {
-                0 => Ok(None),
-                len if len == vertex_count * n => Ok(Some(values.to_vec())),
-                len => Err(fail(format!("{len} {name} values for {vertex_count} vertices"))),
+    for run in &obj.runs {
+        let material = match run.material.as_ref().and_then(|name| material_of.get(name)) {
+            Some(&i) => i,
+            None => {
+                // An unreadable library has been reported already; its names are expected to be missing.
+                if let Some(name) = &run.material
+                    && !library_failed
+                    && undefined.insert(name.clone())
+                {
+                    importer.out.warn(format!(
+                        "{}: material `{name}` is not defined in the material libraries; the default material is used",
+                        path.display()
+                    ));
+                }
+                *default_material.get_or_insert_with(|| {
+                    importer.out.materials.push(Material::default());
+                    importer.out.materials.len() - 1
+                })
             }
         };
-        let raw = RawPrimitive {
-            name: model.name.clone(),
-            positions: m.positions.chunks_exact(3).map(Vec3::from_slice).collect(),
-            normals: attribute(&m.normals, 3, "normal")?.map(|v| v.chunks_exact(3).map(Vec3::from_slice).collect()),
-            uv0: attribute(&m.texcoords, 2, "texture coordinate")?
-                .map(|v| v.chunks_exact(2).map(|c| geometry::v_up_uv_to_relief(Vec2::from_slice(c))).collect()),
-            colors: attribute(&m.vertex_color, 3, "colour")?
-                .map(|v| v.chunks_exact(3).map(|c| Vec3::from_slice(c).extend(1.0)).collect::<Vec<Vec4>>()),
-            indices: m.indices.clone(),
-            ..Default::default()
-        };
+        let fail = |why: String| ImportError::ObjMesh { path: path.to_path_buf(), name: run.name.clone(), why };
+        let raw = run_to_raw(&obj, run).map_err(|(line, why)| fail(format!("line {line}: {why}")))?;
         let mat = &importer.out.materials[material];
         let shading = Shading {
             normal_mapped: mat.normal_texture.is_some() && raw.uv0.is_some(),
@@ -245,13 +590,24 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
         let imported = geometry::finish(raw, shading, &mut importer.out.warnings).map_err(|e| match e {
             GeometryError::Invalid(why) => fail(why),
             GeometryError::Mesh(source) => {
-                ImportError::Mesh { path: path.to_path_buf(), name: model.name.clone(), source }
+                ImportError::Mesh { path: path.to_path_buf(), name: run.name.clone(), source }
             }
         })?;
         root.instances.push((importer.out.meshes.len(), material));
         importer.out.meshes.push(imported);
     }
+    if obj.runs.is_empty() {
+        importer.out.warn(format!("{}: no faces, so nothing to draw", path.display()));
+    }
+    if let Some((count, line)) = obj.short_faces {
+        importer.out.warn(format!(
+            "{}: {count} face(s) with fewer than three corners skipped (the first on line {line})",
+            path.display()
+        ));
+    }
     importer.out.nodes.push(root);
+    let mut seen = std::collections::HashSet::new();
+    importer.out.dependencies.retain(|p| seen.insert(p.clone()));
     Ok(importer.out)
 }
 
@@ -277,5 +633,18 @@ mod tests {
             TextureStatement { bump_multiplier: 1.0, file: "plain.png".into() }
         );
         assert_eq!(parse_texture_statement("-s 2 x.png").file, "x.png");
+    }
+
+    #[test]
+    fn comments_continuations_and_names_parse_as_written() {
+        let text = "# exported from C:\\models\\\nv 0 0 0 # origin\nv 1 0 0\nv 0 1 0 1\nv 1 1 0\n\
+                    o my part#1\nf 1 2 \\\n 3 4\nf 1 2\n";
+        let obj = parse_obj(text).expect("parses");
+        assert_eq!(obj.positions.len(), 4, "the comment ending in `\\` swallowed no statement");
+        assert_eq!(obj.runs.len(), 1);
+        assert_eq!(obj.runs[0].name, "my part#1", "`#` inside a name is part of it");
+        assert_eq!(obj.runs[0].corners.len(), 6, "the continued quad is two triangles");
+        assert_eq!(obj.runs[0].lines, [7, 7], "reported at the line the statement starts on");
+        assert_eq!(obj.short_faces, Some((1, 9)));
     }
 }

@@ -1,12 +1,14 @@
 //! Behaviour of the asset manager: sharing, parallel loading, idle unloading with a fake clock,
-//! hot reload of a rewritten file, failures and concurrent use.
+//! hot reload of a rewritten file (and of a model's images and material libraries), placeholders by
+//! texture use, failures and concurrent use.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant, SystemTime};
 
-use relief_assets::manager::{AssetManager, AssetState, FakeClock, LoadStatus, TextureLoader};
+use relief_assets::manager::{AssetManager, AssetState, FakeClock, LoadStatus, TextureLoader, TextureUse};
+use relief_core::heightmap::decode_normal_rgba8;
 use relief_core::texture::{ColorSpace, Texture};
 
 const WAIT: Duration = Duration::from_secs(20);
@@ -269,4 +271,163 @@ fn progress_bar_exists_only_while_loading_and_clears_itself() {
     }
     assert!(bar.is_finished(), "the updater clears the bar when the queue runs dry");
     assert!(manager.progress_bar().is_none());
+}
+
+/// Copies the textured-triangle glTF fixture (its image is `texture.png` beside it) into `dir`.
+fn textured_triangle(dir: &Path) -> PathBuf {
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/textured-triangle.gltf");
+    let path = dir.join("triangle.gltf");
+    std::fs::copy(fixture, &path).expect("copy fixture");
+    path
+}
+
+fn base_color(model: &relief_assets::Imported) -> &Texture {
+    let index = model.materials[0].diffuse_texture.expect("a base colour texture");
+    &model.textures[index]
+}
+
+#[test]
+fn rewriting_a_gltf_image_reloads_the_model() {
+    let dir = temp_dir("gltf-image");
+    let path = textured_triangle(&dir);
+    let t0 = SystemTime::now() - Duration::from_secs(100);
+    write_png(&dir.join("texture.png"), 1, [255, 0, 0, 255], t0);
+    let manager = AssetManager::new().expect("manager");
+    let handle = manager.load_model(&path);
+    let first = handle.wait(WAIT).ready().cloned().expect("model loads");
+    assert_eq!(base_color(&first).texel(0, 0), [255, 0, 0, 255]);
+    assert_eq!(handle.generation(), 1);
+    assert_eq!(manager.poll_changes(), 0, "nothing changed");
+
+    // Only the image changes; the .gltf keeps its stamp.
+    write_png(&dir.join("texture.png"), 2, [0, 0, 255, 255], t0 + Duration::from_secs(10));
+    assert_eq!(manager.poll_changes(), 1);
+    let second = handle.wait(WAIT).ready().cloned().expect("reloaded");
+    assert_eq!(handle.generation(), 2);
+    assert!(!Arc::ptr_eq(&first, &second));
+    let texture = base_color(&second);
+    assert_eq!((texture.width, texture.texel(1, 0)), (2, [0, 0, 255, 255]));
+    assert!(manager.load_model(&path).ptr_eq(&handle), "replaced in place");
+    assert_eq!(manager.poll_changes(), 0, "the reload stamped the image afresh");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn editing_an_obj_material_library_reloads_the_model() {
+    let dir = temp_dir("obj-mtl");
+    let obj = dir.join("tri.obj");
+    std::fs::write(&obj, "mtllib tri.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl paint\nf 1 2 3\n").expect("write obj");
+    let mtl = dir.join("tri.mtl");
+    let write_mtl = |kd: &str, modified: SystemTime| {
+        std::fs::write(&mtl, format!("newmtl paint\nKd {kd}\n")).expect("write mtl");
+        std::fs::File::options().write(true).open(&mtl).expect("open mtl").set_modified(modified).expect("set mtime");
+    };
+    let t0 = SystemTime::now() - Duration::from_secs(100);
+    write_mtl("1 0 0", t0);
+    let manager = AssetManager::new().expect("manager");
+    let handle = manager.load_model(&obj);
+    let first = handle.wait(WAIT).ready().cloned().expect("obj loads");
+    assert_eq!(first.materials[0].diffuse, glam::Vec3::X);
+    assert_eq!(manager.poll_changes(), 0);
+
+    // Same length, so only the modification time tells the edit apart.
+    write_mtl("0 1 0", t0 + Duration::from_secs(10));
+    assert_eq!(manager.poll_changes(), 1);
+    let second = handle.wait(WAIT).ready().cloned().expect("reloaded");
+    assert_eq!(second.materials[0].diffuse, glam::Vec3::Y);
+    assert_eq!(handle.generation(), 2);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_missing_texture_that_appears_later_is_picked_up() {
+    let dir = temp_dir("late-texture");
+    let path = textured_triangle(&dir);
+    let manager = AssetManager::new().expect("manager");
+    let handle = manager.load_model(&path);
+    let first = handle.wait(WAIT).ready().cloned().expect("loads with a stand-in texture");
+    assert!(first.warnings.iter().any(|w| w.contains("texture.png")), "{:?}", first.warnings);
+    assert_eq!(manager.poll_changes(), 0, "still missing");
+
+    write_png(&dir.join("texture.png"), 1, [0, 255, 0, 255], SystemTime::now());
+    assert_eq!(manager.poll_changes(), 1, "a dependency that appears is a change");
+    let second = handle.wait(WAIT).ready().cloned().expect("reloaded");
+    assert!(second.warnings.is_empty(), "{:?}", second.warnings);
+    assert_eq!(base_color(&second).texel(0, 0), [0, 255, 0, 255]);
+    assert_eq!(handle.generation(), 2);
+
+    // And one that disappears again: the reload fails over to the checker with a warning, which
+    // is still a successful import, so it replaces the textured version.
+    std::fs::remove_file(dir.join("texture.png")).expect("remove texture");
+    assert_eq!(manager.poll_changes(), 1, "a dependency that disappears is a change");
+    let third = handle.wait(WAIT).ready().cloned().expect("reloaded");
+    assert!(third.warnings.iter().any(|w| w.contains("texture.png")), "{:?}", third.warnings);
+    assert_eq!(handle.generation(), 3);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A loader that holds every load until `release` is set, so placeholders can be looked at.
+fn gated_loader() -> (TextureLoader, Arc<(Mutex<bool>, Condvar)>) {
+    let gate = Arc::new((Mutex::new(false), Condvar::new()));
+    let inner = Arc::clone(&gate);
+    let loader: TextureLoader = Arc::new(move |_path: &Path, color_space| {
+        let (open, cvar) = &*inner;
+        let open = open.lock().expect("lock");
+        let _open = cvar.wait_timeout_while(open, Duration::from_secs(10), |open| !*open).expect("lock");
+        Ok(texture(1, [9, 9, 9, 255], color_space))
+    });
+    (loader, gate)
+}
+
+#[test]
+fn placeholders_read_as_neutral_for_their_use() {
+    let (loader, gate) = gated_loader();
+    let manager = AssetManager::builder().threads(4).texture_loader(loader).build().expect("manager");
+    let color = manager.load_texture_for("albedo.png", TextureUse::Color);
+    let normal = manager.load_normal_map("normal.png");
+    let data = manager.load_texture_for("orm.png", TextureUse::Data);
+    let placeholder = |handle: &relief_assets::Handle<Texture>| match handle.get() {
+        AssetState::Loading(texture) => {
+            assert!(Arc::ptr_eq(&texture, &handle.placeholder()));
+            assert_eq!((texture.width, texture.height), (1, 1));
+            texture
+        }
+        other => panic!("expected the placeholder, got {other:?}"),
+    };
+
+    let c = placeholder(&color);
+    assert_eq!((c.texel(0, 0), c.color_space), ([128, 128, 128, 255], ColorSpace::Srgb), "documented mid-grey");
+    let n = placeholder(&normal);
+    assert_eq!(n.color_space, ColorSpace::Linear);
+    let decoded = decode_normal_rgba8(n.texel(0, 0));
+    assert!((decoded - glam::Vec3::Z).abs().max_element() <= 1.0 / 127.0, "flat normal, got {decoded}");
+    let d = placeholder(&data);
+    assert_eq!((d.texel(0, 0), d.color_space), ([255, 255, 255, 255], ColorSpace::Linear), "white leaves factors");
+
+    // The colour-space API keeps its meaning: sRGB is colour, linear is data.
+    assert!(manager.load_texture("albedo.png", ColorSpace::Srgb).ptr_eq(&color));
+    assert!(manager.load_texture("orm.png", ColorSpace::Linear).ptr_eq(&data));
+    // A normal map and a data texture of one file are separate assets (their placeholders differ).
+    assert!(!manager.load_texture("normal.png", ColorSpace::Linear).ptr_eq(&normal));
+    for texture_use in TextureUse::ALL {
+        let expected = match texture_use {
+            TextureUse::Color => ColorSpace::Srgb,
+            TextureUse::NormalMap | TextureUse::Data => ColorSpace::Linear,
+        };
+        assert_eq!(texture_use.color_space(), expected);
+    }
+
+    *gate.0.lock().expect("lock") = true;
+    gate.1.notify_all();
+    let ready = normal.wait(WAIT).ready().cloned().expect("loads once released");
+    assert_eq!((ready.texel(0, 0), ready.color_space), ([9, 9, 9, 255], ColorSpace::Linear), "decoded as linear");
+}
+
+#[test]
+fn a_failed_texture_still_has_its_use_placeholder() {
+    let manager = AssetManager::new().expect("manager");
+    let dir = temp_dir("failed-placeholder");
+    let normal = manager.load_normal_map(dir.join("no-such-normal.png"));
+    assert!(normal.wait(WAIT).error().is_some());
+    assert_eq!(normal.placeholder().texel(0, 0), TextureUse::NormalMap.placeholder_texel());
 }
