@@ -1,14 +1,18 @@
-//! Assimp import (feature `assimp`) against the FBX files of the corpus.
+//! Assimp import (feature `assimp`) against the FBX files of the corpus, and cameras and lights
+//! against a hand-written COLLADA file (`tests/data/lights_and_camera.dae`).
 
 #![cfg(feature = "assimp")]
 #![allow(clippy::unwrap_used)]
 
 mod common;
 
+use std::f32::consts::FRAC_1_SQRT_2;
 use std::path::PathBuf;
 
-use relief_assets::{ImportError, Imported, fallback_texture};
+use glam::Vec3;
+use relief_assets::{ImportError, Imported, ImportedLightKind, ImportedNode, fallback_texture, framing_camera};
 use relief_core::texture::ColorSpace;
+use relief_core::{LightKind, Projection};
 
 fn fbx_dir() -> Option<PathBuf> {
     Some(common::corpus()?.join("fbx/assimp_bsd"))
@@ -108,6 +112,8 @@ fn garbage_fbx_is_a_typed_error_naming_the_file() {
 fn spider_fbx_renders_on_gl() {
     let Some(dir) = fbx_dir() else { return };
     let Some(ctx) = common::gl() else { return };
+    // The scene has the file's own camera and lamp (Blender's defaults, which sit inside this
+    // 100×-scaled spider), so this is a close-up of its body lit by the lamp.
     let scene = import(&dir.join("spider/spider.fbx")).to_scene();
     let image = common::render(&ctx, &scene, relief_render::ViewMode::Shaded, 96, 96);
     let background = image.get_pixel(0, 0).0;
@@ -136,4 +142,167 @@ fn the_corpus_ply_meshes_import_and_render() {
         let drawn = image.pixels().filter(|p| p.0[..3] != background[..3]).count();
         assert!(drawn > 96 * 96 / 20, "{name}: only {drawn} pixels drawn");
     }
+}
+
+/// A floor (4 × 4 at y = 0), a point light, a spot light, a directional light, an ambient light
+/// and a perspective camera, each on its own node; the values asserted below are the file's.
+fn lights_and_camera_dae() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/lights_and_camera.dae")
+}
+
+fn node<'a>(imported: &'a Imported, name: &str) -> &'a ImportedNode {
+    imported.nodes.iter().find(|n| n.name == name).unwrap_or_else(|| panic!("no node `{name}`"))
+}
+
+fn close(a: f32, b: f32) -> bool {
+    (a - b).abs() <= 1e-5 * b.abs().max(1.0)
+}
+
+#[test]
+fn collada_lights_and_camera_arrive_on_their_nodes() {
+    let imported = import(&lights_and_camera_dae());
+    // Assimp's COLLADA importer names nodes by their `id` ("BulbNode"), not their `name` attribute
+    // ("Bulb"), and gives each light and camera its node's name rather than its own id. COLLADA
+    // places lights and cameras at their node's origin looking down −Z, so no child node is added.
+    let names: Vec<_> = imported.nodes.iter().map(|n| n.name.as_str()).collect();
+    assert_eq!(names, ["scene", "Floor", "BulbNode", "Spot", "Sun", "Sky", "CameraRig", "Eye"]);
+    assert!(imported.nodes.iter().enumerate().all(|(i, n)| n.parent.is_none_or(|p| p < i)));
+
+    let bulb = node(&imported, "BulbNode").light.as_ref().expect("the point light");
+    assert_eq!(bulb.kind, ImportedLightKind::Point);
+    assert_eq!(bulb.color, Vec3::new(1.0, 0.5, 0.25));
+    // Quadratic attenuation 0.25: the inverse-square tail 1 / (0.25·d²) is 4 candela.
+    assert!(close(bulb.intensity, 4.0), "{}", bulb.intensity);
+    assert_eq!(bulb.range, None);
+
+    let spot = node(&imported, "Spot").light.as_ref().expect("the spot light");
+    // The file's falloff_angle 40° and FCOLLADA outer_cone 60° are full cone angles; Assimp keeps
+    // them full (in radians) and Relief's are half angles.
+    let ImportedLightKind::Spot { inner_angle, outer_angle } = spot.kind else { panic!("{:?}", spot.kind) };
+    assert!(close(inner_angle, 20f32.to_radians()), "{inner_angle}");
+    assert!(close(outer_angle, 30f32.to_radians()), "{outer_angle}");
+    // Colour 0 2 0 with quadratic attenuation 1: a green light of intensity 2.
+    assert_eq!(spot.color, Vec3::Y);
+    assert!(close(spot.intensity, 2.0), "{}", spot.intensity);
+
+    let sun = node(&imported, "Sun").light.as_ref().expect("the directional light");
+    assert_eq!(sun.kind, ImportedLightKind::Directional);
+    assert!((sun.color * sun.intensity).abs_diff_eq(Vec3::new(0.9, 0.8, 0.7), 1e-6));
+    assert!(close(sun.color.max_element(), 1.0));
+
+    // The ambient light is a warning, not a light.
+    assert_eq!(node(&imported, "Sky").light, None);
+    assert_eq!(imported.warnings.len(), 1, "{:?}", imported.warnings);
+    assert!(
+        imported.warnings[0].contains("ambient") && imported.warnings[0].contains("Sky"),
+        "{:?}",
+        imported.warnings
+    );
+
+    let camera = node(&imported, "Eye").camera.as_ref().expect("the camera");
+    assert_eq!(camera.name, "Eye");
+    assert_eq!(camera.aspect_ratio, Some(1.5));
+    // xfov 60° arrives as mHorizontalFOV = 60° (the full angle, although Assimp's camera.h
+    // describes a half angle); with aspect 1.5 the vertical angle is 2·atan(tan 30° / 1.5) = 42.10°.
+    let Projection::Perspective { fov_y, near, far } = camera.projection else { panic!("{:?}", camera.projection) };
+    let expected = 2.0 * (30f32.to_radians().tan() / 1.5).atan();
+    assert!(close(fov_y, expected), "fov_y {} degrees", fov_y.to_degrees());
+    assert!(close(fov_y.to_degrees(), 42.103_73), "fov_y {} degrees", fov_y.to_degrees());
+    assert_eq!((near, far), (0.5, 40.0));
+}
+
+#[test]
+fn collada_lights_and_camera_are_placed_in_the_world() {
+    let imported = import(&lights_and_camera_dae());
+    let scene = imported.to_scene();
+    // The file's three usable lights, not the default rig.
+    assert_eq!(scene.lights.len(), 3, "{:?}", scene.lights);
+    let mut kinds = 0;
+    for light in &scene.lights {
+        match light.kind {
+            LightKind::Point { position, .. } => {
+                kinds |= 1;
+                assert!(position.abs_diff_eq(Vec3::new(1.0, 2.0, 3.0), 1e-5), "{position}");
+                assert!(light.color.abs_diff_eq(Vec3::new(4.0, 2.0, 1.0), 1e-4), "{}", light.color);
+            }
+            LightKind::Spot { position, direction, inner_angle, outer_angle, .. } => {
+                kinds |= 2;
+                // Translated to (0, 4, 0) and turned −90° about X: it shines straight down.
+                assert!(position.abs_diff_eq(Vec3::new(0.0, 4.0, 0.0), 1e-5), "{position}");
+                assert!(direction.abs_diff_eq(Vec3::NEG_Y, 1e-5), "{direction}");
+                assert!(close(inner_angle, 20f32.to_radians()) && close(outer_angle, 30f32.to_radians()));
+                assert!(light.color.abs_diff_eq(Vec3::new(0.0, 2.0, 0.0), 1e-5), "{}", light.color);
+            }
+            LightKind::Directional { direction } => {
+                kinds |= 4;
+                // Turned −45° about X: down and forward.
+                let expected = Vec3::new(0.0, -FRAC_1_SQRT_2, -FRAC_1_SQRT_2);
+                assert!(direction.abs_diff_eq(expected, 1e-5), "{direction}");
+                assert!(light.color.abs_diff_eq(Vec3::new(0.9, 0.8, 0.7), 1e-5), "{}", light.color);
+            }
+        }
+    }
+    assert_eq!(kinds, 7, "one light of each kind");
+
+    // The camera node is at (0, 3, 5) under a rig at (0, 0, 1), pitched down atan(3 / 6): it sits
+    // at (0, 3, 6) and looks at the origin.
+    let camera = scene.camera;
+    assert!(camera.position.abs_diff_eq(Vec3::new(0.0, 3.0, 6.0), 1e-5), "{}", camera.position);
+    let forward = (camera.target - camera.position).normalize();
+    assert!(forward.abs_diff_eq(Vec3::new(0.0, -1.0, -2.0).normalize(), 1e-5), "{forward}");
+    assert!(camera.up.abs_diff_eq(Vec3::new(0.0, 2.0, -1.0).normalize(), 1e-5), "{}", camera.up);
+    assert_eq!(Some(camera.projection), node(&imported, "Eye").camera.as_ref().map(|c| c.projection));
+    // The file's camera, not the one framed around the floor.
+    let framed = framing_camera(Vec3::new(-2.0, 0.0, -2.0), Vec3::new(2.0, 0.0, 2.0));
+    assert_ne!(camera.position, framed.position);
+
+    // The same placement through the node tree.
+    let world_from_nodes = imported.world_from_nodes();
+    let eye = imported.nodes.iter().position(|n| n.name == "Eye").unwrap();
+    assert!(world_from_nodes[eye].transform_point3(Vec3::ZERO).abs_diff_eq(Vec3::new(0.0, 3.0, 6.0), 1e-5));
+}
+
+#[test]
+fn collada_scene_renders_from_its_own_camera_on_gl() {
+    let Some(ctx) = common::gl() else { return };
+    let scene = import(&lights_and_camera_dae()).to_scene();
+    let (width, height) = (96, 64);
+    let image = common::render(&ctx, &scene, relief_render::ViewMode::Shaded, width, height);
+    // The camera looks at the floor's centre from 6.7 units away: the floor fills the middle of
+    // the frame, lit by the file's lights.
+    let centre = image.get_pixel(width / 2, height / 2).0;
+    let drawn = image.pixels().filter(|p| p.0[..3] != [0, 0, 0]).count();
+    if drawn <= (width * height / 5) as usize || centre[..3].iter().all(|&c| c < 40) {
+        image.save(common::artifact_dir().join("assimp_lights_and_camera.png")).unwrap();
+    }
+    assert!(drawn > (width * height / 5) as usize, "only {drawn} pixels drawn");
+    assert!(centre[..3].iter().any(|&c| c >= 40), "the floor's centre is dark: {centre:?}");
+}
+
+#[test]
+fn fbx_camera_looking_along_x_is_placed_through_a_child_node() {
+    let Some(dir) = fbx_dir() else { return };
+    let imported = import(&dir.join("spider/spider.fbx"));
+    assert!(imported.nodes.iter().enumerate().all(|(i, n)| n.parent.is_none_or(|p| p < i)));
+    // Assimp's FBX cameras look along +X of their node (mLookAt = (1, 0, 0)); Relief's look down
+    // −Z, so the camera sits on a child node turned to match.
+    let parent = imported.nodes.iter().position(|n| n.name == "Camera").expect("the camera node");
+    assert!(imported.nodes[parent].camera.is_none());
+    let child = imported.nodes.iter().position(|n| n.parent == Some(parent) && n.camera.is_some()).expect("child");
+    let world_from_nodes = imported.world_from_nodes();
+    let forward = world_from_nodes[child].transform_vector3(Vec3::NEG_Z).normalize();
+    let x_of_node = world_from_nodes[parent].transform_vector3(Vec3::X).normalize();
+    assert!(forward.abs_diff_eq(x_of_node, 1e-5), "{forward} vs {x_of_node}");
+    // Blender's default camera: it looks from (748, 534, 651) towards the origin.
+    let position = world_from_nodes[child].transform_point3(Vec3::ZERO);
+    assert!(forward.dot(-position.normalize()) > 0.99, "{position} looking {forward}");
+    // mHorizontalFOV 0.8576 rad (49.1°, Blender's 35 mm lens on its 32 mm sensor) at 16:9.
+    let camera = imported.nodes[child].camera.as_ref().unwrap();
+    let Projection::Perspective { fov_y, .. } = camera.projection else { panic!("{:?}", camera.projection) };
+    assert!(close(fov_y, 2.0 * ((0.857_556_05f32 * 0.5).tan() / (16.0 / 9.0)).atan()), "{fov_y}");
+    // The lamp's FBX quadratic decay (Assimp: quadratic 2 / 3000²) is an inverse-square light of
+    // 3000² / 2 candela.
+    let lamp = node(&imported, "Lamp").light.as_ref().expect("the lamp");
+    assert_eq!(lamp.kind, ImportedLightKind::Point);
+    assert!((lamp.intensity / 4.5e6 - 1.0).abs() < 1e-4, "{}", lamp.intensity);
 }
