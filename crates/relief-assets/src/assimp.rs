@@ -229,7 +229,18 @@ impl AssimpImporter {
         let decoded = match &source {
             Source::Embedded(t) => decode_embedded(&t.borrow()).map_err(|e| format!("embedded texture: {e}")),
             Source::File(f) if f.starts_with('*') => Err("embedded texture reference with no such texture".into()),
-            Source::File(f) => images::decode_file(&self.resolve(f)),
+            Source::File(f) => {
+                let resolved = self.resolve(f);
+                // Hot reload watches the file used, and the one beside the model that a missing
+                // file's name would fall back to.
+                let beside = Path::new(&f.replace('\\', "/")).file_name().map(|n| self.model_dir.join(n));
+                for path in std::iter::once(resolved.clone()).chain(beside) {
+                    if !self.out.dependencies.contains(&path) {
+                        self.out.dependencies.push(path);
+                    }
+                }
+                images::decode_file(&resolved)
+            }
         };
         let mut from_height = false;
         let texture = match decoded {
@@ -454,18 +465,12 @@ fn camera(c: &AiCamera, notes: &mut Vec<String>) -> Option<Placed<ImportedCamera
 /// have one colour) and `mColorAmbient` neither. The diffuse colour is split into a colour whose
 /// brightest channel is 1 and an intensity, so their product is what Assimp gives.
 ///
-/// Fall-off: Assimp gives `1 / (constant + linear·d + quadratic·d²)`, while Relief draws every
-/// imported point and spot light with glTF's inverse-square law as `intensity / (1 + d²)` (see
-/// `scene_build`) and [`ImportedLight`] has no slot for other terms. The intensity is therefore
-/// the light's inverse-square tail, the candela glTF would give it: far from the light Assimp's
-/// law tends to `1 / (quadratic·d²)`, so the intensity is divided by `quadratic`. That is exact
-/// for `(1, 0, 1)`, exact far from the light for FBX's quadratic decay `(0, 0, 2/decay²)`, and
-/// brighter than the file close to a light whose constant or linear term holds its centre down
-/// (COLLADA's `(1, 0, 0.25)` is 4/(1 + d²) here against 1/(1 + 0.25·d²)). A light with no
-/// quadratic term (COLLADA's default `(1, 0, 0)`, no fall-off at all; FBX's linear decay) has no
-/// such tail: its diffuse colour is used as it is, with a note that it now falls off.
-/// `range` stays `None` (Relief derives the cut-off from its own fall-off). Directional lights
-/// have no fall-off and keep the diffuse colour's brightness as their intensity.
+/// Fall-off: Assimp gives `1 / (constant + linear·d + quadratic·d²)`, which is the thesis's
+/// attenuation and Relief's own, so the terms are kept as given, with one change: a constant below
+/// 1 is raised to 1, because FBX's decay arrives as `(0, 0, 2/decay²)` (or `(0, linear, 0)`), which
+/// is infinite at the light; with 1 the light is as bright as its colour at its centre and the
+/// same as the file's far from it. `range` stays `None`: Relief derives the cut-off from the
+/// attenuation (where it falls to 1/256). Directional lights have no fall-off.
 ///
 /// Cones: `mAngleInnerCone` and `mAngleOuterCone` are FULL angles (2π for a point light; COLLADA's
 /// `falloff_angle` and FBX's cone angles are copied to them in radians), and glTF's and Relief's
@@ -505,18 +510,16 @@ fn light(l: &AiLight, notes: &mut Vec<String>) -> Option<Placed<ImportedLight>> 
         return skip(notes, "is black");
     }
     let color = diffuse / peak;
-    let intensity = if is_directional {
-        peak
-    } else if l.attenuation_quadratic > 0.0 {
-        peak / l.attenuation_quadratic
-    } else {
-        let [c, lin, q] = attenuation;
-        notes.push(format!(
-            "{label}: attenuation (constant {c}, linear {lin}, quadratic {q}) has no inverse-square term; \
-             Relief's imported lights fall off as 1 / (1 + d²), so it is dimmer away from the light than authored"
-        ));
-        peak
-    };
+    let intensity = peak;
+    let attenuation = (!is_directional).then(|| {
+        let [constant, linear, quadratic] = attenuation.map(|x| x.max(0.0));
+        if constant < 1.0 {
+            notes.push(format!(
+                "{label}: attenuation constant {constant} raised to 1, so the light is finite at its centre"
+            ));
+        }
+        relief_core::Attenuation { constant: constant.max(1.0), linear, quadratic }
+    });
     if !(intensity.is_finite() && intensity > 0.0) {
         return skip(notes, "has an intensity Relief cannot use");
     }
@@ -553,7 +556,7 @@ fn light(l: &AiLight, notes: &mut Vec<String>) -> Option<Placed<ImportedLight>> 
     // Assimp leaves a directional light's position undefined.
     let translation = if is_directional { Vec3::ZERO } else { position };
     Some(Placed {
-        value: ImportedLight { name: l.name.clone(), kind, color, intensity, range: None },
+        value: ImportedLight { name: l.name.clone(), kind, color, intensity, range: None, attenuation },
         translation,
         rotation,
     })
@@ -907,7 +910,7 @@ mod tests {
     }
 
     #[test]
-    fn spot_cones_are_halved_and_the_inverse_square_tail_is_the_intensity() {
+    fn spot_cones_are_halved_and_the_fall_off_is_kept() {
         let mut nodes = two_nodes();
         let spot = AiLight {
             pos: ai(Vec3::new(0.0, 1.0, 0.0)),
@@ -918,8 +921,10 @@ mod tests {
         assert!(notes.is_empty(), "{notes:?}");
         let spot = nodes[2].light.clone().expect("the spot on a child node");
         assert_eq!(spot.kind, ImportedLightKind::Spot { inner_angle: 0.5, outer_angle: 1.0 });
-        // Diffuse (2, 1, 0) over quadratic 0.5: colour (1, ½, 0) at 4.
-        assert_eq!((spot.color, spot.intensity, spot.range), (Vec3::new(1.0, 0.5, 0.0), 4.0, None));
+        // Diffuse (2, 1, 0): colour (1, ½, 0) at 2, with the file's fall-off.
+        assert_eq!((spot.color, spot.intensity, spot.range), (Vec3::new(1.0, 0.5, 0.0), 2.0, None));
+        let expected = relief_core::Attenuation { constant: 1.0, linear: 0.0, quadratic: 0.5 };
+        assert_eq!(spot.attenuation, Some(expected));
         let imported = world(nodes);
         let (m, holder) = (imported.world_from_nodes()[2], imported.world_from_nodes()[1]);
         // Shining along the node's +Z (antiparallel to Relief's −Z) from (0, 1, 0) in its space.
@@ -934,11 +939,20 @@ mod tests {
         assert_eq!(wide.value.kind, ImportedLightKind::Spot { inner_angle: half_pi, outer_angle: half_pi });
         assert_eq!(notes.len(), 1, "{notes:?}");
 
-        // No quadratic term: the colour as it is, with a note that it now falls off.
-        let flat = AiLight { attenuation_quadratic: 0.0, ..ai_light("flat", LightSourceType::Point) };
-        let flat = light(&flat, &mut notes).expect("light");
-        assert_eq!((flat.value.intensity, flat.translation, flat.rotation), (2.0, Vec3::ZERO, Quat::IDENTITY));
-        assert!(notes.last().is_some_and(|n| n.contains("inverse-square")), "{notes:?}");
+        // FBX's quadratic decay (0, 0, q) is infinite at the light: the constant becomes 1.
+        let fbx = AiLight {
+            attenuation_constant: 0.0,
+            attenuation_quadratic: 2e-7,
+            ..ai_light("fbx", LightSourceType::Point)
+        };
+        let fbx = light(&fbx, &mut notes).expect("light");
+        assert_eq!((fbx.value.intensity, fbx.translation, fbx.rotation), (2.0, Vec3::ZERO, Quat::IDENTITY));
+        let expected = relief_core::Attenuation { constant: 1.0, linear: 0.0, quadratic: 2e-7 };
+        assert_eq!(fbx.value.attenuation, Some(expected));
+        assert!(notes.last().is_some_and(|n| n.contains("constant 0 raised to 1")), "{notes:?}");
+        // Directional lights have none.
+        let sun = light(&ai_light("sun", LightSourceType::Directional), &mut notes).expect("light");
+        assert_eq!(sun.value.attenuation, None);
     }
 
     #[test]
@@ -982,7 +996,6 @@ mod tests {
             AiLight { angle_outer_cone: nan, ..ai_light("Holder", LightSourceType::Spot) },
             AiLight { attenuation_quadratic: f32::INFINITY, ..ai_light("Holder", LightSourceType::Point) },
             AiLight { direction: ai(Vec3::splat(nan)), ..ai_light("Holder", LightSourceType::Directional) },
-            AiLight { attenuation_quadratic: 1e-45, ..ai_light("Holder", LightSourceType::Point) },
             AiLight { color_diffuse: russimp::Color3D::default(), ..ai_light("Holder", LightSourceType::Point) },
             ai_light("Holder", LightSourceType::Ambient),
             ai_light("Holder", LightSourceType::Area),

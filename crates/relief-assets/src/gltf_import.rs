@@ -802,6 +802,7 @@ fn light(l: &gltf::khr_lights_punctual::Light, node: &str) -> ImportedLight {
         color: Vec3::from(l.color()),
         intensity: l.intensity(),
         range: l.range(),
+        attenuation: None,
     }
 }
 

@@ -89,6 +89,9 @@ pub struct ImportedLight {
     pub intensity: f32,
     /// Distance where a point or spot light's influence ends; `None` is unlimited.
     pub range: Option<f32>,
+    /// The file's own fall-off `1 / (constant + linear·d + quadratic·d²)` (Assimp formats), drawn
+    /// as given; `None` is glTF's inverse-square law.
+    pub attenuation: Option<relief_core::Attenuation>,
 }
 
 /// One node of the imported hierarchy.

@@ -5,7 +5,7 @@
 //! Light units: KHR_lights_punctual gives candela (point, spot) and lux (directional) for a
 //! physically based model Relief does not have yet. Until it does, `intensity` multiplies the colour
 //! as the Blinn-Phong lights' own intensity, and a point light's inverse-square fall-off becomes
-//! the attenuation 1 / (1 + d²).
+//! the attenuation 1 / (1 + d²). Formats that state their own fall-off terms (Assimp's) keep them.
 
 use std::sync::Arc;
 
@@ -26,11 +26,12 @@ pub const AUTO_FOV_Y: f32 = 0.7;
 fn light_kind(light: &ImportedLight, world_from_node: Mat4) -> LightKind {
     let position = world_from_node.transform_point3(Vec3::ZERO);
     let direction = world_from_node.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Z);
+    let attenuation = light.attenuation.unwrap_or(INVERSE_SQUARE);
     match light.kind {
-        ImportedLightKind::Point => LightKind::Point { position, attenuation: INVERSE_SQUARE },
+        ImportedLightKind::Point => LightKind::Point { position, attenuation },
         ImportedLightKind::Directional => LightKind::Directional { direction },
         ImportedLightKind::Spot { inner_angle, outer_angle } => {
-            LightKind::Spot { position, direction, attenuation: INVERSE_SQUARE, inner_angle, outer_angle }
+            LightKind::Spot { position, direction, attenuation, inner_angle, outer_angle }
         }
     }
 }
@@ -119,11 +120,21 @@ impl Imported {
         if scene.lights.is_empty() {
             scene.lights = default_light_rig();
         }
-        scene.camera = camera.unwrap_or_else(|| match world_bounds(self, &world_from_nodes) {
+        scene.camera = camera.unwrap_or_else(|| self.framing_camera_with(&world_from_nodes));
+        scene
+    }
+
+    /// A camera framing the whole model ([`framing_camera`] around its world bounds), whatever
+    /// cameras the file has; the default camera for a model with nothing drawn.
+    pub fn framing_camera(&self) -> Camera {
+        self.framing_camera_with(&self.world_from_nodes())
+    }
+
+    fn framing_camera_with(&self, world_from_nodes: &[Mat4]) -> Camera {
+        match world_bounds(self, world_from_nodes) {
             Some((lo, hi)) => framing_camera(lo, hi),
             None => Camera::default(),
-        });
-        scene
+        }
     }
 
     /// Builds the model under `parent`: one entity per node (in [`Imported::nodes`] order, which
@@ -180,7 +191,7 @@ impl Imported {
                 if let Some(range) = light.range.filter(|r| r.is_finite() && *r > 0.0) {
                     world.set(light_id, props::RANGE, Value::Float(range))?;
                 }
-                let a = INVERSE_SQUARE;
+                let a = light.attenuation.unwrap_or(INVERSE_SQUARE);
                 world.set(light_id, props::ATTENUATION, Value::Vec3(Vec3::new(a.constant, a.linear, a.quadratic)))?;
             }
             if let Some(camera) = &node.camera {

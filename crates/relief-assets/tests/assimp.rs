@@ -52,6 +52,11 @@ fn spider_fbx_imports_with_textures_found_beside_it() {
     let found: Vec<_> = textured.iter().filter(|&&t| !is_fallback(&imported.textures[t])).collect();
     assert!(!found.is_empty(), "every texture is the fallback: {:?}", imported.warnings);
     assert!(found.iter().all(|&&t| imported.textures[t].color_space == ColorSpace::Srgb));
+    // Hot reload watches the JPEGs actually used.
+    let spider = dir.join("spider");
+    for jpeg in ["SpiderTex.jpg", "drkwood2.jpg"] {
+        assert!(imported.dependencies.contains(&spider.join(jpeg)), "{jpeg} not in {:?}", imported.dependencies);
+    }
     // UVs are flipped to the top-left origin once: they stay in (or near) the unit square.
     let uvs = imported.meshes.iter().flat_map(|m| m.mesh.uvs.iter());
     assert!(uvs.clone().count() > 0 && uvs.clone().all(|uv| uv.is_finite()));
@@ -171,8 +176,9 @@ fn collada_lights_and_camera_arrive_on_their_nodes() {
     let bulb = node(&imported, "BulbNode").light.as_ref().expect("the point light");
     assert_eq!(bulb.kind, ImportedLightKind::Point);
     assert_eq!(bulb.color, Vec3::new(1.0, 0.5, 0.25));
-    // Quadratic attenuation 0.25: the inverse-square tail 1 / (0.25·d²) is 4 candela.
-    assert!(close(bulb.intensity, 4.0), "{}", bulb.intensity);
+    // The file's fall-off is kept as it is: 1 / (1 + 0.25·d²).
+    assert!(close(bulb.intensity, 1.0), "{}", bulb.intensity);
+    assert_eq!(bulb.attenuation, Some(relief_core::Attenuation { constant: 1.0, linear: 0.0, quadratic: 0.25 }));
     assert_eq!(bulb.range, None);
 
     let spot = node(&imported, "Spot").light.as_ref().expect("the spot light");
@@ -181,9 +187,11 @@ fn collada_lights_and_camera_arrive_on_their_nodes() {
     let ImportedLightKind::Spot { inner_angle, outer_angle } = spot.kind else { panic!("{:?}", spot.kind) };
     assert!(close(inner_angle, 20f32.to_radians()), "{inner_angle}");
     assert!(close(outer_angle, 30f32.to_radians()), "{outer_angle}");
-    // Colour 0 2 0 with quadratic attenuation 1: a green light of intensity 2.
+    // Colour 0 2 0: a green light of intensity 2. Its attenuation (0, 0, 1) would be infinite at
+    // the light, so the constant becomes 1 (with a warning).
     assert_eq!(spot.color, Vec3::Y);
     assert!(close(spot.intensity, 2.0), "{}", spot.intensity);
+    assert_eq!(spot.attenuation, Some(relief_core::Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 }));
 
     let sun = node(&imported, "Sun").light.as_ref().expect("the directional light");
     assert_eq!(sun.kind, ImportedLightKind::Directional);
@@ -192,9 +200,10 @@ fn collada_lights_and_camera_arrive_on_their_nodes() {
 
     // The ambient light is a warning, not a light.
     assert_eq!(node(&imported, "Sky").light, None);
-    assert_eq!(imported.warnings.len(), 1, "{:?}", imported.warnings);
+    assert_eq!(imported.warnings.len(), 2, "{:?}", imported.warnings);
+    assert!(imported.warnings[0].contains("`Spot`: attenuation constant 0 raised to 1"), "{:?}", imported.warnings);
     assert!(
-        imported.warnings[0].contains("ambient") && imported.warnings[0].contains("Sky"),
+        imported.warnings[1].contains("ambient") && imported.warnings[1].contains("Sky"),
         "{:?}",
         imported.warnings
     );
@@ -220,10 +229,11 @@ fn collada_lights_and_camera_are_placed_in_the_world() {
     let mut kinds = 0;
     for light in &scene.lights {
         match light.kind {
-            LightKind::Point { position, .. } => {
+            LightKind::Point { position, attenuation } => {
                 kinds |= 1;
                 assert!(position.abs_diff_eq(Vec3::new(1.0, 2.0, 3.0), 1e-5), "{position}");
-                assert!(light.color.abs_diff_eq(Vec3::new(4.0, 2.0, 1.0), 1e-4), "{}", light.color);
+                assert!(light.color.abs_diff_eq(Vec3::new(1.0, 0.5, 0.25), 1e-4), "{}", light.color);
+                assert_eq!((attenuation.constant, attenuation.linear, attenuation.quadratic), (1.0, 0.0, 0.25));
             }
             LightKind::Spot { position, direction, inner_angle, outer_angle, .. } => {
                 kinds |= 2;
@@ -300,9 +310,12 @@ fn fbx_camera_looking_along_x_is_placed_through_a_child_node() {
     let camera = imported.nodes[child].camera.as_ref().unwrap();
     let Projection::Perspective { fov_y, .. } = camera.projection else { panic!("{:?}", camera.projection) };
     assert!(close(fov_y, 2.0 * ((0.857_556_05f32 * 0.5).tan() / (16.0 / 9.0)).atan()), "{fov_y}");
-    // The lamp's FBX quadratic decay (Assimp: quadratic 2 / 3000²) is an inverse-square light of
-    // 3000² / 2 candela.
+    // The lamp's FBX quadratic decay of 3000 arrives as (0, 0, 2 / 3000²); the constant is raised
+    // to 1 so the lamp is finite at its centre, the quadratic term kept.
     let lamp = node(&imported, "Lamp").light.as_ref().expect("the lamp");
     assert_eq!(lamp.kind, ImportedLightKind::Point);
-    assert!((lamp.intensity / 4.5e6 - 1.0).abs() < 1e-4, "{}", lamp.intensity);
+    let attenuation = lamp.attenuation.expect("the file's fall-off");
+    assert_eq!((attenuation.constant, attenuation.linear), (1.0, 0.0));
+    assert!((attenuation.quadratic * 3000f32.powi(2) / 2.0 - 1.0).abs() < 1e-4, "{attenuation:?}");
+    assert!(lamp.intensity > 0.0 && lamp.intensity.is_finite(), "{}", lamp.intensity);
 }

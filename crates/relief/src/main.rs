@@ -110,6 +110,10 @@ enum Command {
         /// Tangent generation for the built-in demo: mikktspace or per-triangle (the thesis's equation 23).
         #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
         tangents: TangentMethod,
+        /// For a model file: `file` views it through the file's first camera (a camera framing the
+        /// model when it has none); `framed` always frames the model.
+        #[arg(long, default_value = "file", value_parser = ["file", "framed"])]
+        camera: String,
     },
     /// Measure frame times of the demo: diffuse only vs normal-mapped on both paths.
     Bench(bench::BenchArgs),
@@ -214,6 +218,8 @@ struct RenderJob<'a> {
     /// Whether --pipeline / --culling were given; otherwise a script may choose.
     pipeline_given: bool,
     culling_given: bool,
+    /// `--camera framed`: ignore a model file's own camera.
+    framed_camera: bool,
 }
 
 impl RenderJob<'_> {
@@ -323,10 +329,19 @@ fn render_model(job: &RenderJob<'_>, path: &Path) -> anyhow::Result<()> {
         relief_assets::AssetState::Failed(message) => bail!("{message}"),
         _ => bail!("{}: still loading after 10 minutes", path.display()),
     };
+    let prefix = path.display().to_string();
     for warning in &imported.warnings {
-        eprintln!("relief: warning: {}: {warning}", path.display());
+        // Most importer warnings name the file already.
+        if warning.starts_with(&prefix) {
+            eprintln!("relief: warning: {warning}");
+        } else {
+            eprintln!("relief: warning: {prefix}: {warning}");
+        }
     }
-    let scene = imported.to_scene();
+    let mut scene = imported.to_scene();
+    if job.framed_camera {
+        scene.camera = imported.framing_camera();
+    }
     let (ctx, target) = open_target(job.gpu, job.options.pipeline)?;
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
     let mut gpu_scene = None;
@@ -462,6 +477,7 @@ fn main() -> ExitCode {
             normal_path,
             shading,
             tangents,
+            camera,
         } => {
             let job = RenderJob {
                 gpu,
@@ -484,6 +500,7 @@ fn main() -> ExitCode {
                 reach: *reach,
                 pipeline_given: pipeline.is_some(),
                 culling_given: culling.is_some(),
+                framed_camera: camera == "framed",
             };
             check_out(out).and_then(|()| match scene {
                 Some(_) if demo != "cubes" || lights.is_some() => {

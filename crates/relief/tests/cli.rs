@@ -372,3 +372,30 @@ fn scripts_choose_their_pipeline_through_the_root_entity() {
         &["bad.lua", "raytraced", "deferred"],
     );
 }
+
+#[test]
+fn a_model_is_seen_through_its_own_camera_unless_framing_is_asked_for() {
+    // One triangle at the origin, and a camera at z = 5 turned to look away from it.
+    let gltf = r#"{"asset":{"version":"2.0"},
+"buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,AACAvwAAgL8AAAAAAACAPwAAgL8AAAAAAAAAAAAAgD8AAAAA"}],
+"bufferViews":[{"buffer":0,"byteLength":36}],
+"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[-1,-1,0],"max":[1,1,0]}],
+"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+"cameras":[{"type":"perspective","perspective":{"yfov":0.8,"znear":0.1,"zfar":100}}],
+"nodes":[{"mesh":0},{"camera":0,"translation":[0,0,5],"rotation":[0,1,0,0]}],
+"scenes":[{"nodes":[0,1]}],"scene":0}"#;
+    let dir = scratch_dir("own-camera");
+    let model = dir.join("away.gltf");
+    std::fs::write(&model, gltf).unwrap();
+    let lit_pixels = |camera: &str| {
+        let out = dir.join(format!("{camera}.png"));
+        let mut args = small_render_args(path_str(&out), &["--camera", camera]);
+        args.insert(1, path_str(&model));
+        let run = relief(&args);
+        assert_success(&run);
+        open_rgb(&out).pixels().filter(|p| !is_background(p)).count()
+    };
+    assert_eq!(lit_pixels("file"), 0, "the file's camera looks away from the triangle");
+    assert!(lit_pixels("framed") > 200, "the framing camera sees it");
+    assert_refused(&["render", path_str(&model), "--camera", "orbit"], &[], 2, &["orbit", "file", "framed"]);
+}
