@@ -53,7 +53,9 @@ pub fn import(path: &Path, timings: &mut ImportTimings) -> Result<Imported, Impo
         return Err(ImportError::RequiredExtension { path: path.to_path_buf(), extension: extension.to_string() });
     }
     let gltf::Gltf { document, blob } = gltf;
-    let document = gltf::Document::from_json(document.into_json()).map_err(gltf_error)?;
+    let json = document.into_json();
+    check_position_accessors(path, &json)?;
+    let document = gltf::Document::from_json(json).map_err(gltf_error)?;
 
     let mut out = Imported::default();
     for extension in document.extensions_used().filter(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
@@ -84,6 +86,29 @@ pub fn import(path: &Path, timings: &mut ImportTimings) -> Result<Imported, Impo
         importer.out.warn(format!("{}: skins and animations are not imported yet; ignored", path.display()));
     }
     Ok(importer.out)
+}
+
+/// gltf-json's validation reads each primitive's POSITION accessor (for its bounds) before it has
+/// checked that the index exists, and panics when it does not; so that one index is checked here
+/// first, and everything else is left to the validation.
+fn check_position_accessors(path: &Path, json: &gltf::json::Root) -> Result<(), ImportError> {
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = primitive.attributes.get(&gltf::json::validation::Checked::Valid(gltf::Semantic::Positions));
+            if let Some(index) = position
+                && index.value() >= json.accessors.len()
+            {
+                return Err(ImportError::Primitive {
+                    path: path.to_path_buf(),
+                    mesh: m,
+                    name: mesh.name.clone().unwrap_or_else(|| format!("mesh{m}")),
+                    primitive: p,
+                    why: format!("POSITION names accessor {} but the file has {}", index.value(), json.accessors.len()),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 fn load_buffers(
@@ -383,6 +408,17 @@ impl Importer {
         let inputs: Vec<(usize, Input)> = used
             .iter()
             .map(|image| {
+                // `Image::source` unwraps what validation does not check; a malformed image costs
+                // its textures, not the import.
+                let json = &document.as_json().images[image.index()];
+                let malformed = match (&json.uri, &json.buffer_view, &json.mime_type) {
+                    (None, None, _) => Some("the image has neither a uri nor a bufferView"),
+                    (_, Some(_), None) => Some("the image's bufferView comes without a mimeType"),
+                    _ => None,
+                };
+                if let Some(why) = malformed {
+                    return (image.index(), Input::Failed(why.into()));
+                }
                 let input = match image.source() {
                     gltf::image::Source::View { view, .. } => match self.view_bytes(&view) {
                         Ok(bytes) => Input::Bytes(bytes),

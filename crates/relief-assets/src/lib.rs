@@ -32,7 +32,7 @@ use relief_core::{Material, Mesh, Projection};
 pub use error::{ImportError, InstantiateError};
 pub use gltf_import::SUPPORTED_EXTENSIONS;
 pub use images::fallback_texture;
-pub use manager::{AssetManager, AssetState, Handle};
+pub use manager::{AssetManager, AssetState, Handle, TextureUse};
 pub use scene_build::{AUTO_FOV_Y, default_light_rig, framing_camera};
 
 /// One primitive's geometry with the attributes `Mesh` has no slot for yet.

@@ -444,6 +444,23 @@ fn broken_files_give_typed_errors_naming_the_file() {
         Quad { required: vec!["KHR_texture_transform".into()], ..Quad::default() }.write_gltf(&dir, "transform.gltf");
     assert!(import(&path).is_ok());
 
+    // An image with no source, or a view without a MIME type, costs its textures, not the model
+    // (the gltf crate's `Image::source` would panic on both).
+    for (image, why) in [
+        (r#"{"name":"no source"}"#, "neither a uri nor a bufferView"),
+        (r#"{"bufferView":0}"#, "bufferView comes without a mimeType"),
+    ] {
+        let edit = vec![(r#"{"uri":"missing.png"}"#.to_string(), image.to_string())];
+        let path = Quad { edits: edit, ..Quad::default() }.write_gltf(&dir, "bad-image.gltf");
+        let imported = import(&path).unwrap();
+        assert!(imported.warnings.iter().any(|w| w.contains(why)), "{:?}", imported.warnings);
+    }
+    // gltf-json's own validation would index the accessor list with this unchecked.
+    let edit = vec![(r#""POSITION":0"#.to_string(), r#""POSITION":99"#.to_string())];
+    let path = Quad { edits: edit, ..Quad::default() }.write_gltf(&dir, "position-range.gltf");
+    let e = expect_error(import(&path), &path, "POSITION names accessor 99 but the file has");
+    assert!(matches!(e, ImportError::Primitive { .. }), "{e}");
+
     let path = write(&dir, "garbage.gltf", b"{ this is not json");
     assert!(matches!(expect_error(import(&path), &path, "glTF"), ImportError::Gltf { .. }));
     let path = write(&dir, "model.xyz", b"");

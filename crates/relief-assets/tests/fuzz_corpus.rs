@@ -89,3 +89,90 @@ fn corpus_folders_match_targets() {
     targets.sort();
     assert_eq!(folders, targets);
 }
+
+/// A small deterministic stand-in for a fuzzing session that runs on stable in every CI run: each
+/// corpus file is mutated many times (bytes flipped, tokens that parsers trip on spliced in, lines
+/// repeated, the file cut short), and no mutant may panic. `cargo fuzz` goes much further; this
+/// keeps the cheap cases from regressing. A failing mutant is written to
+/// `target/test-artifacts/mutants/` so it can be added to the corpus.
+#[test]
+fn seeded_mutations_of_every_seed_never_panic() {
+    const MUTANTS_PER_SEED: usize = 400;
+    const TOKENS: &[&[u8]] = &[
+        b"/",
+        b"//",
+        b"-",
+        b"-1",
+        b"0",
+        b"4294967295",
+        b"-2147483648",
+        b"1e39",
+        b"nan",
+        b"inf",
+        b"\n",
+        b" ",
+        b"\\\n",
+        b"#",
+        b"\"",
+        b"{",
+        b"}",
+        b"[",
+        b"]",
+        b",",
+        b":",
+        b"null",
+        b"f 1 2 3\n",
+        b"vt\n",
+        b"Kd 1 0\n",
+    ];
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let artifacts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/test-artifacts/mutants");
+    let mut failures = Vec::new();
+    let mut runs = 0;
+    for &(target, run) in harness::TARGETS {
+        let mut seeds: Vec<PathBuf> =
+            std::fs::read_dir(corpus_dir(target)).unwrap().map(|e| e.unwrap().path()).collect();
+        seeds.sort();
+        for seed in &seeds {
+            let original = std::fs::read(seed).unwrap();
+            for m in 0..MUTANTS_PER_SEED {
+                let mut bytes = original.clone();
+                for _ in 0..1 + next() % 4 {
+                    let at = if bytes.is_empty() { 0 } else { (next() % bytes.len() as u64) as usize };
+                    match next() % 5 {
+                        0 if !bytes.is_empty() => bytes[at] ^= 1 << (next() % 8),
+                        1 => {
+                            let token = TOKENS[(next() % TOKENS.len() as u64) as usize];
+                            bytes.splice(at..at, token.iter().copied());
+                        }
+                        2 if !bytes.is_empty() => {
+                            let end = (at + 1 + (next() % 16) as usize).min(bytes.len());
+                            bytes.drain(at..end);
+                        }
+                        3 => {
+                            let line_end = bytes[at..].iter().position(|&b| b == b'\n').map_or(bytes.len(), |p| at + p);
+                            let line: Vec<u8> = bytes[at..line_end].to_vec();
+                            bytes.splice(at..at, line);
+                        }
+                        _ => bytes.truncate(at),
+                    }
+                }
+                runs += 1;
+                if let Err(payload) = catch_unwind(AssertUnwindSafe(|| run(&bytes))) {
+                    let name = format!("{target}-{}-{m}", seed.file_name().unwrap().to_string_lossy());
+                    std::fs::create_dir_all(&artifacts).unwrap();
+                    std::fs::write(artifacts.join(&name), &bytes).unwrap();
+                    failures.push(format!("{name}: panicked: {}", panic_message(&*payload)));
+                }
+            }
+        }
+    }
+    assert!(runs >= 1000, "only {runs} mutants");
+    assert!(failures.is_empty(), "{} of {runs} mutants panicked:\n{}", failures.len(), failures.join("\n"));
+}
