@@ -437,6 +437,22 @@ pub(crate) fn load_model(
     let fail = |m: String| where_error(lua, format!("relief.load_model(\"{path}\"): {m}"));
     let resolved = resolve_readable(&shared.script_dir, &shared.allowed, path).map_err(fail)?;
     let imported = relief_assets::import(&resolved).map_err(|e| fail(e.to_string()))?;
+    // The model file was checked above; the files it names (textures, buffers, material
+    // libraries) must be inside the sandbox too. They were read by the importer, but a refused
+    // model is dropped here, so nothing of theirs reaches the scene or the script.
+    for dependency in imported.dependencies.iter().filter(|d| d.is_file()) {
+        let inside = dependency
+            .canonicalize()
+            .is_ok_and(|canonical| shared.allowed.iter().any(|root| canonical.starts_with(root)));
+        if !inside {
+            let roots: Vec<String> = shared.allowed.iter().map(|r| r.display().to_string()).collect();
+            return Err(fail(format!(
+                "the model reads `{}`, which is outside the folders this script may read ({}); start relief with --allow-path DIR to allow another folder",
+                dependency.display(),
+                roots.join(", ")
+            )));
+        }
+    }
     let world = &shared.world;
     let name = resolved.file_stem().map_or_else(|| "model".to_string(), |s| s.to_string_lossy().into_owned());
     let group = world

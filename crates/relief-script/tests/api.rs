@@ -338,3 +338,36 @@ fn models_load_into_the_hierarchy_from_the_scripts_folder() {
     let err = err.to_string();
     assert!(err.contains("scene.lua:1") && err.contains("outside"), "{err}");
 }
+
+#[test]
+fn a_model_inside_the_folder_may_not_read_textures_outside_it() {
+    let base = common::scratch("model-escape");
+    let scene_dir = base.join("scene");
+    std::fs::create_dir_all(&scene_dir).unwrap();
+    let png = |path: &std::path::Path| {
+        image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 10, 10, 255])).save(path).unwrap();
+    };
+    png(&base.join("secret.png"));
+    png(&scene_dir.join("inside.png"));
+    let obj = "mtllib tile.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvn 0 0 1\nusemtl m\nf 1/1/1 2/2/1 3/3/1\n";
+    std::fs::write(scene_dir.join("tile.obj"), obj).unwrap();
+    let script = scene_dir.join("scene.lua");
+    std::fs::write(&script, "relief.load_model(\"tile.obj\")\n").unwrap();
+    let load = || {
+        relief_script::Script::load(&script, relief_core::world::World::new(), relief_script::ScriptOptions::default())
+    };
+
+    std::fs::write(scene_dir.join("tile.mtl"), "newmtl m\nmap_Kd ../secret.png\n").unwrap();
+    let Err(err) = load() else { panic!("a texture outside the script's folder is refused") };
+    let err = err.to_string();
+    assert!(err.contains("scene.lua:1") && err.contains("secret.png") && err.contains("outside"), "{err}");
+
+    // An absolute path works no better.
+    let absolute = base.join("secret.png").canonicalize().unwrap();
+    std::fs::write(scene_dir.join("tile.mtl"), format!("newmtl m\nmap_Kd {}\n", absolute.display())).unwrap();
+    assert!(load().is_err(), "an absolute texture path outside the folder is refused");
+
+    // The same model with its texture beside it loads.
+    std::fs::write(scene_dir.join("tile.mtl"), "newmtl m\nmap_Kd inside.png\n").unwrap();
+    load().unwrap();
+}
