@@ -31,8 +31,9 @@ pub enum ImportError {
     Mesh { path: PathBuf, name: String, source: MeshError },
     #[error("{}: node {node}: {why}", path.display())]
     Node { path: PathBuf, node: usize, why: String },
-    #[error("{}: not a valid OBJ file: {source}", path.display())]
-    Obj { path: PathBuf, source: tobj::LoadError },
+    /// An OBJ line that cannot be read (its number counts from 1, continuation lines included).
+    #[error("{}: line {line}: object `{object}`: {why}", path.display())]
+    ObjLine { path: PathBuf, line: usize, object: String, why: String },
     #[error("{}: object `{name}`: {why}", path.display())]
     ObjMesh { path: PathBuf, name: String, why: String },
     /// Assimp refused the file (its message) or a mesh in it is unusable.

@@ -514,10 +514,11 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
     // Object and file names in old exports are often Latin-1; a stray byte should cost a
     // character, not the file.
     let text = String::from_utf8_lossy(&bytes);
-    let obj = parse_obj(&text).map_err(|e| ImportError::ObjMesh {
+    let obj = parse_obj(&text).map_err(|e| ImportError::ObjLine {
         path: path.to_path_buf(),
-        name: e.object,
-        why: format!("line {}: {}", e.line, e.why),
+        line: e.line,
+        object: e.object,
+        why: e.why,
     })?;
     let model_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut importer = ObjImporter {
@@ -580,7 +581,12 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
             }
         };
         let fail = |why: String| ImportError::ObjMesh { path: path.to_path_buf(), name: run.name.clone(), why };
-        let raw = run_to_raw(&obj, run).map_err(|(line, why)| fail(format!("line {line}: {why}")))?;
+        let raw = run_to_raw(&obj, run).map_err(|(line, why)| ImportError::ObjLine {
+            path: path.to_path_buf(),
+            line,
+            object: run.name.clone(),
+            why,
+        })?;
         let mat = &importer.out.materials[material];
         let shading = Shading {
             normal_mapped: mat.normal_texture.is_some() && raw.uv0.is_some(),

@@ -622,7 +622,7 @@ fn malformed_obj_faces_are_errors_naming_file_and_line() {
         let path = write(&dir, &format!("{name}.obj"), format!("{header}o thing\n{body}\n").as_bytes());
         let error = import(&path).expect_err(name);
         let message = error.to_string();
-        assert!(matches!(error, ImportError::ObjMesh { .. }), "{name}: {error:?}");
+        assert!(matches!(error, ImportError::ObjLine { line: l, .. } if l == line), "{name}: {error:?}");
         assert!(message.contains(&path.display().to_string()), "{name} names the file: {message}");
         assert!(message.contains(&format!("line {line}: ")), "{name} names line {line}: {message}");
         assert!(message.contains(needle), "{name} says `{needle}`: {message}");
