@@ -31,7 +31,7 @@ use crate::{ImportError, ImportTimings, Imported, ImportedCamera, ImportedLight,
 /// Extensions whose data this importer reads. A file that *requires* any other is refused; one that
 /// merely *uses* another is imported without it, with a warning.
 pub const SUPPORTED_EXTENSIONS: &[&str] =
-    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform"];
+    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization", "KHR_texture_transform"];
 
 const TRANSFORM: &str = "KHR_texture_transform";
 
@@ -53,7 +53,11 @@ pub fn import(path: &Path, timings: &mut ImportTimings) -> Result<Imported, Impo
         return Err(ImportError::RequiredExtension { path: path.to_path_buf(), extension: extension.to_string() });
     }
     let gltf::Gltf { document, blob } = gltf;
-    let json = document.into_json();
+    let mut json = document.into_json();
+    // Quantized attributes need no code of their own here (every accessor component type is read
+    // and normalised); the gltf crate's validation, though, refuses any required extension it
+    // does not know, so this one is taken off its list after the check above.
+    json.extensions_required.retain(|e| e != "KHR_mesh_quantization");
     check_position_accessors(path, &json)?;
     let document = gltf::Document::from_json(json).map_err(gltf_error)?;
 

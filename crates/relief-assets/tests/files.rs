@@ -310,6 +310,35 @@ fn a_gltf_lists_the_files_it_names_even_missing_ones() {
 }
 
 #[test]
+fn quantized_attributes_import_under_khr_mesh_quantization() {
+    // gltfpack's output: i16 positions scaled back by the node, i8 normalised normals and tangents
+    // (w = −1 stored as −127), u16 normalised UVs, the extension required.
+    let gltf = r#"{"asset":{"version":"2.0"},
+"extensionsUsed":["KHR_mesh_quantization"],"extensionsRequired":["KHR_mesh_quantization"],
+"buffers":[{"byteLength":92,"uri":"data:application/octet-stream;base64,nP+c/wAAAABkAJz/AAAAAGQAZAAAAAAAnP9kAAAAAAAAAH8AAAB/AAAAfwAAAH8AAAD//////////wAAAAAAAH8AAIF/AACBfwAAgX8AAIEAAAEAAgAAAAIAAwA="}],
+"bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":32,"byteStride":8},{"buffer":0,"byteOffset":32,"byteLength":16,"byteStride":4},
+{"buffer":0,"byteOffset":48,"byteLength":16},{"buffer":0,"byteOffset":64,"byteLength":16},{"buffer":0,"byteOffset":80,"byteLength":12}],
+"accessors":[{"bufferView":0,"componentType":5122,"count":4,"type":"VEC3","min":[-100,-100,0],"max":[100,100,0]},
+{"bufferView":1,"componentType":5120,"normalized":true,"count":4,"type":"VEC3"},
+{"bufferView":2,"componentType":5123,"normalized":true,"count":4,"type":"VEC2"},
+{"bufferView":3,"componentType":5120,"normalized":true,"count":4,"type":"VEC4"},
+{"bufferView":4,"componentType":5123,"count":6,"type":"SCALAR"}],
+"meshes":[{"primitives":[{"attributes":{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2,"TANGENT":3},"indices":4}]}],
+"nodes":[{"mesh":0,"scale":[0.01,0.01,0.01]}],"scenes":[{"nodes":[0]}],"scene":0}"#;
+    let dir = temp_dir("quantized");
+    let imported = import(write(&dir, "quantized.gltf", gltf.as_bytes())).unwrap();
+    assert!(imported.warnings.is_empty(), "{:?}", imported.warnings);
+    let mesh = &imported.meshes[0].mesh;
+    assert_eq!(mesh.positions[2], Vec3::new(100.0, 100.0, 0.0), "integers as stored");
+    let world = imported.world_from_nodes()[0].transform_point3(mesh.positions[2]);
+    assert!(world.abs_diff_eq(Vec3::new(1.0, 1.0, 0.0), 1e-6), "{world}: the node scales them back");
+    assert!(mesh.normals.iter().all(|n| *n == Vec3::Z));
+    assert_eq!(mesh.uvs[0], Vec2::new(0.0, 1.0));
+    assert_eq!(mesh.uvs[2], Vec2::new(1.0, 0.0));
+    assert!(mesh.tangents.iter().all(|t| *t == Vec4::new(1.0, 0.0, 0.0, -1.0)), "{:?}", mesh.tangents);
+}
+
+#[test]
 fn texture_transforms_apply_to_every_texture_slot() {
     let dir = temp_dir("transforms");
     write(&dir, "image.png", &png());
