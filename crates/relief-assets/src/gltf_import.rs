@@ -30,8 +30,13 @@ use crate::{ImportError, ImportTimings, Imported, ImportedCamera, ImportedLight,
 
 /// Extensions whose data this importer reads. A file that *requires* any other is refused; one that
 /// merely *uses* another is imported without it, with a warning.
-pub const SUPPORTED_EXTENSIONS: &[&str] =
-    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization", "KHR_texture_transform"];
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_unlit",
+    "KHR_mesh_quantization",
+    "KHR_texture_transform",
+];
 
 const TRANSFORM: &str = "KHR_texture_transform";
 
@@ -604,6 +609,7 @@ impl Importer {
         };
         out.alpha_cutoff = m.alpha_cutoff().unwrap_or(0.5);
         out.double_sided = m.double_sided();
+        out.unlit = m.unlit();
         out
     }
 

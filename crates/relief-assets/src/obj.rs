@@ -145,6 +145,8 @@ impl ObjImporter {
         if out.opacity < 1.0 {
             out.alpha_mode = AlphaMode::Blend;
         }
+        // Illumination model 0 is "colour on, ambient off": the diffuse colour, unlit.
+        out.unlit = m.illumination_model == Some(0);
         if let Some(map) = &m.diffuse_texture {
             let statement = parse_texture_statement(map);
             out.diffuse_texture = Some(self.texture_of(mtl_dir, &statement, ColorSpace::Srgb, false).0);

@@ -339,6 +339,26 @@ fn quantized_attributes_import_under_khr_mesh_quantization() {
 }
 
 #[test]
+fn unlit_materials_arrive_from_gltf_and_mtl() {
+    let dir = temp_dir("unlit");
+    let edit = (
+        r#""extensions":{"KHR_materials_emissive_strength":{"emissiveStrength":4}}"#.to_string(),
+        r#""extensions":{"KHR_materials_emissive_strength":{"emissiveStrength":4},"KHR_materials_unlit":{}}"#
+            .to_string(),
+    );
+    let unlit = Quad { edits: vec![edit], ..Quad::default() };
+    assert!(import(unlit.write_gltf(&dir, "unlit.gltf")).unwrap().materials[0].unlit);
+    assert!(!import(Quad::default().write_gltf(&dir, "lit.gltf")).unwrap().materials[0].unlit);
+    // MTL illumination model 0 is colour without lighting; 2 is the usual lit one.
+    let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl flat\nf 1 2 3\nusemtl shiny\nf 1 2 3\n";
+    write(&dir, "m.mtl", b"newmtl flat\nKd 1 0 0\nillum 0\nnewmtl shiny\nKd 0 1 0\nillum 2\n");
+    let imported = import(write(&dir, "m.obj", obj.as_bytes())).unwrap();
+    let by_colour = |kd: Vec3| imported.materials.iter().find(|m| m.diffuse == kd).unwrap().unlit;
+    assert!(by_colour(Vec3::X));
+    assert!(!by_colour(Vec3::Y));
+}
+
+#[test]
 fn texture_transforms_apply_to_every_texture_slot() {
     let dir = temp_dir("transforms");
     write(&dir, "image.png", &png());

@@ -131,6 +131,10 @@ pub struct Material {
     pub emissive_uv: UvTransform,
     pub occlusion_uv: UvTransform,
     pub metallic_roughness_uv: UvTransform,
+    /// Drawn in its base colour (`diffuse` × diffuse texture × vertex colour, with its alpha) and
+    /// nothing else: no light, ambient or emission, whatever the shading model or `--shading`
+    /// (glTF's `KHR_materials_unlit`, MTL's `illum 0`).
+    pub unlit: bool,
 }
 
 impl Default for Material {
@@ -163,6 +167,7 @@ impl Default for Material {
             emissive_uv: UvTransform::default(),
             occlusion_uv: UvTransform::default(),
             metallic_roughness_uv: UvTransform::default(),
+            unlit: false,
         }
     }
 }

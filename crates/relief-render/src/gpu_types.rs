@@ -152,7 +152,7 @@ pub struct MaterialRaw {
     pub specular: [f32; 4],
     pub emissive: [f32; 4],
     pub flags: [u32; 4],
-    /// Metallic, roughness, occlusion strength.
+    /// Metallic, roughness, occlusion strength, and 1 for an unlit material (0 otherwise).
     pub pbr: [f32; 4],
     /// Per texture (diffuse, normal, emissive, metallic-roughness, occlusion) two rows of its UV
     /// transform, `(a, b, tx, set)` and `(c, d, ty, 0)`: uv' = (a·u + b·v + tx, c·u + d·v + ty),
@@ -185,7 +185,12 @@ impl MaterialRaw {
             specular: m.specular.extend(m.shininess).to_array(),
             emissive: m.emissive.extend(m.normal_scale).to_array(),
             flags: [normal_mode, u32::from(m.normal_green_down), shading, alpha_mode],
-            pbr: [m.metallic.clamp(0.0, 1.0), m.roughness.clamp(0.0, 1.0), m.occlusion_strength.clamp(0.0, 1.0), 0.0],
+            pbr: [
+                m.metallic.clamp(0.0, 1.0),
+                m.roughness.clamp(0.0, 1.0),
+                m.occlusion_strength.clamp(0.0, 1.0),
+                f32::from(u8::from(m.unlit)),
+            ],
             uv: uv_rows([m.diffuse_uv, m.normal_uv, m.emissive_uv, m.metallic_roughness_uv, m.occlusion_uv]),
         }
     }

@@ -324,3 +324,63 @@ fn uv_transforms_second_uv_sets_and_vertex_colours_reach_the_texture_lookup() {
         );
     }
 }
+
+#[test]
+fn unlit_materials_show_their_base_colour_under_every_path_and_model() {
+    use relief_core::ShadingModel;
+    use relief_render::{NormalPath, Pipeline};
+    // A strong coloured light, ambient and emission that an unlit material must all ignore.
+    let base = Vec3::new(0.8, 0.25, 0.1);
+    let light = Light::point(Vec3::new(0.5, 0.5, 2.0), Vec3::new(0.2, 1.0, 3.0)).with_ambient(0.3);
+    let scene_with = |unlit: bool, shading: ShadingModel| Scene {
+        meshes: vec![primitives::quad(2.0, 2.0).into()],
+        materials: vec![Material {
+            diffuse: base,
+            emissive: Vec3::new(0.0, 0.5, 0.0),
+            shading,
+            unlit,
+            ..Material::default()
+        }],
+        objects: vec![Object { mesh: 0, material: 0, world_from_local: Mat4::IDENTITY }],
+        lights: vec![light],
+        camera: ortho_camera(),
+        ..Scene::default()
+    };
+    let expected = encode_srgb8(base);
+    for (backend, ctx) in common::contexts() {
+        for (pipeline, path) in [
+            (Pipeline::Forward, NormalPath::TangentSpace),
+            (Pipeline::Forward, NormalPath::WorldSpace),
+            (Pipeline::Deferred, NormalPath::WorldSpace),
+        ] {
+            for (model, forced) in [
+                (ShadingModel::BlinnPhong, None),
+                (ShadingModel::Pbr, None),
+                (ShadingModel::Phong, Some(ShadingModel::Pbr)),
+            ] {
+                let options = FrameOptions {
+                    pipeline,
+                    normal_path: path,
+                    shading_override: forced,
+                    clear_color: Vec3::ZERO,
+                    ..FrameOptions::default()
+                };
+                let draw = |scene: &Scene| {
+                    let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
+                    let mut renderer = Renderer::new(&ctx, target.format(), 1);
+                    let mut gpu = renderer.upload(&ctx, scene).unwrap();
+                    renderer.render(&ctx, &mut gpu, scene, &target, &options).unwrap();
+                    target.read_rgba8(&ctx).unwrap()
+                };
+                let what = format!("{backend} {pipeline:?} {path:?} {model:?} forced {forced:?}");
+                let unlit = draw(&scene_with(true, model));
+                let wrong = unlit.pixels().filter(|p| !close(p, expected, 1)).count();
+                assert_eq!(wrong, 0, "{what}: every pixel is the base colour {expected:?}");
+                // The same material lit is visibly different, so the check above can fail.
+                let lit = draw(&scene_with(false, model));
+                let p = lit.get_pixel(SIZE / 2, SIZE / 2);
+                assert!(!close(p, expected, 8), "{what}: lit {p:?} vs unlit {expected:?}");
+            }
+        }
+    }
+}

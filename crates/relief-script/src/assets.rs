@@ -58,6 +58,7 @@ pub(crate) const MATERIAL_FIELDS: &[&str] = &[
     "shader",
     "metallic",
     "roughness",
+    "unlit",
 ];
 
 fn colour3(value: &LuaValue, field: &str) -> Result<Vec3, String> {
@@ -142,7 +143,8 @@ pub(crate) fn set_material_field(
             let s = word(value, field, &["blinn-phong", "phong", "pbr"])?;
             m.shading = ShadingModel::parse(s).unwrap_or_default();
         }
-        "normal_green_down" => match value {
+        "normal_green_down" | "unlit" => match value {
+            LuaValue::Boolean(b) if field == "unlit" => m.unlit = *b,
             LuaValue::Boolean(b) => m.normal_green_down = *b,
             other => return Err(format!("material `{field}` must be true or false, not a {}", type_name(other))),
         },
@@ -188,6 +190,7 @@ fn get_material_field(lua: &Lua, m: &Material, field: &str) -> mlua::Result<LuaV
         "metallic" => Ok(LuaValue::Number(m.metallic as f64)),
         "roughness" => Ok(LuaValue::Number(m.roughness as f64)),
         "normal_green_down" => Ok(LuaValue::Boolean(m.normal_green_down)),
+        "unlit" => Ok(LuaValue::Boolean(m.unlit)),
         "shader" => match &m.custom_shader {
             Some(source) => s(source),
             None => Ok(LuaValue::Nil),

@@ -263,8 +263,10 @@ fn materials_are_handles_edited_in_place() {
         m.diffuse = rgb(0, 1, 0)
         m.shininess = 8
         m.normal_mode = "object"
+        assert(m.unlit == false)
+        m.unlit = true
         relief.model{ mesh = relief.mesh.cube(1), material = m }
-        assert(m.diffuse == rgb(0, 1, 0))
+        assert(m.diffuse == rgb(0, 1, 0) and m.unlit)
         "#,
     );
     let _script = script.unwrap();
@@ -273,8 +275,11 @@ fn materials_are_handles_edited_in_place() {
     assert_eq!(m.diffuse, Vec3::Y);
     assert_eq!(m.shininess, 8.0);
     assert_eq!(m.normal_mode, relief_core::NormalMapMode::ObjectSpace);
+    assert!(m.unlit);
     let (_, text) = failure("bad-material", "local m = relief.material{}\nm.normal_mode = 'sideways'\n");
     assert!(text.contains("scene.lua:2:") && text.contains("tangent, object, none"), "{text}");
+    let (_, text) = failure("bad-unlit", "relief.material{ unlit = 1 }\n");
+    assert!(text.contains("scene.lua:1:") && text.contains("`unlit` must be true or false"), "{text}");
 }
 
 #[test]

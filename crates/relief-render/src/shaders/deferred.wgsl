@@ -44,7 +44,10 @@ fn fs_deferred(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         p.specular = specular;
         p.shininess = packed.z;
     }
-    let acc = light_all(frag.xy, position_world, identity, model, n, v, p);
+    var acc: Terms;
+    if model != MODEL_UNLIT {
+        acc = light_all(frag.xy, position_world, identity, model, n, v, p);
+    }
     switch frame.params.y {
         case VIEW_NORMALS: {
             return data_color(n * 0.5 + 0.5);

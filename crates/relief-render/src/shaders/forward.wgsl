@@ -140,6 +140,11 @@ fn surface_of(s: Sampled, model: u32) -> SurfaceParams {
     return convert_surface(material.flags.z, model, s.albedo.rgb, material.specular.rgb, material.specular.a, s.metallic, s.roughness);
 }
 
+// KHR_materials_unlit: the base colour is the whole result.
+fn is_unlit() -> bool {
+    return material.pbr.w > 0.5;
+}
+
 fn alpha_rejected(alpha: f32) -> bool {
     return material.flags.w != ALPHA_OPAQUE && alpha < material.ambient.a;
 }
@@ -190,6 +195,9 @@ fn output(acc: Terms, light_count: u32, s: Sampled, n_world: vec3<f32>, t_world:
             return vec4<f32>(heat(light_count), 1.0);
         }
         default: {
+            if is_unlit() {
+                return vec4<f32>(albedo.rgb, alpha);
+            }
             return vec4<f32>(unlit(s) + acc.diffuse + acc.specular, alpha);
         }
     }
@@ -287,6 +295,10 @@ fn fs_gbuffer(in: WorldVarying, @builtin(front_facing) front: bool) -> GBuffer {
     out.normal = vec4<f32>(oct_encode(surface.n), select(p.shininess, p.roughness, pbr), f32(model));
     out.specular = vec4<f32>(select(p.specular, vec3<f32>(p.metallic, 0.0, 0.0), pbr), 1.0);
     out.unlit = vec4<f32>(unlit(s), 1.0);
+    if is_unlit() {
+        out.normal.w = f32(MODEL_UNLIT);
+        out.unlit = vec4<f32>(s.albedo.rgb, 1.0);
+    }
     out.depth = bitcast<u32>(in.clip.z);
     return out;
 }

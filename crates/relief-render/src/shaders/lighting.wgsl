@@ -10,6 +10,8 @@ struct Terms {
 const MODEL_BLINN_PHONG: u32 = 0u;
 const MODEL_PHONG: u32 = 1u;
 const MODEL_PBR: u32 = 2u;
+// Only in the G-buffer: a surface the lighting pass leaves as its unlit term.
+const MODEL_UNLIT: u32 = 3u;
 const PI: f32 = 3.14159265;
 
 // What the chosen reflection model needs at a pixel (relief_core::shading::SurfaceParams).
