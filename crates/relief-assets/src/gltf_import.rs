@@ -36,9 +36,11 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_unlit",
     "KHR_mesh_quantization",
     "KHR_texture_transform",
+    "EXT_mesh_gpu_instancing",
 ];
 
 const TRANSFORM: &str = "KHR_texture_transform";
+const INSTANCING: &str = "EXT_mesh_gpu_instancing";
 
 /// A perspective camera without `zfar` is infinite; Relief's projections need a finite far plane.
 const INFINITE_FAR: f32 = 1000.0;
@@ -59,10 +61,10 @@ pub fn import(path: &Path, timings: &mut ImportTimings) -> Result<Imported, Impo
     }
     let gltf::Gltf { document, blob } = gltf;
     let mut json = document.into_json();
-    // Quantized attributes need no code of their own here (every accessor component type is read
-    // and normalised); the gltf crate's validation, though, refuses any required extension it
-    // does not know, so this one is taken off its list after the check above.
-    json.extensions_required.retain(|e| e != "KHR_mesh_quantization");
+    // The gltf crate's validation refuses any required extension it does not know, so the two that
+    // Relief reads itself leave its list after the check above: quantized attributes need no code
+    // of their own (every component type is read and normalised), instancing is read from JSON.
+    json.extensions_required.retain(|e| e != "KHR_mesh_quantization" && e != INSTANCING);
     check_position_accessors(path, &json)?;
     let document = gltf::Document::from_json(json).map_err(gltf_error)?;
 
@@ -779,17 +781,84 @@ impl Importer {
                     why: "has a non-finite transform".into(),
                 });
             }
+            let mut instanced = Vec::new();
             if let Some(mesh) = node.mesh() {
-                out.instances = mesh_instances.get(mesh.index()).cloned().unwrap_or_default();
+                let drawn = mesh_instances.get(mesh.index()).cloned().unwrap_or_default();
+                match node.extension_value(INSTANCING) {
+                    Some(value) => instanced = self.gpu_instances(document, &node, &name, value, &drawn)?,
+                    None => out.instances = drawn,
+                }
             }
             out.camera = node.camera().map(|c| camera(&c, &name));
             out.light = node.light().map(|l| light(&l, &name));
             let index = self.out.nodes.len();
             self.out.nodes.push(out);
+            // Each instance's transform applies before the node's, so each is a child of it.
+            for mut instance in instanced {
+                instance.parent = Some(index);
+                self.out.nodes.push(instance);
+            }
             let children: Vec<gltf::Node> = node.children().collect();
             stack.extend(children.into_iter().rev().map(|c| (c, Some(index))));
         }
         Ok(())
+    }
+}
+
+impl Importer {
+    /// `EXT_mesh_gpu_instancing`: one node per instance, carrying the instance's TRS and the
+    /// node's mesh (the renderer draws each as its own object). Missing attributes are the
+    /// identity; attributes of different lengths are an error.
+    fn gpu_instances(
+        &mut self,
+        document: &gltf::Document,
+        node: &gltf::Node,
+        name: &str,
+        value: &gltf::json::Value,
+        drawn: &[(usize, usize)],
+    ) -> Result<Vec<ImportedNode>, ImportError> {
+        let fail = |why: String| ImportError::Node { path: self.path.clone(), node: node.index(), why };
+        let attribute = |key: &str| -> Result<Option<gltf::Accessor>, ImportError> {
+            match value.get("attributes").and_then(|a| a.get(key)) {
+                None => Ok(None),
+                Some(index) => index
+                    .as_u64()
+                    .and_then(|i| document.accessors().nth(i as usize))
+                    .map(Some)
+                    .ok_or_else(|| fail(format!("{INSTANCING} {key} names no accessor ({index})"))),
+            }
+        };
+        let translations = attribute("TRANSLATION")?.map(|a| self.read_vec3(&a)).transpose()?;
+        let rotations = attribute("ROTATION")?.map(|a| self.read_vec4(&a)).transpose()?;
+        let scales = attribute("SCALE")?.map(|a| self.read_vec3(&a)).transpose()?;
+        let lengths: Vec<usize> =
+            [translations.as_ref().map(Vec::len), rotations.as_ref().map(Vec::len), scales.as_ref().map(Vec::len)]
+                .into_iter()
+                .flatten()
+                .collect();
+        let Some(&count) = lengths.first() else {
+            self.out
+                .warn(format!("{}: node `{name}`: {INSTANCING} has no attributes; drawn once", self.path.display()));
+            let mut once = ImportedNode::new(format!("{name}#0"), None);
+            once.instances = drawn.to_vec();
+            return Ok(vec![once]);
+        };
+        if lengths.iter().any(|&n| n != count) {
+            return Err(fail(format!("{INSTANCING} attributes have different lengths {lengths:?}")));
+        }
+        (0..count)
+            .map(|i| {
+                let mut instance = ImportedNode::new(format!("{name}#{i}"), None);
+                instance.translation = translations.as_ref().map_or(Vec3::ZERO, |t| t[i]);
+                instance.rotation = rotations.as_ref().map_or(Quat::IDENTITY, |r| Quat::from_vec4(r[i]).normalize());
+                instance.scale = scales.as_ref().map_or(Vec3::ONE, |s| s[i]);
+                if !(instance.translation.is_finite() && instance.rotation.is_finite() && instance.scale.is_finite()) {
+                    return Err(fail(format!("{INSTANCING} instance {i} has a non-finite transform")));
+                }
+                instance.instances = drawn.to_vec();
+                Ok(instance)
+            })
+            .collect()
     }
 }
 

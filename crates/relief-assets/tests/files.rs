@@ -359,6 +359,41 @@ fn unlit_materials_arrive_from_gltf_and_mtl() {
 }
 
 #[test]
+fn gpu_instancing_becomes_one_node_per_instance() {
+    let gltf = |attributes: &str| {
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},
+"extensionsUsed":["EXT_mesh_gpu_instancing"],"extensionsRequired":["EXT_mesh_gpu_instancing"],
+"buffers":[{{"byteLength":108,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAAAAAAAAQAAAAAAAAAAAAACAQAAAAAAAAAAAAACAPwAAgD8AAIA/AAAAQAAAAEAAAABAAACAPwAAgD8AAIA/"}}],
+"bufferViews":[{{"buffer":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":36}},{{"buffer":0,"byteOffset":72,"byteLength":36}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+{{"bufferView":1,"componentType":5126,"count":3,"type":"VEC3"}},{{"bufferView":2,"componentType":5126,"count":3,"type":"VEC3"}},
+{{"bufferView":2,"componentType":5126,"count":2,"type":"VEC3"}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],
+"nodes":[{{"name":"forest","mesh":0,"translation":[0,10,0],"extensions":{{"EXT_mesh_gpu_instancing":{{"attributes":{attributes}}}}}}}],
+"scenes":[{{"nodes":[0]}}],"scene":0}}"#
+        )
+    };
+    let dir = temp_dir("instancing");
+    let path = write(&dir, "forest.gltf", gltf(r#"{"TRANSLATION":1,"SCALE":2}"#).as_bytes());
+    let imported = import(&path).unwrap();
+    assert!(imported.warnings.is_empty(), "{:?}", imported.warnings);
+    let names: Vec<&str> = imported.nodes.iter().map(|n| n.name.as_str()).collect();
+    assert_eq!(names, ["forest", "forest#0", "forest#1", "forest#2"]);
+    assert!(imported.nodes[0].instances.is_empty(), "the node itself draws nothing");
+    let world = imported.world_from_nodes();
+    // Instance 1: scaled by 2 and moved 2 along x, then the node's own 10 up.
+    let corner = world[2].transform_point3(Vec3::new(1.0, 0.0, 0.0));
+    assert!(corner.abs_diff_eq(Vec3::new(4.0, 10.0, 0.0), 1e-6), "{corner}");
+    assert_eq!(imported.to_scene().objects.len(), 3);
+
+    let path = write(&dir, "uneven.gltf", gltf(r#"{"TRANSLATION":1,"SCALE":3}"#).as_bytes());
+    expect_error(import(&path), &path, "attributes have different lengths [3, 2]");
+    let path = write(&dir, "nowhere.gltf", gltf(r#"{"TRANSLATION":9}"#).as_bytes());
+    expect_error(import(&path), &path, "TRANSLATION names no accessor (9)");
+}
+
+#[test]
 fn texture_transforms_apply_to_every_texture_slot() {
     let dir = temp_dir("transforms");
     write(&dir, "image.png", &png());
