@@ -37,10 +37,12 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
     "KHR_texture_transform",
     "EXT_mesh_gpu_instancing",
+    "EXT_texture_webp",
 ];
 
 const TRANSFORM: &str = "KHR_texture_transform";
 const INSTANCING: &str = "EXT_mesh_gpu_instancing";
+const WEBP: &str = "EXT_texture_webp";
 
 /// A perspective camera without `zfar` is infinite; Relief's projections need a finite far plane.
 const INFINITE_FAR: f32 = 1000.0;
@@ -407,11 +409,11 @@ impl Importer {
         let mut used = Vec::new();
         for m in document.materials() {
             let pbr = m.pbr_metallic_roughness();
-            used.extend(pbr.base_color_texture().map(|i| i.texture().source()));
-            used.extend(pbr.metallic_roughness_texture().map(|i| i.texture().source()));
-            used.extend(m.normal_texture().map(|i| i.texture().source()));
-            used.extend(m.occlusion_texture().map(|i| i.texture().source()));
-            used.extend(m.emissive_texture().map(|i| i.texture().source()));
+            used.extend(pbr.base_color_texture().and_then(|i| image_of(document, &i.texture())));
+            used.extend(pbr.metallic_roughness_texture().and_then(|i| image_of(document, &i.texture())));
+            used.extend(m.normal_texture().and_then(|i| image_of(document, &i.texture())));
+            used.extend(m.occlusion_texture().and_then(|i| image_of(document, &i.texture())));
+            used.extend(m.emissive_texture().and_then(|i| image_of(document, &i.texture())));
         }
         used.sort_by_key(gltf::Image::index);
         used.dedup_by_key(|i| i.index());
@@ -482,19 +484,31 @@ impl Importer {
     }
 
     /// The texture for one use, decoded and converted once per (texture, colour space).
-    fn texture(&mut self, texture: &gltf::Texture, color_space: ColorSpace, slot: &str, material: &str) -> TextureId {
+    fn texture(
+        &mut self,
+        document: &gltf::Document,
+        texture: &gltf::Texture,
+        color_space: ColorSpace,
+        slot: &str,
+        material: &str,
+    ) -> TextureId {
         let key = TextureKey { texture: texture.index(), srgb: color_space == ColorSpace::Srgb };
         if let Some(&id) = self.textures.get(&key) {
             return id;
         }
-        let mut t = match self.image(&texture.source()) {
+        let image = image_of(document, texture);
+        let decoded = match &image {
+            Some(image) => self.image(image),
+            None => Err("it names no image Relief can read".into()),
+        };
+        let mut t = match decoded {
             Ok(decoded) => decoded.to_texture(color_space),
             Err(e) => {
+                let image = image.map_or_else(|| "none".to_string(), |i| i.index().to_string());
                 let message = format!(
-                    "{}: material `{material}`: {slot} texture {} (image {}) cannot be used ({e}); a magenta/black checker stands in",
+                    "{}: material `{material}`: {slot} texture {} (image {image}) cannot be used ({e}); a magenta/black checker stands in",
                     self.path.display(),
                     texture.index(),
-                    texture.source().index()
                 );
                 self.out.warn(message);
                 // The checker keeps its own nearest filter, whatever the sampler says, to stay crisp.
@@ -544,12 +558,12 @@ impl Importer {
 
     fn materials(&mut self, document: &gltf::Document) {
         for m in document.materials() {
-            let material = self.material(&m);
+            let material = self.material(document, &m);
             self.out.materials.push(material);
         }
     }
 
-    fn material(&mut self, m: &gltf::Material) -> Material {
+    fn material(&mut self, document: &gltf::Document, m: &gltf::Material) -> Material {
         let name = m.name().map_or_else(|| format!("#{}", m.index().unwrap_or(0)), str::to_string);
         let pbr = m.pbr_metallic_roughness();
         let [r, g, b, a] = pbr.base_color_factor();
@@ -576,23 +590,24 @@ impl Importer {
             })
         };
         if let Some(info) = pbr.base_color_texture() {
-            out.diffuse_texture = Some(self.texture(&info.texture(), ColorSpace::Srgb, "base colour", &name));
+            out.diffuse_texture = Some(self.texture(document, &info.texture(), ColorSpace::Srgb, "base colour", &name));
             out.diffuse_uv = transform(info.tex_coord(), parsed(&info));
         }
         if let Some(info) = pbr.metallic_roughness_texture() {
-            let id = self.texture(&info.texture(), ColorSpace::Linear, "metallic-roughness", &name);
+            let id = self.texture(document, &info.texture(), ColorSpace::Linear, "metallic-roughness", &name);
             out.metallic_roughness_texture = Some(id);
             out.metallic_roughness_uv = transform(info.tex_coord(), parsed(&info));
             // The renderer multiplies the factors by this texture per texel (blue metal, green rough).
         }
         if let Some(normal) = m.normal_texture() {
-            out.normal_texture = Some(self.texture(&normal.texture(), ColorSpace::Linear, "normal", &name));
+            out.normal_texture = Some(self.texture(document, &normal.texture(), ColorSpace::Linear, "normal", &name));
             out.normal_mode = NormalMapMode::TangentSpace;
             out.normal_scale = normal.scale();
             out.normal_uv = transform(normal.tex_coord(), self.raw_transform(normal.extension_value(TRANSFORM), &name));
         }
         if let Some(occlusion) = m.occlusion_texture() {
-            out.occlusion_texture = Some(self.texture(&occlusion.texture(), ColorSpace::Linear, "occlusion", &name));
+            out.occlusion_texture =
+                Some(self.texture(document, &occlusion.texture(), ColorSpace::Linear, "occlusion", &name));
             out.occlusion_strength = occlusion.strength();
             let t = self.raw_transform(occlusion.extension_value(TRANSFORM), &name);
             out.occlusion_uv = transform(occlusion.tex_coord(), t);
@@ -601,7 +616,7 @@ impl Importer {
         // product is stored and the renderer needs nothing new.
         out.emissive = Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
         if let Some(info) = m.emissive_texture() {
-            out.emissive_texture = Some(self.texture(&info.texture(), ColorSpace::Srgb, "emissive", &name));
+            out.emissive_texture = Some(self.texture(document, &info.texture(), ColorSpace::Srgb, "emissive", &name));
             out.emissive_uv = transform(info.tex_coord(), parsed(&info));
         }
         out.alpha_mode = match m.alpha_mode() {
@@ -860,6 +875,14 @@ impl Importer {
             })
             .collect()
     }
+}
+
+/// The image a texture shows: its `EXT_texture_webp` source where it has one (WebP is decoded
+/// here, so it wins over the PNG or JPEG fallback), else its core `source`, which a file
+/// requiring `EXT_texture_webp` may leave out.
+fn image_of<'a>(document: &'a gltf::Document, texture: &gltf::Texture<'a>) -> Option<gltf::Image<'a>> {
+    let webp = texture.extension_value(WEBP).and_then(|w| w.get("source")).and_then(gltf::json::Value::as_u64);
+    webp.and_then(|i| document.images().nth(i as usize)).or_else(|| texture.source())
 }
 
 /// A glTF material: PBR shading from the base colour, metallic and roughness. The Blinn-Phong

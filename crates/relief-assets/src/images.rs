@@ -1,4 +1,4 @@
-//! Image decoding for both importers (PNG and JPEG, with allocation limits) and the fallback
+//! Image decoding for both importers (PNG, JPEG and WebP, with allocation limits) and the fallback
 //! texture that stands in for one that cannot be read. Colour space, filter and wrap are decided by
 //! the caller from how the texture is used.
 
@@ -64,7 +64,7 @@ impl Decoded {
     }
 }
 
-/// Decodes PNG or JPEG bytes (format sniffed from the content, not trusted from a name or MIME type).
+/// Decodes PNG, JPEG or WebP bytes (format sniffed from the content, not trusted from a name or MIME type).
 pub fn decode(bytes: &[u8]) -> Result<Decoded, String> {
     let mut reader =
         image::ImageReader::new(Cursor::new(bytes)).with_guessed_format().map_err(|e| format!("cannot read: {e}"))?;
@@ -74,7 +74,7 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, String> {
     limits.max_alloc = Some(MAX_ALLOC);
     reader.limits(limits);
     if reader.format().is_none() {
-        return Err("not a PNG or JPEG image".into());
+        return Err("not a PNG, JPEG or WebP image".into());
     }
     let image = reader.decode().map_err(|e| e.to_string())?;
     let rgba = image.into_rgba8();

@@ -394,6 +394,46 @@ fn gpu_instancing_becomes_one_node_per_instance() {
 }
 
 #[test]
+fn webp_textures_are_preferred_and_may_stand_alone() {
+    let dir = temp_dir("webp");
+    let mut webp = Vec::new();
+    let teal = image::RgbaImage::from_pixel(2, 2, image::Rgba([0, 128, 128, 255]));
+    image::codecs::webp::WebPEncoder::new_lossless(&mut webp)
+        .encode(teal.as_raw(), 2, 2, image::ExtendedColorType::Rgba8)
+        .unwrap();
+    let webp_uri = format!("data:image/webp;base64,{}", base64(&webp));
+    let png_uri = format!("data:image/png;base64,{}", base64(&png()));
+    // Used (with the PNG as fallback): the WebP source wins. Required: the texture may name it only.
+    for (label, images, texture, required) in [
+        (
+            "fallback",
+            format!(r#"[{{"uri":"{png_uri}"}},{{"uri":"{webp_uri}"}}]"#),
+            r#"{"source":0,"sampler":0,"extensions":{"EXT_texture_webp":{"source":1}}}"#,
+            false,
+        ),
+        (
+            "alone",
+            format!(r#"[{{"uri":"{webp_uri}"}}]"#),
+            r#"{"sampler":0,"extensions":{"EXT_texture_webp":{"source":0}}}"#,
+            true,
+        ),
+    ] {
+        let quad = Quad {
+            required: if required { vec!["EXT_texture_webp".into()] } else { Vec::new() },
+            edits: vec![
+                (r#""images":[{"uri":"missing.png"}]"#.into(), format!(r#""images":{images}"#)),
+                (r#""textures":[{"source":0,"sampler":0}]"#.into(), format!(r#""textures":[{texture}]"#)),
+            ],
+            ..Quad::default()
+        };
+        let imported = import(quad.write_gltf(&dir, &format!("{label}.gltf"))).unwrap();
+        assert!(imported.warnings.is_empty(), "{label}: {:?}", imported.warnings);
+        let colour = imported.materials[0].diffuse_texture.unwrap();
+        assert_eq!(imported.textures[colour].texel(0, 0), [0, 128, 128, 255], "{label}: the WebP texels");
+    }
+}
+
+#[test]
 fn texture_transforms_apply_to_every_texture_slot() {
     let dir = temp_dir("transforms");
     write(&dir, "image.png", &png());

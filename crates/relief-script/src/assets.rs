@@ -416,7 +416,7 @@ fn load_texture(lua: &Lua, path: &str, options: Option<&Table>) -> mlua::Result<
         .and_then(|r| r.with_guessed_format())
         .map_err(|e| fail(format!("cannot read `{path}`: {e}")))?
         .decode()
-        .map_err(|e| fail(format!("cannot decode `{path}` (PNG and JPEG are supported): {e}")))?
+        .map_err(|e| fail(format!("cannot decode `{path}` (PNG, JPEG and WebP are supported): {e}")))?
         .into_rgba8();
     let (w, h) = image.dimensions();
     let space = if srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
