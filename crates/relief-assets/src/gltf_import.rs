@@ -124,6 +124,26 @@ fn check_position_accessors(path: &Path, json: &gltf::json::Root) -> Result<(), 
     Ok(())
 }
 
+/// The files a glTF names (buffers and images, with the file-name fallbacks), read from its JSON
+/// alone, for watching a model whose import failed (a `.bin` that is not there yet).
+pub fn named_files(path: &Path) -> Vec<PathBuf> {
+    let Ok(bytes) = crate::uri::read_bounded(path) else { return Vec::new() };
+    let Ok(gltf) = gltf::Gltf::from_slice_without_validation(&bytes) else { return Vec::new() };
+    let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let json = gltf.document.as_json();
+    let uris =
+        json.buffers.iter().filter_map(|b| b.uri.as_deref()).chain(json.images.iter().filter_map(|i| i.uri.as_deref()));
+    let mut files = Vec::new();
+    for uri in uris.filter(|u| !u.starts_with("data:")) {
+        if let Ok(UriSource::File(file)) = uri::resolve(uri, &base_dir) {
+            let beside = file.file_name().map(|name| base_dir.join(name)).filter(|b| *b != file);
+            files.push(file);
+            files.extend(beside);
+        }
+    }
+    files
+}
+
 fn load_buffers(
     path: &Path,
     base_dir: &Path,

@@ -210,6 +210,19 @@ pub fn import(path: impl AsRef<Path>) -> Result<Imported, ImportError> {
     import_timed(path).map(|(imported, _)| imported)
 }
 
+/// The other files a model file names, as far as its text tells without importing it: for a
+/// glTF its buffers and images, for an OBJ its material libraries (empty for other formats and
+/// unreadable files). The asset manager watches these when an import fails, so that the file
+/// whose absence made it fail reloads the model when it appears.
+pub fn named_files(path: impl AsRef<Path>) -> Vec<std::path::PathBuf> {
+    let path = path.as_ref();
+    match path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase().as_str() {
+        "gltf" | "glb" => gltf_import::named_files(path),
+        "obj" => obj::named_files(path),
+        _ => Vec::new(),
+    }
+}
+
 /// [`import`], also saying where the time went.
 pub fn import_timed(path: impl AsRef<Path>) -> Result<(Imported, ImportTimings), ImportError> {
     let path = path.as_ref();

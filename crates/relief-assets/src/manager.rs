@@ -200,13 +200,20 @@ struct SlotState<T> {
     watched: Arc<[Watched]>,
 }
 
+/// Which other files an asset of this kind depends on; a texture names none.
+struct Watching<T> {
+    /// Those a loaded asset names.
+    dependencies: fn(&T) -> &[PathBuf],
+    /// Those its file names, read without loading it, for when a load fails.
+    named_files: fn(&Path) -> Vec<PathBuf>,
+}
+
 /// One cached asset. Handles, the cache and in-flight jobs share it, so it outlives any of them.
 struct Slot<T> {
     path: PathBuf,
     load: LoadFn<T>,
     placeholder: Arc<T>,
-    /// The other files a loaded asset names; a texture names none.
-    dependencies: fn(&T) -> &[PathBuf],
+    watching: Watching<T>,
     clock: Arc<dyn Clock>,
     /// For reloads asked for through a handle; weak so handles do not keep the loader threads alive.
     manager: Weak<Inner>,
@@ -263,7 +270,7 @@ impl<T: Send + Sync + 'static> Slot<T> {
         let mut watched = vec![own];
         match &result {
             Ok(asset) => {
-                for path in (self.dependencies)(asset) {
+                for path in (self.watching.dependencies)(asset) {
                     if watched.iter().any(|w| &w.path == path) {
                         continue;
                     }
@@ -271,9 +278,16 @@ impl<T: Send + Sync + 'static> Slot<T> {
                     watched.push(seen.unwrap_or_else(|| Watched::now(path)));
                 }
             }
-            // A failed load names no files, so keep watching those of the last good one: fixing
-            // any of them is a reason to try again.
-            Err(_) => watched.extend(before),
+            // A failed load names no files, so keep watching those of the last good one, and those
+            // the file's text names (a missing `.bin`): fixing any of them is a reason to try again.
+            Err(_) => {
+                watched.extend(before);
+                for path in (self.watching.named_files)(&self.path) {
+                    if !watched.iter().any(|w| w.path == path) {
+                        watched.push(Watched::now(&path));
+                    }
+                }
+            }
         }
         let mut state = lock(&self.state);
         state.watched = watched.into();
@@ -545,7 +559,7 @@ impl Inner {
         path: PathBuf,
         load: LoadFn<T>,
         placeholder: &Arc<T>,
-        dependencies: fn(&T) -> &[PathBuf],
+        watching: Watching<T>,
     ) -> Handle<T> {
         let mut map = lock(map);
         if let Some(slot) = map.get(&key) {
@@ -560,7 +574,7 @@ impl Inner {
             path,
             load,
             placeholder: Arc::clone(placeholder),
-            dependencies,
+            watching,
             clock: Arc::clone(&self.clock),
             manager: Arc::downgrade(self),
             state: Mutex::new(SlotState {
@@ -749,7 +763,14 @@ impl AssetManager {
         let color_space = texture_use.color_space();
         let load = Arc::new(move |path: &Path| loader(path, color_space));
         let placeholder = &self.inner.texture_placeholders[texture_use as usize];
-        self.inner.get_or_insert(&self.inner.textures, (path.clone(), texture_use), path, load, placeholder, |_| &[])
+        self.inner.get_or_insert(
+            &self.inner.textures,
+            (path.clone(), texture_use),
+            path,
+            load,
+            placeholder,
+            Watching { dependencies: |_| &[], named_files: |_| Vec::new() },
+        )
     }
 
     /// The model file at `path` (`.gltf`, `.glb`, `.obj`), imported whole.
@@ -757,9 +778,14 @@ impl AssetManager {
         let path = canonical(path.as_ref());
         let loader = Arc::clone(&self.inner.model_loader);
         let load = Arc::new(move |path: &Path| loader(path));
-        self.inner.get_or_insert(&self.inner.models, path.clone(), path, load, &self.inner.model_placeholder, |m| {
-            &m.dependencies
-        })
+        self.inner.get_or_insert(
+            &self.inner.models,
+            path.clone(),
+            path,
+            load,
+            &self.inner.model_placeholder,
+            Watching { dependencies: |m| &m.dependencies, named_files: |p| crate::named_files(p) },
+        )
     }
 
     /// Same as [`Handle::wait`].

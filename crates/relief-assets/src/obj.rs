@@ -466,6 +466,18 @@ fn run_to_raw(text: &ObjText, run: &FaceRun) -> Result<RawPrimitive, (usize, Str
     })
 }
 
+/// The material libraries an OBJ names, read from its text alone, for watching a model whose
+/// import failed.
+pub fn named_files(path: &Path) -> Vec<PathBuf> {
+    let Ok(bytes) = crate::uri::read_bounded(path) else { return Vec::new() };
+    let model_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    String::from_utf8_lossy(&bytes)
+        .lines()
+        .filter_map(|line| line.trim_start().strip_prefix("mtllib").filter(|rest| rest.starts_with([' ', '\t'])))
+        .flat_map(|rest| library_paths(&model_dir, rest.trim()))
+        .collect()
+}
+
 /// The files an `mtllib` statement names: its whole text when that is a file (names may contain
 /// spaces), else each word (a statement may list several libraries).
 fn library_paths(model_dir: &Path, text: &str) -> Vec<PathBuf> {

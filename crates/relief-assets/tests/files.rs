@@ -800,3 +800,20 @@ fn mtl_colours_with_fewer_than_three_numbers_are_read_or_refused_without_panicki
     );
     assert_eq!(imported.meshes[0].mesh.triangle_count(), 1);
 }
+
+#[test]
+fn named_files_come_from_the_text_alone_even_when_the_import_fails() {
+    let dir = temp_dir("named-files");
+    let obj = write(&dir, "broken.obj", b"mtllib a.mtl\nmtllib  sub/b.mtl\nv 0 0 0\nf 1 2 3\n");
+    assert!(import(&obj).is_err(), "the face names vertices that do not exist");
+    assert_eq!(relief_assets::named_files(&obj), vec![dir.join("a.mtl"), dir.join("sub/b.mtl")]);
+    let gltf = write(
+        &dir,
+        "broken.gltf",
+        br#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":8,"uri":"gone.bin"}],"images":[{"uri":"maps/t.png"}]}"#,
+    );
+    assert!(import(&gltf).is_err(), "the buffer is missing");
+    let expected = vec![dir.join("gone.bin"), dir.join("maps/t.png"), dir.join("t.png")];
+    assert_eq!(relief_assets::named_files(&gltf), expected);
+    assert!(relief_assets::named_files(dir.join("nothing.glb")).is_empty());
+}

@@ -431,3 +431,42 @@ fn a_failed_texture_still_has_its_use_placeholder() {
     assert!(normal.wait(WAIT).error().is_some());
     assert_eq!(normal.placeholder().texel(0, 0), TextureUse::NormalMap.placeholder_texel());
 }
+
+#[test]
+fn a_model_that_failed_for_a_missing_buffer_loads_when_the_buffer_appears() {
+    let dir = temp_dir("late-buffer");
+    let fixture = std::fs::read_to_string(textured_triangle(&dir)).expect("fixture");
+    // The fixture's one buffer as an external file, which does not exist yet.
+    let (before, rest) = fixture.split_once("data:application/octet-stream;base64,").expect("a data URI buffer");
+    let (payload, after) = rest.split_once('"').expect("the URI's end");
+    let path = dir.join("late.gltf");
+    std::fs::write(&path, format!("{before}late.bin\"{after}")).expect("write model");
+    let bin: Vec<u8> = {
+        let alphabet = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let sextets: Vec<u32> = payload
+            .bytes()
+            .filter(|&c| c != b'=')
+            .map(|c| alphabet.iter().position(|&a| a == c).expect("base64") as u32)
+            .collect();
+        sextets
+            .chunks(4)
+            .flat_map(|c| {
+                let n = c.iter().fold(0u32, |acc, &s| acc << 6 | s) << (6 * (4 - c.len()));
+                n.to_be_bytes()[1..c.len()].to_vec()
+            })
+            .collect()
+    };
+    write_png(&dir.join("texture.png"), 1, [0, 0, 255, 255], SystemTime::now());
+    let manager = AssetManager::new().expect("manager");
+    let handle = manager.load_model(&path);
+    let failure = handle.wait(WAIT);
+    assert!(failure.error().is_some_and(|e| e.contains("late.bin")), "fails naming the buffer");
+    assert_eq!(manager.poll_changes(), 0, "nothing changed yet");
+
+    std::fs::write(dir.join("late.bin"), &bin).expect("write buffer");
+    assert_eq!(manager.poll_changes(), 1, "the buffer the file names appeared");
+    let model = handle.wait(WAIT).ready().cloned().expect("loads now");
+    assert_eq!(model.meshes[0].mesh.positions.len(), 3);
+    assert!(model.dependencies.contains(&dir.join("late.bin")));
+    std::fs::remove_dir_all(&dir).ok();
+}
