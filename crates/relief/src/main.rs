@@ -114,6 +114,10 @@ enum Command {
         /// model when it has none); `framed` always frames the model.
         #[arg(long, default_value = "file", value_parser = ["file", "framed"])]
         camera: String,
+        /// For a model file: add the default key and fill lights to the file's own lights (a file
+        /// with none gets them anyway).
+        #[arg(long)]
+        light_rig: bool,
     },
     /// Measure frame times of the demo: diffuse only vs normal-mapped on both paths.
     Bench(bench::BenchArgs),
@@ -220,6 +224,8 @@ struct RenderJob<'a> {
     culling_given: bool,
     /// `--camera framed`: ignore a model file's own camera.
     framed_camera: bool,
+    /// `--light-rig`: add the default lights to a model file's own.
+    light_rig: bool,
 }
 
 impl RenderJob<'_> {
@@ -341,6 +347,10 @@ fn render_model(job: &RenderJob<'_>, path: &Path) -> anyhow::Result<()> {
     let mut scene = imported.to_scene();
     if job.framed_camera {
         scene.camera = imported.framing_camera();
+    }
+    // A file without lights already got the rig in `to_scene`.
+    if job.light_rig && imported.nodes.iter().any(|n| n.light.is_some()) {
+        scene.lights.extend(relief_assets::default_light_rig());
     }
     let (ctx, target) = open_target(job.gpu, job.options.pipeline)?;
     let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
@@ -478,6 +488,7 @@ fn main() -> ExitCode {
             shading,
             tangents,
             camera,
+            light_rig,
         } => {
             let job = RenderJob {
                 gpu,
@@ -501,6 +512,7 @@ fn main() -> ExitCode {
                 pipeline_given: pipeline.is_some(),
                 culling_given: culling.is_some(),
                 framed_camera: camera == "framed",
+                light_rig: *light_rig,
             };
             check_out(out).and_then(|()| match scene {
                 Some(_) if demo != "cubes" || lights.is_some() => {

@@ -399,3 +399,33 @@ fn a_model_is_seen_through_its_own_camera_unless_framing_is_asked_for() {
     assert!(lit_pixels("framed") > 200, "the framing camera sees it");
     assert_refused(&["render", path_str(&model), "--camera", "orbit"], &[], 2, &["orbit", "file", "framed"]);
 }
+
+#[test]
+fn the_default_rig_can_join_a_models_own_lights() {
+    let gltf = r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_lights_punctual"],
+"extensions":{"KHR_lights_punctual":{"lights":[{"type":"point","intensity":0.01}]}},
+"buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,AACAvwAAgL8AAAAAAACAPwAAgL8AAAAAAAAAAAAAgD8AAAAA"}],
+"bufferViews":[{"buffer":0,"byteLength":36}],
+"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[-1,-1,0],"max":[1,1,0]}],
+"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+"nodes":[{"mesh":0},{"translation":[0,0,30],"extensions":{"KHR_lights_punctual":{"light":0}}}],
+"scenes":[{"nodes":[0,1]}],"scene":0}"#;
+    let dir = scratch_dir("light-rig");
+    let model = dir.join("dim.gltf");
+    std::fs::write(&model, gltf).unwrap();
+    let render = |extra: &[&str]| {
+        let out = dir.join(format!("rig-{}.png", extra.len()));
+        let mut args = small_render_args(path_str(&out), extra);
+        args.insert(1, path_str(&model));
+        let run = relief(&args);
+        assert_success(&run);
+        let image = open_rgb(&out);
+        let centre = image.get_pixel(32, 24).0;
+        (run.stdout, centre.iter().map(|&c| u32::from(c)).sum::<u32>())
+    };
+    let (own, dim) = render(&[]);
+    let (both, bright) = render(&["--light-rig"]);
+    assert!(own.contains("1 lights"), "{own}");
+    assert!(both.contains("3 lights"), "{both}");
+    assert!(bright > dim + 60, "the rig lights the triangle: {dim} then {bright}");
+}
