@@ -4,7 +4,11 @@
 use super::*;
 
 impl Importer {
-    pub(super) fn nodes(&mut self, document: &gltf::Document, mesh_instances: &[Vec<(usize, usize)>]) -> Result<(), ImportError> {
+    pub(super) fn nodes(
+        &mut self,
+        document: &gltf::Document,
+        mesh_instances: &[Vec<(usize, usize)>],
+    ) -> Result<(), ImportError> {
         let roots: Vec<gltf::Node> = match document.default_scene().or_else(|| document.scenes().next()) {
             Some(scene) => scene.nodes().collect(),
             None => {
