@@ -223,16 +223,47 @@ pub fn named_files(path: impl AsRef<Path>) -> Vec<std::path::PathBuf> {
     }
 }
 
+/// Decides whether an import may read a file other than the model itself (buffers, images,
+/// material libraries): `Err` says why not, and the import treats the file as unreadable (a
+/// buffer fails the import, a texture becomes the checker with a warning). The file is still
+/// listed in [`Imported::dependencies`].
+pub type ReadPolicy = std::sync::Arc<dyn Fn(&Path) -> Result<(), String> + Send + Sync>;
+
+/// How [`import_with`] imports.
+#[derive(Clone, Default)]
+pub struct ImportOptions {
+    /// `None` reads whatever the model names (regular files under 2 GiB); a sandbox sets one.
+    pub read_policy: Option<ReadPolicy>,
+}
+
+impl std::fmt::Debug for ImportOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ImportOptions").field("read_policy", &self.read_policy.as_ref().map(|_| "..")).finish()
+    }
+}
+
+impl ImportOptions {
+    /// `Ok` when the policy lets the import read `path`.
+    pub(crate) fn may_read(&self, path: &Path) -> Result<(), String> {
+        self.read_policy.as_ref().map_or(Ok(()), |policy| policy(path))
+    }
+}
+
 /// [`import`], also saying where the time went.
 pub fn import_timed(path: impl AsRef<Path>) -> Result<(Imported, ImportTimings), ImportError> {
+    import_with(path, &ImportOptions::default())
+}
+
+/// [`import_timed`] under `options` (a read policy for sandboxed callers).
+pub fn import_with(path: impl AsRef<Path>, options: &ImportOptions) -> Result<(Imported, ImportTimings), ImportError> {
     let path = path.as_ref();
     let started = std::time::Instant::now();
     let mut timings = ImportTimings::default();
     let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let imported = match extension.as_str() {
-        "gltf" | "glb" => gltf_import::import(path, &mut timings),
-        "obj" => obj::import(path),
-        e if ASSIMP_EXTENSIONS.contains(&e) => import_assimp(path, e),
+        "gltf" | "glb" => gltf_import::import(path, &mut timings, options),
+        "obj" => obj::import(path, options),
+        e if ASSIMP_EXTENSIONS.contains(&e) => import_assimp(path, e, options),
         _ => Err(ImportError::UnsupportedFormat {
             path: path.to_path_buf(),
             extension: if extension.is_empty() { "(none)".into() } else { format!(".{extension}") },
@@ -243,11 +274,11 @@ pub fn import_timed(path: impl AsRef<Path>) -> Result<(Imported, ImportTimings),
 }
 
 #[cfg(feature = "assimp")]
-fn import_assimp(path: &Path, _extension: &str) -> Result<Imported, ImportError> {
-    assimp::import(path)
+fn import_assimp(path: &Path, _extension: &str, options: &ImportOptions) -> Result<Imported, ImportError> {
+    assimp::import(path, options)
 }
 
 #[cfg(not(feature = "assimp"))]
-fn import_assimp(path: &Path, extension: &str) -> Result<Imported, ImportError> {
+fn import_assimp(path: &Path, extension: &str, _options: &ImportOptions) -> Result<Imported, ImportError> {
     Err(ImportError::AssimpNotBuilt { path: path.to_path_buf(), extension: format!(".{extension}") })
 }

@@ -67,6 +67,8 @@ struct ObjImporter {
     /// (file, sRGB, bump slot, -bm bits) → (texture, converted from a height map).
     textures: HashMap<(PathBuf, bool, bool, u32), (TextureId, bool)>,
     out: Imported,
+    /// The caller's read policy, consulted before each material library or texture is read.
+    options: crate::ImportOptions,
 }
 
 impl ObjImporter {
@@ -107,7 +109,7 @@ impl ObjImporter {
             return done;
         }
         let mut from_height = false;
-        let texture = match images::decode_file(&file) {
+        let texture = match self.options.may_read(&file).and_then(|()| images::decode_file(&file)) {
             Ok(decoded) if bump && decoded.is_greyscale() => {
                 from_height = true;
                 height_to_normal_texture(&decoded, statement.bump_multiplier)
@@ -522,7 +524,7 @@ fn load_mtl(path: &Path) -> Result<Vec<tobj::Material>, String> {
     parsed.map(|(materials, _)| materials).map_err(|e| e.to_string())
 }
 
-pub fn import(path: &Path) -> Result<Imported, ImportError> {
+pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, ImportError> {
     let bytes =
         crate::uri::read_bounded(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
     // Object and file names in old exports are often Latin-1; a stray byte should cost a
@@ -540,6 +542,7 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
         model_dir: model_dir.clone(),
         textures: HashMap::new(),
         out: Imported::default(),
+        options: options.clone(),
     };
 
     let mut material_of: HashMap<String, usize> = HashMap::new();
@@ -547,7 +550,7 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
     for library in &obj.libraries {
         for mtl_path in library_paths(&model_dir, library) {
             importer.out.dependencies.push(mtl_path.clone());
-            match load_mtl(&mtl_path) {
+            match importer.options.may_read(&mtl_path).and_then(|()| load_mtl(&mtl_path)) {
                 Ok(materials) => {
                     // Textures are relative to the library, not to the OBJ.
                     let mtl_dir = mtl_path.parent().map(Path::to_path_buf).unwrap_or_else(|| model_dir.clone());

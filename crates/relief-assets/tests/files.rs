@@ -817,3 +817,42 @@ fn named_files_come_from_the_text_alone_even_when_the_import_fails() {
     assert_eq!(relief_assets::named_files(&gltf), expected);
     assert!(relief_assets::named_files(dir.join("nothing.glb")).is_empty());
 }
+
+#[test]
+fn a_read_policy_is_asked_before_any_named_file_is_read() {
+    use relief_assets::{ImportOptions, import_with};
+    let base = temp_dir("read-policy");
+    let dir = base.join("model");
+    std::fs::create_dir_all(&dir).unwrap();
+    write(&base, "outside.png", &png());
+    let inside = dir.canonicalize().unwrap();
+    let asked = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let log = std::sync::Arc::clone(&asked);
+    let options = ImportOptions {
+        read_policy: Some(std::sync::Arc::new(move |path: &Path| {
+            log.lock().unwrap().push(path.to_path_buf());
+            let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+            if canonical.starts_with(&inside) { Ok(()) } else { Err("outside the sandbox".into()) }
+        })),
+    };
+    // OBJ: a valid PNG outside is refused, so the checker stands in with a warning.
+    write(&dir, "m.mtl", b"newmtl m\nmap_Kd ../outside.png\n");
+    let obj = write(&dir, "m.obj", b"mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl m\nf 1/1 2/1 3/1\n");
+    let (imported, _) = import_with(&obj, &options).unwrap();
+    let texture = &imported.textures[imported.materials[0].diffuse_texture.unwrap()];
+    assert_eq!(texture, &relief_assets::fallback_texture(ColorSpace::Srgb), "the outside PNG was not used");
+    assert!(imported.warnings.iter().any(|w| w.contains("outside the sandbox")), "{:?}", imported.warnings);
+    assert!(asked.lock().unwrap().contains(&dir.join("m.mtl")), "the library was asked about too");
+    assert!(imported.dependencies.contains(&dir.join("../outside.png")));
+    // Without a policy the same model reads it.
+    let free = import(&obj).unwrap();
+    assert_ne!(free.textures[free.materials[0].diffuse_texture.unwrap()], *texture);
+
+    // glTF: a buffer outside fails the import with the policy's reason.
+    let quad = Quad::default();
+    let (bin, json) = quad.build();
+    write(&base, "outside.bin", &bin);
+    let gltf = write(&dir, "q.gltf", json.replace("BUFFER_URI", r#","uri":"../outside.bin""#).as_bytes());
+    let e = import_with(&gltf, &options).map(|_| ()).unwrap_err();
+    assert!(matches!(e, ImportError::Buffer { .. }) && e.to_string().contains("outside the sandbox"), "{e}");
+}

@@ -439,10 +439,21 @@ pub(crate) fn load_model(
     let shared = shared(lua)?;
     let fail = |m: String| where_error(lua, format!("relief.load_model(\"{path}\"): {m}"));
     let resolved = resolve_readable(&shared.script_dir, &shared.allowed, path).map_err(fail)?;
-    let imported = relief_assets::import(&resolved).map_err(|e| fail(e.to_string()))?;
     // The model file was checked above; the files it names (textures, buffers, material
-    // libraries) must be inside the sandbox too. They were read by the importer, but a refused
-    // model is dropped here, so nothing of theirs reaches the scene or the script.
+    // libraries) must be inside the sandbox too. The importer asks before reading each, so one
+    // outside is never read; the check after the import then refuses the whole model, naming it.
+    let allowed = shared.allowed.clone();
+    let policy: relief_assets::ReadPolicy = std::sync::Arc::new(move |file: &std::path::Path| {
+        match file.canonicalize() {
+            Ok(canonical) if !allowed.iter().any(|root| canonical.starts_with(root)) => {
+                Err(format!("`{}` is outside the folders this script may read", file.display()))
+            }
+            // Inside, or not there at all (the read then fails as for any missing file).
+            _ => Ok(()),
+        }
+    });
+    let options = relief_assets::ImportOptions { read_policy: Some(policy) };
+    let (imported, _) = relief_assets::import_with(&resolved, &options).map_err(|e| fail(e.to_string()))?;
     for dependency in imported.dependencies.iter().filter(|d| d.is_file()) {
         let inside = dependency
             .canonicalize()

@@ -62,6 +62,9 @@ struct AssimpImporter {
     /// (texture identity, sRGB, height slot) → (texture, converted from a height map).
     textures: HashMap<(String, bool, bool), (TextureId, bool)>,
     out: Imported,
+    /// The caller's read policy, consulted before each texture file is read (Assimp reads the
+    /// model itself).
+    options: crate::ImportOptions,
 }
 
 fn floats<'a>(m: &'a AiMaterial, key: &str) -> Option<&'a [f32]> {
@@ -243,7 +246,7 @@ impl AssimpImporter {
                         self.out.dependencies.push(path);
                     }
                 }
-                images::decode_file(&resolved)
+                self.options.may_read(&resolved).and_then(|()| images::decode_file(&resolved))
             }
         };
         let mut from_height = false;
@@ -358,7 +361,7 @@ fn decompose(t: &russimp::Matrix4x4) -> Option<(Vec3, Quat, Vec3)> {
     ))
 }
 
-pub fn import(path: &Path) -> Result<Imported, ImportError> {
+pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, ImportError> {
     crate::uri::check_readable(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
     let fail = |message: String| ImportError::Assimp { path: path.to_path_buf(), message };
     let path_str = path.to_str().ok_or_else(|| fail("the path is not valid UTF-8, which Assimp requires".into()))?;
@@ -384,6 +387,7 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
         model_dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
         textures: HashMap::new(),
         out: Imported::default(),
+        options: options.clone(),
     };
     for m in &scene.materials {
         let material = importer.material(m);

@@ -70,6 +70,7 @@ impl Importer {
                 (image.index(), input)
             })
             .collect();
+        let policy = &self.options;
         let decoded = relief_core::parallel::run_jobs(
             inputs,
             threads,
@@ -84,10 +85,14 @@ impl Importer {
                 let result = match input {
                     Input::Bytes(bytes) => images::decode(bytes),
                     Input::Owned(bytes) => images::decode(&bytes),
-                    Input::File { file, beside } => images::decode_file(&file).or_else(|first| match beside {
-                        Some(beside) if beside.is_file() => images::decode_file(&beside),
-                        _ => Err(first),
-                    }),
+                    Input::File { file, beside } => {
+                        policy.may_read(&file).and_then(|()| images::decode_file(&file)).or_else(|first| match beside {
+                            Some(beside) if beside.is_file() => {
+                                policy.may_read(&beside).and_then(|()| images::decode_file(&beside))
+                            }
+                            _ => Err(first),
+                        })
+                    }
                     Input::Failed(e) => Err(e),
                 };
                 (index, result)

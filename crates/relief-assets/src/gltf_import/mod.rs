@@ -29,7 +29,9 @@ use relief_core::{AlphaMode, Material, NormalMapMode, Projection, ShadingModel};
 use crate::geometry::{self, GeometryError, MissingNormals, RawPrimitive, Shading};
 use crate::images::{self, Decoded};
 use crate::uri::{self, UriSource};
-use crate::{ImportError, ImportTimings, Imported, ImportedCamera, ImportedLight, ImportedLightKind, ImportedNode};
+use crate::{
+    ImportError, ImportOptions, ImportTimings, Imported, ImportedCamera, ImportedLight, ImportedLightKind, ImportedNode,
+};
 
 /// Extensions whose data this importer reads. A file that *requires* any other is refused; one that
 /// merely *uses* another is imported without it, with a warning.
@@ -53,7 +55,7 @@ const INFINITE_FAR: f32 = 1000.0;
 /// Elements an accessor without a buffer view (all zeros, perhaps with sparse values) may claim.
 const MAX_VIEWLESS_ELEMENTS: usize = 1 << 24;
 
-pub fn import(path: &Path, timings: &mut ImportTimings) -> Result<Imported, ImportError> {
+pub fn import(path: &Path, timings: &mut ImportTimings, options: &ImportOptions) -> Result<Imported, ImportError> {
     let started = Instant::now();
     let bytes =
         crate::uri::read_bounded(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
@@ -78,7 +80,7 @@ pub fn import(path: &Path, timings: &mut ImportTimings) -> Result<Imported, Impo
         out.warn(format!("{}: optional extension `{extension}` is not supported; ignored", path.display()));
     }
     let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let buffers = load_buffers(path, &base_dir, &document, blob, &mut out.dependencies)?;
+    let buffers = load_buffers(path, &base_dir, &document, blob, &mut out.dependencies, options)?;
     let mut importer = Importer {
         path: path.to_path_buf(),
         base_dir,
@@ -87,6 +89,7 @@ pub fn import(path: &Path, timings: &mut ImportTimings) -> Result<Imported, Impo
         textures: HashMap::new(),
         out,
         default_material: None,
+        options: options.clone(),
     };
     let threads = relief_core::parallel::available_threads();
     let read = started.elapsed();
@@ -153,6 +156,7 @@ fn load_buffers(
     document: &gltf::Document,
     mut blob: Option<Vec<u8>>,
     dependencies: &mut Vec<PathBuf>,
+    options: &ImportOptions,
 ) -> Result<Vec<Vec<u8>>, ImportError> {
     let mut buffers = Vec::new();
     for buffer in document.buffers() {
@@ -165,6 +169,7 @@ fn load_buffers(
                 UriSource::Data { bytes, .. } => bytes,
                 UriSource::File(file) => {
                     dependencies.push(file.clone());
+                    options.may_read(&file).map_err(&fail)?;
                     crate::uri::read_bounded(&file).map_err(|e| fail(format!("cannot read {}: {e}", file.display())))?
                 }
             },
@@ -234,6 +239,8 @@ struct Importer {
     textures: HashMap<TextureKey, TextureId>,
     out: Imported,
     default_material: Option<usize>,
+    /// The caller's read policy, consulted before each buffer or image file is read.
+    options: ImportOptions,
 }
 
 impl Importer {
