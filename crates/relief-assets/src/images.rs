@@ -64,6 +64,19 @@ impl Decoded {
     }
 }
 
+/// A height image (0..1 from black to white, red channel) to a tangent-space normal map, OpenGL
+/// convention, with the importers' shared slope (`geometry::BUMP_STRENGTH` × the file's bump
+/// multiplier): OBJ's `map_Bump` and Assimp's height slot.
+pub fn height_to_normal_texture(decoded: &Decoded, multiplier: f32) -> Texture {
+    use relief_core::heightmap::{HeightField, NormalFilter, normal_map_rgba8};
+    let w = decoded.width;
+    let field = HeightField::new(w, decoded.height, |x, y| {
+        f32::from(decoded.rgba8[(y as usize * w as usize + x as usize) * 4]) / 255.0
+    });
+    let rgba8 = normal_map_rgba8(&field, crate::geometry::BUMP_STRENGTH * multiplier, NormalFilter::Sobel);
+    Decoded { width: w, height: decoded.height, rgba8 }.to_texture(ColorSpace::Linear)
+}
+
 /// Decodes PNG, JPEG or WebP bytes (format sniffed from the content, not trusted from a name or MIME type).
 pub fn decode(bytes: &[u8]) -> Result<Decoded, String> {
     let mut reader =

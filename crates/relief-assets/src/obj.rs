@@ -19,13 +19,12 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3};
-use relief_core::heightmap::{HeightField, NormalFilter, normal_map_rgba8};
 use relief_core::normals::{FALLBACK_NORMAL, smooth_normals};
-use relief_core::texture::{ColorSpace, Texture, TextureId};
+use relief_core::texture::{ColorSpace, TextureId};
 use relief_core::{AlphaMode, Material, NormalMapMode};
 
 use crate::geometry::{self, GeometryError, MissingNormals, RawPrimitive, Shading};
-use crate::images::{self, Decoded};
+use crate::images;
 use crate::{ImportError, Imported, ImportedNode};
 
 /// A texture statement's options and file: `map_Bump -bm 0.5 -o 0 0 file name.png`.
@@ -112,7 +111,7 @@ impl ObjImporter {
         let texture = match self.options.may_read(&file).and_then(|()| images::decode_file(&file)) {
             Ok(decoded) if bump && decoded.is_greyscale() => {
                 from_height = true;
-                height_to_normal_texture(&decoded, statement.bump_multiplier)
+                images::height_to_normal_texture(&decoded, statement.bump_multiplier)
             }
             Ok(decoded) => decoded.to_texture(color_space),
             Err(e) => {
@@ -170,16 +169,6 @@ impl ObjImporter {
         }
         out
     }
-}
-
-/// A grey height image (0..1 from black to white) to a tangent-space normal map, OpenGL convention.
-fn height_to_normal_texture(decoded: &Decoded, multiplier: f32) -> Texture {
-    let w = decoded.width;
-    let field = HeightField::new(w, decoded.height, |x, y| {
-        f32::from(decoded.rgba8[(y as usize * w as usize + x as usize) * 4]) / 255.0
-    });
-    let rgba8 = normal_map_rgba8(&field, geometry::BUMP_STRENGTH * multiplier, NormalFilter::Sobel);
-    Decoded { width: w, height: decoded.height, rgba8 }.to_texture(ColorSpace::Linear)
 }
 
 /// What objects are called before any `o` or `g` (the name `tobj` gave them, kept so that mesh

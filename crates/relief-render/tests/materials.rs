@@ -33,11 +33,14 @@ fn at_z(z: f32) -> Mat4 {
 }
 
 fn render(ctx: &GpuContext, scene: &Scene, view: ViewMode) -> image::RgbaImage {
+    render_with(ctx, scene, &FrameOptions { view, clear_color: Vec3::ZERO, ..FrameOptions::default() })
+}
+
+fn render_with(ctx: &GpuContext, scene: &Scene, options: &FrameOptions) -> image::RgbaImage {
     let target = OffscreenTarget::new(ctx, SIZE, SIZE, 1).unwrap();
     let mut renderer = Renderer::new(ctx, target.format(), 1);
     let mut gpu = renderer.upload(ctx, scene).unwrap();
-    let options = FrameOptions { view, clear_color: Vec3::ZERO, ..FrameOptions::default() };
-    renderer.render(ctx, &mut gpu, scene, &target, &options).unwrap();
+    renderer.render(ctx, &mut gpu, scene, &target, options).unwrap();
     target.read_rgba8(ctx).unwrap()
 }
 
@@ -251,13 +254,7 @@ fn double_sided_materials_show_and_light_their_back_faces() {
                     clear_color: Vec3::ZERO,
                     ..FrameOptions::default()
                 };
-                let draw = |scene: &Scene| {
-                    let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
-                    let mut renderer = Renderer::new(&ctx, target.format(), 1);
-                    let mut gpu = renderer.upload(&ctx, scene).unwrap();
-                    renderer.render(&ctx, &mut gpu, scene, &target, &options).unwrap();
-                    *target.read_rgba8(&ctx).unwrap().get_pixel(SIZE / 2, SIZE / 2)
-                };
+                let draw = |scene: &Scene| *render_with(&ctx, scene, &options).get_pixel(SIZE / 2, SIZE / 2);
                 let front = draw(&scene_with(false, Mat4::IDENTITY));
                 let culled = draw(&scene_with(false, turned));
                 let back = draw(&scene_with(true, turned));
@@ -365,13 +362,7 @@ fn unlit_materials_show_their_base_colour_under_every_path_and_model() {
                     clear_color: Vec3::ZERO,
                     ..FrameOptions::default()
                 };
-                let draw = |scene: &Scene| {
-                    let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
-                    let mut renderer = Renderer::new(&ctx, target.format(), 1);
-                    let mut gpu = renderer.upload(&ctx, scene).unwrap();
-                    renderer.render(&ctx, &mut gpu, scene, &target, &options).unwrap();
-                    target.read_rgba8(&ctx).unwrap()
-                };
+                let draw = |scene: &Scene| render_with(&ctx, scene, &options);
                 let what = format!("{backend} {pipeline:?} {path:?} {model:?} forced {forced:?}");
                 let unlit = draw(&scene_with(true, model));
                 let wrong = unlit.pixels().filter(|p| !close(p, expected, 1)).count();

@@ -31,8 +31,7 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
 use glam::{Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
-use relief_core::heightmap::{HeightField, NormalFilter, normal_map_rgba8};
-use relief_core::texture::{ColorSpace, Texture, TextureId};
+use relief_core::texture::{ColorSpace, TextureId};
 use relief_core::{AlphaMode, Material, NormalMapMode, Projection};
 use russimp::RussimpError;
 use russimp::camera::Camera as AiCamera;
@@ -120,17 +119,6 @@ pub fn looks_like_normal_map(decoded: &Decoded) -> bool {
         })
         .count();
     bluish * 100 >= total * 60
-}
-
-/// A height image (0..1 from black to white, red channel) to a tangent-space normal map, OpenGL
-/// convention.
-fn height_to_normal_texture(decoded: &Decoded, multiplier: f32) -> Texture {
-    let w = decoded.width;
-    let field = HeightField::new(w, decoded.height, |x, y| {
-        f32::from(decoded.rgba8[(y as usize * w as usize + x as usize) * 4]) / 255.0
-    });
-    let rgba8 = normal_map_rgba8(&field, geometry::BUMP_STRENGTH * multiplier, NormalFilter::Sobel);
-    Decoded { width: w, height: decoded.height, rgba8 }.to_texture(ColorSpace::Linear)
 }
 
 /// Decodes TGA bytes, with the same size and allocation limits as [`images::decode`].
@@ -253,7 +241,7 @@ impl AssimpImporter {
         let texture = match decoded {
             Ok(decoded) if height_slot && !looks_like_normal_map(&decoded) => {
                 from_height = true;
-                height_to_normal_texture(&decoded, multiplier)
+                images::height_to_normal_texture(&decoded, multiplier)
             }
             Ok(decoded) => decoded.to_texture(color_space),
             Err(e) => {
