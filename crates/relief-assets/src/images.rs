@@ -29,6 +29,7 @@ pub fn fallback_texture(color_space: ColorSpace) -> Texture {
         wrap_u: Default::default(),
         wrap_v: Default::default(),
         mipmaps: false,
+        mips: Vec::new(),
     }
 }
 
@@ -51,6 +52,7 @@ impl Decoded {
             wrap_u: Default::default(),
             wrap_v: Default::default(),
             mipmaps: true,
+            mips: Vec::new(),
         }
     }
 

@@ -201,6 +201,8 @@ pub struct ImportTimings {
     pub geometry: std::time::Duration,
     /// Thread time inside tangent generation, summed over the threads that did it.
     pub tangents_thread_time: std::time::Duration,
+    /// Building every texture's mip chain (in parallel across textures), for every format.
+    pub mips: std::time::Duration,
     pub total: std::time::Duration,
 }
 
@@ -269,6 +271,22 @@ pub fn import_with(path: impl AsRef<Path>, options: &ImportOptions) -> Result<(I
             extension: if extension.is_empty() { "(none)".into() } else { format!(".{extension}") },
         }),
     }?;
+    // Here rather than at upload, so that the chains are built on the caller's (loader) thread
+    // and an upload on the frame's thread only copies them.
+    let building = std::time::Instant::now();
+    let mut imported = imported;
+    let textures = std::mem::take(&mut imported.textures);
+    imported.textures = relief_core::parallel::run_jobs(
+        textures,
+        relief_core::parallel::available_threads(),
+        usize::MAX,
+        |t| t.rgba8.len(),
+        |mut t, _| {
+            t.build_mips();
+            t
+        },
+    );
+    timings.mips = building.elapsed();
     timings.total = started.elapsed();
     Ok((imported, timings))
 }

@@ -638,7 +638,12 @@ impl Default for AssetManagerBuilder {
             idle_timeout: DEFAULT_IDLE_TIMEOUT,
             clock: Arc::new(SystemClock::new()),
             texture_loader: Arc::new(|path, color_space| {
-                crate::images::decode_file(path).map(|decoded| decoded.to_texture(color_space))
+                crate::images::decode_file(path).map(|decoded| {
+                    let mut texture = decoded.to_texture(color_space);
+                    // On the loader thread, so the frame that uploads it only copies.
+                    texture.build_mips();
+                    texture
+                })
             }),
             model_loader: Arc::new(|path| crate::import(path).map_err(|e| e.to_string())),
         }
@@ -692,6 +697,7 @@ impl AssetManagerBuilder {
                 wrap_u: Default::default(),
                 wrap_v: Default::default(),
                 mipmaps: false,
+                mips: Vec::new(),
             })
         };
         Ok(AssetManager {

@@ -846,7 +846,10 @@ fn a_read_policy_is_asked_before_any_named_file_is_read() {
     assert!(imported.dependencies.contains(&dir.join("../outside.png")));
     // Without a policy the same model reads it.
     let free = import(&obj).unwrap();
-    assert_ne!(free.textures[free.materials[0].diffuse_texture.unwrap()], *texture);
+    let read = &free.textures[free.materials[0].diffuse_texture.unwrap()];
+    assert_ne!(read, texture);
+    // Imports build mip chains on the importing thread, so the upload only copies them.
+    assert!(read.has_mips(), "{} mip levels", read.mips.len());
 
     // glTF: a buffer outside fails the import with the policy's reason.
     let quad = Quad::default();

@@ -472,21 +472,28 @@ impl Renderer {
         let changed: Vec<usize> = (0..scene.textures.len())
             .filter(|&i| !gpu.textures.get(i).is_some_and(|(source, _)| Arc::ptr_eq(source, &scene.textures[i])))
             .collect();
-        // Mip chains are the CPU-heavy part of an upload; build them for all textures at once.
+        // Mip chains are the CPU-heavy part of an upload. Imported textures bring theirs (built on
+        // the loader threads); the others' are built here, all at once.
         let mut chains = relief_core::parallel::run_jobs(
-            changed.iter().map(|&i| &scene.textures[i]).collect(),
+            changed.iter().map(|&i| &scene.textures[i]).filter(|t| !t.has_mips()).collect(),
             relief_core::parallel::available_threads(),
             usize::MAX,
             |t| t.rgba8.len(),
-            |t, _| texture::mip_levels(t),
+            |t, _| t.mip_chain(),
         )
         .into_iter();
         for &i in &changed {
             let texture = &scene.textures[i];
-            let levels = chains.next().unwrap_or_default();
+            let built;
+            let levels = if texture.has_mips() {
+                texture.mips.as_slice()
+            } else {
+                built = chains.next().unwrap_or_default();
+                built.as_slice()
+            };
             textures_changed = true;
             let uploaded =
-                (texture.clone(), texture::upload_with_mips(ctx, i, texture, &levels, &format!("relief texture {i}"))?);
+                (texture.clone(), texture::upload_with_mips(ctx, i, texture, levels, &format!("relief texture {i}"))?);
             if i < gpu.textures.len() {
                 gpu.textures[i] = uploaded;
             } else {

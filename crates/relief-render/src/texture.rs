@@ -2,8 +2,7 @@
 //! CPU (in linear light for sRGB images, so mips do not darken), and samplers from the texture's
 //! filter and wrap modes.
 
-use relief_core::shading::{linear_to_srgb, srgb_to_linear};
-use relief_core::texture::{ColorSpace, Filter, Texture, Wrap};
+use relief_core::texture::{ColorSpace, Filter, MipLevel, Texture, Wrap};
 
 use crate::GpuContext;
 
@@ -23,41 +22,6 @@ pub struct TextureTooLarge {
     pub max: u32,
 }
 
-/// Halves an RGBA8 image (box filter, odd edges clamped), averaging colour in linear light when
-/// `srgb`; alpha is always linear.
-pub fn downsample(width: u32, height: u32, data: &[u8], srgb: bool) -> (u32, u32, Vec<u8>) {
-    let (w2, h2) = ((width / 2).max(1), (height / 2).max(1));
-    // One table lookup per texel channel instead of a power function: the inputs are only 256 codes.
-    static DECODE: std::sync::OnceLock<[[f32; 256]; 2]> = std::sync::OnceLock::new();
-    let tables = DECODE.get_or_init(|| {
-        let linear: [f32; 256] = std::array::from_fn(|c| c as f32 / 255.0);
-        [linear, linear.map(srgb_to_linear)]
-    });
-    let table = &tables[usize::from(srgb)];
-    let decode = |c: u8| table[c as usize];
-    let encode = |c: f32| ((if srgb { linear_to_srgb(c) } else { c.clamp(0.0, 1.0) }) * 255.0).round() as u8;
-    let mut out = Vec::with_capacity(w2 as usize * h2 as usize * 4);
-    for y in 0..h2 {
-        for x in 0..w2 {
-            let mut sum = [0.0f32; 4];
-            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                let sx = (x * 2 + dx).min(width - 1) as usize;
-                let sy = (y * 2 + dy).min(height - 1) as usize;
-                let i = (sy * width as usize + sx) * 4;
-                for c in 0..3 {
-                    sum[c] += decode(data[i + c]);
-                }
-                sum[3] += data[i + 3] as f32 / 255.0;
-            }
-            for (c, s) in sum.iter().enumerate() {
-                let avg = s / 4.0;
-                out.push(if c == 3 { (avg * 255.0).round() as u8 } else { encode(avg) });
-            }
-        }
-    }
-    (w2, h2, out)
-}
-
 fn address_mode(wrap: Wrap) -> wgpu::AddressMode {
     match wrap {
         Wrap::Repeat => wgpu::AddressMode::Repeat,
@@ -73,33 +37,25 @@ fn filter_mode(filter: Filter) -> wgpu::FilterMode {
     }
 }
 
-/// Mip levels 1 and up of a texture that wants mipmaps (none otherwise): CPU work only, so
-/// [`crate::Renderer::upload`] builds the chains of many textures in parallel.
-pub fn mip_levels(texture: &Texture) -> Vec<(u32, u32, Vec<u8>)> {
-    if !texture.mipmaps {
-        return Vec::new();
-    }
-    let srgb = texture.color_space == ColorSpace::Srgb;
-    let count = texture.width.max(texture.height).ilog2();
-    let mut levels: Vec<(u32, u32, Vec<u8>)> = Vec::with_capacity(count as usize);
-    for _ in 0..count {
-        let (w, h, data) =
-            levels.last().map_or((texture.width, texture.height, &texture.rgba8), |(w, h, d)| (*w, *h, d));
-        levels.push(downsample(w, h, data, srgb));
-    }
-    levels
-}
-
+/// Uploads a texture with its mip chain: the one it carries ([`Texture::has_mips`]), else one
+/// built here.
 pub fn upload(ctx: &GpuContext, index: usize, texture: &Texture, label: &str) -> Result<GpuTexture, TextureTooLarge> {
-    upload_with_mips(ctx, index, texture, &mip_levels(texture), label)
+    let built;
+    let levels = if texture.has_mips() {
+        texture.mips.as_slice()
+    } else {
+        built = texture.mip_chain();
+        built.as_slice()
+    };
+    upload_with_mips(ctx, index, texture, levels, label)
 }
 
-/// [`upload`] with the mip levels already built by [`mip_levels`].
+/// [`upload`] with the mip levels given (levels 1 and down; empty for none).
 pub fn upload_with_mips(
     ctx: &GpuContext,
     index: usize,
     texture: &Texture,
-    levels: &[(u32, u32, Vec<u8>)],
+    levels: &[MipLevel],
     label: &str,
 ) -> Result<GpuTexture, TextureTooLarge> {
     let max = ctx.device.limits().max_texture_dimension_2d;
@@ -120,7 +76,7 @@ pub fn upload_with_mips(
         view_formats: &[],
     });
     let level0 = (texture.width, texture.height, texture.rgba8.as_slice());
-    let all = std::iter::once(level0).chain(levels.iter().map(|(w, h, d)| (*w, *h, d.as_slice())));
+    let all = std::iter::once(level0).chain(levels.iter().map(|l| (l.width, l.height, l.rgba8.as_slice())));
     for (mip, (w, h, data)) in all.enumerate() {
         ctx.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
@@ -151,41 +107,4 @@ pub fn upload_with_mips(
         ..Default::default()
     });
     Ok(GpuTexture { texture: gpu, view, sampler })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn mip_chains_run_down_to_one_texel() {
-        let rgba8: Vec<u8> = (0..8 * 2 * 4).map(|i| (i * 7 % 256) as u8).collect();
-        let mut t = Texture::new(8, 2, rgba8, ColorSpace::Srgb).unwrap();
-        let levels = mip_levels(&t);
-        let sizes: Vec<(u32, u32)> = levels.iter().map(|(w, h, _)| (*w, *h)).collect();
-        assert_eq!(sizes, vec![(4, 1), (2, 1), (1, 1)]);
-        assert_eq!(levels[0].2, downsample(8, 2, &t.rgba8, true).2);
-        assert_eq!(levels[2].2, downsample(2, 1, &levels[1].2, true).2);
-        t.mipmaps = false;
-        assert!(mip_levels(&t).is_empty());
-    }
-
-    #[test]
-    fn srgb_downsampling_averages_light_not_codes() {
-        // Black and white average to 50 % light, which sRGB stores as 188, not 128.
-        let data = [0, 0, 0, 255, 255, 255, 255, 255, 0, 0, 0, 255, 255, 255, 255, 255];
-        let (w, h, out) = downsample(2, 2, &data, true);
-        assert_eq!((w, h), (1, 1));
-        assert_eq!(out, vec![188, 188, 188, 255]);
-        let (_, _, linear) = downsample(2, 2, &data, false);
-        assert_eq!(linear, vec![128, 128, 128, 255]);
-    }
-
-    #[test]
-    fn odd_sizes_clamp_at_the_edge() {
-        let data: Vec<u8> = (0..3 * 4).map(|i| if i % 4 == 3 { 255 } else { (i / 4 * 100) as u8 }).collect();
-        let (w, h, out) = downsample(3, 1, &data, false);
-        assert_eq!((w, h), (1, 1));
-        assert_eq!(out[0], 50);
-    }
 }

@@ -375,3 +375,39 @@ fn unlit_materials_show_their_base_colour_under_every_path_and_model() {
         }
     }
 }
+
+#[test]
+fn a_texture_that_brings_its_mip_chain_is_drawn_with_it() {
+    use relief_core::material::UvTransform;
+    use relief_core::texture::MipLevel;
+    // White at full size; the chain it carries is black, which only minification can show.
+    let mut texture = Texture::new(64, 64, vec![255; 64 * 64 * 4], ColorSpace::Srgb).unwrap();
+    let built = texture.mip_chain();
+    texture.mips = built
+        .iter()
+        .map(|l| MipLevel { width: l.width, height: l.height, rgba8: [0, 0, 0, 255].repeat(l.rgba8.len() / 4) })
+        .collect();
+    assert!(texture.has_mips());
+    let scene_with = |texture: Texture| Scene {
+        meshes: vec![primitives::quad(2.0, 2.0).into()],
+        textures: vec![texture.into()],
+        materials: vec![Material {
+            diffuse_texture: Some(0),
+            // 16 repeats over 64 pixels: about 4 pixels a repeat of 64 texels, mip level 4.
+            diffuse_uv: UvTransform { scale: glam::Vec2::splat(16.0), ..UvTransform::default() },
+            unlit: true,
+            ..Material::default()
+        }],
+        objects: vec![Object { mesh: 0, material: 0, world_from_local: Mat4::IDENTITY }],
+        camera: ortho_camera(),
+        ..Scene::default()
+    };
+    let without = Texture { mips: Vec::new(), ..texture.clone() };
+    for (backend, ctx) in common::contexts() {
+        let carried = render(&ctx, &scene_with(texture.clone()), ViewMode::Shaded);
+        let rebuilt = render(&ctx, &scene_with(without.clone()), ViewMode::Shaded);
+        let (c, r) = (carried.get_pixel(SIZE / 2, SIZE / 2), rebuilt.get_pixel(SIZE / 2, SIZE / 2));
+        assert!(c[0] < 40, "{backend}: the carried black chain is sampled ({c:?})");
+        assert!(r[0] > 215, "{backend}: a chain built from the white image is white ({r:?})");
+    }
+}

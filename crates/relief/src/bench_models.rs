@@ -31,6 +31,7 @@ struct LoadRun {
     import: f64,
     parse: f64,
     decode: f64,
+    mips: f64,
     geometry: f64,
     tangents: f64,
     upload: f64,
@@ -55,15 +56,15 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     );
     println!("\nLoad to first frame (ms, medians; the phases are wall time inside the import):");
     println!(
-        "| model | triangles | cold first run | total | import | of which read+parse | image decode | geometry+tangents | tangent thread time | upload (with mipmaps) | first frame |"
+        "| model | triangles | cold first run | total | import | of which read+parse | image decode | mipmaps | geometry+tangents | tangent thread time | upload | first frame |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut tangent_inputs = Vec::new();
     for (name, relative) in MODELS {
         let path = assets.join(relative);
         if path.extension().is_some_and(|e| e == "ply") && !cfg!(feature = "assimp") {
             println!(
-                "| {name} | — | skipped: PLY is read through Assimp; build with `--features assimp` | | | | | | | | |"
+                "| {name} | — | skipped: PLY is read through Assimp; build with `--features assimp` | | | | | | | | | |"
             );
             continue;
         }
@@ -81,11 +82,12 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let phases_known = path.extension().is_some_and(|e| e == "gltf" || e == "glb");
         let phase = |f: fn(&LoadRun) -> f64| if phases_known { format!("{:.1}", med(f)) } else { "—".into() };
         println!(
-            "| {name} | {triangles} | {cold:.1} | {:.1} | {:.1} | {} | {} | {} | {} | {:.1} | {:.1} |",
+            "| {name} | {triangles} | {cold:.1} | {:.1} | {:.1} | {} | {} | {:.1} | {} | {} | {:.1} | {:.1} |",
             med(|r| r.total),
             med(|r| r.import),
             phase(|r| r.parse),
             phase(|r| r.decode),
+            med(|r| r.mips),
             phase(|r| r.geometry),
             phase(|r| r.tangents),
             med(|r| r.upload),
@@ -166,6 +168,7 @@ fn load_to_first_frame(
         import: ms(imported_at),
         parse: ms(timings.read_and_parse),
         decode: ms(timings.decode),
+        mips: ms(timings.mips),
         geometry: ms(timings.geometry),
         tangents: ms(timings.tangents_thread_time),
         upload: ms(uploaded),
