@@ -13,10 +13,22 @@ use glam::{Mat4, UVec3, Vec3, Vec4Swizzles};
 
 use crate::{Light, LightKind};
 
-/// Screen-tile side in pixels.
+/// Screen-tile side in pixels for targets up to about 2048×2048; larger targets double it (see
+/// [`MAX_TILES_PER_SLICE`]).
 pub const TILE_PX: u32 = 16;
 /// Depth slices between the near and far planes.
 pub const SLICES: u32 = 32;
+/// The most tiles one depth slice may have. The compute culling runs one invocation per (light,
+/// slice) and loops over the slice's tiles that the light covers, so this bounds the iterations of
+/// any one invocation. Mesa's software rasterisers (llvmpipe for GL, lavapipe for Vulkan) end every
+/// loop of an invocation after [`SHADER_LOOP_BUDGET`] iterations in total, silently: before this
+/// bound, one invocation per light walked every cluster of a 1920×1080 grid (261,120) and the lists
+/// stopped after the first 65,535, so a light covering the view vanished from all deeper clusters.
+/// A larger target gets larger tiles instead of more of them.
+pub const MAX_TILES_PER_SLICE: u32 = 16_384;
+/// Loop iterations, all loops of one shader invocation together, after which Mesa's gallivm
+/// (llvmpipe, lavapipe) stops looping without an error (`LP_MAX_TGSI_LOOP_ITERATIONS`).
+pub const SHADER_LOOP_BUDGET: u32 = 65_535;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClusterGrid {
@@ -54,16 +66,13 @@ pub struct ClusterLists {
 impl ClusterGrid {
     pub fn new(width: u32, height: u32, near: f32, far: f32) -> Self {
         let near = near.max(1e-4);
-        Self {
-            tiles_x: width.div_ceil(TILE_PX).max(1),
-            tiles_y: height.div_ceil(TILE_PX).max(1),
-            slices: SLICES,
-            tile_px: TILE_PX,
-            near,
-            far: far.max(near * 1.001),
-            width,
-            height,
+        let tiles = |px: u32| (width.div_ceil(px).max(1), height.div_ceil(px).max(1));
+        let mut tile_px = TILE_PX;
+        while tiles(tile_px).0 * tiles(tile_px).1 > MAX_TILES_PER_SLICE {
+            tile_px *= 2;
         }
+        let (tiles_x, tiles_y) = tiles(tile_px);
+        Self { tiles_x, tiles_y, slices: SLICES, tile_px, near, far: far.max(near * 1.001), width, height }
     }
 
     pub fn count(&self) -> usize {

@@ -129,6 +129,12 @@ impl GpuContext {
         format!("{:?} on {} ({})", info.backend, info.name, info.driver_info)
     }
 
+    /// True on a CPU adapter (Mesa's llvmpipe and lavapipe), whose shaders stop looping after
+    /// [`relief_core::clusters::SHADER_LOOP_BUDGET`] iterations per invocation, without an error.
+    pub fn loop_limited(&self) -> bool {
+        self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+    }
+
     pub fn backend(&self) -> wgpu::Backend {
         self.adapter.get_info().backend
     }

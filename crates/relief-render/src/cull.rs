@@ -8,8 +8,8 @@ use glam::{Mat4, Vec3};
 use relief_core::Light;
 use relief_core::clusters::ClusterGrid;
 
-use crate::GpuContext;
 use crate::storage::GrowBuffer;
+use crate::{GpuContext, RenderError};
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -109,7 +109,9 @@ impl GpuCuller {
     }
 
     /// Records the culling passes into `encoder`, sizing `headers` and `indices` first. Returns true
-    /// when either buffer was replaced (the frame bind group must then be rebuilt).
+    /// when either buffer was replaced (the frame bind group must then be rebuilt). Refuses, rather
+    /// than truncating lists, a frame whose lights need more workgroups than one dispatch may have
+    /// or more list entries than one storage binding holds.
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -123,8 +125,16 @@ impl GpuCuller {
         light_buffer: &GrowBuffer,
         headers: &mut GrowBuffer,
         indices: &mut GrowBuffer,
-    ) -> bool {
+    ) -> Result<bool, RenderError> {
         let clusters = grid.count();
+        let limits = ctx.device.limits();
+        let light_groups = (lights.len() as u32).div_ceil(64).max(1);
+        if light_groups > limits.max_compute_workgroups_per_dimension {
+            return Err(RenderError::TooManyLights {
+                lights: lights.len(),
+                max: limits.max_compute_workgroups_per_dimension as usize * 64,
+            });
+        }
         if self.boxes_key != Some((*grid, clip_from_view)) {
             let flat: Vec<[f32; 4]> =
                 aabbs.iter().flat_map(|(lo, hi)| [lo.extend(0.0).to_array(), hi.extend(0.0).to_array()]).collect();
@@ -139,8 +149,10 @@ impl GpuCuller {
             .map(|b| b.cluster_count())
             .sum::<usize>()
             + clusters;
-        let max = ctx.device.limits().max_storage_buffer_binding_size as usize / 4;
-        let capacity = capacity.min(max);
+        let max = limits.max_storage_buffer_binding_size as usize / 4;
+        if capacity > max {
+            return Err(RenderError::ClusterListsTooLarge { lights: lights.len(), entries: capacity, max });
+        }
         self.counts.ensure(ctx, clusters as u64 * 4);
         let mut grown = headers.ensure(ctx, clusters as u64 * 8);
         grown |= indices.ensure(ctx, capacity as u64 * 4);
@@ -166,17 +178,21 @@ impl GpuCuller {
             ],
         });
         encoder.clear_buffer(&self.counts.buffer, 0, Some(clusters as u64 * 4));
-        let light_groups = (lights.len() as u32).div_ceil(64).max(1);
         let cluster_groups = (clusters as u32).div_ceil(64).max(1);
         let mut pass = encoder
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("relief cull"), timestamp_writes: None });
         pass.set_bind_group(0, &bind_group, &[]);
-        for (pipeline, groups) in
-            [(&self.count, light_groups), (&self.scan, 1), (&self.fill, light_groups), (&self.finish, cluster_groups)]
-        {
+        // Count and fill: one invocation per (light, slice), so that no invocation loops over more
+        // than one slice's tiles (see `ClusterGrid::new`).
+        for (pipeline, groups) in [
+            (&self.count, [light_groups, grid.slices]),
+            (&self.scan, [1, 1]),
+            (&self.fill, [light_groups, grid.slices]),
+            (&self.finish, [cluster_groups, 1]),
+        ] {
             pass.set_pipeline(pipeline);
-            pass.dispatch_workgroups(groups, 1, 1);
+            pass.dispatch_workgroups(groups[0], groups[1], 1);
         }
-        grown
+        Ok(grown)
     }
 }

@@ -97,6 +97,16 @@ pub enum RenderError {
     Texture(#[from] TextureTooLarge),
     #[error("the scene has {lights} lights; this adapter's storage buffers hold at most {max}")]
     TooManyLights { lights: usize, max: usize },
+    #[error(
+        "the {lights} lights' cluster lists could need {entries} entries; this adapter's storage buffers hold \
+         at most {max}: use fewer or shorter-range lights, or --culling off"
+    )]
+    ClusterListsTooLarge { lights: usize, entries: usize, max: usize },
+    #[error(
+        "{lights} lights with culling off: on this software adapter a pixel can loop over at most {max} \
+         lights (Mesa ends longer shader loops early); use --culling on"
+    )]
+    TooManyUnculledLights { lights: usize, max: usize },
     #[error("target format {0:?} or sample count {1} differs from the renderer's; create a renderer for it")]
     TargetMismatch(wgpu::TextureFormat, u32),
     #[error("the deferred pipeline renders without MSAA: use a target with one sample (--msaa 1)")]
@@ -104,6 +114,11 @@ pub enum RenderError {
     #[error("material {material}: its custom shader does not compile: {message}")]
     Shader { material: usize, message: String },
 }
+
+/// The most lights an unculled frame may have on an adapter with a shader loop budget
+/// ([`GpuContext::loop_limited`]): [`relief_core::clusters::SHADER_LOOP_BUDGET`] less a margin for
+/// the fragment shader's other loops.
+pub const MAX_UNCULLED_LIGHTS_SOFTWARE: usize = relief_core::clusters::SHADER_LOOP_BUDGET as usize - 535;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
@@ -803,6 +818,14 @@ impl Renderer {
         if scene.lights.len() > max {
             return Err(RenderError::TooManyLights { lights: scene.lights.len(), max });
         }
+        // Unculled, every fragment loops over every light; on Mesa's software rasterisers the loop
+        // would stop silently at their loop budget and drop the lights after it.
+        if !culled && ctx.loop_limited() && scene.lights.len() > MAX_UNCULLED_LIGHTS_SOFTWARE {
+            return Err(RenderError::TooManyUnculledLights {
+                lights: scene.lights.len(),
+                max: MAX_UNCULLED_LIGHTS_SOFTWARE,
+            });
+        }
         let raw: Vec<LightRaw> = scene.lights.iter().map(LightRaw::from_light).collect();
         let mut grown = self.lights.write(ctx, bytemuck::cast_slice(&raw));
         if culled {
@@ -828,7 +851,7 @@ impl Renderer {
                         &self.lights,
                         &mut self.cluster_headers,
                         &mut self.cluster_indices,
-                    );
+                    )?;
                 }
                 if grown {
                     self.rebuild_frame_bind_group(ctx);
@@ -836,12 +859,12 @@ impl Renderer {
                 return Ok(());
             }
             let lists = grid.assign_with(aabbs, &scene.lights, scene.camera.view_from_world(), clip_from_view);
-            let index_bytes = lists.indices.len() * 4;
-            if index_bytes as u64 > ctx.device.limits().max_storage_buffer_binding_size {
-                return Err(RenderError::TooManyLights {
+            let max_entries = ctx.device.limits().max_storage_buffer_binding_size as usize / 4;
+            if lists.indices.len() > max_entries {
+                return Err(RenderError::ClusterListsTooLarge {
                     lights: scene.lights.len(),
-                    max: scene.lights.len() * ctx.device.limits().max_storage_buffer_binding_size as usize
-                        / index_bytes.max(1),
+                    entries: lists.indices.len(),
+                    max: max_entries,
                 });
             }
             grown |= self.cluster_headers.write(ctx, bytemuck::cast_slice(&lists.headers));

@@ -2,6 +2,12 @@
 // Per light: its screen/depth cluster range, then a sphere-vs-box test per cluster in it. Passes:
 // count (atomic per cluster), scan (prefix sums into offsets, one workgroup), fill (atomic cursors),
 // finish (counts into the headers the shading passes read).
+//
+// Count and fill run one invocation per (light, depth slice): x is the light, y the slice. Mesa's
+// llvmpipe and lavapipe stop every loop of an invocation, silently, after 65,535 iterations in
+// total, so no invocation may walk more than one slice's tiles (at most MAX_TILES_PER_SLICE, which
+// ClusterGrid::new keeps by growing the tiles). One invocation per light walking all its clusters
+// lost every cluster after the 65,535th at 1920×1080.
 
 struct Cull {
     view_from_world: mat4x4<f32>,
@@ -111,20 +117,19 @@ fn cluster_at(x: u32, y: u32, z: u32) -> u32 {
 
 @compute @workgroup_size(64)
 fn cs_count(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= cull.counts.x {
+    if id.x >= cull.counts.x || id.y >= cull.grid.z {
         return;
     }
     let r = light_range(lights[id.x]);
-    if !r.valid {
+    let z = id.y;
+    if !r.valid || z < r.lo.z || z > r.hi.z {
         return;
     }
-    for (var z = r.lo.z; z <= r.hi.z; z++) {
-        for (var y = r.lo.y; y <= r.hi.y; y++) {
-            for (var x = r.lo.x; x <= r.hi.x; x++) {
-                let c = cluster_at(x, y, z);
-                if reaches(r, c) {
-                    atomicAdd(&cluster_counts[c], 1u);
-                }
+    for (var y = r.lo.y; y <= r.hi.y; y++) {
+        for (var x = r.lo.x; x <= r.hi.x; x++) {
+            let c = cluster_at(x, y, z);
+            if reaches(r, c) {
+                atomicAdd(&cluster_counts[c], 1u);
             }
         }
     }
@@ -167,22 +172,21 @@ fn cs_scan(@builtin(local_invocation_id) lid: vec3<u32>) {
 
 @compute @workgroup_size(64)
 fn cs_fill(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= cull.counts.x {
+    if id.x >= cull.counts.x || id.y >= cull.grid.z {
         return;
     }
     let r = light_range(lights[id.x]);
-    if !r.valid {
+    let z = id.y;
+    if !r.valid || z < r.lo.z || z > r.hi.z {
         return;
     }
-    for (var z = r.lo.z; z <= r.hi.z; z++) {
-        for (var y = r.lo.y; y <= r.hi.y; y++) {
-            for (var x = r.lo.x; x <= r.hi.x; x++) {
-                let c = cluster_at(x, y, z);
-                if reaches(r, c) {
-                    let at = cluster_headers[c].x + atomicAdd(&cluster_counts[c], 1u);
-                    if at < cull.counts.z {
-                        cluster_indices[at] = id.x;
-                    }
+    for (var y = r.lo.y; y <= r.hi.y; y++) {
+        for (var x = r.lo.x; x <= r.hi.x; x++) {
+            let c = cluster_at(x, y, z);
+            if reaches(r, c) {
+                let at = cluster_headers[c].x + atomicAdd(&cluster_counts[c], 1u);
+                if at < cull.counts.z {
+                    cluster_indices[at] = id.x;
                 }
             }
         }
