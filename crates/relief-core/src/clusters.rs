@@ -68,7 +68,8 @@ impl ClusterGrid {
         let near = near.max(1e-4);
         let tiles = |px: u32| (width.div_ceil(px).max(1), height.div_ceil(px).max(1));
         let mut tile_px = TILE_PX;
-        while tiles(tile_px).0 * tiles(tile_px).1 > MAX_TILES_PER_SLICE {
+        // Ends by 2³¹ px at the latest, where even u32::MAX × u32::MAX is 2 × 2 tiles.
+        while u64::from(tiles(tile_px).0) * u64::from(tiles(tile_px).1) > u64::from(MAX_TILES_PER_SLICE) {
             tile_px *= 2;
         }
         let (tiles_x, tiles_y) = tiles(tile_px);
@@ -282,6 +283,21 @@ mod tests {
         // Slice boundaries at near·(far/near)^(k/slices): k = 16 is √(near·far) = √10.
         assert_eq!(grid.slice_of_depth(10f32.sqrt() * 1.001), 16);
         assert_eq!(grid.slice_of_depth(10f32.sqrt() * 0.999), 15);
+    }
+
+    #[test]
+    fn tiles_grow_exactly_where_a_slice_would_pass_its_tile_budget() {
+        // 2048² at 16 px is 128 × 128 = 16,384 tiles: at the budget, kept.
+        let edge = ClusterGrid::new(2048, 2048, 0.1, 50.0);
+        assert_eq!((edge.tile_px, edge.tiles_x * edge.tiles_y), (16, MAX_TILES_PER_SLICE));
+        // One pixel more adds a row of tiles: over it, so the tiles double.
+        let over = ClusterGrid::new(2048, 2049, 0.1, 50.0);
+        assert_eq!((over.tile_px, over.tiles_x, over.tiles_y), (32, 64, 65));
+        for (w, h) in [(1, 1), (16384, 16384), (u32::MAX, u32::MAX), (u32::MAX, 1)] {
+            let g = ClusterGrid::new(w, h, 0.1, 50.0);
+            assert!(g.tiles_x * g.tiles_y <= MAX_TILES_PER_SLICE, "{w}×{h}");
+            assert!(u64::from(g.tiles_x) * u64::from(g.tile_px) >= u64::from(w), "{w}×{h}: tiles cover the width");
+        }
     }
 
     /// Conservative: every sample point within a light's range lies in a cluster that lists it.

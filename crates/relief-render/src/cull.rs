@@ -30,6 +30,45 @@ pub fn supported(ctx: &GpuContext) -> bool {
         && ctx.device.limits().max_compute_workgroup_size_x >= 256
 }
 
+/// Workgroup counts of one culling frame, checked against the adapter's limits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Dispatch {
+    /// Along x of the count and fill passes (64 lights a group; y is the depth slice).
+    pub light_groups: u32,
+    /// Of the finish pass (64 clusters a group).
+    pub cluster_groups: u32,
+}
+
+impl Dispatch {
+    /// The dispatch for `lights` lights over `clusters` clusters whose lists hold at most
+    /// `entries_bound` entries, or the error that names the limit a frame would pass. Each limit
+    /// here was once a place where lights could be lost without a word: a dispatch larger than the
+    /// adapter allows, lists longer than one storage binding.
+    pub fn plan(
+        lights: usize,
+        clusters: usize,
+        entries_bound: usize,
+        limits: &wgpu::Limits,
+    ) -> Result<Self, RenderError> {
+        let groups = |n: usize| u32::try_from(n.div_ceil(64).max(1)).unwrap_or(u32::MAX);
+        let (light_groups, cluster_groups) = (groups(lights), groups(clusters));
+        let max_groups = limits.max_compute_workgroups_per_dimension;
+        if light_groups > max_groups {
+            return Err(RenderError::TooManyLights { lights, max: max_groups as usize * 64 });
+        }
+        let binding_words = limits.max_storage_buffer_binding_size as usize / 4;
+        // The boxes take 8 words a cluster, the headers 2; the grid is bounded (ClusterGrid::new),
+        // so this holds on every adapter WebGPU allows, but say so if it ever does not.
+        if cluster_groups > max_groups || clusters * 8 > binding_words {
+            return Err(RenderError::ClusterListsTooLarge { lights, entries: clusters * 8, max: binding_words });
+        }
+        if entries_bound > binding_words {
+            return Err(RenderError::ClusterListsTooLarge { lights, entries: entries_bound, max: binding_words });
+        }
+        Ok(Self { light_groups, cluster_groups })
+    }
+}
+
 #[derive(Debug)]
 pub struct GpuCuller {
     layout: wgpu::BindGroupLayout,
@@ -127,31 +166,21 @@ impl GpuCuller {
         indices: &mut GrowBuffer,
     ) -> Result<bool, RenderError> {
         let clusters = grid.count();
-        let limits = ctx.device.limits();
-        let light_groups = (lights.len() as u32).div_ceil(64).max(1);
-        if light_groups > limits.max_compute_workgroups_per_dimension {
-            return Err(RenderError::TooManyLights {
-                lights: lights.len(),
-                max: limits.max_compute_workgroups_per_dimension as usize * 64,
-            });
-        }
-        if self.boxes_key != Some((*grid, clip_from_view)) {
-            let flat: Vec<[f32; 4]> =
-                aabbs.iter().flat_map(|(lo, hi)| [lo.extend(0.0).to_array(), hi.extend(0.0).to_array()]).collect();
-            self.boxes.write(ctx, bytemuck::cast_slice(&flat));
-            self.boxes_key = Some((*grid, clip_from_view));
-        }
         // An upper bound on the lists' total length: every cluster in each light's range (the
         // sphere test only removes entries), plus one per cluster as slack for rounding.
-        let capacity: usize = lights
+        let entries_bound: usize = lights
             .iter()
             .filter_map(|l| grid.light_bounds(l, view_from_world, clip_from_view))
             .map(|b| b.cluster_count())
             .sum::<usize>()
             + clusters;
-        let max = limits.max_storage_buffer_binding_size as usize / 4;
-        if capacity > max {
-            return Err(RenderError::ClusterListsTooLarge { lights: lights.len(), entries: capacity, max });
+        let dispatch = Dispatch::plan(lights.len(), clusters, entries_bound, &ctx.device.limits())?;
+        let capacity = entries_bound;
+        if self.boxes_key != Some((*grid, clip_from_view)) {
+            let flat: Vec<[f32; 4]> =
+                aabbs.iter().flat_map(|(lo, hi)| [lo.extend(0.0).to_array(), hi.extend(0.0).to_array()]).collect();
+            self.boxes.write(ctx, bytemuck::cast_slice(&flat));
+            self.boxes_key = Some((*grid, clip_from_view));
         }
         self.counts.ensure(ctx, clusters as u64 * 4);
         let mut grown = headers.ensure(ctx, clusters as u64 * 8);
@@ -178,21 +207,55 @@ impl GpuCuller {
             ],
         });
         encoder.clear_buffer(&self.counts.buffer, 0, Some(clusters as u64 * 4));
-        let cluster_groups = (clusters as u32).div_ceil(64).max(1);
         let mut pass = encoder
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("relief cull"), timestamp_writes: None });
         pass.set_bind_group(0, &bind_group, &[]);
         // Count and fill: one invocation per (light, slice), so that no invocation loops over more
         // than one slice's tiles (see `ClusterGrid::new`).
         for (pipeline, groups) in [
-            (&self.count, [light_groups, grid.slices]),
+            (&self.count, [dispatch.light_groups, grid.slices]),
             (&self.scan, [1, 1]),
-            (&self.fill, [light_groups, grid.slices]),
-            (&self.finish, [cluster_groups, 1]),
+            (&self.fill, [dispatch.light_groups, grid.slices]),
+            (&self.finish, [dispatch.cluster_groups, 1]),
         ] {
             pass.set_pipeline(pipeline);
             pass.dispatch_workgroups(groups[0], groups[1], 1);
         }
         Ok(grown)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use relief_core::clusters::{MAX_TILES_PER_SLICE, SHADER_LOOP_BUDGET, SLICES};
+
+    #[test]
+    fn dispatch_refuses_each_limit_at_its_edge() {
+        let limits = wgpu::Limits::downlevel_defaults();
+        let max_groups = limits.max_compute_workgroups_per_dimension as usize;
+        let words = limits.max_storage_buffer_binding_size as usize / 4;
+        let ok = Dispatch::plan(max_groups * 64, 1000, words, &limits).unwrap();
+        assert_eq!(ok, Dispatch { light_groups: max_groups as u32, cluster_groups: 16 });
+        assert!(matches!(
+            Dispatch::plan(max_groups * 64 + 1, 1000, 10, &limits),
+            Err(RenderError::TooManyLights { max, .. }) if max == max_groups * 64
+        ));
+        let too_long = Dispatch::plan(10, 1000, words + 1, &limits).unwrap_err();
+        assert!(too_long.to_string().contains(&format!("{}", words + 1)), "{too_long}");
+        assert!(Dispatch::plan(0, 1, 1, &limits).is_ok_and(|d| d.light_groups == 1), "an empty frame still dispatches");
+    }
+
+    #[test]
+    fn the_largest_grid_fits_every_binding_and_the_loop_budget() {
+        let limits = wgpu::Limits::downlevel_defaults();
+        let clusters = (MAX_TILES_PER_SLICE * SLICES) as usize;
+        assert!(Dispatch::plan(1, clusters, clusters, &limits).is_ok());
+        // The scan: each of its 256 threads walks its share of the clusters twice.
+        let scan_iterations = 2 * clusters.div_ceil(256) + 8;
+        // Count and fill: one slice's tiles, at most one loop exit a row (rows ≤ tiles), and the 8
+        // box corners.
+        let walk_iterations = 2 * MAX_TILES_PER_SLICE as usize + 8;
+        assert!(scan_iterations.max(walk_iterations) < SHADER_LOOP_BUDGET as usize);
     }
 }

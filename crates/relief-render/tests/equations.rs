@@ -19,13 +19,19 @@ use relief_render::{
 const SIZE: u32 = 128;
 
 fn diffuse_texture(filter: Filter) -> Texture {
+    diffuse_texture_sized(filter, (SIZE, SIZE))
+}
+
+/// The diffuse pattern at `w`×`h` texels (at [`SIZE`]² one level a texel along each axis).
+fn diffuse_texture_sized(filter: Filter, (w, h): (u32, u32)) -> Texture {
     let mut rgba = Vec::new();
-    for y in 0..SIZE {
-        for x in 0..SIZE {
+    for y in 0..h {
+        for x in 0..w {
+            let (x, y) = (x * SIZE / w, y * SIZE / h);
             rgba.extend_from_slice(&[(40 + x) as u8, (60 + y) as u8, (200 - (x + y) / 2) as u8, 255]);
         }
     }
-    let mut t = Texture::new(SIZE, SIZE, rgba, ColorSpace::Srgb).unwrap();
+    let mut t = Texture::new(w, h, rgba, ColorSpace::Srgb).unwrap();
     t.filter = filter;
     t.mipmaps = false;
     t
@@ -33,10 +39,14 @@ fn diffuse_texture(filter: Filter) -> Texture {
 
 /// A smooth, known pattern of tangent-space normals (both tilts, both signs).
 fn normal_texture(filter: Filter) -> Texture {
+    normal_texture_sized(filter, (SIZE, SIZE))
+}
+
+fn normal_texture_sized(filter: Filter, (w, h): (u32, u32)) -> Texture {
     let mut rgba = Vec::new();
-    for y in 0..SIZE {
-        for x in 0..SIZE {
-            let (fx, fy) = (x as f32 / SIZE as f32, y as f32 / SIZE as f32);
+    for y in 0..h {
+        for x in 0..w {
+            let (fx, fy) = (x as f32 / w as f32, y as f32 / h as f32);
             let n = Vec3::new(
                 0.6 * (fx * std::f32::consts::TAU * 2.0).sin(),
                 0.5 * (fy * std::f32::consts::TAU * 1.5).cos(),
@@ -46,7 +56,7 @@ fn normal_texture(filter: Filter) -> Texture {
             rgba.extend_from_slice(&heightmap::encode_normal_rgba8(n));
         }
     }
-    let mut t = Texture::new(SIZE, SIZE, rgba, ColorSpace::Linear).unwrap();
+    let mut t = Texture::new(w, h, rgba, ColorSpace::Linear).unwrap();
     t.filter = filter;
     t.mipmaps = false;
     t
@@ -388,24 +398,31 @@ fn the_comparison_catches_flipped_green_and_the_thesis_gamma() {
     assert!(gamma.max_diff > 10, "a wrong transfer function must be visible (max diff {})", gamma.max_diff);
 }
 
+/// Sixteen small coloured point lights on a ring `scale` wide over the quad.
+fn ring_of_lights(scale: f32) -> Vec<Light> {
+    (0..16)
+        .map(|i| {
+            let a = i as f32 / 16.0 * std::f32::consts::TAU;
+            let color = Vec3::new(0.5 + 0.5 * a.cos(), 0.5 + 0.5 * (a + 2.0).cos(), 0.5 + 0.5 * (a + 4.0).cos()) * 0.08;
+            Light {
+                kind: LightKind::Point {
+                    position: Vec3::new(1.2 * scale * a.cos(), 1.2 * a.sin(), 0.4 + 0.05 * i as f32),
+                    attenuation: Attenuation { constant: 1.0, linear: 0.2, quadratic: 0.4 },
+                },
+                color,
+                ambient: 0.002,
+                range: None,
+            }
+        })
+        .collect()
+}
+
 #[test]
 fn twenty_lights_in_one_pass_match_the_equations() {
     // More lights than the tangent path interpolates (8), so its per-fragment fallback is checked too.
     let camera = ortho_camera();
     let mut scene = scene(Filter::Nearest, Mat4::IDENTITY, camera);
-    for i in 0..16 {
-        let a = i as f32 / 16.0 * std::f32::consts::TAU;
-        let color = Vec3::new(0.5 + 0.5 * a.cos(), 0.5 + 0.5 * (a + 2.0).cos(), 0.5 + 0.5 * (a + 4.0).cos()) * 0.08;
-        scene.lights.push(Light {
-            kind: LightKind::Point {
-                position: Vec3::new(1.2 * a.cos(), 1.2 * a.sin(), 0.4 + 0.05 * i as f32),
-                attenuation: Attenuation { constant: 1.0, linear: 0.2, quadratic: 0.4 },
-            },
-            color,
-            ambient: 0.002,
-            range: None,
-        });
-    }
+    scene.lights.extend(ring_of_lights(1.0));
     assert_eq!(scene.lights.len(), 20);
     for (backend, ctx) in common::contexts() {
         for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
@@ -441,6 +458,80 @@ fn metallic_roughness_materials_match_the_equations() {
                 assert!(
                     c.max_diff <= tolerance,
                     "{backend} {model:?} {mode:?}: pixel {:?} differs by {}",
+                    c.worst,
+                    c.max_diff
+                );
+            }
+        }
+    }
+}
+
+/// The orthographic case at the size users render at (the default 1920×1080), one texel a pixel,
+/// with the four lights and with twenty, on every lighting path, and once with every default
+/// option (4× MSAA, forward+, tangent-space lighting). Clustered culling at this size once lost
+/// every light; this is the check on the equations that would have seen it.
+#[test]
+fn orthographic_quad_matches_the_equations_at_the_default_size() {
+    let size = (1920u32, 1080u32);
+    let aspect = size.0 as f32 / size.1 as f32;
+    let camera =
+        Camera { projection: Projection::Orthographic { height: 2.0, near: 0.1, far: 10.0 }, ..ortho_camera() };
+    let mut base = scene(Filter::Nearest, Mat4::IDENTITY, camera);
+    base.meshes = vec![primitives::quad(2.0 * aspect, 2.0).into()];
+    base.textures =
+        vec![diffuse_texture_sized(Filter::Nearest, size).into(), normal_texture_sized(Filter::Nearest, size).into()];
+    let mut many = base.clone();
+    many.lights.extend(ring_of_lights(aspect));
+    let point = |x: u32, y: u32| {
+        let uv = Vec2::new((x as f32 + 0.5) / size.0 as f32, (y as f32 + 0.5) / size.1 as f32);
+        (Vec3::new((uv.x * 2.0 - 1.0) * aspect, 1.0 - uv.y * 2.0, 0.0), uv)
+    };
+    let expected_image = |scene: &Scene, model: ShadingModel| -> Vec<[u8; 3]> {
+        (0..size.0 * size.1)
+            .map(|i| {
+                let (position, uv) = point(i % size.0, i / size.0);
+                expected(scene, position, uv, model, shading::sample_nearest)
+            })
+            .collect()
+    };
+    let mut cases: Vec<(&str, &Scene, ShadingModel)> =
+        [ShadingModel::BlinnPhong, ShadingModel::Phong, ShadingModel::Pbr].map(|m| ("4 lights", &base, m)).to_vec();
+    cases.push(("20 lights", &many, ShadingModel::BlinnPhong));
+    let contexts = common::contexts();
+    for (label, scene, model) in cases {
+        let expect = expected_image(scene, model);
+        let lit = expect.iter().filter(|p| p.iter().any(|&c| c > 100)).count();
+        assert!(lit > expect.len() / 4, "{label}: the lights reach most of the quad ({lit} bright pixels)");
+        for (backend, ctx) in &contexts {
+            let mut runs: Vec<(String, FrameOptions, u32)> = Vec::new();
+            for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
+                for (pipeline, culling) in MODES {
+                    let options = FrameOptions {
+                        pipeline,
+                        culling,
+                        normal_path: path,
+                        shading_override: Some(model),
+                        clear_color: Vec3::ZERO,
+                        ..FrameOptions::default()
+                    };
+                    runs.push((format!("{path:?} {pipeline:?} culling {culling}"), options, 1));
+                }
+            }
+            if model == ShadingModel::BlinnPhong {
+                runs.push(("every default option, 4× MSAA".into(), FrameOptions::default(), 4));
+            }
+            for (what, options, msaa) in runs {
+                let target = OffscreenTarget::new(ctx, size.0, size.1, msaa).unwrap();
+                let mut renderer = Renderer::new(ctx, target.format(), msaa);
+                let mut gpu = renderer.upload(ctx, scene).unwrap();
+                renderer.render(ctx, &mut gpu, scene, &target, &options).unwrap();
+                let image = target.read_rgba8(ctx).unwrap();
+                let c = compare(&image, |x, y| Some(expect[(y * size.0 + x) as usize]));
+                eprintln!("1920×1080 {backend} {label} {model:?} {what}: max diff {} at {:?}", c.max_diff, c.worst);
+                assert_eq!(c.compared, (size.0 * size.1) as usize);
+                assert!(
+                    c.max_diff <= 2,
+                    "{backend} {label} {model:?} {what}: pixel {:?} differs from the equations by {} levels",
                     c.worst,
                     c.max_diff
                 );

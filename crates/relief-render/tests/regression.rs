@@ -2,6 +2,12 @@
 //! (a perceptual difference, so the few levels by which GL and Vulkan rasterisers disagree do not
 //! count, while a moved light or a broken normal map does).
 //!
+//! A reference made from the engine's own output can only say that nothing changed, so it is
+//! accepted only when two oracles that do not share the code path under test agree with it (see
+//! `common::oracle`): the unculled render, and the CPU mirror of the equations on sampled pixels.
+//! Every run checks the committed reference that way before comparing with it, and blessing a new one
+//! refuses to write it unless the check passes.
+//!
 //! To (re)create the reference: delete it and run
 //! `RELIEF_BLESS=1 cargo test -p relief-render --test regression`; it is taken from the GL backend.
 
@@ -61,6 +67,7 @@ fn reference(contexts: &[(BackendChoice, GpuContext)]) -> RgbImage {
             .find(|(choice, _)| *choice == BackendChoice::Gl)
             .expect("RELIEF_BLESS takes the reference from the GL backend, which is unavailable here");
         let image = render_demo(gl, &DemoOptions::default());
+        check_against_oracles("candidate reference (GL)", gl, &image);
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         image.save(&path).unwrap();
         eprintln!(
@@ -71,7 +78,33 @@ fn reference(contexts: &[(BackendChoice, GpuContext)]) -> RgbImage {
     }
     let image = image::open(&path).unwrap_or_else(|e| panic!("reading reference {}: {e}", path.display())).into_rgb8();
     assert_eq!(image.dimensions(), (WIDTH, HEIGHT), "reference {} has the wrong size; re-bless it", path.display());
+    // The reference came from GL; on another backend the unculled render may differ from it by the
+    // few levels rasterisers disagree by, so the exact check runs where GL is.
+    let (choice, ctx) = contexts.iter().find(|(c, _)| *c == BackendChoice::Gl).unwrap_or(&contexts[0]);
+    check_against_oracles(&format!("committed reference, checked on {choice}"), ctx, &image);
     image
+}
+
+/// Refuses a reference that the unculled render or the CPU mirror of the equations disagrees with.
+fn check_against_oracles(label: &str, ctx: &GpuContext, image: &RgbImage) {
+    let scene = demo::demo_scene(&DemoOptions::default());
+    let rgba = DynamicImage::ImageRgb8(image.clone()).into_rgba8();
+    let report = common::oracle::check(ctx, &scene, &rgba, (WIDTH, HEIGHT), MSAA, &FrameOptions::default(), 6);
+    let tolerance = if ctx.backend() == wgpu::Backend::Gl { 1 } else { 3 };
+    common::oracle::assert_agrees(label, &report, tolerance, 200);
+}
+
+/// The README's first command renders the demo at 1920×1080 with 4× MSAA and every default; that
+/// frame, at that size, is held to the same two oracles on every backend.
+#[test]
+fn the_readme_demo_at_the_default_size_agrees_with_both_oracles() {
+    let size = (1920, 1080);
+    let scene = demo::demo_scene(&DemoOptions::default());
+    for (choice, ctx) in common::contexts() {
+        let image = common::oracle::render(&ctx, &scene, size, MSAA, &FrameOptions::default());
+        let report = common::oracle::check(&ctx, &scene, &image, size, MSAA, &FrameOptions::default(), 24);
+        common::oracle::assert_agrees(&format!("demo at 1920×1080 on {choice}"), &report, 1, 600);
+    }
 }
 
 fn flip_image(image: &RgbImage) -> nv_flip::FlipImageRgb8 {

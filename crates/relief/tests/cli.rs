@@ -193,6 +193,27 @@ fn small_render_writes_the_demo() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The README's first command, exactly as written (1920×1080, 4× MSAA, culling on, the default
+/// backend), against the same command with `--culling off`: the frame is lit by the point light, not
+/// by ambient light alone (which tops out at 68 here), and culling changes no pixel by more than a
+/// level.
+#[test]
+fn the_readme_command_draws_the_lit_demo() {
+    let dir = scratch_dir("readme");
+    let (culled, unculled) = (dir.join("relief.png"), dir.join("unculled.png"));
+    let run = relief(&["render", "--out", path_str(&culled)]);
+    assert_success(&run);
+    assert!(run.stdout.contains("1920×1080"), "stdout: {}", run.stdout);
+    assert_success(&relief(&["render", "--culling", "off", "--out", path_str(&unculled)]));
+    let (a, b) = (open_rgb(&culled), open_rgb(&unculled));
+    assert_eq!(a.dimensions(), (1920, 1080));
+    let brightest = a.pixels().map(|p| p.0.into_iter().max().unwrap()).max().unwrap();
+    assert!(brightest > 200, "the brightest pixel is {brightest}: the point light is missing");
+    let diff = a.pixels().zip(b.pixels()).map(|(p, q)| (0..3).map(|i| p[i].abs_diff(q[i])).max().unwrap()).max();
+    assert!(diff <= Some(1), "culled and unculled README renders differ by {diff:?} levels");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn frame_sequence_follows_the_light() {
     let dir = scratch_dir("frames");

@@ -43,3 +43,4 @@ pub fn artifact_dir() -> std::path::PathBuf {
     let _ = std::fs::create_dir_all(&dir);
     dir
 }
+pub mod oracle;
