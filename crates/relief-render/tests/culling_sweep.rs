@@ -314,6 +314,19 @@ fn unculled_frames_refuse_more_lights_than_a_software_shader_loop_can_reach() {
             .render(&ctx, &mut gpu, &scene, &target, &FrameOptions { culling: false, ..FrameOptions::default() })
             .unwrap_err();
         assert!(err.to_string().contains("--culling on"), "{backend}: {err}");
+        // At the limit itself every light is still applied: only the last one is bright, so a loop
+        // that stopped early would leave the frame dark.
+        let mut at_limit = vec![point(Vec3::new(0.0, 0.0, -5.0), Vec3::ZERO, 0.5); max - 1];
+        at_limit.push(point(Vec3::new(0.0, 0.5, -2.5), Vec3::splat(0.9), 100.0));
+        let scene = crate::scene(0.1, at_limit);
+        let mut gpu = renderer.upload(&ctx, &scene).unwrap();
+        renderer
+            .render(&ctx, &mut gpu, &scene, &target, &FrameOptions { culling: false, ..FrameOptions::default() })
+            .unwrap();
+        let image = target.read_rgba8(&ctx).unwrap();
+        let lit = lit_fraction(&image);
+        eprintln!("{backend}: {max} unculled lights, the last one lights {:.0} % of the frame", lit * 100.0);
+        assert!(lit > 0.5, "{backend}: the {max}th light is missing from an unculled frame ({:.0} % lit)", lit * 100.0);
         // Culled, the same lights render: each cluster lists only the few that reach it.
         renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap();
     }

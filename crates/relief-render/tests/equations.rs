@@ -482,6 +482,8 @@ fn orthographic_quad_matches_the_equations_at_the_default_size() {
         vec![diffuse_texture_sized(Filter::Nearest, size).into(), normal_texture_sized(Filter::Nearest, size).into()];
     let mut many = base.clone();
     many.lights.extend(ring_of_lights(aspect));
+    let mut one = base.clone();
+    one.lights.truncate(1);
     let point = |x: u32, y: u32| {
         let uv = Vec2::new((x as f32 + 0.5) / size.0 as f32, (y as f32 + 0.5) / size.1 as f32);
         (Vec3::new((uv.x * 2.0 - 1.0) * aspect, 1.0 - uv.y * 2.0, 0.0), uv)
@@ -496,6 +498,7 @@ fn orthographic_quad_matches_the_equations_at_the_default_size() {
     };
     let mut cases: Vec<(&str, &Scene, ShadingModel)> =
         [ShadingModel::BlinnPhong, ShadingModel::Phong, ShadingModel::Pbr].map(|m| ("4 lights", &base, m)).to_vec();
+    cases.push(("1 light", &one, ShadingModel::BlinnPhong));
     cases.push(("20 lights", &many, ShadingModel::BlinnPhong));
     let contexts = common::contexts();
     for (label, scene, model) in cases {

@@ -198,3 +198,27 @@ fn vertex_layout_matches_struct_and_shader_inputs() {
     let expected: Vec<(String, u32)> = fields.iter().enumerate().map(|(i, f)| (f.0.to_string(), i as u32)).collect();
     assert_eq!(inputs, expected);
 }
+
+/// The material bind group is described once, by `MATERIAL_TEXTURES`, which makes its layout and
+/// every bind group; the WGSL's group 1 must declare exactly those bindings under those names.
+#[test]
+fn material_bindings_match_the_binding_table() {
+    use relief_render::renderer::sync::MATERIAL_TEXTURES;
+    let module = forward_module();
+    let mut declared: Vec<(u32, String)> = module
+        .global_variables
+        .iter()
+        .filter_map(|(_, var)| {
+            let binding = var.binding.as_ref()?;
+            (binding.group == 1).then(|| (binding.binding, var.name.clone().unwrap_or_default()))
+        })
+        .collect();
+    declared.sort();
+    let mut expected = vec![(0, "material".to_string())];
+    for slot in &MATERIAL_TEXTURES {
+        expected.push((slot.binding, format!("{}_texture", slot.name)));
+        expected.push((slot.binding + 1, format!("{}_sampler", slot.name)));
+    }
+    expected.sort();
+    assert_eq!(declared, expected, "forward.wgsl's group 1 and renderer::sync::MATERIAL_TEXTURES disagree");
+}

@@ -1,0 +1,340 @@
+//! The renderer. A frame is a plan of passes (`plan`): light culling (`lights`, `cull.rs`), then
+//! forward opaque, or the G-buffer and deferred lighting, then forward blended (`passes`). What is
+//! drawn is decided without the GPU (`render_list`); the scene's GPU copies live in `sync`, compiled
+//! pipelines in `pipelines`.
+
+mod lights;
+pub mod passes;
+mod pipelines;
+pub mod plan;
+pub mod render_list;
+pub mod sync;
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3};
+use relief_core::ShadingModel;
+use relief_core::clusters::ClusterGrid;
+use relief_core::scene::{Scene, SceneError};
+
+use crate::GpuContext;
+use crate::cull::GpuCuller;
+use crate::gpu_types::{FrameRaw, FrameSettings, ObjectRaw, ViewMode};
+use crate::storage::GrowBuffer;
+use crate::target::RenderTarget;
+use crate::texture::TextureTooLarge;
+use lights::{ClusterBoxes, LIGHT_SIZE};
+use passes::FrameContext;
+use pipelines::DeferredState;
+use plan::{FramePlan, Pass};
+pub use render_list::{DeferredFallback, PipelineKey, RenderList};
+pub use sync::GpuScene;
+
+/// Which space normal mapping (and lighting) happens in. Both give the same image within tolerance;
+/// the thesis claims the tangent-space path is cheaper, `relief bench` measures it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum NormalPath {
+    /// Light and camera vectors moved into tangent space per vertex (thesis appendices, corrected).
+    #[default]
+    TangentSpace,
+    /// The map's normal moved into world space per fragment.
+    WorldSpace,
+}
+
+impl NormalPath {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "tangent" | "tangent-space" => Some(Self::TangentSpace),
+            "world" | "world-space" => Some(Self::WorldSpace),
+            _ => None,
+        }
+    }
+}
+
+/// Forward (one pass, lights per fragment) or deferred (G-buffer, then lighting per pixel).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Pipeline {
+    #[default]
+    Forward,
+    /// Opaque objects through the G-buffer; blended ones forward afterwards with the same lights.
+    Deferred,
+}
+
+impl Pipeline {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "forward" => Some(Self::Forward),
+            "deferred" => Some(Self::Deferred),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameOptions {
+    pub pipeline: Pipeline,
+    /// Clustered light culling (forward+ and tiled deferred); off applies every light everywhere.
+    pub culling: bool,
+    pub normal_path: NormalPath,
+    pub view: ViewMode,
+    /// Forces one reflection model on every material.
+    pub shading_override: Option<ShadingModel>,
+    /// Linear RGB.
+    pub clear_color: Vec3,
+    /// Seconds, for materials' custom shaders (`CustomInput::time`).
+    pub time: f32,
+}
+
+impl Default for FrameOptions {
+    fn default() -> Self {
+        Self {
+            pipeline: Pipeline::Forward,
+            culling: true,
+            normal_path: NormalPath::TangentSpace,
+            view: ViewMode::Shaded,
+            shading_override: None,
+            clear_color: Vec3::splat(0.02),
+            time: 0.0,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("invalid scene: {0}")]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Texture(#[from] TextureTooLarge),
+    #[error("the scene has {lights} lights; this adapter's storage buffers hold at most {max}")]
+    TooManyLights { lights: usize, max: usize },
+    #[error(
+        "the {lights} lights' cluster lists could need {entries} entries; this adapter's storage buffers hold \
+         at most {max}: use fewer or shorter-range lights, or --culling off"
+    )]
+    ClusterListsTooLarge { lights: usize, entries: usize, max: usize },
+    #[error(
+        "{lights} lights with culling off: on this software adapter a pixel can loop over at most {max} \
+         lights (Mesa ends longer shader loops early); use --culling on"
+    )]
+    TooManyUnculledLights { lights: usize, max: usize },
+    #[error("target format {0:?} or sample count {1} differs from the renderer's; create a renderer for it")]
+    TargetMismatch(wgpu::TextureFormat, u32),
+    #[error("the deferred pipeline renders without MSAA: use a target with one sample (--msaa 1)")]
+    DeferredMsaa,
+    #[error("material {material}: its custom shader does not compile: {message}")]
+    Shader { material: usize, message: String },
+}
+
+/// The most lights an unculled frame may have on an adapter with a shader loop budget
+/// ([`GpuContext::loop_limited`]): [`relief_core::clusters::SHADER_LOOP_BUDGET`] less a margin for
+/// the fragment shader's other loops.
+pub const MAX_UNCULLED_LIGHTS_SOFTWARE: usize = relief_core::clusters::SHADER_LOOP_BUDGET as usize - 535;
+
+#[derive(Debug)]
+pub struct Renderer {
+    format: wgpu::TextureFormat,
+    sample_count: u32,
+    frame_layout: wgpu::BindGroupLayout,
+    material_layout: wgpu::BindGroupLayout,
+    object_layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    /// One module per tangent-light variant (see `shader::TANGENT_LIGHT_VARIANTS`) and custom
+    /// shader, compiled on first use.
+    modules: HashMap<(u32, u64), wgpu::ShaderModule>,
+    /// Custom shader sources by id, validated once.
+    custom_shaders: HashMap<u64, Arc<str>>,
+    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
+    frame_buffer: wgpu::Buffer,
+    lights: GrowBuffer,
+    cluster_headers: GrowBuffer,
+    cluster_indices: GrowBuffer,
+    frame_bind_group: wgpu::BindGroup,
+    deferred: Option<DeferredState>,
+    /// Compute culling where the adapter has it (created on first culled frame).
+    culler: Option<GpuCuller>,
+    force_cpu_culling: bool,
+    /// Cluster boxes for the last grid and projection, which rarely change between frames.
+    cluster_aabbs: Option<ClusterBoxes>,
+    defaults: sync::Defaults,
+    /// The draw lists and plan of the last frame, for callers that want to know what ran (a
+    /// deferred frame's fallback to forward, say).
+    last_frame: Option<(RenderList, FramePlan)>,
+}
+
+fn storage_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+impl Renderer {
+    /// Builds pipelines for targets of `format` with `sample_count` samples.
+    pub fn new(ctx: &GpuContext, format: wgpu::TextureFormat, sample_count: u32) -> Self {
+        let device = &ctx.device;
+        let vf = wgpu::ShaderStages::VERTEX_FRAGMENT;
+        let uniform_entry = sync::uniform_entry;
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief frame"),
+            entries: &[uniform_entry(0, vf), storage_entry(1, vf), storage_entry(2, vf), storage_entry(3, vf)],
+        });
+        let material_layout = sync::material_layout(ctx);
+        let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief object"),
+            entries: &[uniform_entry(0, vf)],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("relief forward"),
+            bind_group_layouts: &[Some(&frame_layout), Some(&material_layout), Some(&object_layout)],
+            immediate_size: 0,
+        });
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("relief frame uniforms"),
+            size: std::mem::size_of::<FrameRaw>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let lights = GrowBuffer::new(ctx, "relief lights", 16 * LIGHT_SIZE as u64);
+        let cluster_headers = GrowBuffer::new(ctx, "relief cluster headers", 4096);
+        let cluster_indices = GrowBuffer::new(ctx, "relief cluster indices", 4096);
+        let frame_bind_group =
+            Self::frame_bind_group(ctx, &frame_layout, &frame_buffer, [&lights, &cluster_headers, &cluster_indices]);
+        Self {
+            format,
+            sample_count,
+            frame_layout,
+            material_layout,
+            object_layout,
+            pipeline_layout,
+            modules: HashMap::new(),
+            custom_shaders: HashMap::new(),
+            pipelines: HashMap::new(),
+            frame_buffer,
+            lights,
+            cluster_headers,
+            cluster_indices,
+            frame_bind_group,
+            deferred: None,
+            culler: None,
+            force_cpu_culling: false,
+            cluster_aabbs: None,
+            defaults: sync::Defaults::new(ctx),
+            last_frame: None,
+        }
+    }
+
+    /// Draws one frame of `scene` (camera, lights and object transforms as they are now) into
+    /// `target` and submits it, first syncing `gpu` with any assets the scene gained or changed.
+    pub fn render(
+        &mut self,
+        ctx: &GpuContext,
+        gpu: &mut GpuScene,
+        scene: &Scene,
+        target: &dyn RenderTarget,
+        options: &FrameOptions,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        if target.format() != self.format || target.sample_count() != self.sample_count {
+            return Err(RenderError::TargetMismatch(target.format(), target.sample_count()));
+        }
+        if RenderList::pipeline_for(options).0 == Pipeline::Deferred && target.sample_count() != 1 {
+            return Err(RenderError::DeferredMsaa);
+        }
+        self.sync(ctx, gpu, scene)?;
+        let material_shaders = self.material_shaders(scene)?;
+        let list = RenderList::build(scene, options, &gpu.mesh_centers(), &material_shaders);
+        let plan = FramePlan::for_frame(&list, options.culling);
+        let grid = cluster_grid(scene, target.size());
+        self.upload_lights(ctx, scene, options.culling)?;
+        self.write_uniforms(ctx, gpu, scene, options, &grid);
+        for key in &list.keys {
+            self.ensure_pipeline(ctx, *key);
+        }
+        if list.pipeline == Pipeline::Deferred {
+            self.ensure_deferred(ctx, target.size());
+        }
+
+        let mut encoder =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief frame") });
+        if plan.passes.contains(&Pass::LightCulling) {
+            self.cull_lights(ctx, &mut encoder, scene, &grid)?;
+        }
+        let c = options.clear_color;
+        let frame = FrameContext {
+            attachments: target.attachments(),
+            frame_bind_group: &self.frame_bind_group,
+            gpu,
+            scene,
+            list: &list,
+            pipelines: &self.pipelines,
+            clear: wgpu::Color { r: c.x as f64, g: c.y as f64, b: c.z as f64, a: 1.0 },
+            plan: &plan,
+        };
+        let deferred = self.deferred.as_ref();
+        for (index, pass) in plan.passes.iter().enumerate() {
+            match (pass, deferred) {
+                (Pass::LightCulling, _) => {}
+                (Pass::ForwardOpaque, _) => passes::forward_opaque(&mut encoder, &frame, index),
+                (Pass::GBuffer, Some(state)) => passes::gbuffer(&mut encoder, &frame, index, state),
+                (Pass::DeferredLighting, Some(state)) => passes::deferred_lighting(&mut encoder, &frame, state),
+                (Pass::ForwardBlended, _) => passes::forward_blended(&mut encoder, &frame, index),
+                (Pass::GBuffer | Pass::DeferredLighting, None) => {
+                    debug_assert!(false, "ensure_deferred runs for every deferred plan");
+                }
+            }
+        }
+        let submitted = ctx.queue.submit([encoder.finish()]);
+        self.last_frame = Some((list, plan));
+        Ok(submitted)
+    }
+
+    /// The draw lists and pass plan of the last frame rendered.
+    pub fn last_frame(&self) -> Option<(&RenderList, &FramePlan)> {
+        self.last_frame.as_ref().map(|(l, p)| (l, p))
+    }
+
+    /// The frame uniforms (camera, light count, view, cluster grid) and each object's transform.
+    fn write_uniforms(
+        &self,
+        ctx: &GpuContext,
+        gpu: &GpuScene,
+        scene: &Scene,
+        options: &FrameOptions,
+        grid: &ClusterGrid,
+    ) {
+        let settings = FrameSettings {
+            lights: &scene.lights,
+            view: options.view,
+            shading_override: options.shading_override,
+            culled: options.culling,
+            grid,
+            time: options.time,
+        };
+        ctx.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&FrameRaw::new(&scene.camera, &settings)));
+        for (i, (object, g)) in scene.objects.iter().zip(&gpu.objects).enumerate() {
+            let user = scene.user_uniforms.get(i).map_or(&[][..], |u| u.as_slice());
+            ctx.queue.write_buffer(&g.buffer, 0, bytemuck::bytes_of(&ObjectRaw::new(object.world_from_local, user)));
+        }
+    }
+}
+
+/// The cluster grid of a frame of `size` pixels seen by the scene's camera.
+fn cluster_grid(scene: &Scene, (width, height): (u32, u32)) -> ClusterGrid {
+    let (near, far) = match scene.camera.projection {
+        relief_core::Projection::Perspective { near, far, .. }
+        | relief_core::Projection::Orthographic { near, far, .. } => (near, far),
+    };
+    ClusterGrid::new(width, height, near, far)
+}
+
+/// The world transform of an object placed at `translation` with rotation and scale, for callers
+/// that build scenes by hand.
+pub fn place(translation: Vec3, rotation: glam::Quat, scale: Vec3) -> Mat4 {
+    Mat4::from_scale_rotation_translation(scale, rotation, translation)
+}

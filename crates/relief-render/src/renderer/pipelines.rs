@@ -1,0 +1,143 @@
+//! Compiled pipelines, made on first use and kept: forward pipelines by [`PipelineKey`], shader
+//! modules by tangent-light variant and custom shader, and the deferred pipelines with a G-buffer
+//! sized to the target.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use super::render_list::PipelineKey;
+use super::{NormalPath, RenderError, Renderer};
+use crate::deferred::{self, GBuffer};
+use crate::{GpuContext, shader};
+
+/// The pipeline-key hash of a custom shader source.
+fn shader_id(source: &str) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    source.hash(&mut h);
+    h.finish().max(1)
+}
+
+/// The deferred pipelines, and the G-buffer with its bind group for the current target size.
+#[derive(Debug)]
+pub(super) struct DeferredState {
+    gbuffer_layout: wgpu::BindGroupLayout,
+    /// Single-sided, then double-sided.
+    pub(super) gbuffer_pipelines: [wgpu::RenderPipeline; 2],
+    pub(super) lighting_pipeline: wgpu::RenderPipeline,
+    pub(super) gbuffer: GBuffer,
+    pub(super) bind_group: wgpu::BindGroup,
+}
+
+impl Renderer {
+    pub(super) fn module<'a>(
+        modules: &'a mut HashMap<(u32, u64), wgpu::ShaderModule>,
+        custom: &HashMap<u64, Arc<str>>,
+        ctx: &GpuContext,
+        tangent_lights: u32,
+        shader: u64,
+    ) -> &'a wgpu::ShaderModule {
+        modules.entry((tangent_lights, shader)).or_insert_with(|| {
+            let custom_shade = custom.get(&shader).map_or(shader::DEFAULT_CUSTOM_SHADE, |s| s);
+            ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("relief forward.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(shader::forward_source_with(tangent_lights, custom_shade).into()),
+            })
+        })
+    }
+
+    /// Each material's custom shader id (0: the built-in shading), each checked by naga on first
+    /// sight.
+    pub(super) fn material_shaders(&mut self, scene: &relief_core::scene::Scene) -> Result<Vec<u64>, RenderError> {
+        scene
+            .materials
+            .iter()
+            .enumerate()
+            .map(|(i, m)| match &m.custom_shader {
+                Some(source) => self.register_custom_shader(i, source),
+                None => Ok(0),
+            })
+            .collect()
+    }
+
+    /// Checks a material's custom shader with naga before wgpu sees it, so a script's typo is an
+    /// error naming the material, not a panic in the device's error handler.
+    fn register_custom_shader(&mut self, material: usize, source: &Arc<str>) -> Result<u64, RenderError> {
+        let id = shader_id(source);
+        if self.custom_shaders.contains_key(&id) {
+            return Ok(id);
+        }
+        let full = shader::forward_source_with(8, source);
+        let module = wgpu::naga::front::wgsl::parse_str(&full)
+            .map_err(|e| RenderError::Shader { material, message: e.emit_to_string(&full) })?;
+        wgpu::naga::valid::Validator::new(
+            wgpu::naga::valid::ValidationFlags::all(),
+            wgpu::naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .map_err(|e| RenderError::Shader { material, message: e.emit_to_string(&full) })?;
+        self.custom_shaders.insert(id, source.clone());
+        Ok(id)
+    }
+
+    /// Compiles the pipeline for `key` unless it exists.
+    pub(super) fn ensure_pipeline(&mut self, ctx: &GpuContext, key: PipelineKey) {
+        if self.pipelines.contains_key(&key) {
+            return;
+        }
+        let module = Self::module(&mut self.modules, &self.custom_shaders, ctx, key.tangent_lights, key.shader);
+        let (vs, fs) = match key.path {
+            NormalPath::TangentSpace => ("vs_tangent", "fs_tangent"),
+            NormalPath::WorldSpace => ("vs_world", "fs_world"),
+        };
+        let blended = key.blended;
+        let targets = [Some(wgpu::ColorTargetState {
+            format: self.format,
+            blend: blended.then_some(wgpu::BlendState::ALPHA_BLENDING),
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let pipeline = deferred::mesh_pipeline(
+            ctx,
+            &self.pipeline_layout,
+            module,
+            &deferred::MeshPipeline {
+                label: if blended { "relief forward blended" } else { "relief forward opaque" },
+                vertex_entry: vs,
+                fragment_entry: fs,
+                targets: &targets,
+                depth_write: !blended,
+                sample_count: self.sample_count,
+                double_sided: key.double_sided,
+            },
+        );
+        self.pipelines.insert(key, pipeline);
+    }
+
+    /// Creates the deferred pipelines on first use and (re)sizes the G-buffer to the target.
+    pub(super) fn ensure_deferred(&mut self, ctx: &GpuContext, size: (u32, u32)) {
+        if let Some(state) = self.deferred.as_mut().filter(|s| s.gbuffer.size != size) {
+            state.gbuffer = GBuffer::new(ctx, size.0, size.1);
+            state.bind_group = deferred::gbuffer_bind_group(ctx, &state.gbuffer_layout, &state.gbuffer);
+        }
+        if self.deferred.is_none() {
+            let gbuffer_layout = deferred::gbuffer_layout(ctx);
+            let lighting_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("relief deferred lighting"),
+                bind_group_layouts: &[Some(&self.frame_layout), Some(&gbuffer_layout)],
+                immediate_size: 0,
+            });
+            let module = Self::module(&mut self.modules, &self.custom_shaders, ctx, 1, 0);
+            let gbuffer = GBuffer::new(ctx, size.0, size.1);
+            self.deferred = Some(DeferredState {
+                gbuffer_pipelines: [
+                    deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module, false),
+                    deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module, true),
+                ],
+                lighting_pipeline: deferred::lighting_pipeline(ctx, &lighting_layout, self.format),
+                bind_group: deferred::gbuffer_bind_group(ctx, &gbuffer_layout, &gbuffer),
+                gbuffer,
+                gbuffer_layout,
+            });
+        }
+    }
+}

@@ -1,0 +1,199 @@
+//! What a frame draws, decided from the scene snapshot and the frame options alone: which pipeline
+//! really runs (deferred falls back to forward for views the G-buffer cannot serve, and says so),
+//! the opaque and blended draw lists, the objects whose custom shaders the G-buffer cannot hold,
+//! and each object's pipeline key. Nothing here touches wgpu, so its tests run without an adapter.
+
+use glam::Vec3;
+use relief_core::scene::Scene;
+
+use super::{FrameOptions, NormalPath, Pipeline};
+use crate::ViewMode;
+use crate::shader;
+
+/// Everything that selects a compiled forward pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    pub path: NormalPath,
+    /// Alpha-blended (no depth writes) rather than opaque.
+    pub blended: bool,
+    /// Lights whose tangent-space vectors the vertex shader interpolates (see
+    /// `shader::TANGENT_LIGHT_VARIANTS`); 1 where per-fragment vectors are used.
+    pub tangent_lights: u32,
+    /// Hash of the material's custom shader, 0 for the built-in shading.
+    pub shader: u64,
+    pub double_sided: bool,
+}
+
+/// Why a frame asked for deferred shading is drawn forward.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeferredFallback {
+    /// The G-buffer stores no tangents or UVs, so the `tangents` and `uv` views come from the
+    /// forward pass.
+    ViewNeedsForward(ViewMode),
+}
+
+/// The draw lists of one frame. Object indices refer to `scene.objects`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderList {
+    /// The pipeline that runs: `options.pipeline`, unless [`fallback`](Self::fallback) says why not.
+    pub pipeline: Pipeline,
+    pub fallback: Option<DeferredFallback>,
+    /// Opaque objects in scene order (forward draws all of them in its opaque pass).
+    pub opaque: Vec<usize>,
+    /// The opaque objects the G-buffer pass draws: those with the built-in shading.
+    pub gbuffer: Vec<usize>,
+    /// Opaque objects with a custom shader: in deferred frames they are drawn forward after the
+    /// lighting pass, depth-tested against the G-buffer's depth.
+    pub custom_opaque: Vec<usize>,
+    /// Blended objects, far to near (by their bounding-box centre's view depth).
+    pub blended: Vec<usize>,
+    /// Per object: the forward pipeline it is drawn with.
+    pub keys: Vec<PipelineKey>,
+}
+
+impl RenderList {
+    /// The lists for `scene` under `options`. `mesh_centers[m]` is mesh `m`'s bounding-box centre
+    /// in its local space (the blended sort key); `material_shaders[m]` is material `m`'s custom
+    /// shader id, 0 for none.
+    pub fn build(scene: &Scene, options: &FrameOptions, mesh_centers: &[Vec3], material_shaders: &[u64]) -> Self {
+        let (pipeline, fallback) = Self::pipeline_for(options);
+        // Per-vertex light vectors only help without culling: culled lights vary per cluster.
+        let tangent_lights = match (options.normal_path, options.culling) {
+            (NormalPath::TangentSpace, false) => shader::tangent_light_variant(scene.lights.len()),
+            _ => 1,
+        };
+        let material_of = |i: usize| &scene.materials[scene.objects[i].material];
+        let shader_of = |i: usize| material_shaders.get(scene.objects[i].material).copied().unwrap_or(0);
+        let keys = (0..scene.objects.len())
+            .map(|i| PipelineKey {
+                path: options.normal_path,
+                blended: material_of(i).is_blended(),
+                tangent_lights,
+                shader: shader_of(i),
+                double_sided: material_of(i).double_sided,
+            })
+            .collect::<Vec<_>>();
+        let view_from_world = scene.camera.view_from_world();
+        let depth_of = |i: usize| {
+            let o = &scene.objects[i];
+            let center = mesh_centers.get(o.mesh).copied().unwrap_or(Vec3::ZERO);
+            view_from_world.transform_point3(o.world_from_local.transform_point3(center)).z
+        };
+        let (mut blended, opaque): (Vec<usize>, Vec<usize>) = (0..scene.objects.len()).partition(|&i| keys[i].blended);
+        // View space looks down −Z: the most negative z is the farthest, drawn first.
+        blended.sort_by(|&a, &b| depth_of(a).total_cmp(&depth_of(b)));
+        let (custom_opaque, gbuffer): (Vec<usize>, Vec<usize>) = opaque.iter().partition(|&&i| keys[i].shader != 0);
+        Self { pipeline, fallback, opaque, gbuffer, custom_opaque, blended, keys }
+    }
+}
+
+impl RenderList {
+    /// The pipeline a frame with `options` runs, and why it is not the one asked for, if it is not.
+    pub fn pipeline_for(options: &FrameOptions) -> (Pipeline, Option<DeferredFallback>) {
+        match (options.pipeline, options.view) {
+            (Pipeline::Deferred, view @ (ViewMode::Tangents | ViewMode::Uv)) => {
+                (Pipeline::Forward, Some(DeferredFallback::ViewNeedsForward(view)))
+            }
+            (pipeline, _) => (pipeline, None),
+        }
+    }
+}
+
+/// A mesh's bounding-box centre, local space (the origin for an empty mesh).
+pub fn mesh_center(positions: &[Vec3]) -> Vec3 {
+    if positions.is_empty() {
+        return Vec3::ZERO;
+    }
+    let (min, max) = positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+    (min + max) * 0.5
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Mat4;
+    use relief_core::demo::{self, DemoOptions};
+    use relief_core::scene::Object;
+    use relief_core::{AlphaMode, Material};
+
+    use super::*;
+
+    fn centers(scene: &Scene) -> Vec<Vec3> {
+        scene.meshes.iter().map(|m| mesh_center(&m.positions)).collect()
+    }
+
+    /// The demo plus three glass panes at increasing distance and one custom-shaded cube.
+    fn scene() -> Scene {
+        let mut scene = demo::demo_scene(&DemoOptions::default());
+        scene.materials.push(Material { opacity: 0.5, alpha_mode: AlphaMode::Blend, ..Material::default() });
+        let glass = scene.materials.len() - 1;
+        scene.materials.push(Material { custom_shader: Some("fn custom_shade() {}".into()), ..Material::default() });
+        let custom = scene.materials.len() - 1;
+        // The camera is at z = 5.2 looking at the origin: z = 2 is nearest, z = −2 farthest.
+        for z in [0.0, 2.0, -2.0] {
+            scene.objects.push(Object {
+                mesh: 0,
+                material: glass,
+                world_from_local: Mat4::from_translation(Vec3::new(0.0, 0.0, z)),
+            });
+        }
+        scene.objects.push(Object { mesh: 0, material: custom, world_from_local: Mat4::IDENTITY });
+        scene
+    }
+
+    #[test]
+    fn blended_objects_are_sorted_far_to_near_and_custom_shaders_leave_the_gbuffer() {
+        let scene = scene();
+        let shaders: Vec<u64> = scene.materials.iter().map(|m| u64::from(m.custom_shader.is_some()) * 7).collect();
+        let list = RenderList::build(&scene, &FrameOptions::default(), &centers(&scene), &shaders);
+        assert_eq!(list.blended, vec![4, 2, 3], "z = −2, 0, 2: far to near");
+        assert_eq!(list.opaque, vec![0, 1, 5]);
+        assert_eq!(list.gbuffer, vec![0, 1]);
+        assert_eq!(list.custom_opaque, vec![5]);
+        assert!(list.keys[2].blended && !list.keys[0].blended);
+        assert_eq!(list.keys[5].shader, 7);
+        assert_eq!(list.fallback, None);
+    }
+
+    #[test]
+    fn deferred_falls_back_to_forward_for_views_the_gbuffer_cannot_serve_and_says_why() {
+        let scene = scene();
+        let shaders = vec![0; scene.materials.len()];
+        for (view, expected) in [
+            (ViewMode::Shaded, None),
+            (ViewMode::Normals, None),
+            (ViewMode::LightCount, None),
+            (ViewMode::Tangents, Some(DeferredFallback::ViewNeedsForward(ViewMode::Tangents))),
+            (ViewMode::Uv, Some(DeferredFallback::ViewNeedsForward(ViewMode::Uv))),
+        ] {
+            let options = FrameOptions { pipeline: Pipeline::Deferred, view, ..FrameOptions::default() };
+            let list = RenderList::build(&scene, &options, &centers(&scene), &shaders);
+            assert_eq!(list.fallback, expected, "{view:?}");
+            let runs = if expected.is_some() { Pipeline::Forward } else { Pipeline::Deferred };
+            assert_eq!(list.pipeline, runs, "{view:?}");
+        }
+        // Forward frames never fall back, whatever the view.
+        let options = FrameOptions { view: ViewMode::Uv, ..FrameOptions::default() };
+        assert_eq!(RenderList::build(&scene, &options, &centers(&scene), &shaders).fallback, None);
+    }
+
+    #[test]
+    fn tangent_light_vectors_are_interpolated_only_for_unculled_tangent_space_frames() {
+        let mut scene = scene();
+        scene.lights.extend((0..4).map(|i| relief_core::Light::point(Vec3::splat(i as f32), Vec3::ONE)));
+        let shaders = vec![0; scene.materials.len()];
+        let key = |normal_path, culling| {
+            let options = FrameOptions { normal_path, culling, ..FrameOptions::default() };
+            RenderList::build(&scene, &options, &centers(&scene), &shaders).keys[0].tangent_lights
+        };
+        assert_eq!(key(NormalPath::TangentSpace, false), shader::tangent_light_variant(5));
+        assert!(key(NormalPath::TangentSpace, false) >= 5, "five lights interpolated per vertex");
+        assert_eq!(key(NormalPath::TangentSpace, true), 1);
+        assert_eq!(key(NormalPath::WorldSpace, false), 1);
+    }
+
+    #[test]
+    fn mesh_centres_are_bounding_box_centres() {
+        assert_eq!(mesh_center(&[]), Vec3::ZERO);
+        assert_eq!(mesh_center(&[Vec3::new(-1.0, 0.0, 2.0), Vec3::new(3.0, 4.0, 2.0)]), Vec3::new(1.0, 2.0, 2.0));
+    }
+}

@@ -1,0 +1,316 @@
+//! The GPU copies of a scene, in one place: meshes, textures, materials and per-object uniforms,
+//! brought up to date with the scene each frame by [`Renderer::sync`]. The material's texture
+//! bindings are described once, by [`MATERIAL_TEXTURES`], which makes both the bind-group layout and
+//! each material's bind group (and which `tests/wgsl.rs` checks against the WGSL).
+
+use std::sync::Arc;
+
+use glam::Vec3;
+use relief_core::scene::{MeshExtras, Scene};
+use relief_core::texture::{ColorSpace, Texture};
+use relief_core::{Material, Mesh};
+use wgpu::util::DeviceExt;
+
+use super::render_list::mesh_center;
+use super::{RenderError, Renderer};
+use crate::GpuContext;
+use crate::gpu_types::{MaterialRaw, ObjectRaw, VertexRaw};
+use crate::texture::{self, GpuTexture};
+
+/// The texture a material slot shows when the material has none.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DefaultTexture {
+    /// 1×1 sRGB white: colour maps multiply by one.
+    White,
+    /// 1×1 linear white: data maps (metallic-roughness, occlusion) change nothing.
+    WhiteLinear,
+    /// 1×1 (0.5, 0.5, 1): the unperturbed tangent-space normal.
+    FlatNormal,
+}
+
+/// One texture of the material bind group (group 1): the texture at `binding`, its sampler at
+/// `binding + 1`, named `{name}_texture` and `{name}_sampler` in the WGSL.
+#[derive(Clone, Copy, Debug)]
+pub struct TextureSlot {
+    pub name: &'static str,
+    pub binding: u32,
+    pub default: DefaultTexture,
+    pub texture_of: fn(&Material) -> Option<usize>,
+}
+
+/// Binding 0 of group 1 is the `MaterialRaw` uniform; these follow it.
+pub const MATERIAL_TEXTURES: [TextureSlot; 5] = [
+    TextureSlot { name: "diffuse", binding: 1, default: DefaultTexture::White, texture_of: |m| m.diffuse_texture },
+    TextureSlot { name: "normal", binding: 3, default: DefaultTexture::FlatNormal, texture_of: |m| m.normal_texture },
+    TextureSlot { name: "emissive", binding: 5, default: DefaultTexture::White, texture_of: |m| m.emissive_texture },
+    TextureSlot {
+        name: "metallic_roughness",
+        binding: 7,
+        default: DefaultTexture::WhiteLinear,
+        texture_of: |m| m.metallic_roughness_texture,
+    },
+    TextureSlot {
+        name: "occlusion",
+        binding: 9,
+        default: DefaultTexture::WhiteLinear,
+        texture_of: |m| m.occlusion_texture,
+    },
+];
+
+/// The 1×1 textures behind [`DefaultTexture`].
+#[derive(Debug)]
+pub(super) struct Defaults {
+    white: GpuTexture,
+    white_linear: GpuTexture,
+    flat_normal: GpuTexture,
+}
+
+fn solid_texture(rgba: [u8; 4], color_space: ColorSpace) -> Texture {
+    let mut t = Texture::new(1, 1, rgba.to_vec(), color_space).expect("a 1×1 texture with 4 bytes is valid");
+    t.mipmaps = false;
+    t
+}
+
+impl Defaults {
+    pub(super) fn new(ctx: &GpuContext) -> Self {
+        let upload = |rgba, space, label| {
+            texture::upload(ctx, usize::MAX, &solid_texture(rgba, space), label).expect("1×1 fits any adapter")
+        };
+        Self {
+            white: upload([255; 4], ColorSpace::Srgb, "relief default white"),
+            white_linear: upload([255; 4], ColorSpace::Linear, "relief default white data"),
+            flat_normal: upload([128, 128, 255, 255], ColorSpace::Linear, "relief default normal"),
+        }
+    }
+
+    fn get(&self, which: DefaultTexture) -> &GpuTexture {
+        match which {
+            DefaultTexture::White => &self.white,
+            DefaultTexture::WhiteLinear => &self.white_linear,
+            DefaultTexture::FlatNormal => &self.flat_normal,
+        }
+    }
+}
+
+pub(super) fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// The material bind-group layout, from [`MATERIAL_TEXTURES`].
+pub(super) fn material_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
+    let mut entries = vec![uniform_entry(0, wgpu::ShaderStages::VERTEX_FRAGMENT)];
+    for slot in &MATERIAL_TEXTURES {
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: slot.binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        });
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: slot.binding + 1,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            count: None,
+        });
+    }
+    ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("relief material"),
+        entries: &entries,
+    })
+}
+
+#[derive(Debug)]
+pub(super) struct GpuMesh {
+    source: Arc<Mesh>,
+    extras: Option<Arc<MeshExtras>>,
+    pub(super) vertices: wgpu::Buffer,
+    pub(super) indices: wgpu::Buffer,
+    pub(super) index_count: u32,
+    /// Centre of the bounding box, local space; the sort key for blended objects.
+    pub(super) center: Vec3,
+}
+
+#[derive(Debug)]
+pub(super) struct GpuMaterial {
+    source: Material,
+    pub(super) bind_group: wgpu::BindGroup,
+}
+
+#[derive(Debug)]
+pub(super) struct GpuObject {
+    pub(super) buffer: wgpu::Buffer,
+    pub(super) bind_group: wgpu::BindGroup,
+}
+
+/// A scene's GPU resources, made once by [`Renderer::upload`]; per-frame data (camera, lights,
+/// transforms) is written by [`Renderer::render`].
+#[derive(Debug, Default)]
+pub struct GpuScene {
+    pub(super) meshes: Vec<GpuMesh>,
+    textures: Vec<(Arc<Texture>, GpuTexture)>,
+    pub(super) materials: Vec<GpuMaterial>,
+    pub(super) objects: Vec<GpuObject>,
+}
+
+impl GpuScene {
+    pub(super) fn mesh_centers(&self) -> Vec<Vec3> {
+        self.meshes.iter().map(|m| m.center).collect()
+    }
+}
+
+/// Replaces slot `i` of `list`, or appends when `i` is its length.
+fn put<T>(list: &mut Vec<T>, i: usize, value: T) {
+    if i < list.len() {
+        list[i] = value;
+    } else {
+        list.push(value);
+    }
+}
+
+impl Renderer {
+    /// Copies a scene's meshes, textures and materials to the GPU. Validates the scene first, so
+    /// bad indices are an error here, not a panic later.
+    pub fn upload(&self, ctx: &GpuContext, scene: &Scene) -> Result<GpuScene, RenderError> {
+        let mut gpu = GpuScene::default();
+        self.sync(ctx, &mut gpu, scene)?;
+        Ok(gpu)
+    }
+
+    /// Brings `gpu` up to date with `scene`: uploads meshes and textures it has not seen (or whose
+    /// `Arc` changed, as after a reload), rebuilds materials that changed, and adds object slots.
+    /// Unchanged assets cost one pointer comparison, so this runs every frame.
+    pub fn sync(&self, ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<(), RenderError> {
+        scene.validate()?;
+        sync_meshes(ctx, gpu, scene);
+        let textures_changed = sync_textures(ctx, gpu, scene)?;
+        self.sync_materials(ctx, gpu, scene, textures_changed);
+        for i in gpu.objects.len()..scene.objects.len() {
+            let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(&format!("relief object {i}")),
+                size: std::mem::size_of::<ObjectRaw>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(&format!("relief object {i}")),
+                layout: &self.object_layout,
+                entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+            });
+            gpu.objects.push(GpuObject { buffer, bind_group });
+        }
+        Ok(())
+    }
+
+    fn sync_materials(&self, ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene, textures_changed: bool) {
+        gpu.materials.truncate(scene.materials.len());
+        for (i, m) in scene.materials.iter().enumerate() {
+            if !textures_changed && gpu.materials.get(i).is_some_and(|g| g.source == *m) {
+                continue;
+            }
+            let raw = MaterialRaw::from_material(m, m.normal_texture.is_some());
+            let buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(&format!("relief material {i}")),
+                contents: bytemuck::bytes_of(&raw),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let textures: Vec<(u32, &GpuTexture)> = MATERIAL_TEXTURES
+                .iter()
+                .map(|slot| {
+                    let own = (slot.texture_of)(m).map(|t| &gpu.textures[t].1);
+                    (slot.binding, own.unwrap_or_else(|| self.defaults.get(slot.default)))
+                })
+                .collect();
+            let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }];
+            for &(binding, t) in &textures {
+                entries.push(wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(&t.view) });
+                entries.push(wgpu::BindGroupEntry {
+                    binding: binding + 1,
+                    resource: wgpu::BindingResource::Sampler(&t.sampler),
+                });
+            }
+            let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(&format!("relief material {i}")),
+                layout: &self.material_layout,
+                entries: &entries,
+            });
+            put(&mut gpu.materials, i, GpuMaterial { source: m.clone(), bind_group });
+        }
+    }
+}
+
+fn sync_meshes(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) {
+    gpu.meshes.truncate(scene.meshes.len());
+    for (i, mesh) in scene.meshes.iter().enumerate() {
+        let extras = scene.mesh_extras.get(i).cloned().flatten();
+        let same_extras = |g: &GpuMesh| match (&g.extras, &extras) {
+            (None, None) => true,
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        };
+        if gpu.meshes.get(i).is_some_and(|g| Arc::ptr_eq(&g.source, mesh) && same_extras(g)) {
+            continue;
+        }
+        let label = format!("relief mesh {i}");
+        let uploaded = GpuMesh {
+            source: mesh.clone(),
+            extras: extras.clone(),
+            vertices: ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(&label),
+                contents: bytemuck::cast_slice(&VertexRaw::from_mesh(mesh, extras.as_deref())),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            indices: ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(&label),
+                contents: bytemuck::cast_slice(&mesh.indices),
+                usage: wgpu::BufferUsages::INDEX,
+            }),
+            index_count: mesh.indices.len() as u32,
+            center: mesh_center(&mesh.positions),
+        };
+        put(&mut gpu.meshes, i, uploaded);
+    }
+}
+
+/// Uploads new or replaced textures; true when any was.
+fn sync_textures(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<bool, RenderError> {
+    gpu.textures.truncate(scene.textures.len());
+    let changed: Vec<usize> = (0..scene.textures.len())
+        .filter(|&i| !gpu.textures.get(i).is_some_and(|(source, _)| Arc::ptr_eq(source, &scene.textures[i])))
+        .collect();
+    // Mip chains are the CPU-heavy part of an upload. Imported textures bring theirs (built on the
+    // loader threads); the others' are built here, all at once.
+    let mut chains = relief_core::parallel::run_jobs(
+        changed.iter().map(|&i| &scene.textures[i]).filter(|t| !t.has_mips()).collect(),
+        relief_core::parallel::available_threads(),
+        usize::MAX,
+        |t| t.rgba8.len(),
+        |t, _| t.mip_chain(),
+    )
+    .into_iter();
+    for &i in &changed {
+        let texture = &scene.textures[i];
+        let built;
+        let levels = if texture.has_mips() {
+            texture.mips.as_slice()
+        } else {
+            built = chains.next().unwrap_or_default();
+            built.as_slice()
+        };
+        let uploaded = texture::upload_with_mips(ctx, i, texture, levels, &format!("relief texture {i}"))?;
+        put(&mut gpu.textures, i, (texture.clone(), uploaded));
+    }
+    Ok(!changed.is_empty())
+}
