@@ -141,8 +141,22 @@ impl GpuContext {
 
     /// Blocks until all submitted work has finished.
     pub fn wait_idle(&self) {
-        // A poll error means the device is lost; the next call on it will report that properly.
-        let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+        // A lost device is reported by the next call on it.
+        let _ = self.wait();
+    }
+
+    /// Blocks until all submitted work has finished, or the device is lost. A wait can end in
+    /// `Timeout` even when asked to wait indefinitely (the GL backend waits on its fence for a
+    /// bounded time): seen on llvmpipe with a 3840×2160 frame while other tests shared the cores.
+    /// Slow work is not an error, so such waits are repeated, for up to ten minutes in all.
+    pub fn wait(&self) -> Result<(), wgpu::PollError> {
+        let start = std::time::Instant::now();
+        loop {
+            match self.device.poll(wgpu::PollType::wait_indefinitely()) {
+                Err(wgpu::PollError::Timeout) if start.elapsed() < std::time::Duration::from_secs(600) => {}
+                other => return other.map(|_| ()),
+            }
+        }
     }
 }
 

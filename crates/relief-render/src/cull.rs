@@ -16,10 +16,21 @@ use crate::{GpuContext, RenderError};
 pub struct CullRaw {
     pub view_from_world: [[f32; 4]; 4],
     pub clip_from_view: [[f32; 4]; 4],
+    /// Tiles across, tiles down, depth slices, tile side in pixels.
     pub grid: [u32; 4],
-    pub depth: [f32; 4],
-    pub viewport: [f32; 4],
-    pub counts: [u32; 4],
+    pub near: f32,
+    pub far: f32,
+    /// `slices / ln(far / near)`.
+    pub slice_scale: f32,
+    pub _pad0: f32,
+    /// Target size in pixels.
+    pub viewport: [f32; 2],
+    pub _pad1: [f32; 2],
+    pub light_count: u32,
+    pub cluster_count: u32,
+    /// Entries the index buffer holds.
+    pub capacity: u32,
+    pub _pad2: u32,
 }
 
 /// True when the adapter can run the culling compute shaders.
@@ -189,9 +200,16 @@ impl GpuCuller {
             view_from_world: view_from_world.to_cols_array_2d(),
             clip_from_view: clip_from_view.to_cols_array_2d(),
             grid: [grid.tiles_x, grid.tiles_y, grid.slices, grid.tile_px],
-            depth: [grid.near, grid.far, grid.slice_scale(), 0.0],
-            viewport: [grid.width as f32, grid.height as f32, 0.0, 0.0],
-            counts: [lights.len() as u32, clusters as u32, capacity as u32, 0],
+            near: grid.near,
+            far: grid.far,
+            slice_scale: grid.slice_scale(),
+            _pad0: 0.0,
+            viewport: [grid.width as f32, grid.height as f32],
+            _pad1: [0.0; 2],
+            light_count: lights.len() as u32,
+            cluster_count: clusters as u32,
+            capacity: capacity as u32,
+            _pad2: 0,
         };
         ctx.queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&raw));
         let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {

@@ -45,8 +45,51 @@ impl ViewMode {
         Self::ALL.iter().find(|(name, _)| *name == s).map(|&(_, v)| v)
     }
 
-    fn code(self) -> u32 {
+    /// The `VIEW_*` constant the shaders compare `Frame::view_mode` with.
+    pub fn code(self) -> u32 {
         self as u32
+    }
+}
+
+/// The `MODEL_*` code of a reflection model, shared by `Frame::shading_override` and
+/// `Material::shading_model`.
+pub fn shading_model_code(model: ShadingModel) -> u32 {
+    match model {
+        ShadingModel::BlinnPhong => 0,
+        ShadingModel::Phong => 1,
+        ShadingModel::Pbr => 2,
+    }
+}
+
+/// `MODEL_UNLIT`: what the G-buffer stores for unlit materials (no model lights them).
+pub const MODEL_UNLIT: u32 = 3;
+/// `MODEL_FROM_MATERIAL`: `Frame::shading_override` when each material keeps its own model.
+pub const MODEL_FROM_MATERIAL: u32 = 255;
+
+/// The `ALPHA_*` code of an alpha mode.
+pub fn alpha_mode_code(mode: AlphaMode) -> u32 {
+    match mode {
+        AlphaMode::Opaque => 0,
+        AlphaMode::Mask => 1,
+        AlphaMode::Blend => 2,
+    }
+}
+
+/// The `NORMAL_*` code of a normal-map mode (a mode without a texture is drawn as `NORMAL_NONE`).
+pub fn normal_mode_code(mode: NormalMapMode) -> u32 {
+    match mode {
+        NormalMapMode::None => 0,
+        NormalMapMode::TangentSpace => 1,
+        NormalMapMode::ObjectSpace => 2,
+    }
+}
+
+/// The `LIGHT_*` code of a light kind.
+pub fn light_kind_code(kind: &LightKind) -> u32 {
+    match kind {
+        LightKind::Point { .. } => 0,
+        LightKind::Directional { .. } => 1,
+        LightKind::Spot { .. } => 2,
     }
 }
 
@@ -58,7 +101,13 @@ pub struct FrameRaw {
     pub world_from_clip: [[f32; 4]; 4],
     pub camera_position: [f32; 4],
     pub ambient: [f32; 4],
-    pub params: [u32; 4],
+    pub light_count: u32,
+    /// [`ViewMode::code`].
+    pub view_mode: u32,
+    /// [`shading_model_code`], or [`MODEL_FROM_MATERIAL`].
+    pub shading_override: u32,
+    /// 1 when lights come from the cluster lists, 0 when every light is applied to every pixel.
+    pub culled: u32,
     pub cluster_grid: [u32; 4],
     pub cluster_depth: [f32; 4],
     pub viewport: [f32; 4],
@@ -80,12 +129,6 @@ pub struct FrameSettings<'a> {
 impl FrameRaw {
     pub fn new(camera: &Camera, settings: &FrameSettings<'_>) -> Self {
         let grid = settings.grid;
-        let shading = match settings.shading_override {
-            None => 0,
-            Some(ShadingModel::BlinnPhong) => 1,
-            Some(ShadingModel::Phong) => 2,
-            Some(ShadingModel::Pbr) => 3,
-        };
         let aspect = grid.width as f32 / grid.height as f32;
         let clip_from_world = camera.clip_from_world(aspect);
         let ambient = settings.lights.iter().fold(Vec3::ZERO, |sum, l| sum + l.color * l.ambient);
@@ -95,7 +138,10 @@ impl FrameRaw {
             world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
             camera_position: camera.position.extend(1.0).to_array(),
             ambient: ambient.extend(0.0).to_array(),
-            params: [settings.lights.len() as u32, settings.view.code(), shading, u32::from(settings.culled)],
+            light_count: settings.lights.len() as u32,
+            view_mode: settings.view.code(),
+            shading_override: settings.shading_override.map_or(MODEL_FROM_MATERIAL, shading_model_code),
+            culled: u32::from(settings.culled),
             cluster_grid: [grid.tiles_x, grid.tiles_y, grid.slices, grid.tile_px],
             cluster_depth: [grid.near, grid.far, grid.slice_scale(), 0.0],
             viewport: [grid.width as f32, grid.height as f32, settings.time, 0.0],
@@ -106,39 +152,56 @@ impl FrameRaw {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct LightRaw {
+    /// xyz: position (w = 1), or the direction the light travels (w = 0).
     pub position: [f32; 4],
+    /// rgb: linear colour; a: the ambient coefficient.
     pub color: [f32; 4],
-    pub attenuation: [f32; 4],
-    pub spot: [f32; 4],
-    pub params: [f32; 4],
+    /// Constant, linear, quadratic.
+    pub attenuation: [f32; 3],
+    /// Where the light is cut off (0: nowhere).
+    pub range: f32,
+    /// Unit, away from the light.
+    pub spot_direction: [f32; 3],
+    pub spot_cos_inner: f32,
+    pub spot_cos_outer: f32,
+    /// [`light_kind_code`].
+    pub light_kind: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
 }
 
 impl LightRaw {
     pub fn from_light(light: &Light) -> Self {
         let color = light.color.extend(light.ambient).to_array();
         let range = light.range().unwrap_or(0.0);
-        let attenuation_of = |a: relief_core::Attenuation| [a.constant, a.linear, a.quadratic, range];
+        let terms = |a: relief_core::Attenuation| [a.constant, a.linear, a.quadratic];
+        let base = Self {
+            position: [0.0; 4],
+            color,
+            attenuation: [1.0, 0.0, 0.0],
+            range: 0.0,
+            spot_direction: [0.0, 0.0, -1.0],
+            spot_cos_inner: -1.0,
+            spot_cos_outer: -1.0,
+            light_kind: light_kind_code(&light.kind),
+            _pad0: 0,
+            _pad1: 0,
+        };
         match light.kind {
-            LightKind::Point { position, attenuation } => Self {
-                position: position.extend(1.0).to_array(),
-                color,
-                attenuation: attenuation_of(attenuation),
-                spot: [0.0, 0.0, -1.0, -1.0],
-                params: [-1.0, 0.0, 0.0, 0.0],
-            },
-            LightKind::Directional { direction } => Self {
-                position: direction.normalize_or(Vec3::NEG_Y).extend(0.0).to_array(),
-                color,
-                attenuation: [1.0, 0.0, 0.0, 0.0],
-                spot: [0.0, 0.0, -1.0, -1.0],
-                params: [-1.0, 0.0, 0.0, 0.0],
-            },
+            LightKind::Point { position, attenuation } => {
+                Self { position: position.extend(1.0).to_array(), attenuation: terms(attenuation), range, ..base }
+            }
+            LightKind::Directional { direction } => {
+                Self { position: direction.normalize_or(Vec3::NEG_Y).extend(0.0).to_array(), ..base }
+            }
             LightKind::Spot { position, direction, attenuation, inner_angle, outer_angle } => Self {
                 position: position.extend(1.0).to_array(),
-                color,
-                attenuation: attenuation_of(attenuation),
-                spot: direction.normalize_or(Vec3::NEG_Z).extend(inner_angle.cos()).to_array(),
-                params: [outer_angle.cos(), 1.0, 0.0, 0.0],
+                attenuation: terms(attenuation),
+                range,
+                spot_direction: direction.normalize_or(Vec3::NEG_Z).to_array(),
+                spot_cos_inner: inner_angle.cos(),
+                spot_cos_outer: outer_angle.cos(),
+                ..base
             },
         }
     }
@@ -147,13 +210,28 @@ impl LightRaw {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct MaterialRaw {
-    pub diffuse: [f32; 4],
-    pub ambient: [f32; 4],
-    pub specular: [f32; 4],
-    pub emissive: [f32; 4],
-    pub flags: [u32; 4],
-    /// Metallic, roughness, occlusion strength, and 1 for an unlit material (0 otherwise).
-    pub pbr: [f32; 4],
+    /// Linear diffuse (base) colour.
+    pub diffuse: [f32; 3],
+    pub opacity: f32,
+    pub ambient: [f32; 3],
+    pub alpha_cutoff: f32,
+    pub specular: [f32; 3],
+    pub shininess: f32,
+    pub emissive: [f32; 3],
+    pub normal_scale: f32,
+    /// [`normal_mode_code`] (`NORMAL_NONE` when the material names no normal texture).
+    pub normal_mode: u32,
+    /// 1 for DirectX-convention normal maps (green points down).
+    pub green_down: u32,
+    /// [`shading_model_code`]: the model the material was made for.
+    pub shading_model: u32,
+    /// [`alpha_mode_code`].
+    pub alpha_mode: u32,
+    pub metallic: f32,
+    pub roughness: f32,
+    pub occlusion_strength: f32,
+    /// 1 for an unlit material, 0 otherwise.
+    pub unlit: f32,
     /// Per texture (diffuse, normal, emissive, metallic-roughness, occlusion) two rows of its UV
     /// transform, `(a, b, tx, set)` and `(c, d, ty, 0)`: uv' = (a·u + b·v + tx, c·u + d·v + ty),
     /// read from UV set `set` (KHR_texture_transform and TEXCOORD_1).
@@ -164,33 +242,24 @@ impl MaterialRaw {
     /// `has_normal_texture` is false when the material names no texture: the mode then falls back to
     /// the vertex normal instead of reading the 1×1 default.
     pub fn from_material(m: &Material, has_normal_texture: bool) -> Self {
-        let normal_mode = match (m.normal_mode, has_normal_texture) {
-            (_, false) | (NormalMapMode::None, _) => 0,
-            (NormalMapMode::TangentSpace, true) => 1,
-            (NormalMapMode::ObjectSpace, true) => 2,
-        };
-        let alpha_mode = match m.alpha_mode {
-            AlphaMode::Opaque => 0,
-            AlphaMode::Mask => 1,
-            AlphaMode::Blend => 2,
-        };
-        let shading = match m.shading {
-            ShadingModel::BlinnPhong => 0,
-            ShadingModel::Phong => 1,
-            ShadingModel::Pbr => 2,
-        };
+        let normal_mode = if has_normal_texture { m.normal_mode } else { NormalMapMode::None };
         Self {
-            diffuse: m.diffuse.extend(m.opacity).to_array(),
-            ambient: m.ambient.extend(m.alpha_cutoff).to_array(),
-            specular: m.specular.extend(m.shininess).to_array(),
-            emissive: m.emissive.extend(m.normal_scale).to_array(),
-            flags: [normal_mode, u32::from(m.normal_green_down), shading, alpha_mode],
-            pbr: [
-                m.metallic.clamp(0.0, 1.0),
-                m.roughness.clamp(0.0, 1.0),
-                m.occlusion_strength.clamp(0.0, 1.0),
-                f32::from(u8::from(m.unlit)),
-            ],
+            diffuse: m.diffuse.to_array(),
+            opacity: m.opacity,
+            ambient: m.ambient.to_array(),
+            alpha_cutoff: m.alpha_cutoff,
+            specular: m.specular.to_array(),
+            shininess: m.shininess,
+            emissive: m.emissive.to_array(),
+            normal_scale: m.normal_scale,
+            normal_mode: normal_mode_code(normal_mode),
+            green_down: u32::from(m.normal_green_down),
+            shading_model: shading_model_code(m.shading),
+            alpha_mode: alpha_mode_code(m.alpha_mode),
+            metallic: m.metallic.clamp(0.0, 1.0),
+            roughness: m.roughness.clamp(0.0, 1.0),
+            occlusion_strength: m.occlusion_strength.clamp(0.0, 1.0),
+            unlit: f32::from(u8::from(m.unlit)),
             uv: uv_rows([m.diffuse_uv, m.normal_uv, m.emissive_uv, m.metallic_roughness_uv, m.occlusion_uv]),
         }
     }
@@ -216,7 +285,11 @@ pub struct ObjectRaw {
     pub world_from_local: [[f32; 4]; 4],
     /// WGSL's mat3x3<f32>: three columns, each padded to 16 bytes.
     pub normal_from_local: [[f32; 4]; 3],
-    pub params: [f32; 4],
+    /// −1 when `world_from_local` mirrors (flipping tangent handedness), else 1.
+    pub mirror_sign: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+    pub _pad2: f32,
     /// The object's forward-masked properties, for custom shaders (`CustomInput::user`).
     pub user: [[f32; 4]; relief_core::scene::USER_UNIFORMS],
 }
@@ -235,7 +308,10 @@ impl ObjectRaw {
         Self {
             world_from_local: world_from_local.to_cols_array_2d(),
             normal_from_local: [c(normal_from_local.x_axis), c(normal_from_local.y_axis), c(normal_from_local.z_axis)],
-            params: [if linear.determinant() < 0.0 { -1.0 } else { 1.0 }, 0.0, 0.0, 0.0],
+            mirror_sign: if linear.determinant() < 0.0 { -1.0 } else { 1.0 },
+            _pad0: 0.0,
+            _pad1: 0.0,
+            _pad2: 0.0,
             user: slots,
         }
     }

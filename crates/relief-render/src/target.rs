@@ -154,7 +154,7 @@ impl OffscreenTarget {
         buffer.map_async(wgpu::MapMode::Read, .., move |result| {
             let _ = tx.send(result);
         });
-        ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| TargetError::Readback(e.to_string()))?;
+        ctx.wait().map_err(|e| TargetError::Readback(e.to_string()))?;
         rx.recv()
             .map_err(|e| TargetError::Readback(e.to_string()))?
             .map_err(|e| TargetError::Readback(e.to_string()))?;

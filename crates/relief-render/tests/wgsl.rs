@@ -76,7 +76,10 @@ fn frame_layout() -> RustLayout {
         world_from_clip,
         camera_position,
         ambient,
-        params,
+        light_count,
+        view_mode,
+        shading_override,
+        culled,
         cluster_grid,
         cluster_depth,
         viewport
@@ -84,15 +87,44 @@ fn frame_layout() -> RustLayout {
 }
 
 fn light_layout() -> RustLayout {
-    rust_layout!(LightRaw { position, color, attenuation, spot, params })
+    rust_layout!(LightRaw {
+        position,
+        color,
+        attenuation,
+        range,
+        spot_direction,
+        spot_cos_inner,
+        spot_cos_outer,
+        light_kind,
+        _pad0,
+        _pad1
+    })
 }
 
 fn material_layout() -> RustLayout {
-    rust_layout!(MaterialRaw { diffuse, ambient, specular, emissive, flags, pbr, uv })
+    rust_layout!(MaterialRaw {
+        diffuse,
+        opacity,
+        ambient,
+        alpha_cutoff,
+        specular,
+        shininess,
+        emissive,
+        normal_scale,
+        normal_mode,
+        green_down,
+        shading_model,
+        alpha_mode,
+        metallic,
+        roughness,
+        occlusion_strength,
+        unlit,
+        uv
+    })
 }
 
 fn object_layout() -> RustLayout {
-    rust_layout!(ObjectRaw { world_from_local, normal_from_local, params, user })
+    rust_layout!(ObjectRaw { world_from_local, normal_from_local, mirror_sign, _pad0, _pad1, _pad2, user })
 }
 
 #[test]
@@ -132,7 +164,7 @@ fn gpu_structs_match_their_wgsl_twins() {
     // Known values, so a change that moved both sides in step (e.g. a new field) is still noticed.
     let sizes: Vec<usize> = pairs.iter().map(|(_, r)| r.size).collect();
     assert_eq!(sizes, [288, 80, 256, 256]);
-    assert_eq!(offset_of!(ObjectRaw, params), 112, "mat3x3 columns are padded to 16 bytes");
+    assert_eq!(offset_of!(ObjectRaw, mirror_sign), 112, "mat3x3 columns are padded to 16 bytes");
 
     // The comparison must catch a reordered field: swap two offsets and it has to complain.
     let mut swapped = light_layout();
@@ -221,4 +253,97 @@ fn material_bindings_match_the_binding_table() {
     }
     expected.sort();
     assert_eq!(declared, expected, "forward.wgsl's group 1 and renderer::sync::MATERIAL_TEXTURES disagree");
+}
+
+#[test]
+fn the_culling_uniforms_match_their_wgsl_twin() {
+    use relief_render::cull::CullRaw;
+    let module = parse("cluster_cull", &relief_render::cull::cull_source());
+    let rust = rust_layout!(CullRaw {
+        view_from_world,
+        clip_from_view,
+        grid,
+        near,
+        far,
+        slice_scale,
+        _pad0,
+        viewport,
+        _pad1,
+        light_count,
+        cluster_count,
+        capacity,
+        _pad2
+    });
+    assert_eq!(rust.size, 192);
+    compare_layout(&module, "Cull", &rust).unwrap();
+}
+
+/// Every code constant of the WGSL (`VIEW_*`, `MODEL_*`, `ALPHA_*`, `NORMAL_*`, `LIGHT_*`) equals the
+/// code Rust writes for its enum value, and every enum value has its constant.
+#[test]
+fn wgsl_code_constants_equal_their_rust_enums() {
+    use relief_core::{AlphaMode, LightKind, NormalMapMode, ShadingModel};
+    use relief_render::ViewMode;
+    use relief_render::gpu_types::{
+        MODEL_FROM_MATERIAL, MODEL_UNLIT, alpha_mode_code, light_kind_code, normal_mode_code, shading_model_code,
+    };
+    let module = forward_module();
+    let value = |name: &str| -> u32 {
+        let (_, constant) = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("the WGSL has no constant {name}"));
+        match module.global_expressions[constant.init] {
+            naga::Expression::Literal(naga::Literal::U32(v)) => v,
+            ref other => panic!("{name} is not a u32 literal: {other:?}"),
+        }
+    };
+    let mut expected: Vec<(String, u32)> = ViewMode::ALL
+        .iter()
+        .map(|(name, mode)| (format!("VIEW_{}", name.replace('-', "_").to_uppercase()), mode.code()))
+        .collect();
+    for (name, model) in
+        [("BLINN_PHONG", ShadingModel::BlinnPhong), ("PHONG", ShadingModel::Phong), ("PBR", ShadingModel::Pbr)]
+    {
+        expected.push((format!("MODEL_{name}"), shading_model_code(model)));
+    }
+    expected.push(("MODEL_UNLIT".into(), MODEL_UNLIT));
+    expected.push(("MODEL_FROM_MATERIAL".into(), MODEL_FROM_MATERIAL));
+    for (name, mode) in [("OPAQUE", AlphaMode::Opaque), ("MASK", AlphaMode::Mask), ("BLEND", AlphaMode::Blend)] {
+        expected.push((format!("ALPHA_{name}"), alpha_mode_code(mode)));
+    }
+    for (name, mode) in [
+        ("NONE", NormalMapMode::None),
+        ("TANGENT", NormalMapMode::TangentSpace),
+        ("OBJECT", NormalMapMode::ObjectSpace),
+    ] {
+        expected.push((format!("NORMAL_{name}"), normal_mode_code(mode)));
+    }
+    let point = relief_core::Light::point(glam::Vec3::ZERO, glam::Vec3::ONE);
+    let sun = relief_core::Light::directional(glam::Vec3::NEG_Y, glam::Vec3::ONE);
+    let spot = LightKind::Spot {
+        position: glam::Vec3::ZERO,
+        direction: glam::Vec3::NEG_Z,
+        attenuation: relief_core::Attenuation::NONE,
+        inner_angle: 0.1,
+        outer_angle: 0.2,
+    };
+    expected.push(("LIGHT_POINT".into(), light_kind_code(&point.kind)));
+    expected.push(("LIGHT_DIRECTIONAL".into(), light_kind_code(&sun.kind)));
+    expected.push(("LIGHT_SPOT".into(), light_kind_code(&spot)));
+    let mismatches: Vec<String> = expected
+        .iter()
+        .filter(|(name, code)| value(name) != *code)
+        .map(|(name, code)| format!("{name}: WGSL {}, Rust {code}", value(name)))
+        .collect();
+    assert!(mismatches.is_empty(), "{}", mismatches.join("; "));
+    // And no WGSL code constant is left without a Rust twin.
+    let prefixes = ["VIEW_", "MODEL_", "ALPHA_", "NORMAL_", "LIGHT_"];
+    for (_, c) in module.constants.iter() {
+        let name = c.name.as_deref().unwrap_or_default();
+        if prefixes.iter().any(|p| name.starts_with(p)) {
+            assert!(expected.iter().any(|(e, _)| e == name), "WGSL constant {name} has no Rust enum code");
+        }
+    }
 }

@@ -14,12 +14,19 @@ struct Cull {
     clip_from_view: mat4x4<f32>,
     // x, y: tiles; z: slices; w: tile side in pixels.
     grid: vec4<u32>,
-    // x: near, y: far, z: slice scale, w: unused.
-    depth: vec4<f32>,
-    // x, y: target size in pixels.
-    viewport: vec4<f32>,
-    // x: light count, y: cluster count, z: index capacity.
-    counts: vec4<u32>,
+    near: f32,
+    far: f32,
+    // slices / ln(far / near).
+    slice_scale: f32,
+    _pad0: f32,
+    // Target size in pixels.
+    viewport: vec2<f32>,
+    _pad1: vec2<f32>,
+    light_count: u32,
+    cluster_count: u32,
+    // Entries cluster_indices holds.
+    capacity: u32,
+    _pad2: u32,
 };
 
 @group(0) @binding(0) var<uniform> cull: Cull;
@@ -40,10 +47,10 @@ struct Range {
 };
 
 fn slice_of(depth: f32) -> u32 {
-    if depth <= cull.depth.x {
+    if depth <= cull.near {
         return 0u;
     }
-    return min(u32(max(floor(log(depth / cull.depth.x) * cull.depth.z), 0.0)), cull.grid.z - 1u);
+    return min(u32(max(floor(log(depth / cull.near) * cull.slice_scale), 0.0)), cull.grid.z - 1u);
 }
 
 fn tile_of(v: f32, n: u32) -> u32 {
@@ -56,8 +63,8 @@ fn light_range(light: Light) -> Range {
     r.lo = vec3<u32>(0u);
     r.hi = cull.grid.xyz - 1u;
     r.radius2 = -1.0;
-    let range = light.attenuation.w;
-    if light.position.w == 0.0 || range <= 0.0 {
+    let range = light.range;
+    if light.light_kind == LIGHT_DIRECTIONAL || range <= 0.0 {
         return r;
     }
     let c = (cull.view_from_world * vec4<f32>(light.position.xyz, 1.0)).xyz;
@@ -66,13 +73,13 @@ fn light_range(light: Light) -> Range {
     let depth = -c.z;
     let d_min = (depth - range) * 0.99;
     let d_max = (depth + range) * 1.01;
-    if d_max < cull.depth.x || d_min > cull.depth.y {
+    if d_max < cull.near || d_min > cull.far {
         r.valid = false;
         return r;
     }
     r.lo.z = slice_of(d_min);
     r.hi.z = slice_of(d_max);
-    if d_min > cull.depth.x {
+    if d_min > cull.near {
         var lo = vec2<f32>(3.4e38);
         var hi = vec2<f32>(-3.4e38);
         for (var k = 0u; k < 8u; k++) {
@@ -101,6 +108,22 @@ fn light_range(light: Light) -> Range {
     return r;
 }
 
+// Whether a light can reach depth slice z: the cheap part of light_range, so that the invocations of
+// the slices a light misses (most of them, for small lights) stop before the screen bounds.
+fn reaches_slice(light: Light, z: u32) -> bool {
+    let range = light.range;
+    if light.light_kind == LIGHT_DIRECTIONAL || range <= 0.0 {
+        return true;
+    }
+    let depth = -(cull.view_from_world * vec4<f32>(light.position.xyz, 1.0)).z;
+    let d_min = (depth - range) * 0.99;
+    let d_max = (depth + range) * 1.01;
+    if d_max < cull.near || d_min > cull.far {
+        return false;
+    }
+    return z >= slice_of(d_min) && z <= slice_of(d_max);
+}
+
 fn reaches(r: Range, cluster: u32) -> bool {
     if r.radius2 < 0.0 {
         return true;
@@ -117,11 +140,15 @@ fn cluster_at(x: u32, y: u32, z: u32) -> u32 {
 
 @compute @workgroup_size(64)
 fn cs_count(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= cull.counts.x || id.y >= cull.grid.z {
+    if id.x >= cull.light_count || id.y >= cull.grid.z {
         return;
     }
-    let r = light_range(lights[id.x]);
+    let light = lights[id.x];
     let z = id.y;
+    if !reaches_slice(light, z) {
+        return;
+    }
+    let r = light_range(light);
     if !r.valid || z < r.lo.z || z > r.hi.z {
         return;
     }
@@ -141,7 +168,7 @@ var<workgroup> partial: array<u32, 256>;
 // Exclusive prefix sum of the counts into header offsets; counts are reset to serve as cursors.
 @compute @workgroup_size(256)
 fn cs_scan(@builtin(local_invocation_id) lid: vec3<u32>) {
-    let n = cull.counts.y;
+    let n = cull.cluster_count;
     let chunk = (n + SCAN_THREADS - 1u) / SCAN_THREADS;
     let first = lid.x * chunk;
     let last = min(first + chunk, n);
@@ -172,11 +199,15 @@ fn cs_scan(@builtin(local_invocation_id) lid: vec3<u32>) {
 
 @compute @workgroup_size(64)
 fn cs_fill(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= cull.counts.x || id.y >= cull.grid.z {
+    if id.x >= cull.light_count || id.y >= cull.grid.z {
         return;
     }
-    let r = light_range(lights[id.x]);
+    let light = lights[id.x];
     let z = id.y;
+    if !reaches_slice(light, z) {
+        return;
+    }
+    let r = light_range(light);
     if !r.valid || z < r.lo.z || z > r.hi.z {
         return;
     }
@@ -185,7 +216,7 @@ fn cs_fill(@builtin(global_invocation_id) id: vec3<u32>) {
             let c = cluster_at(x, y, z);
             if reaches(r, c) {
                 let at = cluster_headers[c].x + atomicAdd(&cluster_counts[c], 1u);
-                if at < cull.counts.z {
+                if at < cull.capacity {
                     cluster_indices[at] = id.x;
                 }
             }
@@ -195,11 +226,11 @@ fn cs_fill(@builtin(global_invocation_id) id: vec3<u32>) {
 
 @compute @workgroup_size(64)
 fn cs_finish(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= cull.counts.y {
+    if id.x >= cull.cluster_count {
         return;
     }
     let h = cluster_headers[id.x];
     // Never let a list run past the index buffer, even if the capacity estimate were short.
-    let count = min(atomicLoad(&cluster_counts[id.x]), cull.counts.z - min(h.x, cull.counts.z));
+    let count = min(atomicLoad(&cluster_counts[id.x]), cull.capacity - min(h.x, cull.capacity));
     cluster_headers[id.x] = vec2<u32>(h.x, count);
 }

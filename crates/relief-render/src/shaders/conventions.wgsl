@@ -14,9 +14,13 @@ struct Frame {
     // rgb: sum over all lights of ambient coefficient x colour. Ambient is not attenuated (thesis
     // equation 16), so it is summed once on the CPU rather than per light, and culling cannot drop it.
     ambient: vec4<f32>,
-    // x: light count, y: view mode, z: shading override (0 per material, 1 Blinn-Phong, 2 Phong, 3 PBR),
-    // w: 1 when lights come from the cluster lists, 0 when every light is applied to every pixel.
-    params: vec4<u32>,
+    light_count: u32,
+    // A VIEW_* code.
+    view_mode: u32,
+    // A MODEL_* code forced on every material, or MODEL_FROM_MATERIAL.
+    shading_override: u32,
+    // 1 when lights come from the cluster lists, 0 when every light is applied to every pixel.
+    culled: u32,
     // x, y: tiles across and down; z: depth slices; w: tile side in pixels.
     cluster_grid: vec4<u32>,
     // x: near, y: far, z: slices / ln(far / near).
@@ -30,30 +34,43 @@ struct Light {
     position: vec4<f32>,
     // rgb: linear colour; a: ambient coefficient.
     color: vec4<f32>,
-    // x, y, z: constant, linear, quadratic attenuation; w: range past which the light is cut off
-    // (1/256 of full intensity, with a smooth window; 0 = unlimited).
-    attenuation: vec4<f32>,
-    // xyz: spot direction (unit, away from the light); w: cos(inner half-angle).
-    spot: vec4<f32>,
-    // x: cos(outer half-angle); y: 1 for a spot light.
-    params: vec4<f32>,
+    // Constant, linear, quadratic.
+    attenuation: vec3<f32>,
+    // Where the light is cut off (1/256 of full intensity, with a smooth window); 0 = unlimited.
+    range: f32,
+    // Unit, away from the light.
+    spot_direction: vec3<f32>,
+    spot_cos_inner: f32,
+    spot_cos_outer: f32,
+    // A LIGHT_* code.
+    light_kind: u32,
+    _pad0: u32,
+    _pad1: u32,
 };
 
 struct Material {
-    // rgb: diffuse colour; a: opacity.
-    diffuse: vec4<f32>,
-    // rgb: ambient colour; a: alpha cut-off.
-    ambient: vec4<f32>,
-    // rgb: specular colour; a: shininess.
-    specular: vec4<f32>,
-    // rgb: emissive colour; a: normal scale.
-    emissive: vec4<f32>,
-    // x: normal mode (0 none, 1 tangent space, 2 object space); y: green points down (DirectX);
-    // z: shading model the material was made for (0 Blinn-Phong, 1 Phong, 2 PBR);
-    // w: alpha mode (0 opaque, 1 mask, 2 blend).
-    flags: vec4<u32>,
-    // x: metallic, y: perceptual roughness, z: occlusion strength.
-    pbr: vec4<f32>,
+    diffuse: vec3<f32>,
+    opacity: f32,
+    ambient: vec3<f32>,
+    alpha_cutoff: f32,
+    specular: vec3<f32>,
+    shininess: f32,
+    emissive: vec3<f32>,
+    normal_scale: f32,
+    // A NORMAL_* code.
+    normal_mode: u32,
+    // 1: green points down (DirectX convention).
+    green_down: u32,
+    // The MODEL_* code the material was made for.
+    shading_model: u32,
+    // An ALPHA_* code.
+    alpha_mode: u32,
+    metallic: f32,
+    // Perceptual roughness.
+    roughness: f32,
+    occlusion_strength: f32,
+    // 1 for an unlit material.
+    unlit: f32,
     // Two rows per texture (diffuse, normal, emissive, metallic-roughness, occlusion) of its UV
     // transform: (a, b, tx, set) and (c, d, ty, 0).
     uv: array<vec4<f32>, 10>,
@@ -62,8 +79,11 @@ struct Material {
 struct Object {
     world_from_local: mat4x4<f32>,
     normal_from_local: mat3x3<f32>,
-    // x: -1 when world_from_local mirrors (flips tangent handedness), else 1.
-    params: vec4<f32>,
+    // -1 when world_from_local mirrors (flips tangent handedness), else 1.
+    mirror_sign: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
     // The object's forward-masked properties in name order (relief_core::scene::Scene::user_uniforms).
     user: array<vec4<f32>, 8>,
 };
@@ -82,6 +102,21 @@ const NORMAL_TANGENT: u32 = 1u;
 const NORMAL_OBJECT: u32 = 2u;
 
 const ALPHA_OPAQUE: u32 = 0u;
+const ALPHA_MASK: u32 = 1u;
+const ALPHA_BLEND: u32 = 2u;
+
+const LIGHT_POINT: u32 = 0u;
+const LIGHT_DIRECTIONAL: u32 = 1u;
+const LIGHT_SPOT: u32 = 2u;
+
+// Reflection models, shared by Frame::shading_override and Material::shading_model.
+const MODEL_BLINN_PHONG: u32 = 0u;
+const MODEL_PHONG: u32 = 1u;
+const MODEL_PBR: u32 = 2u;
+// Stored in the G-buffer for unlit materials.
+const MODEL_UNLIT: u32 = 3u;
+// Frame::shading_override when every material keeps its own model.
+const MODEL_FROM_MATERIAL: u32 = 255u;
 
 fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     let low = c / 12.92;

@@ -48,7 +48,7 @@ fn fs_deferred(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     if model != MODEL_UNLIT {
         acc = light_all(frag.xy, position_world, identity, model, n, v, p);
     }
-    switch frame.params.y {
+    switch frame.view_mode {
         case VIEW_NORMALS: {
             return data_color(n * 0.5 + 0.5);
         }

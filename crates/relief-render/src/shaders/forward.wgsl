@@ -33,7 +33,7 @@ struct CustomInput {
 // @custom-shade
 
 fn apply_custom(color: vec4<f32>, uv: vec2<f32>, position_world: vec3<f32>, n_world: vec3<f32>) -> vec4<f32> {
-    if frame.params.y != VIEW_SHADED {
+    if frame.view_mode != VIEW_SHADED {
         return color;
     }
     var c: CustomInput;
@@ -75,21 +75,15 @@ fn vertex_basis(v: VertexIn) -> Basis {
         object.world_from_local[2].xyz,
     );
     b.t_world = orthogonal_tangent(b.n_world, linear * v.tangent.xyz);
-    b.w = select(1.0, -1.0, v.tangent.w < 0.0) * object.params.x;
+    b.w = select(1.0, -1.0, v.tangent.w < 0.0) * object.mirror_sign;
     return b;
 }
 
 fn shading_model() -> u32 {
-    if frame.params.z == 1u {
-        return MODEL_BLINN_PHONG;
+    if frame.shading_override != MODEL_FROM_MATERIAL {
+        return frame.shading_override;
     }
-    if frame.params.z == 2u {
-        return MODEL_PHONG;
-    }
-    if frame.params.z == 3u {
-        return MODEL_PBR;
-    }
-    return material.flags.z;
+    return material.shading_model;
 }
 
 struct Sampled {
@@ -123,39 +117,39 @@ fn tex_uv(slot: u32, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
 fn sample_material(uv0: vec2<f32>, uv1: vec2<f32>, color: vec4<f32>) -> Sampled {
     var s: Sampled;
     let texel = textureSample(diffuse_texture, diffuse_sampler, tex_uv(TEX_DIFFUSE, uv0, uv1)) * color;
-    s.albedo = vec4<f32>(texel.rgb * material.diffuse.rgb, texel.a * material.diffuse.a);
+    s.albedo = vec4<f32>(texel.rgb * material.diffuse, texel.a * material.opacity);
     s.normal_texel = textureSample(normal_texture, normal_sampler, tex_uv(TEX_NORMAL, uv0, uv1)).rgb;
-    s.emissive = material.emissive.rgb
+    s.emissive = material.emissive
         * textureSample(emissive_texture, emissive_sampler, tex_uv(TEX_EMISSIVE, uv0, uv1)).rgb;
     let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, tex_uv(TEX_METALLIC_ROUGHNESS, uv0, uv1));
-    s.metallic = material.pbr.x * mr.b;
-    s.roughness = material.pbr.y * mr.g;
+    s.metallic = material.metallic * mr.b;
+    s.roughness = material.roughness * mr.g;
     let ao = textureSample(occlusion_texture, occlusion_sampler, tex_uv(TEX_OCCLUSION, uv0, uv1)).r;
-    s.occlusion = 1.0 + material.pbr.z * (ao - 1.0);
+    s.occlusion = 1.0 + material.occlusion_strength * (ao - 1.0);
     return s;
 }
 
 // The chosen model's parameters for this material at this pixel.
 fn surface_of(s: Sampled, model: u32) -> SurfaceParams {
-    return convert_surface(material.flags.z, model, s.albedo.rgb, material.specular.rgb, material.specular.a, s.metallic, s.roughness);
+    return convert_surface(material.shading_model, model, s.albedo.rgb, material.specular, material.shininess, s.metallic, s.roughness);
 }
 
 // KHR_materials_unlit: the base colour is the whole result.
 fn is_unlit() -> bool {
-    return material.pbr.w > 0.5;
+    return material.unlit > 0.5;
 }
 
 fn alpha_rejected(alpha: f32) -> bool {
-    return material.flags.w != ALPHA_OPAQUE && alpha < material.ambient.a;
+    return material.alpha_mode != ALPHA_OPAQUE && alpha < material.alpha_cutoff;
 }
 
 // The map's normal in world space, given the interpolated world frame.
 fn mapped_normal_world(texel: vec3<f32>, t: vec3<f32>, b: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    if material.flags.x == NORMAL_TANGENT {
-        let n_tangent = decode_tangent_normal(texel, material.emissive.a, material.flags.y != 0u);
+    if material.normal_mode == NORMAL_TANGENT {
+        let n_tangent = decode_tangent_normal(texel, material.normal_scale, material.green_down != 0u);
         return normalize(t * n_tangent.x + b * n_tangent.y + n * n_tangent.z);
     }
-    if material.flags.x == NORMAL_OBJECT {
+    if material.normal_mode == NORMAL_OBJECT {
         return normalize(object.normal_from_local * (texel * 2.0 - 1.0));
     }
     return n;
@@ -166,13 +160,13 @@ fn mapped_normal_world(texel: vec3<f32>, t: vec3<f32>, b: vec3<f32>, n: vec3<f32
 fn unlit(s: Sampled) -> vec3<f32> {
     let model = shading_model();
     let albedo = ambient_albedo(model, surface_of(s, model));
-    return s.emissive + frame.ambient.rgb * albedo * material.ambient.rgb * s.occlusion;
+    return s.emissive + frame.ambient.rgb * albedo * material.ambient * s.occlusion;
 }
 
 fn output(acc: Terms, light_count: u32, s: Sampled, n_world: vec3<f32>, t_world: vec3<f32>, w: f32, uv: vec2<f32>) -> vec4<f32> {
     let albedo = s.albedo;
-    let alpha = select(albedo.a, 1.0, material.flags.w == ALPHA_OPAQUE);
-    switch frame.params.y {
+    let alpha = select(albedo.a, 1.0, material.alpha_mode == ALPHA_OPAQUE);
+    switch frame.view_mode {
         case VIEW_NORMALS: {
             return data_color(n_world * 0.5 + 0.5);
         }
@@ -320,11 +314,11 @@ struct TangentVarying {
 };
 
 fn to_light_world(i: u32, position_world: vec3<f32>) -> vec3<f32> {
-    if i >= frame.params.x {
+    if i >= frame.light_count {
         return vec3<f32>(0.0, 0.0, 1.0);
     }
     let light = lights[i];
-    if light.position.w == 0.0 {
+    if light.light_kind == LIGHT_DIRECTIONAL {
         return -normalize(light.position.xyz);
     }
     return light.position.xyz - position_world;
@@ -360,12 +354,12 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
     if alpha_rejected(s.albedo.a) {
         discard;
     }
-    let culled = frame.params.w != 0u;
+    let culled = frame.culled != 0u;
     // The thesis's fast case needs no per-fragment frame at all: a tangent-space map is used as read
     // and the light vectors arrive in tangent space. The frame is rebuilt only for object-space
     // maps, culled or surplus lights, and the debug views that show world-space vectors.
-    let needs_frame = material.flags.x == NORMAL_OBJECT || culled || frame.params.x > TANGENT_LIGHTS
-        || frame.params.y == VIEW_NORMALS || frame.params.y == VIEW_TANGENTS || frame.params.y == VIEW_UV;
+    let needs_frame = material.normal_mode == NORMAL_OBJECT || culled || frame.light_count > TANGENT_LIGHTS
+        || frame.view_mode == VIEW_NORMALS || frame.view_mode == VIEW_TANGENTS || frame.view_mode == VIEW_UV;
     var t = vec3<f32>(1.0, 0.0, 0.0);
     var b = vec3<f32>(0.0, 1.0, 0.0);
     var n_geo = vec3<f32>(0.0, 0.0, 1.0);
@@ -381,15 +375,15 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
     }
     let tangent_from_world = transpose(mat3x3<f32>(t, b, n_geo));
     var n_tangent = vec3<f32>(0.0, 0.0, 1.0);
-    if material.flags.x == NORMAL_TANGENT {
-        n_tangent = decode_tangent_normal(s.normal_texel, material.emissive.a, material.flags.y != 0u);
-    } else if material.flags.x == NORMAL_OBJECT {
+    if material.normal_mode == NORMAL_TANGENT {
+        n_tangent = decode_tangent_normal(s.normal_texel, material.normal_scale, material.green_down != 0u);
+    } else if material.normal_mode == NORMAL_OBJECT {
         n_tangent = normalize(tangent_from_world * mapped_normal_world(s.normal_texel, t, b, n_geo));
     }
     let v = normalize(in.v_tangent * facing);
     let model = shading_model();
     var acc: Terms;
-    var count = frame.params.x;
+    var count = frame.light_count;
     if culled {
         acc = light_all(in.clip.xy, in.position_world, tangent_from_world, model, n_tangent, v, surface_of(s, model));
         count = light_span(in.clip.xy, in.position_world).y;
@@ -397,7 +391,7 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
         var interpolated = array<vec3<f32>, TANGENT_LIGHTS>(
             // @tangent-lights-fragment
         );
-        for (var i = 0u; i < frame.params.x; i++) {
+        for (var i = 0u; i < frame.light_count; i++) {
             let light = lights[i];
             var l: vec3<f32>;
             if i < TANGENT_LIGHTS {

@@ -7,11 +7,7 @@ struct Terms {
     specular: vec3<f32>,
 };
 
-const MODEL_BLINN_PHONG: u32 = 0u;
-const MODEL_PHONG: u32 = 1u;
-const MODEL_PBR: u32 = 2u;
-// Only in the G-buffer: a surface the lighting pass leaves as its unlit term.
-const MODEL_UNLIT: u32 = 3u;
+// The MODEL_* codes are in conventions.wgsl.
 const PI: f32 = 3.14159265;
 
 // What the chosen reflection model needs at a pixel (relief_core::shading::SurfaceParams).
@@ -99,15 +95,15 @@ fn pow_positive(x: f32, e: f32) -> f32 {
     return pow(x, e);
 }
 
-fn attenuation_factor(a: vec4<f32>, d: f32) -> f32 {
+fn attenuation_factor(a: vec3<f32>, range: f32, d: f32) -> f32 {
     let denominator = a.x + a.y * d + a.z * d * d;
     var f = 1.0;
     if denominator > 1.1920929e-7 {
         f = 1.0 / denominator;
     }
     // The range window (relief_core::light::range_window).
-    if a.w > 0.0 {
-        let x = d / a.w;
+    if range > 0.0 {
+        let x = d / range;
         let t = clamp(1.0 - x * x * x * x, 0.0, 1.0);
         f = f * t * t;
     }
@@ -124,7 +120,7 @@ fn spot_smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
 
 // Unit direction from the surface to the light, in world space.
 fn light_direction_world(light: Light, position_world: vec3<f32>) -> vec3<f32> {
-    if light.position.w == 0.0 {
+    if light.light_kind == LIGHT_DIRECTIONAL {
         return -normalize(light.position.xyz);
     }
     let to_light = light.position.xyz - position_world;
@@ -137,14 +133,14 @@ fn light_direction_world(light: Light, position_world: vec3<f32>) -> vec3<f32> {
 
 // Attenuation (equation 21) with the range window, times the spot cone; 1 for directional lights.
 fn light_factor(light: Light, position_world: vec3<f32>) -> f32 {
-    if light.position.w == 0.0 {
+    if light.light_kind == LIGHT_DIRECTIONAL {
         return 1.0;
     }
     let to_light = light.position.xyz - position_world;
-    var factor = attenuation_factor(light.attenuation, length(to_light));
-    if light.params.y > 0.5 {
+    var factor = attenuation_factor(light.attenuation, light.range, length(to_light));
+    if light.light_kind == LIGHT_SPOT {
         let l = light_direction_world(light, position_world);
-        factor = factor * spot_smoothstep(light.params.x, light.spot.w, dot(-l, light.spot.xyz));
+        factor = factor * spot_smoothstep(light.spot_cos_outer, light.spot_cos_inner, dot(-l, light.spot_direction));
     }
     return factor;
 }
@@ -190,14 +186,14 @@ fn cluster_index(frag_xy: vec2<f32>, position_world: vec3<f32>) -> u32 {
 
 // (first, count): where this fragment's lights are, in cluster_indices or (unculled) in lights.
 fn light_span(frag_xy: vec2<f32>, position_world: vec3<f32>) -> vec2<u32> {
-    if frame.params.w == 0u {
-        return vec2<u32>(0u, frame.params.x);
+    if frame.culled == 0u {
+        return vec2<u32>(0u, frame.light_count);
     }
     return cluster_headers[cluster_index(frag_xy, position_world)];
 }
 
 fn light_at(span: vec2<u32>, i: u32) -> u32 {
-    if frame.params.w == 0u {
+    if frame.culled == 0u {
         return i;
     }
     return cluster_indices[span.x + i];
