@@ -55,6 +55,46 @@ pub enum SceneError {
     MissingTexture { material: usize, texture: usize, count: usize },
     #[error("mesh {mesh}: {source}")]
     Mesh { mesh: usize, source: crate::MeshError },
+    #[error("object {object}: its world transform has a value that is not finite (NaN or infinite)")]
+    NonFiniteTransform { object: usize },
+    #[error("light {light}: its {what} is not finite (NaN or infinite)")]
+    NonFiniteLight { light: usize, what: &'static str },
+    #[error("the camera's {what} is not finite (NaN or infinite)")]
+    NonFiniteCamera { what: &'static str },
+}
+
+/// The first of a light's numbers that is not finite, by name.
+fn non_finite_light_field(light: &crate::Light) -> Option<&'static str> {
+    use crate::LightKind;
+    let attenuation_finite = |a: &crate::Attenuation| [a.constant, a.linear, a.quadratic].iter().all(|v| v.is_finite());
+    if !light.color.is_finite() {
+        return Some("colour");
+    }
+    if !light.ambient.is_finite() {
+        return Some("ambient coefficient");
+    }
+    if light.range.is_some_and(|r| !r.is_finite()) {
+        return Some("range");
+    }
+    match &light.kind {
+        LightKind::Point { position, attenuation } => (!position.is_finite())
+            .then_some("position")
+            .or((!attenuation_finite(attenuation)).then_some("attenuation")),
+        LightKind::Directional { direction } => (!direction.is_finite()).then_some("direction"),
+        LightKind::Spot { position, direction, attenuation, inner_angle, outer_angle } => {
+            if !position.is_finite() {
+                Some("position")
+            } else if !direction.is_finite() {
+                Some("direction")
+            } else if !attenuation_finite(attenuation) {
+                Some("attenuation")
+            } else if !inner_angle.is_finite() || !outer_angle.is_finite() {
+                Some("cone angle")
+            } else {
+                None
+            }
+        }
+    }
 }
 
 impl Scene {
@@ -86,7 +126,76 @@ impl Scene {
             if o.material >= self.materials.len() {
                 return Err(SceneError::MissingMaterial { object, material: o.material, count: self.materials.len() });
             }
+            if !o.world_from_local.is_finite() {
+                return Err(SceneError::NonFiniteTransform { object });
+            }
+        }
+        for (light, l) in self.lights.iter().enumerate() {
+            if let Some(what) = non_finite_light_field(l) {
+                return Err(SceneError::NonFiniteLight { light, what });
+            }
+        }
+        let camera = &self.camera;
+        if !camera.position.is_finite() || !camera.target.is_finite() || !camera.up.is_finite() {
+            return Err(SceneError::NonFiniteCamera { what: "position, target or up vector" });
+        }
+        let (crate::Projection::Perspective { near, far, .. } | crate::Projection::Orthographic { near, far, .. }) =
+            camera.projection;
+        let extent = match camera.projection {
+            crate::Projection::Perspective { fov_y, .. } => fov_y,
+            crate::Projection::Orthographic { height, .. } => height,
+        };
+        if !near.is_finite() || !far.is_finite() || !extent.is_finite() {
+            return Err(SceneError::NonFiniteCamera { what: "projection" });
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{Mat4, Vec3};
+
+    use super::*;
+    use crate::demo::{self, DemoOptions};
+    use crate::{Light, LightKind, Projection};
+
+    #[test]
+    fn non_finite_transforms_lights_and_cameras_are_refused_by_name() {
+        let good = demo::demo_scene(&DemoOptions::default());
+        assert_eq!(good.validate(), Ok(()));
+
+        let mut bad = good.clone();
+        bad.objects[1].world_from_local = Mat4::from_translation(Vec3::new(f32::NAN, 0.0, 0.0));
+        assert_eq!(bad.validate(), Err(SceneError::NonFiniteTransform { object: 1 }));
+
+        let light_error = |light: Light| {
+            let mut s = good.clone();
+            s.lights.push(light);
+            s.validate().unwrap_err().to_string()
+        };
+        let point = Light::point(Vec3::ONE, Vec3::ONE);
+        assert!(light_error(Light::point(Vec3::splat(f32::INFINITY), Vec3::ONE)).contains("light 1: its position"));
+        assert!(light_error(Light { color: Vec3::new(f32::NAN, 1.0, 1.0), ..point }).contains("colour"));
+        assert!(light_error(Light { range: Some(f32::NAN), ..point }).contains("range"));
+        assert!(light_error(Light::directional(Vec3::ONE, Vec3::ONE).with_ambient(f32::NAN)).contains("ambient"));
+        let spot = Light {
+            kind: LightKind::Spot {
+                position: Vec3::ZERO,
+                direction: Vec3::NEG_Z,
+                attenuation: crate::Attenuation::default(),
+                inner_angle: 0.2,
+                outer_angle: f32::NAN,
+            },
+            ..point
+        };
+        assert!(light_error(spot).contains("cone angle"));
+
+        let mut camera = good.clone();
+        camera.camera.target.y = f32::NEG_INFINITY;
+        assert!(matches!(camera.validate(), Err(SceneError::NonFiniteCamera { .. })));
+        camera.camera = good.camera;
+        camera.camera.projection = Projection::Perspective { fov_y: f32::NAN, near: 0.1, far: 10.0 };
+        assert_eq!(camera.validate(), Err(SceneError::NonFiniteCamera { what: "projection" }));
     }
 }
