@@ -124,6 +124,22 @@ fn reaches_slice(light: Light, z: u32) -> bool {
     return z >= slice_of(d_min) && z <= slice_of(d_max);
 }
 
+// The clusters light id.x can reach in slice id.y; invalid when this invocation has none.
+fn invocation_range(id: vec3<u32>) -> Range {
+    var r: Range;
+    r.valid = false;
+    if id.x >= cull.light_count || id.y >= cull.grid.z {
+        return r;
+    }
+    let light = lights[id.x];
+    if !reaches_slice(light, id.y) {
+        return r;
+    }
+    r = light_range(light);
+    r.valid = r.valid && id.y >= r.lo.z && id.y <= r.hi.z;
+    return r;
+}
+
 fn reaches(r: Range, cluster: u32) -> bool {
     if r.radius2 < 0.0 {
         return true;
@@ -140,18 +156,11 @@ fn cluster_at(x: u32, y: u32, z: u32) -> u32 {
 
 @compute @workgroup_size(64)
 fn cs_count(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= cull.light_count || id.y >= cull.grid.z {
+    let r = invocation_range(id);
+    if !r.valid {
         return;
     }
-    let light = lights[id.x];
     let z = id.y;
-    if !reaches_slice(light, z) {
-        return;
-    }
-    let r = light_range(light);
-    if !r.valid || z < r.lo.z || z > r.hi.z {
-        return;
-    }
     for (var y = r.lo.y; y <= r.hi.y; y++) {
         for (var x = r.lo.x; x <= r.hi.x; x++) {
             let c = cluster_at(x, y, z);
@@ -199,18 +208,11 @@ fn cs_scan(@builtin(local_invocation_id) lid: vec3<u32>) {
 
 @compute @workgroup_size(64)
 fn cs_fill(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= cull.light_count || id.y >= cull.grid.z {
+    let r = invocation_range(id);
+    if !r.valid {
         return;
     }
-    let light = lights[id.x];
     let z = id.y;
-    if !reaches_slice(light, z) {
-        return;
-    }
-    let r = light_range(light);
-    if !r.valid || z < r.lo.z || z > r.hi.z {
-        return;
-    }
     for (var y = r.lo.y; y <= r.hi.y; y++) {
         for (var x = r.lo.x; x <= r.hi.x; x++) {
             let c = cluster_at(x, y, z);
