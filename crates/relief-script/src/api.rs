@@ -1,5 +1,6 @@
-//! The `relief` table: entity builders taking tables of named arguments, assets, lookup, threads
-//! and classes. Units: radians, linear colours, scene units, seconds.
+//! The `relief` table: entity builders taking tables of named arguments, assets, lookup and
+//! threads. Units: radians, linear colours, scene units, seconds. The classes (`class.rs`) build on
+//! these builders, so they are added to the table by the state's maker in `script.rs`, not here.
 
 use std::collections::HashMap;
 
@@ -13,8 +14,9 @@ use crate::assets::{self, MaterialHandle, MeshHandle};
 use crate::convert::{from_lua, type_name};
 use crate::entity::{self, entity_arg, push_entity};
 use crate::math::Math;
-use crate::script::shared;
-use crate::{class, thread, where_error};
+use crate::state::shared;
+use crate::thread::NewState;
+use crate::{thread, where_error};
 
 const COMMON: &[&str] = &["name", "parent", "position", "rotation", "scale", "visible"];
 const LIGHT_COMMON: &[&str] = &["color", "intensity", "ambient"];
@@ -291,8 +293,10 @@ fn builder(lua: &Lua, b: Builder) -> mlua::Result<mlua::Function> {
     })
 }
 
-/// Builds the `relief` global of a state.
-pub(crate) fn install(lua: &Lua) -> mlua::Result<()> {
+/// Builds the `relief` table of a state (everything but the classes, which build on this module's
+/// builders) and returns it with the entity methods table the classes extend. `new_lua` makes the
+/// states of spawned threads.
+pub(crate) fn install(lua: &Lua, new_lua: NewState) -> mlua::Result<(Table, Table)> {
     let methods = entity::install(lua)?;
     let world = shared(lua)?.world.clone();
     let relief = lua.create_table()?;
@@ -337,8 +341,6 @@ pub(crate) fn install(lua: &Lua) -> mlua::Result<()> {
             shared(lua)?.world.set_active_camera(id).map_err(|e| where_error(lua, e))
         })?,
     )?;
-    thread::install(lua, &relief)?;
-    class::install(lua, &relief, &methods)?;
-    lua.globals().set("relief", relief)?;
-    Ok(())
+    thread::install(lua, &relief, new_lua)?;
+    Ok((relief, methods))
 }

@@ -12,7 +12,7 @@ use relief_core::{AlphaMode, Material, Mesh, NormalMapMode, ShadingModel, primit
 
 use crate::convert::type_name;
 use crate::math::Math;
-use crate::script::shared;
+use crate::state::shared;
 use crate::where_error;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

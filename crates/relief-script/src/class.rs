@@ -9,7 +9,7 @@ use mlua::{Function, Lua, Table, Value as LuaValue, Variadic};
 
 use crate::api::{self, Builder};
 use crate::entity::{instance, push_entity, register_instance};
-use crate::script::shared;
+use crate::state::shared;
 use crate::where_error;
 
 fn builder_for(kind: &str) -> Option<Builder> {

@@ -11,7 +11,7 @@ use relief_core::world::{EntityId, World, props, rotation_towards};
 
 use crate::convert::{from_lua, to_lua, type_name};
 use crate::math::{LVec3, Math};
-use crate::script::shared;
+use crate::state::shared;
 use crate::where_error;
 
 const CACHE: &str = "relief.entities";

@@ -23,6 +23,7 @@ mod error;
 mod math;
 mod sandbox;
 mod script;
+mod state;
 mod thread;
 
 pub use error::{BudgetKind, Location, ScriptError};

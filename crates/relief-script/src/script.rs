@@ -1,92 +1,29 @@
 //! [`Script`]: the main Lua state of a scene script, its frame callbacks, and the threads it
 //! started.
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use mlua::{Function, Lua, ObjectLike, Value as LuaValue};
-use relief_core::property::{MaterialId, TextureId};
 use relief_core::world::World;
 
 use crate::convert::to_lua;
 use crate::entity::{instance, instance_ids, push_entity};
 use crate::error::{Location, ScriptError, from_lua};
-use crate::sandbox::{Budget, new_state};
+use crate::sandbox::Budget;
+pub use crate::state::ScriptOptions;
+use crate::state::{Shared, sandboxed};
 
-/// Limits and permissions of a script.
-#[derive(Clone, Debug)]
-pub struct ScriptOptions {
-    /// Folders besides the script's own that `relief.texture.load` may read (`--allow-path`).
-    pub allowed_paths: Vec<PathBuf>,
-    /// Lua VM instructions one callback (the main chunk, one `update`, one event) may run.
-    pub instructions_per_callback: u64,
-    /// Wall time one callback may take.
-    pub time_per_callback: Duration,
-    /// Memory of each Lua state (the main one and each spawned thread's), in bytes.
-    pub memory_limit_bytes: usize,
-}
-
-impl Default for ScriptOptions {
-    fn default() -> Self {
-        Self {
-            allowed_paths: Vec::new(),
-            instructions_per_callback: 50_000_000,
-            time_per_callback: Duration::from_secs(2),
-            memory_limit_bytes: 256 * 1024 * 1024,
-        }
-    }
-}
-
-/// What every Lua state of one script shares.
-#[derive(Debug)]
-pub(crate) struct Shared {
-    pub world: World,
-    pub script_dir: PathBuf,
-    /// Canonical folders readable by the engine's loaders (the script's folder first).
-    pub allowed: Vec<PathBuf>,
-    pub options: ScriptOptions,
-    /// The script's file as Lua names it in messages.
-    pub chunk_file: String,
-    pub stop: Arc<AtomicBool>,
-    pub threads: Mutex<Vec<JoinHandle<()>>>,
-    /// Spawned threads alive and not in `relief.sleep`.
-    pub busy: AtomicUsize,
-    pub errors: Mutex<Vec<ScriptError>>,
-    pub builtin_textures: Mutex<HashMap<&'static str, TextureId>>,
-    pub default_material: Mutex<Option<MaterialId>>,
-}
-
-/// Per-state data behind `Lua::app_data`.
-struct StateData {
-    shared: Arc<Shared>,
-    budget: Arc<Budget>,
-    main: bool,
-}
-
-pub(crate) fn shared(lua: &Lua) -> mlua::Result<Arc<Shared>> {
-    lua.app_data_ref::<StateData>()
-        .map(|d| d.shared.clone())
-        .ok_or_else(|| mlua::Error::runtime("internal: the Lua state has no Relief context"))
-}
-
-pub(crate) fn state_budget(lua: &Lua) -> mlua::Result<(Arc<Budget>, bool)> {
-    lua.app_data_ref::<StateData>()
-        .map(|d| (d.budget.clone(), d.main))
-        .ok_or_else(|| mlua::Error::runtime("internal: the Lua state has no Relief context"))
-}
-
-/// A sandboxed state with the whole API installed.
-pub(crate) fn new_lua(shared: Arc<Shared>, main: bool) -> mlua::Result<(Lua, Arc<Budget>)> {
-    let o = &shared.options;
-    let budget = Arc::new(Budget::new(o.instructions_per_callback, o.time_per_callback, shared.stop.clone()));
-    let lua = new_state(budget.clone(), o.memory_limit_bytes)?;
-    lua.set_app_data(StateData { shared: shared.clone(), budget: budget.clone(), main });
+/// A sandboxed state with the whole API installed: math types, the `relief` table and its classes.
+/// Spawned threads get theirs from here too, through the API's installer.
+fn new_lua(shared: Arc<Shared>, main: bool) -> mlua::Result<(Lua, Arc<Budget>)> {
+    let (lua, budget) = sandboxed(shared, main)?;
     crate::math::install(&lua)?;
-    crate::api::install(&lua)?;
+    let (relief, entity_methods) = crate::api::install(&lua, new_lua)?;
+    crate::class::install(&lua, &relief, &entity_methods)?;
+    lua.globals().set("relief", relief)?;
     Ok((lua, budget))
 }
 
@@ -138,19 +75,7 @@ impl Script {
         for p in &options.allowed_paths {
             allowed.push(canonical(p)?);
         }
-        let shared = Arc::new(Shared {
-            world,
-            script_dir,
-            allowed,
-            options,
-            chunk_file: name.to_string(),
-            stop: Arc::new(AtomicBool::new(false)),
-            threads: Mutex::new(Vec::new()),
-            busy: AtomicUsize::new(0),
-            errors: Mutex::new(Vec::new()),
-            builtin_textures: Mutex::new(HashMap::new()),
-            default_material: Mutex::new(None),
-        });
+        let shared = Arc::new(Shared::new(world, script_dir, allowed, options, name.to_string()));
         let limit = shared.options.memory_limit_bytes;
         let file = Location { file: name.to_string(), line: 0 };
         let (lua, budget) = new_lua(shared.clone(), true).map_err(|e| from_lua(&e, &file, limit))?;

@@ -16,13 +16,18 @@ use relief_core::world::EntityId;
 use crate::convert::{from_lua, to_lua, type_name};
 use crate::entity::{EntityHandle, push_entity};
 use crate::error::{Location, ScriptError, from_lua as error_from_lua};
-use crate::script::{Shared, new_lua, shared, state_budget};
+use crate::sandbox::Budget;
+use crate::state::{Shared, shared, state_budget};
 use crate::{caller_location, where_error};
 
 /// At most this many spawned threads run at once, so a runaway loop of spawns cannot exhaust the
 /// machine.
 const MAX_THREADS: usize = 64;
 const MAX_DEPTH: usize = 32;
+
+/// Makes a state with the whole API installed, for a spawned thread. Passed in by the API's
+/// installer rather than imported, because that installer is what installs this module.
+pub(crate) type NewState = fn(Arc<Shared>, bool) -> mlua::Result<(Lua, Arc<Budget>)>;
 
 /// A Lua value copied between states.
 #[derive(Debug)]
@@ -106,7 +111,7 @@ impl Drop for Busy {
     }
 }
 
-fn run_thread(shared: &Arc<Shared>, bytecode: &[u8], args: &[Transfer]) -> Result<(), ScriptError> {
+fn run_thread(shared: &Arc<Shared>, new_lua: NewState, bytecode: &[u8], args: &[Transfer]) -> Result<(), ScriptError> {
     let fallback = Location { file: shared.chunk_file.clone(), line: 0 };
     let limit = shared.options.memory_limit_bytes;
     let (lua, budget) = new_lua(shared.clone(), false).map_err(|e| error_from_lua(&e, &fallback, limit))?;
@@ -126,7 +131,7 @@ fn run_thread(shared: &Arc<Shared>, bytecode: &[u8], args: &[Transfer]) -> Resul
     })
 }
 
-fn spawn(lua: &Lua, f: LuaValue, args: Variadic<LuaValue>) -> mlua::Result<()> {
+fn spawn(lua: &Lua, new_lua: NewState, f: LuaValue, args: Variadic<LuaValue>) -> mlua::Result<()> {
     let LuaValue::Function(f) = f else {
         return Err(where_error(lua, format!("relief.spawn(fn, ...) needs a function first, not a {}", type_name(&f))));
     };
@@ -162,7 +167,7 @@ fn spawn(lua: &Lua, f: LuaValue, args: Variadic<LuaValue>) -> mlua::Result<()> {
         .name("relief-script".into())
         .spawn(move || {
             let _busy = busy;
-            if let Err(error) = run_thread(&thread_shared, &bytecode, &packed) {
+            if let Err(error) = run_thread(&thread_shared, new_lua, &bytecode, &packed) {
                 // Stopping at shutdown is the owner's doing, not the script's fault.
                 if !thread_shared.stop.load(Ordering::SeqCst) {
                     thread_shared
@@ -209,8 +214,11 @@ fn sleep(lua: &Lua, seconds: f64) -> mlua::Result<()> {
     Ok(())
 }
 
-pub(crate) fn install(lua: &Lua, relief: &Table) -> mlua::Result<()> {
-    relief.set("spawn", lua.create_function(|lua, (f, args): (LuaValue, Variadic<LuaValue>)| spawn(lua, f, args))?)?;
+pub(crate) fn install(lua: &Lua, relief: &Table, new_lua: NewState) -> mlua::Result<()> {
+    relief.set(
+        "spawn",
+        lua.create_function(move |lua, (f, args): (LuaValue, Variadic<LuaValue>)| spawn(lua, new_lua, f, args))?,
+    )?;
     relief.set("sleep", lua.create_function(|lua, seconds: f64| sleep(lua, seconds))?)?;
     Ok(())
 }
