@@ -108,9 +108,21 @@ pub struct FrameRaw {
     pub shading_override: u32,
     /// 1 when lights come from the cluster lists, 0 when every light is applied to every pixel.
     pub culled: u32,
-    pub cluster_grid: [u32; 4],
-    pub cluster_depth: [f32; 4],
-    pub viewport: [f32; 4],
+    /// Tiles across and down.
+    pub cluster_tiles: [u32; 2],
+    pub cluster_slices: u32,
+    /// Tile side in pixels.
+    pub tile_px: u32,
+    /// View depth where the first slice begins.
+    pub cluster_near: f32,
+    pub cluster_far: f32,
+    /// Slices / ln(far / near).
+    pub slice_scale: f32,
+    /// Seconds, for custom shaders.
+    pub time: f32,
+    /// Target size in pixels.
+    pub target_size: [f32; 2],
+    pub _pad0: [f32; 2],
 }
 
 /// Per-frame settings that go into [`FrameRaw`] beside the camera.
@@ -142,9 +154,15 @@ impl FrameRaw {
             view_mode: settings.view.code(),
             shading_override: settings.shading_override.map_or(MODEL_FROM_MATERIAL, shading_model_code),
             culled: u32::from(settings.culled),
-            cluster_grid: [grid.tiles_x, grid.tiles_y, grid.slices, grid.tile_px],
-            cluster_depth: [grid.near, grid.far, grid.slice_scale(), 0.0],
-            viewport: [grid.width as f32, grid.height as f32, settings.time, 0.0],
+            cluster_tiles: [grid.tiles_x, grid.tiles_y],
+            cluster_slices: grid.slices,
+            tile_px: grid.tile_px,
+            cluster_near: grid.near,
+            cluster_far: grid.far,
+            slice_scale: grid.slice_scale(),
+            time: settings.time,
+            target_size: [grid.width as f32, grid.height as f32],
+            _pad0: [0.0; 2],
         }
     }
 }
@@ -344,11 +362,11 @@ impl VertexRaw {
         }
     }
 
-    /// Extras whose length does not match the mesh are ignored (the defaults are used).
-    pub fn from_mesh(mesh: &relief_core::Mesh, extras: Option<&relief_core::scene::MeshExtras>) -> Vec<VertexRaw> {
+    /// Optional attributes whose length does not match the mesh are ignored (the defaults are used).
+    pub fn from_mesh(mesh: &relief_core::Mesh) -> Vec<VertexRaw> {
         let n = mesh.vertex_count();
-        let uv1 = extras.and_then(|e| e.uv1.as_ref()).filter(|v| v.len() == n);
-        let colors = extras.and_then(|e| e.colors.as_ref()).filter(|v| v.len() == n);
+        let uv1 = mesh.optional.uv1.as_ref().filter(|v| v.len() == n);
+        let colors = mesh.optional.colors.as_ref().filter(|v| v.len() == n);
         (0..n)
             .map(|i| VertexRaw {
                 position: mesh.positions[i].to_array(),

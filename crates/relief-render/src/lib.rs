@@ -7,6 +7,7 @@
 pub mod context;
 pub mod cull;
 pub mod deferred;
+pub mod forward;
 pub mod gpu_types;
 pub mod renderer;
 pub mod shader;
@@ -18,3 +19,15 @@ pub use context::{BackendChoice, ContextError, GpuContext};
 pub use gpu_types::ViewMode;
 pub use renderer::{FrameOptions, GpuScene, NormalPath, Pipeline, RenderError, Renderer};
 pub use target::{OffscreenTarget, RenderTarget, TargetError};
+
+/// Every composed WGSL module the renderer compiles, by name, so tests can validate each with naga
+/// without an adapter.
+pub fn shader_modules() -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = forward::TANGENT_LIGHT_VARIANTS
+        .iter()
+        .map(|&k| (format!("forward (tangent lights {k})"), forward::forward_source(k)))
+        .collect();
+    out.push(("deferred".into(), deferred::deferred_source()));
+    out.push(("cluster_cull".into(), cull::cull_source()));
+    out
+}

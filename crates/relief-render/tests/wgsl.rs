@@ -7,8 +7,8 @@
 use std::mem::{offset_of, size_of};
 
 use naga::valid::{Capabilities, ValidationFlags, Validator};
+use relief_render::forward;
 use relief_render::gpu_types::{FrameRaw, LightRaw, MaterialRaw, ObjectRaw, VertexRaw};
-use relief_render::shader;
 
 fn parse(name: &str, source: &str) -> naga::Module {
     naga::front::wgsl::parse_str(source)
@@ -16,7 +16,7 @@ fn parse(name: &str, source: &str) -> naga::Module {
 }
 
 fn forward_module() -> naga::Module {
-    parse("forward", &shader::forward_source(8))
+    parse("forward", &forward::forward_source(8))
 }
 
 /// A Rust struct's layout: its size and `(field name, offset)` in declaration order.
@@ -80,9 +80,15 @@ fn frame_layout() -> RustLayout {
         view_mode,
         shading_override,
         culled,
-        cluster_grid,
-        cluster_depth,
-        viewport
+        cluster_tiles,
+        cluster_slices,
+        tile_px,
+        cluster_near,
+        cluster_far,
+        slice_scale,
+        time,
+        target_size,
+        _pad0
     })
 }
 
@@ -129,21 +135,23 @@ fn object_layout() -> RustLayout {
 
 #[test]
 fn every_module_parses_and_validates() {
-    let modules = shader::modules();
-    assert!(!modules.is_empty(), "shader::modules() lists nothing to validate");
+    let modules = relief_render::shader_modules();
+    assert!(!modules.is_empty(), "shader_modules() lists nothing to validate");
     for (name, source) in &modules {
         let module = parse(name, source);
         Validator::new(ValidationFlags::all(), Capabilities::default())
             .validate(&module)
             .unwrap_or_else(|e| panic!("WGSL module `{name}` fails validation:\n{}", e.emit_to_string(source)));
         // The renderer asks for these entry points by name; a rename would only fail at pipeline creation.
-        if name.starts_with("forward") {
-            for entry in ["vs_tangent", "fs_tangent", "vs_world", "fs_world"] {
-                assert!(
-                    module.entry_points.iter().any(|ep| ep.name == entry),
-                    "forward module lacks entry point {entry}"
-                );
-            }
+        let entries: &[&str] = if name.starts_with("forward") {
+            &["vs_tangent", "fs_tangent", "vs_world", "fs_world", "fs_gbuffer"]
+        } else if name == "deferred" {
+            &["vs_fullscreen", "fs_deferred"]
+        } else {
+            &[]
+        };
+        for entry in entries {
+            assert!(module.entry_points.iter().any(|ep| ep.name == *entry), "module {name} lacks entry point {entry}");
         }
     }
 }

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use super::render_list::PipelineKey;
 use super::{NormalPath, RenderError, Renderer};
 use crate::deferred::{self, GBuffer};
-use crate::{GpuContext, shader};
+use crate::{GpuContext, forward};
 
 /// The pipeline-key hash of a custom shader source.
 fn shader_id(source: &str) -> u64 {
@@ -38,10 +38,10 @@ impl Renderer {
         shader: u64,
     ) -> &'a wgpu::ShaderModule {
         modules.entry((tangent_lights, shader)).or_insert_with(|| {
-            let custom_shade = custom.get(&shader).map_or(shader::DEFAULT_CUSTOM_SHADE, |s| s);
+            let custom_shade = custom.get(&shader).map_or(forward::DEFAULT_CUSTOM_SHADE, |s| s);
             ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("relief forward.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(shader::forward_source_with(tangent_lights, custom_shade).into()),
+                source: wgpu::ShaderSource::Wgsl(forward::forward_source_with(tangent_lights, custom_shade).into()),
             })
         })
     }
@@ -67,7 +67,7 @@ impl Renderer {
         if self.custom_shaders.contains_key(&id) {
             return Ok(id);
         }
-        let full = shader::forward_source_with(8, source);
+        let full = forward::forward_source_with(8, source);
         let module = wgpu::naga::front::wgsl::parse_str(&full)
             .map_err(|e| RenderError::Shader { material, message: e.emit_to_string(&full) })?;
         wgpu::naga::valid::Validator::new(

@@ -8,7 +8,7 @@ use relief_core::scene::Scene;
 
 use super::{FrameOptions, NormalPath, Pipeline};
 use crate::ViewMode;
-use crate::shader;
+use crate::forward;
 
 /// Everything that selects a compiled forward pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -17,7 +17,7 @@ pub struct PipelineKey {
     /// Alpha-blended (no depth writes) rather than opaque.
     pub blended: bool,
     /// Lights whose tangent-space vectors the vertex shader interpolates (see
-    /// `shader::TANGENT_LIGHT_VARIANTS`); 1 where per-fragment vectors are used.
+    /// `forward::TANGENT_LIGHT_VARIANTS`); 1 where per-fragment vectors are used.
     pub tangent_lights: u32,
     /// Hash of the material's custom shader, 0 for the built-in shading.
     pub shader: u64,
@@ -59,7 +59,7 @@ impl RenderList {
         let (pipeline, fallback) = Self::pipeline_for(options);
         // Per-vertex light vectors only help without culling: culled lights vary per cluster.
         let tangent_lights = match (options.normal_path, options.culling) {
-            (NormalPath::TangentSpace, false) => shader::tangent_light_variant(scene.lights.len()),
+            (NormalPath::TangentSpace, false) => forward::tangent_light_variant(scene.lights.len()),
             _ => 1,
         };
         let material_of = |i: usize| &scene.materials[scene.objects[i].material];
@@ -130,13 +130,9 @@ mod tests {
         let custom = scene.materials.len() - 1;
         // The camera is at z = 5.2 looking at the origin: z = 2 is nearest, z = −2 farthest.
         for z in [0.0, 2.0, -2.0] {
-            scene.objects.push(Object {
-                mesh: 0,
-                material: glass,
-                world_from_local: Mat4::from_translation(Vec3::new(0.0, 0.0, z)),
-            });
+            scene.objects.push(Object::new(0, glass, Mat4::from_translation(Vec3::new(0.0, 0.0, z))));
         }
-        scene.objects.push(Object { mesh: 0, material: custom, world_from_local: Mat4::IDENTITY });
+        scene.objects.push(Object::new(0, custom, Mat4::IDENTITY));
         scene
     }
 
@@ -185,7 +181,7 @@ mod tests {
             let options = FrameOptions { normal_path, culling, ..FrameOptions::default() };
             RenderList::build(&scene, &options, &centers(&scene), &shaders).keys[0].tangent_lights
         };
-        assert_eq!(key(NormalPath::TangentSpace, false), shader::tangent_light_variant(5));
+        assert_eq!(key(NormalPath::TangentSpace, false), forward::tangent_light_variant(5));
         assert!(key(NormalPath::TangentSpace, false) >= 5, "five lights interpolated per vertex");
         assert_eq!(key(NormalPath::TangentSpace, true), 1);
         assert_eq!(key(NormalPath::WorldSpace, false), 1);

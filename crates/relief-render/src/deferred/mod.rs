@@ -195,7 +195,7 @@ pub fn lighting_pipeline(
 ) -> wgpu::RenderPipeline {
     let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("relief deferred.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(crate::shader::deferred_source().into()),
+        source: wgpu::ShaderSource::Wgsl(deferred_source().into()),
     });
     ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("relief deferred lighting"),
@@ -218,4 +218,10 @@ pub fn lighting_pipeline(
         multiview_mask: None,
         cache: None,
     })
+}
+
+/// The deferred lighting module: the shared library, then the full-screen pass (`lighting.wgsl`).
+/// The G-buffer is written by the draw module's `fs_gbuffer` (see [`crate::forward`]).
+pub fn deferred_source() -> String {
+    crate::shader::compose(&crate::shader::LIT_PASS_LIBRARY, &[include_str!("lighting.wgsl")])
 }

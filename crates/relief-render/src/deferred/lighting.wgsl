@@ -29,7 +29,7 @@ fn fs_deferred(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let unlit_color = textureLoad(gbuffer_unlit, pixel, 0).rgb;
     let n = oct_decode(packed.xy);
     // Clip space has y up while pixels count down.
-    let ndc = vec2<f32>(frag.x / frame.viewport.x * 2.0 - 1.0, 1.0 - frag.y / frame.viewport.y * 2.0);
+    let ndc = vec2<f32>(frag.x / frame.target_size.x * 2.0 - 1.0, 1.0 - frag.y / frame.target_size.y * 2.0);
     let world = frame.world_from_clip * vec4<f32>(ndc, depth, 1.0);
     let position_world = world.xyz / world.w;
     let v = normalize(frame.camera_position.xyz - position_world);
@@ -44,28 +44,19 @@ fn fs_deferred(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         p.specular = specular;
         p.shininess = packed.z;
     }
-    var acc: Terms;
+    var acc: LightSum;
     if model != MODEL_UNLIT {
         acc = light_all(frag.xy, position_world, identity, model, n, v, p);
+    } else {
+        acc.listed = light_span(frag.xy, position_world).y;
     }
-    switch frame.view_mode {
-        case VIEW_NORMALS: {
-            return data_color(n * 0.5 + 0.5);
-        }
-        case VIEW_ALBEDO: {
-            return vec4<f32>(albedo, 1.0);
-        }
-        case VIEW_DIFFUSE: {
-            return vec4<f32>(acc.diffuse, 1.0);
-        }
-        case VIEW_SPECULAR: {
-            return vec4<f32>(acc.specular, 1.0);
-        }
-        case VIEW_LIGHT_COUNT: {
-            return vec4<f32>(heat(light_span(frag.xy, position_world).y), 1.0);
-        }
-        default: {
-            return vec4<f32>(unlit_color + acc.diffuse + acc.specular, 1.0);
-        }
-    }
+    var view: ViewInputs;
+    view.shaded = vec4<f32>(unlit_color + acc.diffuse + acc.specular, 1.0);
+    view.albedo = albedo;
+    view.diffuse = acc.diffuse;
+    view.specular = acc.specular;
+    view.alpha = 1.0;
+    view.n_world = n;
+    view.light_count = acc.listed;
+    return view_color(frame.view_mode, view);
 }

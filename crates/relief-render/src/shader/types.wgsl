@@ -1,4 +1,5 @@
-// Relief's conventions, written once (the Rust twin is relief-core's lib.rs docs and gpu_types.rs):
+// The GPU data types and codes: the WGSL twin of gpu_types.rs (the wgsl test checks every layout and
+// code against it). Relief's conventions, written once (also in relief-core's lib.rs docs):
 // right-handed world, +Y up; view space looks down -Z; clip depth 0..1. UV (0,0) is the image's top-left.
 // Tangents are vec4: xyz along +u, w = ±1; bitangent = cross(n, t) * w points up the image.
 // Matrices are named dst_from_src. Normals use the inverse transpose (normal_from_local), tangents the
@@ -21,12 +22,19 @@ struct Frame {
     shading_override: u32,
     // 1 when lights come from the cluster lists, 0 when every light is applied to every pixel.
     culled: u32,
-    // x, y: tiles across and down; z: depth slices; w: tile side in pixels.
-    cluster_grid: vec4<u32>,
-    // x: near, y: far, z: slices / ln(far / near).
-    cluster_depth: vec4<f32>,
-    // x, y: target size in pixels; z: time in seconds (for custom shaders).
-    viewport: vec4<f32>,
+    // The cluster grid: tiles across and down, depth slices, tile side in pixels.
+    cluster_tiles: vec2<u32>,
+    cluster_slices: u32,
+    tile_px: u32,
+    // View depths where the slices begin and end, and slices / ln(far / near).
+    cluster_near: f32,
+    cluster_far: f32,
+    slice_scale: f32,
+    // Seconds, for custom shaders.
+    time: f32,
+    // Target size in pixels.
+    target_size: vec2<f32>,
+    _pad0: vec2<f32>,
 };
 
 struct Light {
@@ -118,74 +126,3 @@ const MODEL_UNLIT: u32 = 3u;
 // Frame::shading_override when every material keeps its own model.
 const MODEL_FROM_MATERIAL: u32 = 255u;
 
-fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
-    let low = c / 12.92;
-    let high = pow((c + 0.055) / 1.055, vec3<f32>(2.4));
-    return select(high, low, c <= vec3<f32>(0.04045));
-}
-
-// A unit vector perpendicular to n, for tangents that degenerate (parallel to n or zero).
-fn any_orthonormal(n: vec3<f32>) -> vec3<f32> {
-    let axis = select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), abs(n.x) > 0.9);
-    return normalize(cross(n, axis));
-}
-
-// Gram-Schmidt: t made perpendicular to the unit normal n.
-fn orthogonal_tangent(n: vec3<f32>, t: vec3<f32>) -> vec3<f32> {
-    let projected = t - n * dot(n, t);
-    let len = length(projected);
-    if len < 1e-6 {
-        return any_orthonormal(n);
-    }
-    return projected / len;
-}
-
-// Equation 22 inverted, with the material's scale and convention.
-fn decode_tangent_normal(texel: vec3<f32>, scale: f32, green_down: bool) -> vec3<f32> {
-    var n = texel * 2.0 - 1.0;
-    if green_down {
-        n.y = -n.y;
-    }
-    n = vec3<f32>(n.xy * scale, n.z);
-    let len = length(n);
-    if len < 1e-6 {
-        return vec3<f32>(0.0, 0.0, 1.0);
-    }
-    return n / len;
-}
-
-// Colour for data views (normals, tangents, UVs): chosen so the stored 8-bit value is v * 0.5 + 0.5
-// exactly, undoing the target's sRGB encode.
-fn data_color(encoded: vec3<f32>) -> vec4<f32> {
-    return vec4<f32>(srgb_to_linear(clamp(encoded, vec3<f32>(0.0), vec3<f32>(1.0))), 1.0);
-}
-
-// Octahedral normal encoding (Cigolle et al. 2014) for the G-buffer: a unit vector in two numbers,
-// error under 1e-3 at 16-bit float. Mirrored by relief_core::shading::{oct_encode, oct_decode}.
-fn oct_wrap(v: vec2<f32>) -> vec2<f32> {
-    let s = select(vec2<f32>(-1.0), vec2<f32>(1.0), v >= vec2<f32>(0.0));
-    return (1.0 - abs(v.yx)) * s;
-}
-
-fn oct_encode(n: vec3<f32>) -> vec2<f32> {
-    let p = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
-    return select(oct_wrap(p), p, n.z >= 0.0);
-}
-
-fn oct_decode(e: vec2<f32>) -> vec3<f32> {
-    var n = vec3<f32>(e, 1.0 - abs(e.x) - abs(e.y));
-    let t = max(-n.z, 0.0);
-    n.x += select(t, -t, n.x >= 0.0);
-    n.y += select(t, -t, n.y >= 0.0);
-    return normalize(n);
-}
-
-// Light-count heat map: black at zero, then blue, green, yellow, red at 64 lights or more.
-fn heat(count: u32) -> vec3<f32> {
-    if count == 0u {
-        return vec3<f32>(0.0);
-    }
-    let t = clamp(log2(f32(count)) / 6.0, 0.0, 1.0);
-    let c = vec3<f32>(smoothstep(0.4, 0.8, t), smoothstep(0.0, 0.4, t) - smoothstep(0.8, 1.0, t), 1.0 - smoothstep(0.2, 0.5, t));
-    return srgb_to_linear(c);
-}

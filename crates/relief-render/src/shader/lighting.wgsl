@@ -1,13 +1,13 @@
-// Blinn-Phong and Phong per light (thesis equations 17-21, corrected), and the light loop over the
-// frame's lights or a cluster's list. Mirrored on the CPU by relief_core::shading; change both
-// together. Needs the frame bindings (frame, lights, cluster_headers, cluster_indices) declared first.
+// One light at one surface point: Blinn-Phong and Phong (thesis equations 17-21, corrected),
+// Cook-Torrance, attenuation, the spot cone and the light vector. Mirrored on the CPU by
+// relief_core::shading; change both together. Needs only types.wgsl: no bindings.
 
 struct Terms {
     diffuse: vec3<f32>,
     specular: vec3<f32>,
 };
 
-// The MODEL_* codes are in conventions.wgsl.
+// The MODEL_* codes are in types.wgsl.
 const PI: f32 = 3.14159265;
 
 // What the chosen reflection model needs at a pixel (relief_core::shading::SurfaceParams).
@@ -118,17 +118,24 @@ fn spot_smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
     return t * t * (3.0 - 2.0 * t);
 }
 
-// Unit direction from the surface to the light, in world space.
-fn light_direction_world(light: Light, position_world: vec3<f32>) -> vec3<f32> {
+fn safe_normalize(x: vec3<f32>) -> vec3<f32> {
+    let len = length(x);
+    return select(vec3<f32>(0.0), x / len, len > 1e-12);
+}
+
+// Surface-to-light in world space, not normalised, so that the tangent-space path can interpolate
+// it linearly across a triangle; unit length for directional lights. The one place a light's
+// position or direction is read.
+fn light_vector_world(light: Light, position_world: vec3<f32>) -> vec3<f32> {
     if light.light_kind == LIGHT_DIRECTIONAL {
         return -normalize(light.position.xyz);
     }
-    let to_light = light.position.xyz - position_world;
-    let len = length(to_light);
-    if len < 1e-12 {
-        return vec3<f32>(0.0);
-    }
-    return to_light / len;
+    return light.position.xyz - position_world;
+}
+
+// Unit direction from the surface to the light, in world space.
+fn light_direction_world(light: Light, position_world: vec3<f32>) -> vec3<f32> {
+    return safe_normalize(light_vector_world(light, position_world));
 }
 
 // Attenuation (equation 21) with the range window, times the spot cone; 1 for directional lights.
@@ -136,10 +143,10 @@ fn light_factor(light: Light, position_world: vec3<f32>) -> f32 {
     if light.light_kind == LIGHT_DIRECTIONAL {
         return 1.0;
     }
-    let to_light = light.position.xyz - position_world;
+    let to_light = light_vector_world(light, position_world);
     var factor = attenuation_factor(light.attenuation, light.range, length(to_light));
     if light.light_kind == LIGHT_SPOT {
-        let l = light_direction_world(light, position_world);
+        let l = safe_normalize(to_light);
         factor = factor * spot_smoothstep(light.spot_cos_outer, light.spot_cos_inner, dot(-l, light.spot_direction));
     }
     return factor;
@@ -172,58 +179,3 @@ fn light_terms(light: Light, model: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32
     return out;
 }
 
-// The cluster a fragment falls in, from its pixel position and world position.
-fn cluster_index(frag_xy: vec2<f32>, position_world: vec3<f32>) -> u32 {
-    let grid = frame.cluster_grid;
-    let tile = min(vec2<u32>(max(floor(frag_xy / f32(grid.w)), vec2<f32>(0.0))), grid.xy - 1u);
-    let depth = -(frame.view_from_world * vec4<f32>(position_world, 1.0)).z;
-    var slice = 0u;
-    if depth > frame.cluster_depth.x {
-        slice = min(u32(max(floor(log(depth / frame.cluster_depth.x) * frame.cluster_depth.z), 0.0)), grid.z - 1u);
-    }
-    return (slice * grid.y + tile.y) * grid.x + tile.x;
-}
-
-// (first, count): where this fragment's lights are, in cluster_indices or (unculled) in lights.
-fn light_span(frag_xy: vec2<f32>, position_world: vec3<f32>) -> vec2<u32> {
-    if frame.culled == 0u {
-        return vec2<u32>(0u, frame.light_count);
-    }
-    return cluster_headers[cluster_index(frag_xy, position_world)];
-}
-
-fn light_at(span: vec2<u32>, i: u32) -> u32 {
-    if frame.culled == 0u {
-        return i;
-    }
-    return cluster_indices[span.x + i];
-}
-
-// Sum of every reaching light's terms for a surface point, lit in the space `space_from_world`
-// maps to (identity for world-space lighting, the TBN transpose for tangent space).
-fn light_all(
-    frag_xy: vec2<f32>,
-    position_world: vec3<f32>,
-    space_from_world: mat3x3<f32>,
-    model: u32,
-    n: vec3<f32>,
-    v: vec3<f32>,
-    p: SurfaceParams,
-) -> Terms {
-    var acc: Terms;
-    let span = light_span(frag_xy, position_world);
-    for (var i = 0u; i < span.y; i++) {
-        let light = lights[light_at(span, i)];
-        let factor = light_factor(light, position_world);
-        // Listed lights whose range ends short of this pixel (clusters are boxes, ranges spheres)
-        // add nothing; skip their shading.
-        if factor <= 0.0 {
-            continue;
-        }
-        let l = space_from_world * light_direction_world(light, position_world);
-        let t = light_terms(light, model, n, l, v, factor, p);
-        acc.diffuse += t.diffuse;
-        acc.specular += t.specular;
-    }
-    return acc;
-}

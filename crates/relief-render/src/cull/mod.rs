@@ -1,4 +1,4 @@
-//! Clustered light culling by compute shader (`shaders/cluster_cull.wgsl`), used where the adapter
+//! Clustered light culling by compute shader (`cluster_cull.wgsl`), used where the adapter
 //! has compute (Vulkan, GL 4.3+ including llvmpipe). Where it does not (WebGL2), the renderer falls
 //! back to the same assignment on the CPU (`relief_core::clusters`), which is also the oracle the
 //! tests compare this with.
@@ -102,9 +102,9 @@ fn entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntr
     }
 }
 
-/// The composed compute module (conventions for `Light`, then the culling passes).
+/// The composed compute module (the shared types for `Light`, then the culling passes).
 pub fn cull_source() -> String {
-    [crate::shader::CONVENTIONS, include_str!("shaders/cluster_cull.wgsl")].join("\n")
+    crate::shader::compose(&[crate::shader::TYPES], &[include_str!("cluster_cull.wgsl")])
 }
 
 impl GpuCuller {

@@ -1,0 +1,40 @@
+// The deferred G-buffer pass: the world-space path's vertex stage and material, writing the
+// surface instead of lighting it (deferred/lighting.wgsl reads it back).
+
+struct GBuffer {
+    // rgb: diffuse colour (Blinn-Phong, Phong) or base colour (PBR), sRGB target; a: 1 where drawn.
+    @location(0) albedo: vec4<f32>,
+    // xy: octahedral world normal after normal mapping; z: shininess (roughness under PBR);
+    // w: shading model.
+    @location(1) normal: vec4<f32>,
+    // rgb: specular colour (Blinn-Phong, Phong) or (metallic, 0, 0) (PBR).
+    @location(2) specular: vec4<f32>,
+    // rgb: emission plus the frame's ambient light on this surface, already final.
+    @location(3) unlit: vec4<f32>,
+    // Bits of the clip-space depth (0 near, 1 far), for position reconstruction.
+    @location(4) depth: u32,
+};
+
+@fragment
+fn fs_gbuffer(in: WorldVarying, @builtin(front_facing) front: bool) -> GBuffer {
+    let s = sample_material(in.uv, in.uv1, in.color);
+    if alpha_rejected(s.albedo.a) {
+        discard;
+    }
+    let n = mapped_normal_world(s.normal_texel, fragment_frame(in.n_world, in.t_world, front));
+    var out: GBuffer;
+    let model = shading_model();
+    let p = surface_of(s, model);
+    out.albedo = vec4<f32>(p.albedo, 1.0);
+    // Roughness shapes highlights sharply, so under PBR it takes the 16-bit slot of shininess.
+    let pbr = model == MODEL_PBR;
+    out.normal = vec4<f32>(oct_encode(n), select(p.shininess, p.roughness, pbr), f32(model));
+    out.specular = vec4<f32>(select(p.specular, vec3<f32>(p.metallic, 0.0, 0.0), pbr), 1.0);
+    out.unlit = vec4<f32>(unlit(s), 1.0);
+    if is_unlit() {
+        out.normal.w = f32(MODEL_UNLIT);
+        out.unlit = vec4<f32>(s.albedo.rgb, 1.0);
+    }
+    out.depth = bitcast<u32>(in.clip.z);
+    return out;
+}

@@ -1,0 +1,121 @@
+// The draw passes' material: its bindings (group 1) and the object's (group 2), every texture
+// sampled once, the reflection model's parameters, alpha and normal mapping in world space.
+
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var diffuse_texture: texture_2d<f32>;
+@group(1) @binding(2) var diffuse_sampler: sampler;
+@group(1) @binding(3) var normal_texture: texture_2d<f32>;
+@group(1) @binding(4) var normal_sampler: sampler;
+@group(1) @binding(5) var emissive_texture: texture_2d<f32>;
+@group(1) @binding(6) var emissive_sampler: sampler;
+@group(1) @binding(7) var metallic_roughness_texture: texture_2d<f32>;
+@group(1) @binding(8) var metallic_roughness_sampler: sampler;
+@group(1) @binding(9) var occlusion_texture: texture_2d<f32>;
+@group(1) @binding(10) var occlusion_sampler: sampler;
+@group(2) @binding(0) var<uniform> object: Object;
+
+
+fn shading_model() -> u32 {
+    if frame.shading_override != MODEL_FROM_MATERIAL {
+        return frame.shading_override;
+    }
+    return material.shading_model;
+}
+
+struct Sampled {
+    albedo: vec4<f32>,
+    normal_texel: vec3<f32>,
+    // Emissive colour × emissive texture (white when the material has none).
+    emissive: vec3<f32>,
+    // Metallic and roughness factors × the metallic-roughness texture (blue, green).
+    metallic: f32,
+    roughness: f32,
+    // 1 where nothing occludes; blends the occlusion texture's red by the material's strength.
+    occlusion: f32,
+};
+
+const TEX_DIFFUSE: u32 = 0u;
+const TEX_NORMAL: u32 = 1u;
+const TEX_EMISSIVE: u32 = 2u;
+const TEX_METALLIC_ROUGHNESS: u32 = 3u;
+const TEX_OCCLUSION: u32 = 4u;
+
+// Texture `slot`'s coordinate: its UV set, through its transform (KHR_texture_transform).
+fn tex_uv(slot: u32, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
+    let r0 = material.uv[slot * 2u];
+    let r1 = material.uv[slot * 2u + 1u];
+    let uv = select(uv0, uv1, r0.w > 0.5);
+    return vec2<f32>(dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z);
+}
+
+// Every texture is sampled before any branch or discard, as uniform control flow requires.
+// `color` is the vertex colour, which multiplies the base colour as glTF's COLOR_0 does.
+fn sample_material(uv0: vec2<f32>, uv1: vec2<f32>, color: vec4<f32>) -> Sampled {
+    var s: Sampled;
+    let texel = textureSample(diffuse_texture, diffuse_sampler, tex_uv(TEX_DIFFUSE, uv0, uv1)) * color;
+    s.albedo = vec4<f32>(texel.rgb * material.diffuse, texel.a * material.opacity);
+    s.normal_texel = textureSample(normal_texture, normal_sampler, tex_uv(TEX_NORMAL, uv0, uv1)).rgb;
+    s.emissive = material.emissive
+        * textureSample(emissive_texture, emissive_sampler, tex_uv(TEX_EMISSIVE, uv0, uv1)).rgb;
+    let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, tex_uv(TEX_METALLIC_ROUGHNESS, uv0, uv1));
+    s.metallic = material.metallic * mr.b;
+    s.roughness = material.roughness * mr.g;
+    let ao = textureSample(occlusion_texture, occlusion_sampler, tex_uv(TEX_OCCLUSION, uv0, uv1)).r;
+    s.occlusion = 1.0 + material.occlusion_strength * (ao - 1.0);
+    return s;
+}
+
+// The chosen model's parameters for this material at this pixel.
+fn surface_of(s: Sampled, model: u32) -> SurfaceParams {
+    return convert_surface(material.shading_model, model, s.albedo.rgb, material.specular, material.shininess, s.metallic, s.roughness);
+}
+
+// KHR_materials_unlit: the base colour is the whole result.
+fn is_unlit() -> bool {
+    return material.unlit > 0.5;
+}
+
+fn alpha_rejected(alpha: f32) -> bool {
+    return material.alpha_mode != ALPHA_OPAQUE && alpha < material.alpha_cutoff;
+}
+
+// The map's normal in world space, given the interpolated world frame.
+fn mapped_normal_world(texel: vec3<f32>, f: TangentFrame) -> vec3<f32> {
+    if material.normal_mode == NORMAL_TANGENT {
+        let n_tangent = decode_tangent_normal(texel, material.normal_scale, material.green_down != 0u);
+        return normalize(f.t * n_tangent.x + f.b * n_tangent.y + f.n * n_tangent.z);
+    }
+    if material.normal_mode == NORMAL_OBJECT {
+        return normalize(object.normal_from_local * (texel * 2.0 - 1.0));
+    }
+    return f.n;
+}
+
+// Emission plus the frame's summed ambient light (equation 16 over all lights at once), darkened
+// by the occlusion map.
+fn unlit(s: Sampled) -> vec3<f32> {
+    let model = shading_model();
+    let albedo = ambient_albedo(model, surface_of(s, model));
+    return s.emissive + frame.ambient.rgb * albedo * material.ambient * s.occlusion;
+}
+
+// The debug views' inputs for a lit pixel: `shaded` is the lit colour, unlit materials show their
+// base colour.
+fn view_inputs(acc: LightSum, s: Sampled, n_world: vec3<f32>, frame: TangentFrame, uv: vec2<f32>) -> ViewInputs {
+    var v: ViewInputs;
+    v.alpha = select(s.albedo.a, 1.0, material.alpha_mode == ALPHA_OPAQUE);
+    v.albedo = s.albedo.rgb;
+    v.diffuse = acc.diffuse;
+    v.specular = acc.specular;
+    v.n_world = n_world;
+    v.t_world = frame.t;
+    v.uv = uv;
+    v.mirrored = frame.w < 0.0;
+    v.light_count = acc.listed;
+    if is_unlit() {
+        v.shaded = vec4<f32>(s.albedo.rgb, v.alpha);
+    } else {
+        v.shaded = vec4<f32>(unlit(s) + acc.diffuse + acc.specular, v.alpha);
+    }
+    return v;
+}

@@ -1,0 +1,104 @@
+// The tangent-space normal-mapping path (vs_tangent/fs_tangent), the thesis's appendices corrected:
+// the vertex shader moves the camera and the first TANGENT_LIGHTS light vectors into tangent space,
+// the fragment shader lights in tangent space with the map's normal as read. With light culling on
+// (forward+), or past TANGENT_LIGHTS lights, lights are moved into tangent space per fragment.
+// TANGENT_LIGHTS (1, 2, 4 or 8) is defined per pipeline variant by forward/mod.rs, which expands
+// the tangent-lights markers to match, so a scene with one light interpolates one vector.
+
+struct TangentVarying {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+    @location(1) position_world: vec3<f32>,
+    @location(2) n_world: vec3<f32>,
+    @location(3) t_world: vec4<f32>,
+    // Surface-to-camera, tangent space, not normalised (so it interpolates linearly).
+    @location(4) v_tangent: vec3<f32>,
+    @location(5) uv1: vec2<f32>,
+    @location(6) color: vec4<f32>,
+    // Surface-to-light for the first TANGENT_LIGHTS lights, tangent space, not normalised.
+    // @tangent-lights-varyings
+};
+
+// Light i's vector to interpolate; a placeholder for variants with more slots than lights.
+fn interpolated_light(i: u32, position_world: vec3<f32>) -> vec3<f32> {
+    if i >= frame.light_count {
+        return vec3<f32>(0.0, 0.0, 1.0);
+    }
+    return light_vector_world(lights[i], position_world);
+}
+
+@vertex
+fn vs_tangent(v: VertexIn) -> TangentVarying {
+    let b = vertex_basis(v);
+    let to_tangent = tangent_from_world(b.frame);
+    var out: TangentVarying;
+    out.clip = frame.clip_from_world * vec4<f32>(b.position_world, 1.0);
+    out.uv = v.uv;
+    out.position_world = b.position_world;
+    out.n_world = b.frame.n;
+    out.t_world = vec4<f32>(b.frame.t, b.frame.w);
+    out.v_tangent = to_tangent * (frame.camera_position.xyz - b.position_world);
+    out.uv1 = v.uv1;
+    out.color = v.color;
+    // @tangent-lights-vertex
+    return out;
+}
+
+@fragment
+fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let s = sample_material(in.uv, in.uv1, in.color);
+    if alpha_rejected(s.albedo.a) {
+        discard;
+    }
+    let culled = frame.culled != 0u;
+    // The thesis's fast case needs no per-fragment frame at all: a tangent-space map is used as read
+    // and the light vectors arrive in tangent space. The frame is rebuilt only for object-space
+    // maps, culled or surplus lights, and the debug views that show world-space vectors.
+    let needs_frame = material.normal_mode == NORMAL_OBJECT || culled || frame.light_count > TANGENT_LIGHTS
+        || frame.view_mode == VIEW_NORMALS || frame.view_mode == VIEW_TANGENTS || frame.view_mode == VIEW_UV;
+    var f: TangentFrame;
+    f.t = vec3<f32>(1.0, 0.0, 0.0);
+    f.b = vec3<f32>(0.0, 1.0, 0.0);
+    f.n = vec3<f32>(0.0, 0.0, 1.0);
+    f.w = 1.0;
+    if needs_frame {
+        f = fragment_frame(in.n_world, in.t_world, front);
+    }
+    // Seen from behind (double-sided only), the frame turns around N; in its tangent coordinates a
+    // vector's y and z change sign (B = cross(N, T) * w flips with N).
+    let facing = select(vec3<f32>(1.0, -1.0, -1.0), vec3<f32>(1.0), front);
+    let to_tangent = tangent_from_world(f);
+    var n_tangent = vec3<f32>(0.0, 0.0, 1.0);
+    if material.normal_mode == NORMAL_TANGENT {
+        n_tangent = decode_tangent_normal(s.normal_texel, material.normal_scale, material.green_down != 0u);
+    } else if material.normal_mode == NORMAL_OBJECT {
+        n_tangent = normalize(to_tangent * mapped_normal_world(s.normal_texel, f));
+    }
+    let v = normalize(in.v_tangent * facing);
+    let model = shading_model();
+    var acc: LightSum;
+    if culled {
+        acc = light_all(in.clip.xy, in.position_world, to_tangent, model, n_tangent, v, surface_of(s, model));
+    } else {
+        acc.listed = frame.light_count;
+        var interpolated = array<vec3<f32>, TANGENT_LIGHTS>(
+            // @tangent-lights-fragment
+        );
+        for (var i = 0u; i < frame.light_count; i++) {
+            let light = lights[i];
+            var l: vec3<f32>;
+            if i < TANGENT_LIGHTS {
+                l = safe_normalize(interpolated[i] * facing);
+            } else {
+                l = to_tangent * light_direction_world(light, in.position_world);
+            }
+            let factor = light_factor(light, in.position_world);
+            let terms = light_terms(light, model, n_tangent, l, v, factor, surface_of(s, model));
+            acc.diffuse += terms.diffuse;
+            acc.specular += terms.specular;
+        }
+    }
+    let n_world = f.t * n_tangent.x + f.b * n_tangent.y + f.n * n_tangent.z;
+    let color = view_color(frame.view_mode, view_inputs(acc, s, n_world, f, in.uv));
+    return apply_custom(color, in.uv, in.position_world, normalize(n_world));
+}
