@@ -89,12 +89,15 @@ fn bad_options_are_refused_by_the_parser() {
         (&["render", "--height", "0"], &["--height", "0 is not in 1..=65536"]),
         (&["render", "--width", "100000", "--height", "100000"], &["--width", "100000"]),
         (&["render", "--width", "wide"], &["--width", "wide"]),
-        (&["render", "--msaa", "3"], &["--msaa", "`3` is not supported", "1 or 4"]),
-        (&["render", "--view", "bogus"], &["unknown view `bogus`", "normals"]),
-        (&["render", "--backend", "metal"], &["unknown backend `metal`", "vulkan"]),
-        (&["render", "--normal-path", "sideways"], &["unknown normal path `sideways`", "tangent, world"]),
-        (&["render", "--shading", "toon"], &["unknown shading model `toon`", "blinn-phong"]),
-        (&["render", "--tangents", "magic"], &["unknown tangent method `magic`", "mikktspace"]),
+        // A closed set names the bad value and lists the allowed ones (clap's wording).
+        (&["render", "--msaa", "3"], &["--msaa", "invalid value '3'", "possible values: 1, 4"]),
+        (&["render", "--view", "bogus"], &["--view", "invalid value 'bogus'", "normals"]),
+        (&["render", "--backend", "metal"], &["--backend", "invalid value 'metal'", "vulkan"]),
+        (&["render", "--normal-path", "sideways"], &["--normal-path", "invalid value 'sideways'", "tangent, world"]),
+        (&["render", "--shading", "toon"], &["--shading", "invalid value 'toon'", "blinn-phong"]),
+        (&["render", "--tangents", "magic"], &["--tangents", "invalid value 'magic'", "mikktspace"]),
+        (&["render", "--camera", "orbit"], &["--camera", "invalid value 'orbit'", "file, framed"]),
+        (&["bench", "--suite", "speed"], &["--suite", "invalid value 'speed'", "normal-mapping, lights, models"]),
         (&["render", "--time", "nan"], &["time `nan` must be finite"]),
         (&["render", "--time", "inf"], &["time `inf` must be finite"]),
         (&["render", "--fps", "0"], &["fps `0` must be greater than zero"]),
@@ -115,7 +118,12 @@ fn bad_options_are_refused_by_the_parser() {
 
 #[test]
 fn bad_backend_in_environment_is_refused() {
-    assert_refused(&["render"], &[("WGPU_BACKEND", "nonsense")], USAGE, &["unknown backend `nonsense`", "--backend"]);
+    assert_refused(
+        &["render"],
+        &[("WGPU_BACKEND", "nonsense")],
+        USAGE,
+        &["invalid value 'nonsense'", "--backend", "auto, gl, vulkan"],
+    );
 }
 
 #[test]

@@ -1,0 +1,19 @@
+//! `relief bench`: one module per suite, chosen by `--suite`. The suites share the options
+//! ([`args`]) and the statistics ([`stats`]), and nothing else.
+
+mod args;
+mod lights;
+mod models;
+mod normal_mapping;
+mod stats;
+
+pub use args::BenchArgs;
+use args::Suite;
+
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    match args.suite {
+        Suite::NormalMapping => normal_mapping::run(args),
+        Suite::Lights => lights::run(args),
+        Suite::Models => models::run(args),
+    }
+}

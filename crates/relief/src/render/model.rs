@@ -1,0 +1,69 @@
+//! A model file as a frame source: imported once through the asset manager, then the same scene
+//! each frame.
+
+use std::borrow::Cow;
+use std::path::Path;
+use std::time::Duration;
+
+use anyhow::{Context, bail};
+use relief_core::scene::Scene;
+
+use super::frames::{Frame, SceneSource};
+
+/// How `--camera` and `--light-rig` change the imported scene.
+#[derive(Clone, Copy, Debug)]
+pub struct Staging {
+    /// `--camera framed`: ignore the file's own camera.
+    pub framed_camera: bool,
+    /// `--light-rig`: add the default lights to the file's own.
+    pub light_rig: bool,
+}
+
+#[derive(Debug)]
+pub struct Model {
+    /// As given, for the report.
+    path: String,
+    scene: Scene,
+}
+
+impl Model {
+    /// Imports `path`, with a default light rig and framing camera when the file has none, and
+    /// prints the importer's warnings.
+    pub fn load(path: &Path, staging: Staging) -> anyhow::Result<Self> {
+        // Through the asset manager, so a slow load shows a progress bar on stderr.
+        let manager = relief_assets::AssetManager::new().context("starting the asset loader threads")?;
+        let handle = manager.load_model(path);
+        let _bar = manager.progress_bar();
+        let imported = match handle.wait(Duration::from_secs(600)) {
+            relief_assets::AssetState::Ready(imported) => imported,
+            relief_assets::AssetState::Failed(message) => bail!("{message}"),
+            _ => bail!("{}: still loading after 10 minutes", path.display()),
+        };
+        let prefix = path.display().to_string();
+        for warning in &imported.warnings {
+            // Most importer warnings name the file already.
+            if warning.starts_with(&prefix) {
+                eprintln!("relief: warning: {warning}");
+            } else {
+                eprintln!("relief: warning: {prefix}: {warning}");
+            }
+        }
+        let mut scene = imported.to_scene();
+        if staging.framed_camera {
+            scene.camera = imported.framing_camera();
+        }
+        // A file without lights already got the rig in `to_scene`.
+        if staging.light_rig && imported.nodes.iter().any(|n| n.light.is_some()) {
+            scene.lights.extend(relief_assets::default_light_rig());
+        }
+        Ok(Self { path: prefix, scene })
+    }
+}
+
+impl SceneSource for Model {
+    fn frame(&mut self, _index: u32, _t: f32) -> anyhow::Result<Frame<'_>> {
+        let scene = &self.scene;
+        let note = format!("{}: {} objects, {} lights", self.path, scene.objects.len(), scene.lights.len());
+        Ok(Frame { scene: Cow::Borrowed(scene), note })
+    }
+}
