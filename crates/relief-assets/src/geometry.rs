@@ -1,14 +1,15 @@
 //! Turning the attribute arrays an importer read into a valid `relief_core::Mesh`: range and
 //! finiteness checks, missing normals (flat for glTF, as its specification requires; smooth for
-//! OBJ), tangents (supplied ones kept as given, MikkTSpace for normal-mapped primitives), and
-//! keeping the attributes `Mesh` has no slot for in step when vertices are split or de-indexed.
+//! OBJ), tangents (supplied ones kept as given, MikkTSpace for normal-mapped primitives). The
+//! optional attributes (`TEXCOORD_1`, `COLOR_0`) go into the mesh, which keeps them in step when
+//! vertices are split or de-indexed.
 
 use glam::{Vec2, Vec3, Vec4};
 use relief_core::normals::{flat_normals, smooth_normals};
 use std::time::{Duration, Instant};
 
 use relief_core::tangents::{TangentMethod, generate_tangents_with_threads, orthonormal_fallback};
-use relief_core::{Mesh, MeshError};
+use relief_core::{Mesh, MeshError, OptionalAttributes};
 
 /// A V-up texture coordinate (origin bottom-left: OBJ's `vt`, Assimp's) to Relief's UV (origin
 /// top-left, v down). The one place that flip happens, for every importer that needs it.
@@ -71,23 +72,6 @@ fn sanitise<T: Copy>(values: &mut [T], finite: impl Fn(&T) -> bool, fallback: im
         }
     }
     count
-}
-
-/// For each vertex of a mesh rebuilt from `before` (same corner order), the vertex of `before` it
-/// came from. Splitting and de-indexing both keep corner order, so corners give the mapping.
-fn source_vertices(before: &[u32], after: &[u32], after_len: usize) -> Vec<usize> {
-    // Unreferenced vertices are never split or moved, so they start as themselves.
-    let mut map: Vec<usize> = (0..after_len).collect();
-    for (&b, &a) in before.iter().zip(after) {
-        if let Some(slot) = map.get_mut(a as usize) {
-            *slot = b as usize;
-        }
-    }
-    map
-}
-
-fn remap<T: Copy + Default>(values: &Option<Vec<T>>, map: &[usize]) -> Option<Vec<T>> {
-    values.as_ref().map(|v| map.iter().map(|&i| v.get(i).copied().unwrap_or_default()).collect())
 }
 
 /// Builds the mesh, or says why the primitive is unusable. Non-finite normals, UVs, tangents and
@@ -181,7 +165,8 @@ pub fn finish_with_threads(
         note("non-finite colours (by white)", sanitise(c, |v| v.is_finite(), |_| Vec4::ONE));
     }
 
-    let mut mesh = Mesh { positions, normals: Vec::new(), uvs, tangents: Vec::new(), indices };
+    let optional = OptionalAttributes { uv1, colors };
+    let mut mesh = Mesh { positions, normals: Vec::new(), uvs, tangents: Vec::new(), indices, optional };
     match normals {
         Some(n) => mesh.normals = n,
         None if shading.missing_normals == MissingNormals::Smooth => {
@@ -191,11 +176,7 @@ pub fn finish_with_threads(
             // glTF: "When normals are not specified, client implementations MUST calculate flat
             // normals and the provided tangents (if present) MUST be ignored."
             tangents = None;
-            let before = mesh.indices.clone();
             mesh = flat_normals(&mesh);
-            let map = source_vertices(&before, &mesh.indices, mesh.positions.len());
-            uv1 = remap(&uv1, &map);
-            colors = remap(&colors, &map);
         }
     }
 
@@ -212,26 +193,25 @@ pub fn finish_with_threads(
             mesh.tangents = t;
         }
         None if shading.normal_mapped => {
-            let set_1 = shading.normal_uv_set == 1 && uv1.is_some();
-            if set_1 && let Some(u) = uv1.as_mut() {
-                std::mem::swap(&mut mesh.uvs, u);
-            }
-            let before = mesh.indices.clone();
+            // Tangents follow the gradients of the set the normal map reads: generate them from
+            // that set, then put the sets back.
+            let set_1 = shading.normal_uv_set == 1;
+            let swap_sets = |mesh: &mut Mesh| {
+                if set_1 && let Some(u) = mesh.optional.uv1.as_mut() {
+                    std::mem::swap(&mut mesh.uvs, u);
+                }
+            };
+            swap_sets(&mut mesh);
             let started = Instant::now();
-            generate_tangents_with_threads(&mut mesh, TangentMethod::MikkTSpace, threads)
-                .map_err(GeometryError::Mesh)?;
+            let generated = generate_tangents_with_threads(&mut mesh, TangentMethod::MikkTSpace, threads);
             tangent_time = started.elapsed();
-            let map = source_vertices(&before, &mesh.indices, mesh.positions.len());
-            uv1 = remap(&uv1, &map);
-            colors = remap(&colors, &map);
-            if set_1 && let Some(u) = uv1.as_mut() {
-                std::mem::swap(&mut mesh.uvs, u);
-            }
+            swap_sets(&mut mesh);
+            generated.map_err(GeometryError::Mesh)?;
         }
         None => mesh.tangents = mesh.normals.iter().map(|&n| orthonormal_fallback(n)).collect(),
     }
     mesh.validate().map_err(GeometryError::Mesh)?;
-    Ok((ImportedMesh { name, mesh, uv1, colors, tangents_supplied }, tangent_time))
+    Ok((ImportedMesh { name, mesh, tangents_supplied }, tangent_time))
 }
 
 #[cfg(test)]
@@ -258,8 +238,8 @@ mod tests {
         let mut warnings = Vec::new();
         let m = finish(raw.clone(), GLTF, &mut warnings).expect("valid");
         assert_eq!(m.mesh.vertex_count(), 6, "de-indexed");
-        let uv1 = m.uv1.expect("kept");
-        let colors = m.colors.expect("kept");
+        let uv1 = m.mesh.optional.uv1.as_ref().expect("kept");
+        let colors = m.mesh.optional.colors.as_ref().expect("kept");
         for (corner, &v) in m.mesh.indices.iter().enumerate() {
             let source = raw.indices[corner] as usize;
             assert_eq!(m.mesh.positions[v as usize], raw.positions[source]);

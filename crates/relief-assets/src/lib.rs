@@ -25,7 +25,7 @@ mod uri;
 
 use std::path::Path;
 
-use glam::{Quat, Vec2, Vec3, Vec4};
+use glam::{Quat, Vec3};
 use relief_core::texture::Texture;
 use relief_core::{Material, Mesh, Projection};
 
@@ -35,26 +35,15 @@ pub use images::fallback_texture;
 pub use manager::{AssetManager, AssetState, Handle, TextureUse};
 pub use scene_build::{AUTO_FOV_Y, default_light_rig, framing_camera};
 
-/// One primitive's geometry with the attributes `Mesh` has no slot for yet.
+/// One primitive's geometry, named, with its optional attributes (`TEXCOORD_1`, `COLOR_0`) in
+/// [`Mesh::optional`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ImportedMesh {
     /// The glTF mesh name (with `#primitive` when it has several) or the OBJ object name.
     pub name: String,
     pub mesh: Mesh,
-    /// `TEXCOORD_1`, one per vertex of `mesh` (kept in step when vertices are split or de-indexed).
-    pub uv1: Option<Vec<Vec2>>,
-    /// `COLOR_0` as linear RGBA, one per vertex of `mesh`.
-    pub colors: Option<Vec<Vec4>>,
     /// True when the file supplied the tangents (used unchanged) rather than Relief generating them.
     pub tangents_supplied: bool,
-}
-
-impl ImportedMesh {
-    /// The second UV set and vertex colours, for the renderer, when the file has either.
-    pub fn extras(&self) -> Option<relief_core::scene::MeshExtras> {
-        (self.uv1.is_some() || self.colors.is_some())
-            .then(|| relief_core::scene::MeshExtras { uv1: self.uv1.clone(), colors: self.colors.clone() })
-    }
 }
 
 /// A camera as the file describes it; it looks down its node's local −Z with +Y up.

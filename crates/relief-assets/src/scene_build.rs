@@ -91,7 +91,6 @@ impl Imported {
         let world_from_nodes = self.world_from_nodes();
         let mut scene = Scene {
             meshes: self.meshes.iter().map(|m| Arc::new(m.mesh.clone())).collect(),
-            mesh_extras: self.meshes.iter().map(|m| m.extras().map(Arc::new)).collect(),
             textures: self.textures.iter().cloned().map(Arc::new).collect(),
             materials: self.materials.clone(),
             ..Scene::default()
@@ -99,7 +98,7 @@ impl Imported {
         let mut camera = None;
         for (node, &m) in self.nodes.iter().zip(&world_from_nodes) {
             for &(mesh, material) in &node.instances {
-                scene.objects.push(Object { mesh, material, world_from_local: m });
+                scene.objects.push(Object::new(mesh, material, m));
             }
             if let Some(light) = &node.light {
                 scene.lights.push(Light {
@@ -157,8 +156,7 @@ impl Imported {
                 world.add_material(m)
             })
             .collect();
-        let mesh_ids: Vec<_> =
-            self.meshes.iter().map(|m| world.add_mesh_with_extras(m.mesh.clone(), m.extras())).collect();
+        let mesh_ids: Vec<_> = self.meshes.iter().map(|m| world.add_mesh(m.mesh.clone())).collect();
 
         let mut entities: Vec<EntityId> = Vec::with_capacity(self.nodes.len());
         for node in &self.nodes {

@@ -250,8 +250,8 @@ fn glb_and_data_uri_forms_read_every_attribute_and_material_field() {
     assert_eq!(glb.meshes, embedded.meshes);
     assert!(glb.warnings.is_empty(), "{:?}", glb.warnings);
     let m = &glb.meshes[0];
-    assert_eq!(m.uv1.as_deref(), Some(&[Vec2::new(0.5, 0.25); 4][..]));
-    let colors = m.colors.as_ref().unwrap();
+    assert_eq!(m.mesh.optional.uv1.as_deref(), Some(&[Vec2::new(0.5, 0.25); 4][..]));
+    let colors = m.mesh.optional.colors.as_ref().unwrap();
     assert_eq!(colors[0], Vec4::new(1.0, 0.0, 0.0, 1.0));
     assert_eq!(colors[1], Vec4::new(0.0, 1.0, 0.0, 1.0));
     // Supplied tangents are used exactly as stored, w = −1 included.
@@ -487,7 +487,7 @@ fn normal_mapped_primitives_without_tangents_get_mikktspace_and_keep_extras_in_s
         assert!(t.truncate().abs_diff_eq(Vec3::X, 1e-5) && t.w == 1.0, "{t}");
         assert!(n.cross(t.truncate()).abs_diff_eq(Vec3::Y, 1e-5));
     }
-    assert_eq!(m.uv1.as_ref().unwrap().len(), m.mesh.vertex_count());
+    assert_eq!(m.mesh.optional.uv1.as_ref().unwrap().len(), m.mesh.vertex_count());
 }
 
 #[test]

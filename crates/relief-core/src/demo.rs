@@ -122,16 +122,16 @@ pub fn demo_scene(options: &DemoOptions) -> Scene {
     let material_for = |on: bool| if on { 1 } else { 0 };
     let turn = Quat::from_rotation_y(-0.6) * Quat::from_rotation_x(0.0);
     let objects = vec![
-        Object {
-            mesh: 0,
-            material: material_for(options.normal_mapped.0),
-            world_from_local: Mat4::from_rotation_translation(turn, Vec3::new(-1.3, 0.0, 0.0)),
-        },
-        Object {
-            mesh: 0,
-            material: material_for(options.normal_mapped.1),
-            world_from_local: Mat4::from_rotation_translation(turn, Vec3::new(1.3, 0.0, 0.0)),
-        },
+        Object::new(
+            0,
+            material_for(options.normal_mapped.0),
+            Mat4::from_rotation_translation(turn, Vec3::new(-1.3, 0.0, 0.0)),
+        ),
+        Object::new(
+            0,
+            material_for(options.normal_mapped.1),
+            Mat4::from_rotation_translation(turn, Vec3::new(1.3, 0.0, 0.0)),
+        ),
     ];
     let mut lights = vec![Light {
         kind: LightKind::Point {
@@ -159,8 +159,6 @@ pub fn demo_scene(options: &DemoOptions) -> Scene {
             up: Vec3::Y,
             projection: Projection::Perspective { fov_y: 40f32.to_radians(), near: 0.1, far: 50.0 },
         },
-        user_uniforms: Vec::new(),
-        mesh_extras: Vec::new(),
     }
 }
 
@@ -246,8 +244,8 @@ pub fn lights_scene(options: &LightsOptions) -> Scene {
             Vec3::new(half, ROOM / 4.0, 0.0),
         ),
     ];
-    let mut objects = vec![Object { mesh: 0, material: 0, world_from_local: Mat4::IDENTITY }];
-    objects.extend(walls.iter().map(|&m| Object { mesh: 1, material: 0, world_from_local: m }));
+    let mut objects = vec![Object::new(0, 0, Mat4::IDENTITY)];
+    objects.extend(walls.iter().map(|&m| Object::new(1, 0, m)));
 
     // Lit area (floor and three walls) shared so that about `reach` ranges overlap any point.
     let area = ROOM * ROOM + 3.0 * ROOM * half;
@@ -289,7 +287,5 @@ pub fn lights_scene(options: &LightsOptions) -> Scene {
             up: Vec3::Y,
             projection: Projection::Perspective { fov_y: 60f32.to_radians(), near: 0.1, far: 60.0 },
         },
-        user_uniforms: Vec::new(),
-        mesh_extras: Vec::new(),
     }
 }

@@ -28,7 +28,7 @@ pub mod texture;
 pub mod world;
 
 pub use camera::{Camera, Projection};
-pub use light::{Attenuation, Light, LightKind};
+pub use light::{Attenuation, Light, LightKind, LightType};
 pub use material::{AlphaMode, Material, NormalMapMode, ShadingModel};
-pub use mesh::{Mesh, MeshError};
+pub use mesh::{Mesh, MeshError, OptionalAttributes};
 pub use tangents::TangentMethod;

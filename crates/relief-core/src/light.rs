@@ -40,6 +40,44 @@ pub enum LightKind {
     Spot { position: Vec3, direction: Vec3, attenuation: Attenuation, inner_angle: f32, outer_angle: f32 },
 }
 
+impl LightKind {
+    /// Which kind this is, without its data.
+    pub fn light_type(&self) -> LightType {
+        match self {
+            Self::Point { .. } => LightType::Point,
+            Self::Directional { .. } => LightType::Directional,
+            Self::Spot { .. } => LightType::Spot,
+        }
+    }
+}
+
+/// A [`LightKind`] by name only: what a light entity's `light_type` property holds (as the string
+/// [`LightType::name`] gives), and what scripts write.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LightType {
+    Point,
+    Directional,
+    Spot,
+}
+
+impl LightType {
+    pub const ALL: [Self; 3] = [Self::Point, Self::Directional, Self::Spot];
+    /// The names [`LightType::parse`] accepts, for messages.
+    pub const NAMES: &'static str = "point, directional, spot";
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Point => "point",
+            Self::Directional => "directional",
+            Self::Spot => "spot",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|t| t.name() == name)
+    }
+}
+
 /// The fraction of a light's full intensity below which it is treated as out of reach: the cut-off
 /// that gives every attenuated light a finite range for light culling.
 pub const LIGHT_CUTOFF: f32 = 1.0 / 256.0;
@@ -153,6 +191,17 @@ mod tests {
         let explicit = Light { range: Some(4.5), ..light };
         assert_eq!(explicit.range(), Some(4.5), "glTF's range overrides the cut-off");
         assert_eq!(Light { range: Some(4.5), ..Light::directional(Vec3::NEG_Y, Vec3::ONE) }.range(), None);
+    }
+
+    #[test]
+    fn light_types_round_trip_through_their_names() {
+        for t in LightType::ALL {
+            assert_eq!(LightType::parse(t.name()), Some(t));
+            assert!(LightType::NAMES.contains(t.name()));
+        }
+        assert_eq!(LightType::parse("laser"), None);
+        assert_eq!(LightType::parse("Point"), None, "names are lower case, as scripts write them");
+        assert_eq!(Light::directional(Vec3::NEG_Y, Vec3::ONE).kind.light_type(), LightType::Directional);
     }
 
     #[test]

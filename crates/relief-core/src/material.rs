@@ -56,7 +56,7 @@ pub enum AlphaMode {
 /// `KHR_texture_transform`): `uv' = translate(offset) · rotate(rotation) · scale(scale) · uv`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UvTransform {
-    /// 0 reads the mesh's `uvs`; 1 the second set (`relief_core::scene::MeshExtras::uv1`).
+    /// 0 reads the mesh's `uvs`; 1 the second set (`Mesh::optional.uv1`).
     pub set: u32,
     pub offset: Vec2,
     /// Radians; the specification's matrix `[cos −sin; sin cos]` applied to (u, v).
@@ -109,7 +109,7 @@ pub struct Material {
     pub shading: ShadingModel,
     /// WGSL defining `fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32>`, applied to the
     /// lit colour in the forward pass; `c.user[i]` are the object's forward-masked properties (see
-    /// `relief_core::scene::Scene::user_uniforms`). `None`: the built-in shading as is.
+    /// `relief_core::scene::Object::user_uniforms`). `None`: the built-in shading as is.
     pub custom_shader: Option<std::sync::Arc<str>>,
     /// Metallic-roughness parameters (glTF), kept for the PBR shading model; the Blinn-Phong and
     /// Phong models read `specular` and `shininess` instead.

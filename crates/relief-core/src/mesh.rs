@@ -1,11 +1,13 @@
-//! Indexed triangle meshes: the one vertex layout every importer and primitive produces.
+//! Indexed triangle meshes: the one vertex layout every importer and primitive produces, with the
+//! attributes only some meshes have ([`OptionalAttributes`]) carried inside the mesh itself.
 
 use glam::{Vec2, Vec3, Vec4};
 
 /// An indexed triangle list with one normal, UV and tangent per vertex.
 ///
-/// All four attribute arrays have the same length; `indices` holds three entries per triangle,
-/// counter-clockwise when seen from the side the normal points to.
+/// All four attribute arrays have the same length, and so has every present optional attribute;
+/// `indices` holds three entries per triangle, counter-clockwise when seen from the side the
+/// normal points to.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
     pub positions: Vec<Vec3>,
@@ -15,6 +17,79 @@ pub struct Mesh {
     /// xyz along +u, w = ±1; bitangent = cross(normal, xyz) · w points up the image (−v).
     pub tangents: Vec<Vec4>,
     pub indices: Vec<u32>,
+    /// Per-vertex data beyond the four attributes every mesh has.
+    pub optional: OptionalAttributes,
+}
+
+/// Vertex attributes that some models carry and others do not. Each, when present, has one entry
+/// per vertex of its mesh, and code that adds, splits or reorders vertices keeps it in step
+/// ([`OptionalAttributes::gather`], [`OptionalAttributes::push_copies`]).
+///
+/// Joints and weights, then morph targets, join here the same way: an `Option` field, a line in
+/// each method below, a check in [`OptionalAttributes::check`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OptionalAttributes {
+    /// A second UV set (glTF's `TEXCOORD_1`, which occlusion maps often use), same convention as
+    /// [`Mesh::uvs`].
+    pub uv1: Option<Vec<Vec2>>,
+    /// Vertex colours (glTF's `COLOR_0`), linear RGBA, multiplying the base colour.
+    pub colors: Option<Vec<Vec4>>,
+}
+
+/// What a vertex made up from nothing gets: the values that leave shading as without the attribute.
+const UV1_FALLBACK: Vec2 = Vec2::ZERO;
+const COLOR_FALLBACK: Vec4 = Vec4::ONE;
+
+fn gather_values<T: Copy>(values: &Option<Vec<T>>, source: &[usize], fallback: T) -> Option<Vec<T>> {
+    values.as_ref().map(|v| source.iter().map(|&i| v.get(i).copied().unwrap_or(fallback)).collect())
+}
+
+fn push_copied<T: Copy>(values: &mut Option<Vec<T>>, source: &[usize], fallback: T) {
+    if let Some(v) = values.as_mut() {
+        let copies: Vec<T> = source.iter().map(|&i| v.get(i).copied().unwrap_or(fallback)).collect();
+        v.extend(copies);
+    }
+}
+
+impl OptionalAttributes {
+    /// True when the mesh has none of the optional attributes.
+    pub fn is_empty(&self) -> bool {
+        let Self { uv1, colors } = self;
+        uv1.is_none() && colors.is_none()
+    }
+
+    /// The attributes of a mesh rebuilt from this one, whose vertex `i` is the old vertex
+    /// `source[i]` (de-indexing, reordering). An index past the end gets the neutral value.
+    pub fn gather(&self, source: &[usize]) -> Self {
+        let Self { uv1, colors } = self;
+        Self { uv1: gather_values(uv1, source, UV1_FALLBACK), colors: gather_values(colors, source, COLOR_FALLBACK) }
+    }
+
+    /// Appends a copy of each vertex in `source`, for vertices split off the mesh's end.
+    pub fn push_copies(&mut self, source: &[usize]) {
+        let Self { uv1, colors } = self;
+        push_copied(uv1, source, UV1_FALLBACK);
+        push_copied(colors, source, COLOR_FALLBACK);
+    }
+
+    /// Checks that each present attribute has one entry per vertex and only finite values.
+    pub fn check(&self, vertices: usize) -> Result<(), MeshError> {
+        let Self { uv1, colors } = self;
+        for (name, len) in [("uv1", uv1.as_ref().map(Vec::len)), ("colors", colors.as_ref().map(Vec::len))] {
+            if let Some(len) = len
+                && len != vertices
+            {
+                return Err(MeshError::AttributeLength { name, len, expected: vertices });
+            }
+        }
+        if let Some(at) = uv1.as_ref().and_then(|v| v.iter().position(|t| !t.is_finite())) {
+            return Err(MeshError::NonFinite { name: "uv1", at });
+        }
+        if let Some(at) = colors.as_ref().and_then(|v| v.iter().position(|c| !c.is_finite())) {
+            return Err(MeshError::NonFinite { name: "color", at });
+        }
+        Ok(())
+    }
 }
 
 /// A mesh that breaks the layout contract; produced by [`Mesh::validate`] for data from outside.
@@ -69,7 +144,7 @@ impl Mesh {
         non_finite("normal", self.normals.iter().position(|n| !n.is_finite()))?;
         non_finite("uv", self.uvs.iter().position(|t| !t.is_finite()))?;
         non_finite("tangent", self.tangents.iter().position(|t| !t.is_finite()))?;
-        Ok(())
+        self.optional.check(expected)
     }
 
     /// Applies `world_from_local` to positions, its inverse transpose to normals and its upper 3×3 to
@@ -89,6 +164,8 @@ impl Mesh {
                 .map(|t| (linear * t.truncate()).normalize_or_zero().extend(t.w * mirror))
                 .collect(),
             indices: self.indices.clone(),
+            // UVs and colours do not move with the geometry; morph targets will, when they come.
+            optional: self.optional.clone(),
         }
     }
 }
@@ -104,6 +181,7 @@ mod tests {
             uvs: vec![Vec2::new(0.0, 1.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 0.0)],
             tangents: vec![Vec4::new(1.0, 0.0, 0.0, 1.0); 3],
             indices: vec![0, 1, 2],
+            optional: OptionalAttributes::default(),
         }
     }
 
@@ -126,6 +204,70 @@ mod tests {
         let mut m = triangle();
         m.indices.push(0);
         assert_eq!(m.validate(), Err(MeshError::IndexCount(4)));
+    }
+
+    #[test]
+    fn validate_checks_each_present_optional_attribute_by_name() {
+        let mut m = triangle();
+        m.optional.uv1 = Some(vec![Vec2::ZERO; 3]);
+        m.optional.colors = Some(vec![Vec4::ONE; 3]);
+        assert_eq!(m.validate(), Ok(()));
+
+        let mut short = m.clone();
+        short.optional.uv1 = Some(vec![Vec2::ZERO; 2]);
+        let e = short.validate().unwrap_err();
+        assert_eq!(e, MeshError::AttributeLength { name: "uv1", len: 2, expected: 3 });
+        assert_eq!(e.to_string(), "attribute `uv1` has 2 entries but the mesh has 3 positions");
+        let mut long = m.clone();
+        long.optional.colors = Some(vec![Vec4::ONE; 4]);
+        assert_eq!(long.validate(), Err(MeshError::AttributeLength { name: "colors", len: 4, expected: 3 }));
+
+        let mut nan = m.clone();
+        nan.optional.uv1.as_mut().unwrap()[2].x = f32::NAN;
+        assert_eq!(nan.validate(), Err(MeshError::NonFinite { name: "uv1", at: 2 }));
+        let mut infinite = m.clone();
+        infinite.optional.colors.as_mut().unwrap()[0].w = f32::INFINITY;
+        let e = infinite.validate().unwrap_err();
+        assert_eq!(e, MeshError::NonFinite { name: "color", at: 0 });
+        assert_eq!(e.to_string(), "vertex 0 has a non-finite color");
+
+        // An absent attribute is not an empty one: no entries is one entry short per vertex.
+        let mut empty = triangle();
+        empty.optional.colors = Some(Vec::new());
+        assert_eq!(empty.validate(), Err(MeshError::AttributeLength { name: "colors", len: 0, expected: 3 }));
+    }
+
+    #[test]
+    fn optional_attributes_follow_their_vertices_when_meshes_are_rebuilt() {
+        // Two triangles mirrored about x = 0 (u runs towards the seam on both sides), so MikkTSpace
+        // must split the two shared vertices; de-indexing moves every vertex.
+        let mut m = Mesh {
+            positions: vec![Vec3::Y, Vec3::NEG_Y, Vec3::NEG_X, Vec3::X],
+            normals: vec![Vec3::Z; 4],
+            uvs: vec![Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 0.5), Vec2::new(0.0, 0.5)],
+            tangents: Vec::new(),
+            indices: vec![2, 1, 0, 3, 0, 1],
+            optional: OptionalAttributes {
+                uv1: Some((0..4).map(|i| Vec2::splat(i as f32)).collect()),
+                colors: Some((0..4).map(|i| Vec4::splat(i as f32 / 4.0)).collect()),
+            },
+        };
+        let source_of = |mesh: &Mesh, v: usize| mesh.optional.uv1.as_ref().unwrap()[v].x as usize;
+
+        let flat = crate::normals::flat_normals(&m);
+        assert_eq!(flat.validate(), Ok(()));
+        for (corner, &v) in flat.indices.iter().enumerate() {
+            assert_eq!(source_of(&flat, v as usize), m.indices[corner] as usize);
+        }
+
+        crate::tangents::generate_tangents(&mut m, crate::TangentMethod::MikkTSpace).unwrap();
+        assert!(m.vertex_count() > 4, "the mirror seam splits vertices");
+        assert_eq!(m.validate(), Ok(()));
+        for v in 0..m.vertex_count() {
+            let source = source_of(&m, v);
+            assert_eq!(m.positions[v], m.positions[source], "vertex {v} keeps the attributes of {source}");
+            assert_eq!(m.optional.colors.as_ref().unwrap()[v], Vec4::splat(source as f32 / 4.0));
+        }
     }
 
     #[test]

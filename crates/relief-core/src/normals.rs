@@ -52,12 +52,13 @@ pub fn smooth_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
 /// De-indexes `mesh` so every triangle owns three vertices carrying its face normal; indices become
 /// `0..3·triangles`.
 ///
-/// UVs are copied from the source corners. Tangents are copied too, re-orthogonalised against the
+/// UVs and the optional attributes are copied from the source corners. Tangents are copied too, re-orthogonalised against the
 /// new face normal (keeping w) so they stay perpendicular to it; corners whose source lacks a
 /// tangent or UV get [`orthonormal_fallback`] and (0, 0). Triangles with an out-of-range index are
 /// dropped. A zero-area triangle keeps its first corner's normal (or [`FALLBACK_NORMAL`]).
 pub fn flat_normals(mesh: &Mesh) -> Mesh {
     let mut out = Mesh::default();
+    let mut sources = Vec::with_capacity(mesh.indices.len());
     for triangle in mesh.triangles() {
         let corners = triangle.map(|i| i as usize);
         if corners.iter().any(|&i| i >= mesh.positions.len()) {
@@ -68,6 +69,7 @@ pub fn flat_normals(mesh: &Mesh) -> Mesh {
             .or_else(|| mesh.normals.get(corners[0]).and_then(|n| n.try_normalize()))
             .unwrap_or(FALLBACK_NORMAL);
         for i in corners {
+            sources.push(i);
             out.indices.push(out.positions.len() as u32);
             out.positions.push(mesh.positions[i]);
             out.normals.push(normal);
@@ -85,6 +87,7 @@ pub fn flat_normals(mesh: &Mesh) -> Mesh {
             out.tangents.push(tangent);
         }
     }
+    out.optional = mesh.optional.gather(&sources);
     out
 }
 
@@ -154,6 +157,7 @@ mod tests {
             uvs: vec![Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE],
             tangents: vec![Vec4::new(1.0, 0.0, 0.0, -1.0); 4],
             indices: vec![0, 1, 2, 1, 0, 3],
+            optional: Default::default(),
         };
         let flat = flat_normals(&mesh);
         assert_eq!(flat.validate(), Ok(()));

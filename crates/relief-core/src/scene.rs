@@ -7,12 +7,24 @@ use glam::Mat4;
 
 use crate::{Camera, Light, Material, Mesh, texture::Texture};
 
-/// One drawable: a mesh with a material at a place.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One drawable: a mesh with a material at a place, and the values its custom shader reads.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Object {
     pub mesh: usize,
     pub material: usize,
     pub world_from_local: Mat4,
+    /// The values of the object's properties whose render mask includes the forward pass, in
+    /// property-name order, each widened to a vec4 (a float or integer fills x, a bool is 0 or 1,
+    /// vec2/vec3 fill xy/xyz, vec4, colours and quaternions all four). At most [`USER_UNIFORMS`]
+    /// reach the shader; they are `c.user[0..]` in a custom shader.
+    pub user_uniforms: Vec<(Arc<str>, glam::Vec4)>,
+}
+
+impl Object {
+    /// An object without user uniforms.
+    pub fn new(mesh: usize, material: usize, world_from_local: Mat4) -> Self {
+        Self { mesh, material, world_from_local, user_uniforms: Vec::new() }
+    }
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -24,22 +36,6 @@ pub struct Scene {
     pub objects: Vec<Object>,
     pub lights: Vec<Light>,
     pub camera: Camera,
-    /// Per object (by index; missing entries mean none): the values of its properties whose render
-    /// mask includes the forward pass, in property-name order, each widened to a vec4 (a float or
-    /// integer fills x, a bool is 0 or 1, vec2/vec3 fill xy/xyz, vec4, colours and quaternions all
-    /// four). At most [`USER_UNIFORMS`] reach the shader; they are `c.user[0..]` in a custom shader.
-    pub user_uniforms: Vec<Vec<(Arc<str>, glam::Vec4)>>,
-    /// Per mesh (by index; missing entries mean none): extra vertex attributes.
-    pub mesh_extras: Vec<Option<Arc<MeshExtras>>>,
-}
-
-/// Vertex attributes beyond the [`Mesh`] layout that some models carry: a second UV set (glTF's
-/// `TEXCOORD_1`, which occlusion maps often use) and vertex colours (`COLOR_0`, linear RGBA,
-/// multiplying the base colour). Each, when present, has one entry per mesh vertex.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct MeshExtras {
-    pub uv1: Option<Vec<glam::Vec2>>,
-    pub colors: Option<Vec<glam::Vec4>>,
 }
 
 /// How many forward-masked properties of one object reach its custom shader.
@@ -159,6 +155,20 @@ mod tests {
     use super::*;
     use crate::demo::{self, DemoOptions};
     use crate::{Light, LightKind, Projection};
+
+    #[test]
+    fn a_mesh_with_a_bad_optional_attribute_is_refused_by_mesh_and_attribute() {
+        let mut scene = demo::demo_scene(&DemoOptions::default());
+        let mut cube = (*scene.meshes[0]).clone();
+        cube.optional.colors = Some(vec![glam::Vec4::ONE; cube.vertex_count() - 1]);
+        scene.meshes.push(Arc::new(cube));
+        let e = scene.validate().unwrap_err();
+        assert!(matches!(
+            &e,
+            SceneError::Mesh { mesh: 1, source: crate::MeshError::AttributeLength { name: "colors", .. } }
+        ));
+        assert!(e.to_string().starts_with("mesh 1: attribute `colors` has"), "{e}");
+    }
 
     #[test]
     fn non_finite_transforms_lights_and_cameras_are_refused_by_name() {

@@ -300,6 +300,7 @@ fn mikktspace(mesh: &mut Mesh, threads: usize) {
         mesh.normals.push(mesh.normals[v]);
         mesh.uvs.push(mesh.uvs[v]);
     }
+    mesh.optional.push_copies(&split_from);
     mesh.tangents = tangents;
 }
 
@@ -370,6 +371,7 @@ mod tests {
             uvs: vec![Vec2::splat(0.5); 3],
             tangents: Vec::new(),
             indices: vec![0, 1, 2],
+            optional: Default::default(),
         };
         let zero_area = Mesh {
             positions: vec![Vec3::ONE; 3],
@@ -377,6 +379,7 @@ mod tests {
             uvs: vec![Vec2::ZERO, Vec2::X, Vec2::Y],
             tangents: Vec::new(),
             indices: vec![0, 1, 2],
+            optional: Default::default(),
         };
         for method in METHODS {
             for source in [&equal_uvs, &zero_area] {
@@ -431,6 +434,7 @@ mod tests {
             uvs: vec![Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 0.5), Vec2::new(0.0, 0.5)],
             tangents: Vec::new(),
             indices: vec![2, 1, 0, 3, 0, 1],
+            optional: Default::default(),
         }
     }
 

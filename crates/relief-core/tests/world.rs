@@ -249,3 +249,66 @@ fn eight_threads_write_while_frames_are_taken() {
     }
     eprintln!("{THREADS}×{UPDATES} writes alongside {frames} snapshots");
 }
+
+#[test]
+fn removing_the_active_camera_activates_the_first_remaining_one() {
+    let world = World::new();
+    let rig = world.spawn(world.root(), EntityKind::Entity, "rig").unwrap();
+    let first = world.spawn_camera(rig, "first", Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 0.8).unwrap();
+    let second = world.spawn_camera(world.root(), "second", Vec3::new(5.0, 0.0, 0.0), Vec3::ZERO, 0.8).unwrap();
+    let third = world.spawn_camera(world.root(), "third", Vec3::new(0.0, 5.0, 0.1), Vec3::ZERO, 0.8).unwrap();
+    assert_eq!(world.active_camera(), Some(first), "the first camera spawned is active");
+    world.set_active_camera(third).unwrap();
+
+    // Removing a camera that is not active changes nothing.
+    world.despawn(second).unwrap();
+    assert_eq!(world.active_camera(), Some(third));
+
+    // Removing the active one hands over to the remaining camera spawned first (lowest id), even
+    // when it sits deeper in the hierarchy than others.
+    let fourth = world.spawn_camera(world.root(), "fourth", Vec3::new(-5.0, 0.0, 0.0), Vec3::ZERO, 0.8).unwrap();
+    world.despawn(third).unwrap();
+    assert_eq!(world.active_camera(), Some(first));
+    assert!(close(world.snapshot().camera.position, Vec3::new(0.0, 0.0, 5.0)));
+
+    // Removing it with its parent hands over too; removing the last leaves none, and the next
+    // camera spawned becomes active again.
+    world.despawn(rig).unwrap();
+    assert_eq!(world.active_camera(), Some(fourth));
+    assert!(close(world.snapshot().camera.position, Vec3::new(-5.0, 0.0, 0.0)));
+    world.despawn(fourth).unwrap();
+    assert_eq!(world.active_camera(), None);
+    assert_eq!(world.snapshot().camera, relief_core::Camera::default());
+    let fifth = world.spawn_camera(world.root(), "fifth", Vec3::ONE, Vec3::ZERO, 0.8).unwrap();
+    assert_eq!(world.active_camera(), Some(fifth));
+}
+
+#[test]
+fn user_uniforms_travel_with_their_objects() {
+    let world = World::new();
+    let mesh = world.add_mesh(primitives::cube(1.0));
+    let material = world.add_material(Material::default());
+    let plain = world.spawn_model(world.root(), "plain", mesh, material).unwrap();
+    let glowing = world.spawn_model(world.root(), "glowing", mesh, material).unwrap();
+    world.set_with_mask(glowing, "glow", Value::Float(0.5), relief_core::property::RenderMask::FORWARD).unwrap();
+    world.set(glowing, "private", Value::Float(2.0)).unwrap();
+    // Hiding the first object shifts the second to index 0; its uniforms must move with it.
+    world.set(plain, props::VISIBLE, Value::Bool(false)).unwrap();
+    let scene = world.snapshot();
+    assert_eq!(scene.objects.len(), 1);
+    let names: Vec<&str> = scene.objects[0].user_uniforms.iter().map(|(n, _)| n.as_ref()).collect();
+    assert_eq!(names, ["glow"]);
+    assert_eq!(scene.objects[0].user_uniforms[0].1, glam::Vec4::new(0.5, 0.0, 0.0, 0.0));
+}
+
+#[test]
+fn a_mesh_keeps_its_optional_attributes_through_the_world() {
+    let world = World::new();
+    let mut cube = primitives::cube(1.0);
+    cube.optional.colors = Some(vec![glam::Vec4::new(1.0, 0.0, 0.0, 1.0); cube.vertex_count()]);
+    let mesh = world.add_mesh(cube.clone());
+    world.spawn_model(world.root(), "red", mesh, world.add_material(Material::default())).unwrap();
+    let scene = world.snapshot();
+    assert_eq!(scene.meshes[0].optional, cube.optional);
+    assert_eq!(scene.validate(), Ok(()));
+}

@@ -47,13 +47,9 @@ fn scene(near: f32, lights: Vec<Light>) -> Scene {
         textures: Vec::new(),
         materials: vec![wall],
         objects: vec![
-            Object { mesh: 0, material: 0, world_from_local: Mat4::from_translation(Vec3::new(0.0, 0.0, -6.0)) },
-            Object { mesh: 1, material: 0, world_from_local: Mat4::from_translation(Vec3::new(0.0, -1.5, 0.0)) },
-            Object {
-                mesh: 2,
-                material: 0,
-                world_from_local: Mat4::from_rotation_y(0.6) * Mat4::from_translation(Vec3::new(1.0, -0.75, -3.0)),
-            },
+            Object::new(0, 0, Mat4::from_translation(Vec3::new(0.0, 0.0, -6.0))),
+            Object::new(1, 0, Mat4::from_translation(Vec3::new(0.0, -1.5, 0.0))),
+            Object::new(2, 0, Mat4::from_rotation_y(0.6) * Mat4::from_translation(Vec3::new(1.0, -0.75, -3.0))),
         ],
         lights,
         camera: Camera {
@@ -62,8 +58,6 @@ fn scene(near: f32, lights: Vec<Light>) -> Scene {
             up: Vec3::Y,
             projection: Projection::Perspective { fov_y: 60f32.to_radians(), near, far: FAR },
         },
-        user_uniforms: Vec::new(),
-        mesh_extras: Vec::new(),
     }
 }
 

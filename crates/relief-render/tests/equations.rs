@@ -122,11 +122,9 @@ fn scene(filter: Filter, world_from_local: Mat4, camera: Camera) -> Scene {
         meshes: vec![primitives::quad(2.0, 2.0).into()],
         textures: vec![diffuse_texture(filter).into(), normal_texture(filter).into()],
         materials: vec![material()],
-        objects: vec![Object { mesh: 0, material: 0, world_from_local }],
+        objects: vec![Object::new(0, 0, world_from_local)],
         lights: lights(),
         camera,
-        user_uniforms: Vec::new(),
-        mesh_extras: Vec::new(),
     }
 }
 

@@ -61,11 +61,7 @@ fn blended_objects_are_sorted_far_to_near_whatever_the_scene_order() {
             glow(blue, 0.5, AlphaMode::Blend),
         ],
         // Nearest first in the list, and the opaque one last: the renderer must reorder.
-        objects: vec![
-            Object { mesh: 0, material: 2, world_from_local: at_z(0.6) },
-            Object { mesh: 0, material: 1, world_from_local: at_z(0.3) },
-            Object { mesh: 0, material: 0, world_from_local: at_z(0.0) },
-        ],
+        objects: vec![Object::new(0, 2, at_z(0.6)), Object::new(0, 1, at_z(0.3)), Object::new(0, 0, at_z(0.0))],
         camera: ortho_camera(),
         ..Scene::default()
     };
@@ -93,10 +89,7 @@ fn masked_texels_below_the_cutoff_are_discarded() {
         meshes: vec![primitives::quad(2.0, 2.0).into()],
         textures: vec![mask.into()],
         materials: vec![glow(Vec3::new(1.0, 0.0, 0.0), 1.0, AlphaMode::Opaque), front],
-        objects: vec![
-            Object { mesh: 0, material: 1, world_from_local: at_z(0.5) },
-            Object { mesh: 0, material: 0, world_from_local: at_z(0.0) },
-        ],
+        objects: vec![Object::new(0, 1, at_z(0.5)), Object::new(0, 0, at_z(0.0))],
         camera: ortho_camera(),
         ..Scene::default()
     };
@@ -121,11 +114,9 @@ fn normal_view_centre(ctx: &GpuContext, material: Material, map: Texture, world_
         meshes: vec![primitives::quad(2.0, 2.0).into()],
         textures: vec![map.into()],
         materials: vec![Material { normal_texture: Some(0), ..material }],
-        objects: vec![Object { mesh: 0, material: 0, world_from_local }],
+        objects: vec![Object::new(0, 0, world_from_local)],
         lights: vec![Light::point(Vec3::new(0.0, 0.0, 2.0), Vec3::ONE)],
         camera: ortho_camera(),
-        user_uniforms: Vec::new(),
-        mesh_extras: Vec::new(),
     };
     let p = *render(ctx, &scene, ViewMode::Normals).get_pixel(SIZE / 2, SIZE / 2);
     Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 255.0 * 2.0 - Vec3::ONE
@@ -213,7 +204,7 @@ fn a_broken_custom_shader_is_an_error_naming_the_material() {
                 ..Material::default()
             },
         ],
-        objects: vec![Object { mesh: 0, material: 1, world_from_local: Mat4::IDENTITY }],
+        objects: vec![Object::new(0, 1, Mat4::IDENTITY)],
         camera: ortho_camera(),
         ..Scene::default()
     };
@@ -235,7 +226,7 @@ fn double_sided_materials_show_and_light_their_back_faces() {
     let scene_with = |double_sided: bool, world_from_local: Mat4| Scene {
         meshes: vec![primitives::quad(2.0, 2.0).into()],
         materials: vec![Material { double_sided, specular: Vec3::ZERO, ..Material::default() }],
-        objects: vec![Object { mesh: 0, material: 0, world_from_local }],
+        objects: vec![Object::new(0, 0, world_from_local)],
         lights: vec![lit],
         camera: ortho_camera(),
         ..Scene::default()
@@ -272,8 +263,8 @@ fn double_sided_materials_show_and_light_their_back_faces() {
 
 #[test]
 fn uv_transforms_second_uv_sets_and_vertex_colours_reach_the_texture_lookup() {
+    use relief_core::OptionalAttributes;
     use relief_core::material::UvTransform;
-    use relief_core::scene::MeshExtras;
     // Two texels: red on the left half of the image, green on the right.
     let mut stripes = Texture::new(2, 1, vec![255, 0, 0, 255, 0, 255, 0, 255], ColorSpace::Srgb).unwrap();
     stripes.filter = Filter::Nearest;
@@ -281,25 +272,24 @@ fn uv_transforms_second_uv_sets_and_vertex_colours_reach_the_texture_lookup() {
     let quad = primitives::quad(2.0, 2.0);
     let flipped_u: Vec<glam::Vec2> = quad.uvs.iter().map(|uv| glam::Vec2::new(1.0 - uv.x, uv.y)).collect();
     let n = quad.vertex_count();
-    let scene_with = |material: Material, extras: Option<MeshExtras>| Scene {
-        meshes: vec![quad.clone().into()],
-        mesh_extras: vec![extras.map(std::sync::Arc::new)],
+    let scene_with = |material: Material, optional: OptionalAttributes| Scene {
+        meshes: vec![relief_core::Mesh { optional, ..quad.clone() }.into()],
         textures: vec![stripes.clone().into()],
         materials: vec![Material { diffuse_texture: Some(0), ..material }],
-        objects: vec![Object { mesh: 0, material: 0, world_from_local: Mat4::IDENTITY }],
+        objects: vec![Object::new(0, 0, Mat4::IDENTITY)],
         camera: ortho_camera(),
         ..Scene::default()
     };
     let at = |image: &image::RgbaImage, u: f32| *image.get_pixel((u * SIZE as f32) as u32, SIZE / 2);
     for (backend, ctx) in common::contexts() {
-        let plain = render(&ctx, &scene_with(Material::default(), None), ViewMode::Albedo);
+        let plain = render(&ctx, &scene_with(Material::default(), OptionalAttributes::default()), ViewMode::Albedo);
         assert!(close(&at(&plain, 0.3), [255, 0, 0], 0), "{backend}: u = 0.3 is the red texel");
         // Scale u by 2: u = 0.3 reads 0.6, the green texel.
         let scaled = Material {
             diffuse_uv: UvTransform { scale: glam::Vec2::new(2.0, 1.0), ..UvTransform::default() },
             ..Material::default()
         };
-        let image = render(&ctx, &scene_with(scaled, None), ViewMode::Albedo);
+        let image = render(&ctx, &scene_with(scaled, OptionalAttributes::default()), ViewMode::Albedo);
         assert!(
             close(&at(&image, 0.3), [0, 255, 0], 0),
             "{backend}: the transform moved the lookup: {:?}",
@@ -307,12 +297,12 @@ fn uv_transforms_second_uv_sets_and_vertex_colours_reach_the_texture_lookup() {
         );
         // The second UV set, mirrored in u, chosen for the diffuse texture.
         let second = Material { diffuse_uv: UvTransform { set: 1, ..UvTransform::default() }, ..Material::default() };
-        let extras = MeshExtras { uv1: Some(flipped_u.clone()), colors: None };
-        let image = render(&ctx, &scene_with(second, Some(extras)), ViewMode::Albedo);
+        let second_set = OptionalAttributes { uv1: Some(flipped_u.clone()), colors: None };
+        let image = render(&ctx, &scene_with(second, second_set), ViewMode::Albedo);
         assert!(close(&at(&image, 0.3), [0, 255, 0], 0), "{backend}: TEXCOORD_1 is read: {:?}", at(&image, 0.3));
         // Vertex colours multiply the base colour.
-        let tint = MeshExtras { uv1: None, colors: Some(vec![glam::Vec4::new(0.5, 1.0, 1.0, 1.0); n]) };
-        let image = render(&ctx, &scene_with(Material::default(), Some(tint)), ViewMode::Albedo);
+        let tint = OptionalAttributes { uv1: None, colors: Some(vec![glam::Vec4::new(0.5, 1.0, 1.0, 1.0); n]) };
+        let image = render(&ctx, &scene_with(Material::default(), tint), ViewMode::Albedo);
         let expected = encode_srgb8(Vec3::new(0.5, 0.0, 0.0));
         assert!(
             close(&at(&image, 0.3), expected, 1),
@@ -338,7 +328,7 @@ fn unlit_materials_show_their_base_colour_under_every_path_and_model() {
             unlit,
             ..Material::default()
         }],
-        objects: vec![Object { mesh: 0, material: 0, world_from_local: Mat4::IDENTITY }],
+        objects: vec![Object::new(0, 0, Mat4::IDENTITY)],
         lights: vec![light],
         camera: ortho_camera(),
         ..Scene::default()
@@ -398,7 +388,7 @@ fn a_texture_that_brings_its_mip_chain_is_drawn_with_it() {
             unlit: true,
             ..Material::default()
         }],
-        objects: vec![Object { mesh: 0, material: 0, world_from_local: Mat4::IDENTITY }],
+        objects: vec![Object::new(0, 0, Mat4::IDENTITY)],
         camera: ortho_camera(),
         ..Scene::default()
     };

@@ -59,7 +59,7 @@ fn transparency_scene() -> Scene {
     scene.meshes.push(primitives::quad(1.6, 1.0).into());
     let (mesh, material) = (scene.meshes.len() - 1, scene.materials.len() - 1);
     for x in [-0.6, 0.7] {
-        scene.objects.push(Object { mesh, material, world_from_local: Mat4::from_translation(Vec3::new(x, 0.1, 1.6)) });
+        scene.objects.push(Object::new(mesh, material, Mat4::from_translation(Vec3::new(x, 0.1, 1.6))));
     }
     scene
 }

@@ -53,6 +53,30 @@ fn properties_are_set_and_read_by_assignment() {
 }
 
 #[test]
+fn an_unknown_light_type_is_a_lua_error_naming_the_property_and_the_choices() {
+    let (world, script) = run(
+        "light-type",
+        r#"
+        lamp = relief.point_light{ name = "lamp" }
+        lamp.light_type = "spot"
+        assert(lamp.light_type == "spot")
+        local ok, err = pcall(function() lamp.light_type = "laser" end)
+        assert(not ok, "an unknown light type must be refused")
+        assert(tostring(err):find("light_type", 1, true), tostring(err))
+        assert(tostring(err):find("point, directional, spot", 1, true), tostring(err))
+        assert(lamp.light_type == "spot", "a refused write changes nothing")
+        "#,
+    );
+    let _script = script.unwrap();
+    let scene = world.snapshot();
+    assert!(matches!(scene.lights[..], [relief_core::Light { kind: relief_core::LightKind::Spot { .. }, .. }]));
+
+    let (_, text) = failure("light-type-uncaught", "local lamp = relief.point_light{}\nlamp.light_type = 'laser'\n");
+    assert!(text.contains("scene.lua:2:") && text.contains("`laser`") && text.contains("`light_type`"), "{text}");
+    assert!(text.contains("point, directional, spot"), "{text}");
+}
+
+#[test]
 fn math_types_have_operators_and_methods() {
     let (world, script) = run(
         "math",
@@ -301,10 +325,11 @@ fn a_forward_masked_property_reaches_the_material_shader() {
     );
     script.unwrap();
     let scene = world.snapshot();
-    assert_eq!(scene.user_uniforms.len(), 1);
-    let names: Vec<&str> = scene.user_uniforms[0].iter().map(|(n, _)| n.as_ref()).collect();
+    assert_eq!(scene.objects.len(), 1);
+    let user = &scene.objects[0].user_uniforms;
+    let names: Vec<&str> = user.iter().map(|(n, _)| n.as_ref()).collect();
     assert_eq!(names, ["tint"], "only forward-masked properties reach the shader");
-    assert_eq!(scene.user_uniforms[0][0].1, glam::Vec4::new(0.25, 0.5, 0.0, 0.0));
+    assert_eq!(user[0].1, glam::Vec4::new(0.25, 0.5, 0.0, 0.0));
     assert!(scene.materials[0].custom_shader.as_deref().is_some_and(|s| s.contains("c.user[0]")));
 }
 

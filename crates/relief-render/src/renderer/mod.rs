@@ -317,9 +317,9 @@ impl Renderer {
             time: options.time,
         };
         ctx.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&FrameRaw::new(&scene.camera, &settings)));
-        for (i, (object, g)) in scene.objects.iter().zip(&gpu.objects).enumerate() {
-            let user = scene.user_uniforms.get(i).map_or(&[][..], |u| u.as_slice());
-            ctx.queue.write_buffer(&g.buffer, 0, bytemuck::bytes_of(&ObjectRaw::new(object.world_from_local, user)));
+        for (object, g) in scene.objects.iter().zip(&gpu.objects) {
+            let raw = ObjectRaw::new(object.world_from_local, &object.user_uniforms);
+            ctx.queue.write_buffer(&g.buffer, 0, bytemuck::bytes_of(&raw));
         }
     }
 }

@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use glam::Vec3;
-use relief_core::scene::{MeshExtras, Scene};
+use relief_core::scene::Scene;
 use relief_core::texture::{ColorSpace, Texture};
 use relief_core::{Material, Mesh};
 use wgpu::util::DeviceExt;
@@ -135,7 +135,6 @@ pub(super) fn material_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
 #[derive(Debug)]
 pub(super) struct GpuMesh {
     source: Arc<Mesh>,
-    extras: Option<Arc<MeshExtras>>,
     pub(super) vertices: wgpu::Buffer,
     pub(super) indices: wgpu::Buffer,
     pub(super) index_count: u32,
@@ -254,22 +253,16 @@ impl Renderer {
 fn sync_meshes(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) {
     gpu.meshes.truncate(scene.meshes.len());
     for (i, mesh) in scene.meshes.iter().enumerate() {
-        let extras = scene.mesh_extras.get(i).cloned().flatten();
-        let same_extras = |g: &GpuMesh| match (&g.extras, &extras) {
-            (None, None) => true,
-            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
-            _ => false,
-        };
-        if gpu.meshes.get(i).is_some_and(|g| Arc::ptr_eq(&g.source, mesh) && same_extras(g)) {
+        // A mesh's optional attributes live inside it, so the same mesh means the same vertices.
+        if gpu.meshes.get(i).is_some_and(|g| Arc::ptr_eq(&g.source, mesh)) {
             continue;
         }
         let label = format!("relief mesh {i}");
         let uploaded = GpuMesh {
             source: mesh.clone(),
-            extras: extras.clone(),
             vertices: ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(&label),
-                contents: bytemuck::cast_slice(&VertexRaw::from_mesh(mesh, extras.as_deref())),
+                contents: bytemuck::cast_slice(&VertexRaw::from_mesh(mesh)),
                 usage: wgpu::BufferUsages::VERTEX,
             }),
             indices: ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {

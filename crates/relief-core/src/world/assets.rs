@@ -1,0 +1,78 @@
+//! The world's asset registry: meshes, textures and materials, referred to by handle from entity
+//! properties and shared (not copied) with every snapshot.
+
+use std::sync::Arc;
+
+use super::{World, WorldError, read, write};
+use crate::property::{MaterialId, MeshId, TextureId};
+use crate::texture::Texture;
+use crate::{Material, Mesh};
+
+#[derive(Debug, Default)]
+pub(super) struct Assets {
+    pub(super) meshes: Vec<Arc<Mesh>>,
+    pub(super) textures: Vec<Arc<Texture>>,
+    pub(super) materials: Vec<Material>,
+}
+
+impl World {
+    /// Adds a mesh, with whatever optional attributes it carries (see [`crate::OptionalAttributes`]).
+    pub fn add_mesh(&self, mesh: Mesh) -> MeshId {
+        let mut assets = write(&self.inner.assets);
+        assets.meshes.push(Arc::new(mesh));
+        MeshId(assets.meshes.len() as u32 - 1)
+    }
+
+    pub fn add_texture(&self, texture: Texture) -> TextureId {
+        let mut assets = write(&self.inner.assets);
+        assets.textures.push(Arc::new(texture));
+        TextureId(assets.textures.len() as u32 - 1)
+    }
+
+    pub fn add_material(&self, material: Material) -> MaterialId {
+        let mut assets = write(&self.inner.assets);
+        assets.materials.push(material);
+        MaterialId(assets.materials.len() as u32 - 1)
+    }
+
+    pub fn material(&self, id: MaterialId) -> Result<Material, WorldError> {
+        read(&self.inner.assets)
+            .materials
+            .get(id.0 as usize)
+            .cloned()
+            .ok_or(WorldError::NoAsset { kind: "material", id: id.0 })
+    }
+
+    /// Changes a material in place (all models using it see the change next frame).
+    pub fn update_material<R>(&self, id: MaterialId, f: impl FnOnce(&mut Material) -> R) -> Result<R, WorldError> {
+        let mut assets = write(&self.inner.assets);
+        let texture_count = assets.textures.len();
+        let m = assets.materials.get_mut(id.0 as usize).ok_or(WorldError::NoAsset { kind: "material", id: id.0 })?;
+        let mut edited = m.clone();
+        let r = f(&mut edited);
+        for t in [
+            edited.diffuse_texture,
+            edited.normal_texture,
+            edited.emissive_texture,
+            edited.occlusion_texture,
+            edited.metallic_roughness_texture,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            if t >= texture_count {
+                return Err(WorldError::NoAsset { kind: "texture", id: t as u32 });
+            }
+        }
+        *m = edited;
+        Ok(r)
+    }
+
+    pub fn mesh_count(&self) -> usize {
+        read(&self.inner.assets).meshes.len()
+    }
+
+    pub fn texture_count(&self) -> usize {
+        read(&self.inner.assets).textures.len()
+    }
+}

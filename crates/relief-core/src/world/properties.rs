@@ -1,0 +1,201 @@
+//! Reading and writing entity properties, change recording, and the checks on the engine's own
+//! properties whose values form a closed set (a light's type), made when a value is written so a
+//! typo fails where it was written rather than in a frame that silently lacks the light.
+
+use glam::{Mat4, Quat, Vec3};
+
+use super::{EntityId, EntityKind, EntityState, PropertyChange, World, WorldError, lock, props};
+use crate::LightType;
+use crate::property::{FromValue, PropertyError, PropertyStore, RenderMask, Value, ValueType};
+
+pub(super) fn transform_defaults(store: &mut PropertyStore) {
+    // Fresh store: these cannot conflict.
+    let _ = store.set(props::POSITION, Value::Vec3(Vec3::ZERO));
+    let _ = store.set(props::ROTATION, Value::Quat(Quat::IDENTITY));
+    let _ = store.set(props::SCALE, Value::Vec3(Vec3::ONE));
+    let _ = store.set(props::VISIBLE, Value::Bool(true));
+}
+
+/// The local transform from a property store (scale, then rotation, then translation).
+pub fn local_transform(store: &PropertyStore) -> Mat4 {
+    let t = store.get_as::<Vec3>(props::POSITION).unwrap_or(Vec3::ZERO);
+    let r = store.get_as::<Quat>(props::ROTATION).map(|q| q.normalize()).unwrap_or(Quat::IDENTITY);
+    let s = store.get_as::<Vec3>(props::SCALE).unwrap_or(Vec3::ONE);
+    Mat4::from_scale_rotation_translation(s, if r.is_finite() { r } else { Quat::IDENTITY }, t)
+}
+
+/// Why a light's type must be one of the names; the message a script writer sees.
+const LIGHT_TYPE_WHY: &str = "a light's type is one of: point, directional, spot";
+
+/// The light type a `light_type` value names, if it names one.
+pub(super) fn light_type_of(value: &Value) -> Option<LightType> {
+    match value {
+        Value::String(s) => LightType::parse(s),
+        _ => None,
+    }
+}
+
+/// Refuses a value an entity of `kind` cannot hold in its engine property `name`.
+fn check_engine_property(kind: EntityKind, name: &str, value: &Value) -> Result<(), PropertyError> {
+    if kind != EntityKind::Light || name != props::LIGHT_TYPE {
+        return Ok(());
+    }
+    match value {
+        Value::String(s) if LightType::parse(s).is_none() => {
+            Err(PropertyError::Invalid { name: name.into(), value: s.to_string(), why: LIGHT_TYPE_WHY })
+        }
+        Value::String(_) => Ok(()),
+        other => Err(PropertyError::TypeMismatch {
+            name: name.into(),
+            expected: ValueType::String,
+            found: other.value_type(),
+        }),
+    }
+}
+
+impl World {
+    /// Runs `f` on an entity's properties under its lock, so several reads or writes are atomic
+    /// with respect to every other thread and to snapshots.
+    ///
+    /// A light whose `light_type` `f` leaves naming no light type gets its previous value back
+    /// and the call fails; `f`'s other writes stay.
+    pub fn with_properties<R>(&self, id: EntityId, f: impl FnOnce(&mut PropertyStore) -> R) -> Result<R, WorldError> {
+        let cell = self.cell(id)?;
+        let mut state = lock(&cell.state);
+        let checked = cell.kind == EntityKind::Light;
+        let before = checked.then(|| {
+            let p = &state.properties;
+            (p.get(props::LIGHT_TYPE).cloned(), p.mask(props::LIGHT_TYPE).unwrap_or(RenderMask::NONE))
+        });
+        let r = f(&mut state.properties);
+        if let Some((old, mask)) = before
+            && let Some(new) = state.properties.get(props::LIGHT_TYPE)
+            && let Err(source) = check_engine_property(cell.kind, props::LIGHT_TYPE, new)
+        {
+            state.properties.remove(props::LIGHT_TYPE);
+            if let Some(old) = old {
+                // The slot was just emptied, so this cannot conflict.
+                let _ = state.properties.set_with_mask(props::LIGHT_TYPE, old, mask);
+            }
+            return Err(WorldError::Property { entity: id.0, name: state.name.clone(), source });
+        }
+        Ok(r)
+    }
+
+    /// Sets one property; returns the value it replaced. Engine properties with a closed set of
+    /// values (a light's `light_type`) refuse anything outside it.
+    pub fn set(&self, id: EntityId, name: &str, value: Value) -> Result<Option<Value>, WorldError> {
+        let cell = self.cell(id)?;
+        let mut state = lock(&cell.state);
+        let refused =
+            |state: &EntityState, source| WorldError::Property { entity: id.0, name: state.name.clone(), source };
+        check_engine_property(cell.kind, name, &value).map_err(|source| refused(&state, source))?;
+        let new = value.clone();
+        let old = state.properties.set(name, value).map_err(|source| refused(&state, source))?;
+        if state.watched {
+            let new = state.properties.get(name).cloned().unwrap_or(new);
+            lock(&self.inner.changes).push(PropertyChange { entity: id, name: name.into(), old: old.clone(), new });
+        }
+        Ok(old)
+    }
+
+    pub fn set_with_mask(&self, id: EntityId, name: &str, value: Value, mask: RenderMask) -> Result<(), WorldError> {
+        self.set(id, name, value)?;
+        self.with_properties(id, |p| p.set_mask(name, mask))?.map_err(|source| WorldError::Property {
+            entity: id.0,
+            name: name.into(),
+            source,
+        })
+    }
+
+    pub fn get(&self, id: EntityId, name: &str) -> Result<Value, WorldError> {
+        let cell = self.cell(id)?;
+        let state = lock(&cell.state);
+        state.properties.get(name).cloned().ok_or_else(|| WorldError::Property {
+            entity: id.0,
+            name: state.name.clone(),
+            source: PropertyError::Missing { name: name.into() },
+        })
+    }
+
+    pub fn get_as<T: FromValue>(&self, id: EntityId, name: &str) -> Result<T, WorldError> {
+        let cell = self.cell(id)?;
+        let state = lock(&cell.state);
+        state.properties.get_as(name).map_err(|source| WorldError::Property {
+            entity: id.0,
+            name: state.name.clone(),
+            source,
+        })
+    }
+
+    pub fn remove_property(&self, id: EntityId, name: &str) -> Result<Option<Value>, WorldError> {
+        self.with_properties(id, |p| p.remove(name))
+    }
+
+    pub fn list(&self, id: EntityId) -> Result<Vec<(String, ValueType, RenderMask)>, WorldError> {
+        self.with_properties(id, |p| p.list())
+    }
+
+    /// Records every later change of this entity's properties for [`World::take_changes`].
+    pub fn watch(&self, id: EntityId, on: bool) -> Result<(), WorldError> {
+        let cell = self.cell(id)?;
+        lock(&cell.state).watched = on;
+        Ok(())
+    }
+
+    /// Changes recorded since the last call, oldest first.
+    pub fn take_changes(&self) -> Vec<PropertyChange> {
+        std::mem::take(&mut *lock(&self.inner.changes))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::LightKind;
+
+    #[test]
+    fn an_unknown_light_type_is_refused_when_it_is_written() {
+        let world = World::new();
+        let lamp = world.spawn_point_light(world.root(), "lamp", Vec3::Y, Vec3::ONE).unwrap();
+
+        let err = world.set(lamp, props::LIGHT_TYPE, Value::String("laser".into())).unwrap_err();
+        assert_eq!(
+            err,
+            WorldError::Property {
+                entity: lamp.0,
+                name: "lamp".into(),
+                source: PropertyError::Invalid {
+                    name: "light_type".into(),
+                    value: "laser".into(),
+                    why: LIGHT_TYPE_WHY
+                },
+            }
+        );
+        let text = err.to_string();
+        assert!(text.contains("`light_type`") && text.contains("point, directional, spot"), "{text}");
+        assert!(LIGHT_TYPE_WHY.ends_with(LightType::NAMES));
+        assert_eq!(world.get_as::<std::sync::Arc<str>>(lamp, props::LIGHT_TYPE).as_deref(), Ok("point"));
+
+        // Through the raw store too, and even after the property was removed and its type forgotten.
+        let err = world.with_properties(lamp, |p| p.set(props::LIGHT_TYPE, Value::String("neon".into()))).unwrap_err();
+        assert!(err.to_string().contains("`neon`"), "{err}");
+        assert_eq!(world.get_as::<std::sync::Arc<str>>(lamp, props::LIGHT_TYPE).as_deref(), Ok("point"));
+        world.remove_property(lamp, props::LIGHT_TYPE).unwrap();
+        let err = world.set(lamp, props::LIGHT_TYPE, Value::Int(2)).unwrap_err();
+        assert!(err.to_string().contains("`light_type` holds a string"), "{err}");
+        assert!(world.with_properties(lamp, |p| p.set(props::LIGHT_TYPE, Value::Float(1.0))).is_err());
+        assert_eq!(world.get(lamp, props::LIGHT_TYPE).ok(), None, "a refused write leaves it absent");
+
+        // The light never disappears from the frame: absent means point, and valid names switch it.
+        assert!(matches!(world.snapshot().lights[..], [crate::Light { kind: LightKind::Point { .. }, .. }]));
+        world.set(lamp, props::LIGHT_TYPE, Value::String("spot".into())).unwrap();
+        assert!(matches!(world.snapshot().lights[..], [crate::Light { kind: LightKind::Spot { .. }, .. }]));
+
+        // Only lights are held to it: elsewhere `light_type` is an ordinary user property.
+        let other = world.spawn(world.root(), EntityKind::Entity, "note").unwrap();
+        assert_eq!(world.set(other, props::LIGHT_TYPE, Value::String("laser".into())), Ok(None));
+    }
+}
