@@ -10,13 +10,14 @@ use relief_core::Material;
 use relief_core::property::{MaterialId, Value, ValueType};
 use relief_core::world::{EntityId, EntityKind, World, props};
 
-use crate::assets::{self, MaterialHandle, MeshHandle};
+use crate::assets;
 use crate::convert::{from_lua, type_name};
 use crate::entity::{self, entity_arg, push_entity};
+use crate::error::where_error;
+use crate::handle::{MaterialHandle, MeshHandle};
 use crate::math::Math;
 use crate::state::shared;
-use crate::thread::NewState;
-use crate::{thread, where_error};
+use crate::thread::{self, NewState};
 
 const COMMON: &[&str] = &["name", "parent", "position", "rotation", "scale", "visible"];
 const LIGHT_COMMON: &[&str] = &["color", "intensity", "ambient"];

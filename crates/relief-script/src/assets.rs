@@ -6,39 +6,16 @@ use std::path::{Component, Path, PathBuf};
 
 use glam::Vec3;
 use mlua::{Lua, MetaMethod, Table, UserData, UserDataMethods, Value as LuaValue};
-use relief_core::property::{MaterialId, MeshId, TextureId};
+use relief_core::property::TextureId;
 use relief_core::texture::{ColorSpace, Filter, Texture, Wrap};
 use relief_core::{AlphaMode, Material, Mesh, NormalMapMode, ShadingModel, primitives};
 
 use crate::convert::type_name;
+use crate::entity::push_entity;
+use crate::error::where_error;
+use crate::handle::{MaterialHandle, MeshHandle, TextureHandle, is_same};
 use crate::math::Math;
 use crate::state::shared;
-use crate::where_error;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct MeshHandle(pub MeshId);
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct MaterialHandle(pub MaterialId);
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct TextureHandle(pub TextureId);
-
-impl UserData for MeshHandle {
-    fn add_methods<M: UserDataMethods<Self>>(methods: &mut M) {
-        methods.add_meta_method(MetaMethod::ToString, |_, m, ()| Ok(format!("mesh#{}", m.0.0)));
-        methods.add_meta_method(MetaMethod::Eq, |_, m, o: LuaValue| Ok(is_same::<MeshHandle>(&o, *m)));
-    }
-}
-
-impl UserData for TextureHandle {
-    fn add_methods<M: UserDataMethods<Self>>(methods: &mut M) {
-        methods.add_meta_method(MetaMethod::ToString, |_, t, ()| Ok(format!("texture#{}", t.0.0)));
-        methods.add_meta_method(MetaMethod::Eq, |_, t, o: LuaValue| Ok(is_same::<TextureHandle>(&o, *t)));
-    }
-}
-
-fn is_same<T: 'static + PartialEq + Copy>(other: &LuaValue, this: T) -> bool {
-    matches!(other, LuaValue::UserData(ud) if ud.borrow::<T>().is_ok_and(|o| *o == this))
-}
 
 pub(crate) const MATERIAL_FIELDS: &[&str] = &[
     "diffuse",
@@ -473,7 +450,7 @@ pub(crate) fn load_model(
         .spawn(parent.unwrap_or_else(|| world.root()), relief_core::world::EntityKind::Entity, &name)
         .map_err(|e| fail(e.to_string()))?;
     imported.instantiate(world, group).map_err(|e| fail(e.to_string()))?;
-    Ok(LuaValue::UserData(crate::entity::push_entity(lua, group)?))
+    Ok(LuaValue::UserData(push_entity(lua, group)?))
 }
 
 fn builtin_texture(lua: &Lua, name: &'static str, make: fn() -> Texture) -> mlua::Result<TextureHandle> {

@@ -9,8 +9,8 @@ use mlua::{Function, Lua, Table, Value as LuaValue, Variadic};
 
 use crate::api::{self, Builder};
 use crate::entity::{instance, push_entity, register_instance};
+use crate::error::where_error;
 use crate::state::shared;
-use crate::where_error;
 
 fn builder_for(kind: &str) -> Option<Builder> {
     Some(match kind {

@@ -6,7 +6,7 @@ use glam::{Mat3, Mat4};
 use mlua::{Lua, Value as LuaValue};
 use relief_core::property::{Value, ValueType};
 
-use crate::assets::{MaterialHandle, MeshHandle, TextureHandle};
+use crate::handle::{EntityHandle, MaterialHandle, MeshHandle, TextureHandle};
 use crate::math::{LColor, LMat4, LQuat, LVec2, LVec3, LVec4, Math};
 
 pub(crate) fn to_lua(lua: &Lua, value: &Value) -> mlua::Result<LuaValue> {
@@ -97,7 +97,7 @@ pub(crate) fn type_name(value: &LuaValue) -> &'static str {
         if ud.is::<TextureHandle>() {
             return "texture";
         }
-        if ud.is::<crate::entity::EntityHandle>() {
+        if ud.is::<EntityHandle>() {
             return "entity";
         }
         return match Math::of(value) {

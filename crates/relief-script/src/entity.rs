@@ -10,16 +10,14 @@ use relief_core::property::{RenderMask, ValueType};
 use relief_core::world::{EntityId, World, props, rotation_towards};
 
 use crate::convert::{from_lua, to_lua, type_name};
+use crate::error::where_error;
+use crate::handle::EntityHandle;
 use crate::math::{LVec3, Math};
 use crate::state::shared;
-use crate::where_error;
 
 const CACHE: &str = "relief.entities";
 const INSTANCES: &str = "relief.instances";
 const METHODS: &str = "relief.entity_methods";
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct EntityHandle(pub EntityId);
 
 /// The Lua value of an entity, the same userdata each time within one state.
 pub(crate) fn push_entity(lua: &Lua, id: EntityId) -> mlua::Result<AnyUserData> {

@@ -2,15 +2,20 @@
 //!
 //! mlua reports errors raised inside Rust callbacks as `CallbackError` chains whose root cause has
 //! no location; this module digs out the root, and takes the location from the message (Lua's own
-//! `file:line:` prefix) or, failing that, from the first Lua frame of the traceback.
+//! `file:line:` prefix) or, failing that, from the first Lua frame of the traceback. The other
+//! direction is here too: [`where_error`] gives the API's Lua errors the caller's `file:line:`.
 
 use std::fmt;
 use std::path::PathBuf;
 
-/// Where in a script something happened. `line` is 0 when Lua does not know it.
+/// Where in a script something happened; `Display` writes `file:line`, or the file alone when the
+/// line is unknown.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Location {
+    /// The chunk as Lua names it in messages: the script's path as it was given to
+    /// [`crate::Script::load`], or the `name` given to [`crate::Script::from_source`].
     pub file: String,
+    /// 1-based line number; 0 when Lua does not know it.
     pub line: usize,
 }
 
@@ -23,8 +28,9 @@ impl fmt::Display for Location {
 /// Which budget a callback ran out of.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BudgetKind {
+    /// Lua VM instructions ([`crate::ScriptOptions::instructions_per_callback`]).
     Instructions(u64),
-    /// Milliseconds of wall time.
+    /// Milliseconds of wall time ([`crate::ScriptOptions::time_per_callback`]).
     Time(u64),
 }
 
@@ -37,20 +43,62 @@ impl fmt::Display for BudgetKind {
     }
 }
 
+/// Why a script could not be loaded or stopped running. The `Display` text is the message for the
+/// user, location first (`scene.lua:12: …`).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ScriptError {
+    /// A file could not be read before any Lua ran: the script itself, or its folder or an
+    /// [`allowed_paths`](crate::ScriptOptions::allowed_paths) folder, which must exist.
     #[error("{path}: cannot read the script: {message}")]
-    Read { path: PathBuf, message: String },
+    Read {
+        /// The path as given.
+        path: PathBuf,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// The script (or a thread's code) is not valid Lua 5.4 text; binary chunks land here too.
     #[error("{location}: syntax error: {message}")]
-    Syntax { location: Location, message: String },
+    Syntax {
+        /// Where the parser stopped.
+        location: Location,
+        /// The parser's message, without the location.
+        message: String,
+    },
+    /// A Lua error: the script's own `error(…)`, or a `relief` call it made wrongly (a bad
+    /// argument, an unknown field, a value of the wrong type, a removed entity).
     #[error("{location}: {message}")]
-    Runtime { location: Location, message: String },
+    Runtime {
+        /// The innermost line of the script involved.
+        location: Location,
+        /// What went wrong, without the location.
+        message: String,
+    },
+    /// One callback (the main chunk, one `update`, one event handler) ran past its budget and was
+    /// stopped there.
     #[error("{location}: script stopped: exceeded its budget of {budget} in one callback")]
-    Budget { location: Location, budget: BudgetKind },
+    Budget {
+        /// The last line the script was running.
+        location: Location,
+        /// Which limit it ran out of, with the limit's value.
+        budget: BudgetKind,
+    },
+    /// A Lua state asked for more than [`memory_limit_bytes`](crate::ScriptOptions::memory_limit_bytes).
     #[error("{location}: script stopped: exceeded its memory limit of {limit} bytes ({} MiB)", limit / (1024 * 1024))]
-    Memory { location: Location, limit: usize },
+    Memory {
+        /// The line that allocated, or the last one known.
+        location: Location,
+        /// The limit, in bytes.
+        limit: usize,
+    },
+    /// A thread started with `relief.spawn` failed; threads report through
+    /// [`crate::Script::take_thread_errors`] and [`crate::Script::check_threads`].
     #[error("in the thread started at {spawned_at}: {error}")]
-    Thread { spawned_at: Location, error: Box<ScriptError> },
+    Thread {
+        /// The `relief.spawn` call that started the thread.
+        spawned_at: Location,
+        /// The thread's own error; its location is inside the thread's code.
+        error: Box<ScriptError>,
+    },
 }
 
 impl ScriptError {
@@ -64,6 +112,31 @@ impl ScriptError {
             | Self::Memory { location, .. } => Some(location),
             Self::Thread { error, .. } => error.location(),
         }
+    }
+}
+
+/// The innermost frame of user code calling into Rust now: internal chunks (named `=…`, such as
+/// mlua's index helpers and the sandbox prelude) and native frames are skipped.
+pub(crate) fn caller_location(lua: &mlua::Lua) -> Option<Location> {
+    for level in 1..64 {
+        let frame = lua.inspect_stack(level, |d| {
+            let s = d.source();
+            (s.source.map(|x| x.into_owned()), s.short_src.map(|x| x.into_owned()), d.current_line())
+        })?;
+        if let (Some(source), Some(short), Some(line)) = frame
+            && !source.starts_with('=')
+        {
+            return Some(Location { file: short, line });
+        }
+    }
+    None
+}
+
+/// A Lua error carrying the caller's `file:line:`, as Lua's own `error` would.
+pub(crate) fn where_error(lua: &mlua::Lua, message: impl fmt::Display) -> mlua::Error {
+    match caller_location(lua) {
+        Some(loc) => mlua::Error::RuntimeError(format!("{loc}: {message}")),
+        None => mlua::Error::RuntimeError(message.to_string()),
     }
 }
 

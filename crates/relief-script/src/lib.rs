@@ -13,6 +13,26 @@
 //! let scene = world.snapshot();
 //! # Ok::<(), relief_script::ScriptError>(())
 //! ```
+//!
+//! # Module layering
+//!
+//! Lowest layer first. Each module uses only the earlier modules named in its parentheses, so the
+//! imports form no circle; `lib.rs` itself only declares modules and re-exports.
+//!
+//! - `error`: [`ScriptError`] and [`Location`]; mlua errors in, located Lua errors out. (none)
+//! - `handle`: the userdata types for world ids: mesh, material, texture, entity. (none)
+//! - `math`: glam's types as Lua values with operators. (error)
+//! - `sandbox`: standard libraries allowed, refusals, per-callback budgets. (error)
+//! - `state`: [`ScriptOptions`] and what all Lua states of one script share. (error, sandbox)
+//! - `convert`: property values to Lua and back; what messages call a Lua value. (handle, math)
+//! - `entity`: entities as Lua values, their fields and methods. (convert, error, handle, math, state)
+//! - `assets`: meshes, materials, textures, model files. (convert, entity, error, handle, math, state)
+//! - `thread`: `relief.spawn`, a Lua state per OS thread. (convert, entity, error, handle, sandbox, state)
+//! - `api`: the `relief` table and its builders. (assets, convert, entity, error, handle, math, state, thread)
+//! - `class`: `relief.class`, Lua classes over the entity kinds. (api, convert, entity, error, state)
+//! - `script`: [`Script`], the main state. (api, class, convert, entity, error, math, sandbox, state)
+
+#![warn(missing_docs)]
 
 mod api;
 mod assets;
@@ -20,6 +40,7 @@ mod class;
 mod convert;
 mod entity;
 mod error;
+mod handle;
 mod math;
 mod sandbox;
 mod script;
@@ -27,29 +48,5 @@ mod state;
 mod thread;
 
 pub use error::{BudgetKind, Location, ScriptError};
-pub use script::{Script, ScriptOptions};
-
-/// The innermost frame of user code calling into Rust now: internal chunks (named `=…`, such as
-/// mlua's index helpers and the sandbox prelude) and native frames are skipped.
-pub(crate) fn caller_location(lua: &mlua::Lua) -> Option<Location> {
-    for level in 1..64 {
-        let frame = lua.inspect_stack(level, |d| {
-            let s = d.source();
-            (s.source.map(|x| x.into_owned()), s.short_src.map(|x| x.into_owned()), d.current_line())
-        })?;
-        if let (Some(source), Some(short), Some(line)) = frame
-            && !source.starts_with('=')
-        {
-            return Some(Location { file: short, line });
-        }
-    }
-    None
-}
-
-/// A Lua error carrying the caller's `file:line:`, as Lua's own `error` would.
-pub(crate) fn where_error(lua: &mlua::Lua, message: impl std::fmt::Display) -> mlua::Error {
-    match caller_location(lua) {
-        Some(loc) => mlua::Error::RuntimeError(format!("{loc}: {message}")),
-        None => mlua::Error::RuntimeError(message.to_string()),
-    }
-}
+pub use script::Script;
+pub use state::ScriptOptions;

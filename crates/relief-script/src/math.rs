@@ -5,7 +5,7 @@
 use glam::{EulerRot, Mat4, Quat, Vec2, Vec3, Vec4};
 use mlua::{FromLua, Lua, MetaMethod, UserData, UserDataFields, UserDataMethods, Value as LuaValue, Variadic};
 
-use crate::where_error;
+use crate::error::where_error;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LVec2(pub Vec2);

@@ -8,8 +8,7 @@ use std::time::{Duration, Instant};
 
 use mlua::{HookTriggers, Lua, LuaOptions, MultiValue, StdLib, VmState};
 
-use crate::error::{BudgetExceeded, BudgetKind, Location, Stopped};
-use crate::where_error;
+use crate::error::{BudgetExceeded, BudgetKind, Location, Stopped, where_error};
 
 /// Instructions between two hook calls: small enough that a tight loop is caught promptly, large
 /// enough that the hook costs little.

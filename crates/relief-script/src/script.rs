@@ -13,8 +13,7 @@ use crate::convert::to_lua;
 use crate::entity::{instance, instance_ids, push_entity};
 use crate::error::{Location, ScriptError, from_lua};
 use crate::sandbox::Budget;
-pub use crate::state::ScriptOptions;
-use crate::state::{Shared, sandboxed};
+use crate::state::{ScriptOptions, Shared, sandboxed};
 
 /// A sandboxed state with the whole API installed: math types, the `relief` table and its classes.
 /// Spawned threads get theirs from here too, through the API's installer.
@@ -56,7 +55,7 @@ impl Script {
     }
 
     /// Runs `source` as if read from a file called `name` in folder `dir` (the folder textures are
-    /// read from).
+    /// read from). `dir` and every allowed path must exist, or the result is [`ScriptError::Read`].
     pub fn from_source(
         name: &str,
         source: &[u8],
@@ -93,6 +92,7 @@ impl Script {
         from_lua(e, &fallback, self.shared.options.memory_limit_bytes)
     }
 
+    /// The world the script builds, shared with the host: take snapshots of it to render.
     pub fn world(&self) -> &World {
         &self.shared.world
     }
@@ -189,7 +189,8 @@ impl Script {
         std::mem::take(&mut *self.shared.errors.lock().unwrap_or_else(|e| e.into_inner()))
     }
 
-    /// The first error of a spawned thread, if any occurred.
+    /// Takes the errors of spawned threads collected so far and returns the first as `Err`; the
+    /// rest are dropped. Use [`Script::take_thread_errors`] to see them all.
     pub fn check_threads(&self) -> Result<(), ScriptError> {
         match self.take_thread_errors().into_iter().next() {
             Some(e) => Err(e),
@@ -197,7 +198,7 @@ impl Script {
         }
     }
 
-    /// Spawned threads still running.
+    /// Spawned threads not finished yet, those inside `relief.sleep` included.
     pub fn running_threads(&self) -> usize {
         let mut threads = self.shared.threads.lock().unwrap_or_else(|e| e.into_inner());
         threads.retain(|h| !h.is_finished());

@@ -14,11 +14,11 @@ use relief_core::property::Value;
 use relief_core::world::EntityId;
 
 use crate::convert::{from_lua, to_lua, type_name};
-use crate::entity::{EntityHandle, push_entity};
-use crate::error::{Location, ScriptError, from_lua as error_from_lua};
+use crate::entity::push_entity;
+use crate::error::{Location, ScriptError, caller_location, from_lua as error_from_lua, where_error};
+use crate::handle::EntityHandle;
 use crate::sandbox::Budget;
 use crate::state::{Shared, shared, state_budget};
-use crate::{caller_location, where_error};
 
 /// At most this many spawned threads run at once, so a runaway loop of spawns cannot exhaust the
 /// machine.
