@@ -7,13 +7,18 @@ use std::fmt;
 /// through surfaceless EGL works on any Linux machine with Mesa).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BackendChoice {
+    /// Vulkan if an adapter is found, else GL.
     #[default]
     Auto,
+    /// OpenGL / OpenGL ES through EGL only.
     Gl,
+    /// Vulkan only.
     Vulkan,
 }
 
 impl BackendChoice {
+    /// Reads a command-line or environment spelling, case-insensitively: `auto`, `gl` (also `gles`,
+    /// `opengl`) or `vulkan` (also `vk`). `None` for anything else.
     pub fn parse(s: &str) -> Option<Self> {
         match s.to_ascii_lowercase().as_str() {
             "auto" => Some(Self::Auto),
@@ -43,8 +48,10 @@ impl fmt::Display for BackendChoice {
     }
 }
 
+/// Why no [`GpuContext`] could be opened; each message says what to install or change.
 #[derive(Debug, thiserror::Error)]
 pub enum ContextError {
+    /// No backend in the choice offered an adapter.
     #[error(
         "no GPU adapter found (backends tried: {tried}). Relief renders through wgpu and needs either \
          Vulkan or OpenGL/EGL. On a machine without a GPU, install Mesa's software rasterisers: \
@@ -53,19 +60,42 @@ pub enum ContextError {
          vendor's Vulkan driver. Choose a backend with `--backend gl|vulkan` or WGPU_BACKEND. \
          Details: {details}"
     )]
-    NoAdapter { tried: String, details: String },
+    NoAdapter {
+        /// The backends tried, comma-separated, in order.
+        tried: String,
+        /// Each backend's own error, `backend: message`, separated by `; `.
+        details: String,
+    },
+    /// An adapter was found but refused to create a device.
     #[error("the {backend} adapter `{adapter}` refused a device: {source}")]
-    Device { backend: String, adapter: String, source: wgpu::RequestDeviceError },
+    Device {
+        /// The adapter's backend, as wgpu's `Debug` spells it (`Vulkan`, `Gl`).
+        backend: String,
+        /// The adapter's name as its driver reports it.
+        adapter: String,
+        /// wgpu's error.
+        source: wgpu::RequestDeviceError,
+    },
+    /// The adapter lacks a capability the renderer cannot do without.
     #[error("the {adapter} adapter lacks {what}, which the renderer needs")]
-    Unsupported { adapter: String, what: String },
+    Unsupported {
+        /// The adapter's name as its driver reports it.
+        adapter: String,
+        /// The missing capability and what needs it, in words.
+        what: String,
+    },
 }
 
 /// One device and queue, shared by every target and renderer created from it.
 #[derive(Debug)]
 pub struct GpuContext {
+    /// The instance the adapter came from; window surfaces must be created from it.
     pub instance: wgpu::Instance,
+    /// The adapter in use (its info names the backend and the driver).
     pub adapter: wgpu::Adapter,
+    /// The device, opened with every limit the adapter offers and no optional features.
     pub device: wgpu::Device,
+    /// The device's only queue.
     pub queue: wgpu::Queue,
 }
 
@@ -135,6 +165,7 @@ impl GpuContext {
         self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
     }
 
+    /// The backend of the adapter in use.
     pub fn backend(&self) -> wgpu::Backend {
         self.adapter.get_info().backend
     }

@@ -1,6 +1,8 @@
 //! GPU twins of the scene data: `#[repr(C)]` structs laid out exactly as the WGSL structs in
-//! `shaders/conventions.wgsl` (a test checks every size and offset against naga's layout). Scene
-//! structs convert into these with `from_*`; nothing else builds them.
+//! `shader/types.wgsl` (`tests/wgsl.rs` checks every size and offset against naga's layout, and
+//! every `VIEW_*`, `MODEL_*`, `ALPHA_*`, `NORMAL_*` and `LIGHT_*` constant against the codes here).
+//! Scene structs convert into these with `from_*` and `new`; nothing else builds them. Matrices are
+//! column-major (`Mat4::to_cols_array_2d`), colours linear RGB.
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec3};
@@ -30,6 +32,7 @@ pub enum ViewMode {
 }
 
 impl ViewMode {
+    /// Every mode with its command-line and script name, in [`code`](Self::code) order.
     pub const ALL: [(&'static str, ViewMode); 8] = [
         ("shaded", ViewMode::Shaded),
         ("normals", ViewMode::Normals),
@@ -41,6 +44,7 @@ impl ViewMode {
         ("light-count", ViewMode::LightCount),
     ];
 
+    /// The mode named `s` in [`ALL`](Self::ALL) (exact, lower case), `None` for any other name.
     pub fn parse(s: &str) -> Option<Self> {
         Self::ALL.iter().find(|(name, _)| *name == s).map(|&(_, v)| v)
     }
@@ -93,14 +97,22 @@ pub fn light_kind_code(kind: &LightKind) -> u32 {
     }
 }
 
+/// The per-frame uniform (group 0, binding 0), the WGSL `Frame`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct FrameRaw {
+    /// The camera's projection times view, for the frame's target aspect.
     pub clip_from_world: [[f32; 4]; 4],
+    /// The camera's view matrix (view space looks down −Z).
     pub view_from_world: [[f32; 4]; 4],
+    /// Inverse of `clip_from_world`: the deferred pass rebuilds world positions from depth with it.
     pub world_from_clip: [[f32; 4]; 4],
+    /// xyz: camera position, world space; w = 1.
     pub camera_position: [f32; 4],
+    /// rgb: the sum over every light of its ambient coefficient × colour (ambient is not
+    /// attenuated, so it is summed once here and culling cannot drop it); a = 0.
     pub ambient: [f32; 4],
+    /// Lights in the light buffer (all of the scene's lights).
     pub light_count: u32,
     /// [`ViewMode::code`].
     pub view_mode: u32,
@@ -110,11 +122,13 @@ pub struct FrameRaw {
     pub culled: u32,
     /// Tiles across and down.
     pub cluster_tiles: [u32; 2],
+    /// Depth slices of the cluster grid.
     pub cluster_slices: u32,
     /// Tile side in pixels.
     pub tile_px: u32,
     /// View depth where the first slice begins.
     pub cluster_near: f32,
+    /// View depth where the last slice ends.
     pub cluster_far: f32,
     /// Slices / ln(far / near).
     pub slice_scale: f32,
@@ -122,23 +136,30 @@ pub struct FrameRaw {
     pub time: f32,
     /// Target size in pixels.
     pub target_size: [f32; 2],
+    /// Padding to the WGSL layout; zero.
     pub _pad0: [f32; 2],
 }
 
 /// Per-frame settings that go into [`FrameRaw`] beside the camera.
 #[derive(Clone, Copy, Debug)]
 pub struct FrameSettings<'a> {
+    /// The scene's lights, for the light count and the summed ambient term.
     pub lights: &'a [Light],
+    /// What the fragment shader writes.
     pub view: ViewMode,
+    /// One reflection model forced on every material; `None` keeps each material's own.
     pub shading_override: Option<ShadingModel>,
     /// Lights come from the cluster lists (forward+ and deferred) rather than all of them.
     pub culled: bool,
+    /// The frame's cluster grid; its width and height are the target size in pixels, which also
+    /// gives the projection's aspect ratio.
     pub grid: &'a ClusterGrid,
     /// Seconds, passed to custom shaders.
     pub time: f32,
 }
 
 impl FrameRaw {
+    /// The uniform for one frame seen by `camera`.
     pub fn new(camera: &Camera, settings: &FrameSettings<'_>) -> Self {
         let grid = settings.grid;
         let aspect = grid.width as f32 / grid.height as f32;
@@ -167,6 +188,8 @@ impl FrameRaw {
     }
 }
 
+/// One entry of the light buffer (group 0, binding 1), the WGSL `Light`. Positions and directions
+/// are world space.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct LightRaw {
@@ -180,15 +203,22 @@ pub struct LightRaw {
     pub range: f32,
     /// Unit, away from the light.
     pub spot_direction: [f32; 3],
+    /// Cosine of the spot's inner half-angle: full intensity inside it. −1 for other kinds.
     pub spot_cos_inner: f32,
+    /// Cosine of the spot's outer half-angle: no light outside it. −1 for other kinds.
     pub spot_cos_outer: f32,
     /// [`light_kind_code`].
     pub light_kind: u32,
+    /// Padding to the WGSL layout; zero.
     pub _pad0: u32,
+    /// Padding to the WGSL layout; zero.
     pub _pad1: u32,
 }
 
 impl LightRaw {
+    /// The GPU form of `light`. Directions are normalised here (a zero direction becomes straight
+    /// down for a directional light, −Z for a spot); attenuation is (1, 0, 0) and range 0 where the
+    /// kind has none.
     pub fn from_light(light: &Light) -> Self {
         let color = light.color.extend(light.ambient).to_array();
         let range = light.range().unwrap_or(0.0);
@@ -225,17 +255,25 @@ impl LightRaw {
     }
 }
 
+/// A material's uniform (group 1, binding 0), the WGSL `Material`. Colours are linear RGB.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct MaterialRaw {
     /// Linear diffuse (base) colour.
     pub diffuse: [f32; 3],
+    /// Multiplies the diffuse texture's alpha.
     pub opacity: f32,
+    /// Multiplies each light's ambient term.
     pub ambient: [f32; 3],
+    /// Fragments whose alpha is below this are discarded (for any mode but opaque).
     pub alpha_cutoff: f32,
+    /// Specular colour of the Blinn-Phong and Phong models.
     pub specular: [f32; 3],
+    /// The Blinn-Phong/Phong exponent.
     pub shininess: f32,
+    /// Emitted colour, multiplied by the emissive texture.
     pub emissive: [f32; 3],
+    /// Scales the tangent-space x and y of the decoded normal.
     pub normal_scale: f32,
     /// [`normal_mode_code`] (`NORMAL_NONE` when the material names no normal texture).
     pub normal_mode: u32,
@@ -245,8 +283,11 @@ pub struct MaterialRaw {
     pub shading_model: u32,
     /// [`alpha_mode_code`].
     pub alpha_mode: u32,
+    /// PBR metalness, clamped to 0..1.
     pub metallic: f32,
+    /// PBR perceptual roughness, clamped to 0..1.
     pub roughness: f32,
+    /// How much of the occlusion texture applies: 0 none, 1 all; clamped to 0..1.
     pub occlusion_strength: f32,
     /// 1 for an unlit material, 0 otherwise.
     pub unlit: f32,
@@ -297,22 +338,31 @@ fn uv_rows(transforms: [relief_core::material::UvTransform; 5]) -> [[f32; 4]; 10
     rows
 }
 
+/// An object's uniform (group 2, binding 0), the WGSL `Object`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct ObjectRaw {
+    /// The object's transform: local space to world space.
     pub world_from_local: [[f32; 4]; 4],
-    /// WGSL's mat3x3<f32>: three columns, each padded to 16 bytes.
+    /// The inverse transpose of `world_from_local`'s upper 3×3, for normals; WGSL's
+    /// `mat3x3<f32>`: three columns, each padded to 16 bytes.
     pub normal_from_local: [[f32; 4]; 3],
     /// −1 when `world_from_local` mirrors (flipping tangent handedness), else 1.
     pub mirror_sign: f32,
+    /// Padding to the WGSL layout; zero.
     pub _pad0: f32,
+    /// Padding to the WGSL layout; zero.
     pub _pad1: f32,
+    /// Padding to the WGSL layout; zero.
     pub _pad2: f32,
     /// The object's forward-masked properties, for custom shaders (`CustomInput::user`).
     pub user: [[f32; 4]; relief_core::scene::USER_UNIFORMS],
 }
 
 impl ObjectRaw {
+    /// The uniform for an object at `world_from_local` with its user uniforms (name, value) in
+    /// slot order; slots past the list are zero and entries past
+    /// [`USER_UNIFORMS`](relief_core::scene::USER_UNIFORMS) are dropped.
     pub fn new(world_from_local: Mat4, user: &[(std::sync::Arc<str>, glam::Vec4)]) -> Self {
         let mut slots = [[0.0; 4]; relief_core::scene::USER_UNIFORMS];
         for (slot, (_, v)) in slots.iter_mut().zip(user) {
@@ -339,9 +389,13 @@ impl ObjectRaw {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct VertexRaw {
+    /// Local space.
     pub position: [f32; 3],
+    /// Local space.
     pub normal: [f32; 3],
+    /// The first UV set.
     pub uv: [f32; 2],
+    /// xyz: local-space tangent along +u; w = ±1, bitangent = cross(normal, tangent.xyz) · w.
     pub tangent: [f32; 4],
     /// The second UV set (the first again when the mesh has none).
     pub uv1: [f32; 2],
@@ -350,10 +404,12 @@ pub struct VertexRaw {
 }
 
 impl VertexRaw {
+    /// Shader locations 0 to 5, in field order.
     pub const ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
         0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Float32x2, 5 => Float32x4
     ];
 
+    /// The vertex buffer layout of an array of these (per-vertex step).
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
         wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<VertexRaw>() as u64,
@@ -362,7 +418,8 @@ impl VertexRaw {
         }
     }
 
-    /// Optional attributes whose length does not match the mesh are ignored (the defaults are used).
+    /// The interleaved vertices of `mesh`, one per mesh vertex. Optional attributes whose length
+    /// does not match the mesh are ignored (the defaults are used).
     pub fn from_mesh(mesh: &relief_core::Mesh) -> Vec<VertexRaw> {
         let n = mesh.vertex_count();
         let uv1 = mesh.optional.uv1.as_ref().filter(|v| v.len() == n);

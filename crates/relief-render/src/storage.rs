@@ -3,14 +3,18 @@
 
 use crate::GpuContext;
 
+/// A storage buffer (also `COPY_SRC` and `COPY_DST`) that is replaced by a larger one when a write
+/// does not fit; its contents are not carried over.
 #[derive(Debug)]
 pub struct GrowBuffer {
     label: &'static str,
+    /// The current buffer; bind groups that hold it must be rebuilt whenever it grows.
     pub buffer: wgpu::Buffer,
     capacity: u64,
 }
 
 impl GrowBuffer {
+    /// A buffer of `capacity` bytes (at least 16), labelled `label`.
     pub fn new(ctx: &GpuContext, label: &'static str, capacity: u64) -> Self {
         let capacity = capacity.max(16);
         Self { label, buffer: Self::create(ctx, label, capacity), capacity }

@@ -7,6 +7,8 @@ use crate::GpuContext;
 /// The colour format of every target: 8-bit sRGB, so shaders write linear light and the hardware
 /// encodes it once (the thesis's gamma step done right).
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// The depth format of every target and pipeline: 32-bit float, cleared to 1.0 (far), compared with
+/// `Less`.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// The views a render pass writes this frame.
@@ -16,26 +18,45 @@ pub struct Attachments<'a> {
     pub color: &'a wgpu::TextureView,
     /// The final colour view when MSAA is on.
     pub resolve: Option<&'a wgpu::TextureView>,
+    /// The depth buffer, [`DEPTH_FORMAT`], with the colour's sample count.
     pub depth: &'a wgpu::TextureView,
 }
 
+/// Something a [`Renderer`](crate::Renderer) draws into: a colour view (with MSAA buffer and
+/// resolve target where multisampled) and a depth buffer of one size.
 pub trait RenderTarget {
+    /// Width and height in pixels.
     fn size(&self) -> (u32, u32);
+    /// The colour format the final view has; a renderer is built for one format.
     fn format(&self) -> wgpu::TextureFormat;
+    /// MSAA samples per pixel: 1 or 4.
     fn sample_count(&self) -> u32;
+    /// The views to draw into this frame.
     fn attachments(&self) -> Attachments<'_>;
+    /// Width over height, for the camera's projection.
     fn aspect(&self) -> f32 {
         let (w, h) = self.size();
         w as f32 / h as f32
     }
 }
 
+/// Why a target could not be created or read back.
 #[derive(Debug, thiserror::Error)]
 pub enum TargetError {
+    /// A side is zero or larger than the adapter's largest 2D texture.
     #[error("target size {width}×{height} is invalid: both sides must be between 1 and {max} on this adapter")]
-    Size { width: u32, height: u32, max: u32 },
+    Size {
+        /// Requested width in pixels.
+        width: u32,
+        /// Requested height in pixels.
+        height: u32,
+        /// The adapter's largest texture side in pixels.
+        max: u32,
+    },
+    /// A sample count other than 1 or 4 (the counts every adapter supports).
     #[error("MSAA sample count {0} is not supported; use 1 or 4")]
     SampleCount(u32),
+    /// The copy to the CPU failed (a lost device, a failed map); the message is wgpu's.
     #[error("reading the frame back failed: {0}")]
     Readback(String),
 }
@@ -43,12 +64,17 @@ pub enum TargetError {
 /// Depth and (optionally) multisampled colour buffers, shared by offscreen and surface targets.
 #[derive(Debug)]
 pub struct FrameBuffers {
+    /// The depth buffer, [`DEPTH_FORMAT`], `sample_count` samples.
     pub depth: wgpu::TextureView,
+    /// The multisampled colour buffer in the target's format; `None` when `sample_count` is 1.
     pub msaa: Option<wgpu::TextureView>,
+    /// MSAA samples per pixel.
     pub sample_count: u32,
 }
 
 impl FrameBuffers {
+    /// Buffers for a target of `width` × `height` pixels in colour `format`. Does not check the
+    /// size or sample count: see [`check_size`] and [`check_samples`].
     pub fn new(ctx: &GpuContext, width: u32, height: u32, format: wgpu::TextureFormat, sample_count: u32) -> Self {
         let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
         let make = |label, format, usage| {
@@ -82,6 +108,7 @@ pub fn check_size(ctx: &GpuContext, width: u32, height: u32) -> Result<(), Targe
     Ok(())
 }
 
+/// Accepts the sample counts the renderer supports, 1 and 4.
 pub fn check_samples(sample_count: u32) -> Result<(), TargetError> {
     match sample_count {
         1 | 4 => Ok(()),
@@ -100,6 +127,8 @@ pub struct OffscreenTarget {
 }
 
 impl OffscreenTarget {
+    /// A [`COLOR_FORMAT`] target of `width` × `height` pixels with `sample_count` samples (1 or 4),
+    /// checked against the adapter's limits.
     pub fn new(ctx: &GpuContext, width: u32, height: u32, sample_count: u32) -> Result<Self, TargetError> {
         check_size(ctx, width, height)?;
         check_samples(sample_count)?;

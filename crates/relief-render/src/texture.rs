@@ -6,19 +6,28 @@ use relief_core::texture::{ColorSpace, Filter, MipLevel, Texture, Wrap};
 
 use crate::GpuContext;
 
+/// An uploaded texture with its default view and its sampler.
 #[derive(Debug)]
 pub struct GpuTexture {
+    /// `Rgba8UnormSrgb` for sRGB textures, `Rgba8Unorm` for linear data, with every mip level.
     pub texture: wgpu::Texture,
+    /// A view of every mip level.
     pub view: wgpu::TextureView,
+    /// Filtering and wrapping from the texture's own settings.
     pub sampler: wgpu::Sampler,
 }
 
+/// A texture with a side larger than the adapter's largest 2D texture.
 #[derive(Debug, thiserror::Error)]
 #[error("texture {index} is {width}×{height}, larger than this adapter's limit of {max}")]
 pub struct TextureTooLarge {
+    /// The texture's index in `scene.textures` (as passed to [`upload`]).
     pub index: usize,
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// The adapter's largest texture side in pixels.
     pub max: u32,
 }
 

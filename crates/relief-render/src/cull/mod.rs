@@ -11,25 +11,37 @@ use relief_core::clusters::ClusterGrid;
 use crate::storage::GrowBuffer;
 use crate::{GpuContext, RenderError};
 
+/// The culling passes' uniform, field for field the `Cull` struct of `cluster_cull.wgsl` (a naga
+/// test checks sizes and offsets). Matrices are column-major, as glam's `to_cols_array_2d` gives
+/// them.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct CullRaw {
+    /// The camera's view matrix (view space looks down −Z).
     pub view_from_world: [[f32; 4]; 4],
+    /// The camera's projection, for the cluster tiles' screen-space extents.
     pub clip_from_view: [[f32; 4]; 4],
     /// Tiles across, tiles down, depth slices, tile side in pixels.
     pub grid: [u32; 4],
+    /// View depth (positive, world units) where the first slice begins.
     pub near: f32,
+    /// View depth (positive, world units) where the last slice ends.
     pub far: f32,
     /// `slices / ln(far / near)`.
     pub slice_scale: f32,
+    /// Padding to the WGSL layout; zero.
     pub _pad0: f32,
     /// Target size in pixels.
     pub viewport: [f32; 2],
+    /// Padding to the WGSL layout; zero.
     pub _pad1: [f32; 2],
+    /// Lights in the light buffer.
     pub light_count: u32,
+    /// Tiles across × tiles down × slices.
     pub cluster_count: u32,
     /// Entries the index buffer holds.
     pub capacity: u32,
+    /// Padding to the WGSL layout; zero.
     pub _pad2: u32,
 }
 
@@ -80,8 +92,10 @@ impl Dispatch {
     }
 }
 
+/// The compute culling pipelines and their scratch buffers (cluster boxes, per-cluster counts),
+/// kept between frames; the lists themselves live in buffers the renderer owns.
 #[derive(Debug)]
-pub struct GpuCuller {
+pub(crate) struct GpuCuller {
     layout: wgpu::BindGroupLayout,
     count: wgpu::ComputePipeline,
     scan: wgpu::ComputePipeline,
@@ -108,6 +122,8 @@ pub fn cull_source() -> String {
 }
 
 impl GpuCuller {
+    /// Compiles the four culling passes (count, scan, fill, finish). Call only where
+    /// [`supported`] is true.
     pub fn new(ctx: &GpuContext) -> Self {
         let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
         let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

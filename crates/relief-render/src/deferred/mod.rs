@@ -7,6 +7,8 @@ use crate::GpuContext;
 use crate::gpu_types::VertexRaw;
 use crate::target::DEPTH_FORMAT;
 
+/// The G-buffer's colour targets, in binding order (location `i` of `fs_gbuffer`, binding `i` of
+/// the lighting pass's G-buffer group): albedo, normal, specular, emission + ambient, depth.
 pub const GBUFFER_FORMATS: [wgpu::TextureFormat; 5] = [
     wgpu::TextureFormat::Rgba8UnormSrgb,
     // Octahedral normal at 16-bit float: under 1e-3 error (tests/normal_encoding).
@@ -29,13 +31,17 @@ pub const GBUFFER_CLEAR: [wgpu::Color; 5] = [
     wgpu::Color { r: 1_065_353_216.0, g: 0.0, b: 0.0, a: 0.0 },
 ];
 
+/// The G-buffer's textures for one target size.
 #[derive(Debug)]
-pub struct GBuffer {
+pub(crate) struct GBuffer {
+    /// Width and height in pixels.
     pub size: (u32, u32),
+    /// One view per [`GBUFFER_FORMATS`] entry, in that order.
     pub views: Vec<wgpu::TextureView>,
 }
 
 impl GBuffer {
+    /// Textures of `width` × `height` pixels, one sample each (the deferred path has no MSAA).
     pub fn new(ctx: &GpuContext, width: u32, height: u32) -> Self {
         let views = GBUFFER_FORMATS
             .iter()
@@ -58,7 +64,9 @@ impl GBuffer {
     }
 }
 
-pub fn gbuffer_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
+/// The lighting pass's G-buffer bind group layout: binding `i` is G-buffer target `i`, read with
+/// `textureLoad` (unfilterable float, and `u32` for the depth bits).
+pub(crate) fn gbuffer_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
     let color = |binding| wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT,
@@ -90,7 +98,12 @@ pub fn gbuffer_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
     })
 }
 
-pub fn gbuffer_bind_group(ctx: &GpuContext, layout: &wgpu::BindGroupLayout, gbuffer: &GBuffer) -> wgpu::BindGroup {
+/// The bind group for [`gbuffer_layout`] over `gbuffer`'s views.
+pub(crate) fn gbuffer_bind_group(
+    ctx: &GpuContext,
+    layout: &wgpu::BindGroupLayout,
+    gbuffer: &GBuffer,
+) -> wgpu::BindGroup {
     let entries: Vec<wgpu::BindGroupEntry> = gbuffer
         .views
         .iter()
@@ -108,11 +121,17 @@ pub fn gbuffer_bind_group(ctx: &GpuContext, layout: &wgpu::BindGroupLayout, gbuf
 /// back-face culling, depth test) is shared by [`mesh_pipeline`].
 #[derive(Debug)]
 pub struct MeshPipeline<'a> {
+    /// The pipeline's debug label.
     pub label: &'a str,
+    /// The vertex entry point in the module (`vs_world` or `vs_tangent`).
     pub vertex_entry: &'a str,
+    /// The fragment entry point in the module.
     pub fragment_entry: &'a str,
+    /// The colour targets, with their blend states.
     pub targets: &'a [Option<wgpu::ColorTargetState>],
+    /// Write depth (opaque passes) or only test against it (blended).
     pub depth_write: bool,
+    /// MSAA samples of the target: 1 or 4.
     pub sample_count: u32,
     /// Draw back faces too (double-sided materials).
     pub double_sided: bool,

@@ -1,6 +1,6 @@
 //! The frame's lights on the GPU: the light buffer, and the light-culling pass of the frame plan,
-//! which builds the cluster lists by compute (`cull.rs`) or, where the adapter has no compute, on
-//! the CPU with `ClusterGrid::assign`.
+//! which builds the cluster lists by compute ([`crate::cull`]) or, where the adapter has no
+//! compute, on the CPU with `ClusterGrid::assign`.
 
 use glam::{Mat4, Vec3};
 use relief_core::clusters::{ClusterGrid, ClusterLists};

@@ -17,6 +17,7 @@ pub enum Resource {
     ClusterLists,
     /// The output colour (the MSAA colour with its resolve target, where there is one).
     Color,
+    /// The depth buffer the scene's meshes are tested against.
     Depth,
     /// The deferred pipeline's albedo, normal and material targets.
     GBuffer,
@@ -25,7 +26,7 @@ pub enum Resource {
 /// One pass of a frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pass {
-    /// Builds the cluster lists, by compute or on the CPU (`cull.rs`).
+    /// Builds the cluster lists, by compute or on the CPU ([`crate::cull`]).
     LightCulling,
     /// Forward: every opaque object, lit per fragment.
     ForwardOpaque,
@@ -39,6 +40,7 @@ pub enum Pass {
 }
 
 impl Pass {
+    /// A short lower-case name, for reports and test messages.
     pub fn name(self) -> &'static str {
         match self {
             Pass::LightCulling => "light culling",
@@ -49,6 +51,7 @@ impl Pass {
         }
     }
 
+    /// What the pass needs an earlier pass (or the frame's inputs) to have written.
     pub fn reads(self) -> &'static [Resource] {
         match self {
             Pass::LightCulling => &[],
@@ -60,6 +63,7 @@ impl Pass {
         }
     }
 
+    /// What the pass writes; [`FramePlan::read_later`] says which of them it must store.
     pub fn writes(self) -> &'static [Resource] {
         match self {
             Pass::LightCulling => &[Resource::ClusterLists],
@@ -74,6 +78,7 @@ impl Pass {
 /// The passes of one frame, in order.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FramePlan {
+    /// In the order they are recorded; each appears at most once.
     pub passes: Vec<Pass>,
 }
 

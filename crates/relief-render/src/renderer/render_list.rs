@@ -13,6 +13,7 @@ use crate::forward;
 /// Everything that selects a compiled forward pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct PipelineKey {
+    /// The normal-mapping path (selects the `vs_*`/`fs_*` entry points).
     pub path: NormalPath,
     /// Alpha-blended (no depth writes) rather than opaque.
     pub blended: bool,
@@ -21,6 +22,7 @@ pub struct PipelineKey {
     pub tangent_lights: u32,
     /// Hash of the material's custom shader, 0 for the built-in shading.
     pub shader: u64,
+    /// Back faces are drawn too (no culling).
     pub double_sided: bool,
 }
 
@@ -37,6 +39,7 @@ pub enum DeferredFallback {
 pub struct RenderList {
     /// The pipeline that runs: `options.pipeline`, unless [`fallback`](Self::fallback) says why not.
     pub pipeline: Pipeline,
+    /// Why a deferred frame runs forward; `None` when the pipeline asked for runs.
     pub fallback: Option<DeferredFallback>,
     /// Opaque objects in scene order (forward draws all of them in its opaque pass).
     pub opaque: Vec<usize>,

@@ -32,9 +32,13 @@ pub enum DefaultTexture {
 /// `binding + 1`, named `{name}_texture` and `{name}_sampler` in the WGSL.
 #[derive(Clone, Copy, Debug)]
 pub struct TextureSlot {
+    /// The WGSL names' stem.
     pub name: &'static str,
+    /// The texture's binding in group 1; the sampler's is one more.
     pub binding: u32,
+    /// What is bound when the material has no texture in this slot.
     pub default: DefaultTexture,
+    /// The material's texture for this slot, an index into `scene.textures`.
     pub texture_of: fn(&Material) -> Option<usize>,
 }
 
