@@ -7,9 +7,9 @@ use std::sync::Arc;
 
 use glam::{Mat4, Quat, Vec3};
 
+use crate::colour::linear_to_srgb;
 use crate::heightmap::{self, HeightField, NormalFilter};
 use crate::scene::{Object, Scene};
-use crate::shading::linear_to_srgb;
 use crate::tangents::{self, TangentMethod};
 use crate::texture::{ColorSpace, Texture};
 use crate::{Attenuation, Camera, Light, LightKind, Material, Mesh, NormalMapMode, Projection, primitives};

@@ -12,6 +12,7 @@
 
 pub mod camera;
 pub mod clusters;
+pub mod colour;
 pub mod demo;
 pub mod heightmap;
 pub mod light;

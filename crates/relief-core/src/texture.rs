@@ -133,7 +133,7 @@ impl Texture {
 /// Halves an RGBA8 image (box filter, odd edges clamped), averaging colour in linear light when
 /// `srgb`; alpha is always linear.
 pub fn downsample(width: u32, height: u32, data: &[u8], srgb: bool) -> (u32, u32, Vec<u8>) {
-    use crate::shading::{linear_to_srgb, srgb_to_linear};
+    use crate::colour::{linear_to_srgb, srgb_to_linear};
     let (w2, h2) = ((width / 2).max(1), (height / 2).max(1));
     // One table lookup per texel channel instead of a power function: the inputs are only 256 codes.
     static DECODE: std::sync::OnceLock<[[f32; 256]; 2]> = std::sync::OnceLock::new();

@@ -6,6 +6,7 @@
 mod common;
 
 use glam::{Mat4, Quat, Vec2, Vec3, Vec4};
+use relief_core::colour;
 use relief_core::scene::{Object, Scene};
 use relief_core::shading::{self, Surface};
 use relief_core::texture::{ColorSpace, Filter, Texture};
@@ -163,7 +164,7 @@ fn expected(
         * shading::decode_tangent_normal(texel, material.normal_scale, material.normal_green_down);
     let albedo = sample(&scene.textures[0], uv).truncate() * material.diffuse;
     let surface = Surface { position, normal: n.normalize(), albedo };
-    shading::encode_srgb8(shading::shade(&surface, material, model, scene.camera.position, &scene.lights).color())
+    colour::encode_srgb8(shading::shade(&surface, material, model, scene.camera.position, &scene.lights).color())
 }
 
 fn cases() -> Vec<(NormalPath, ShadingModel, (Pipeline, bool))> {
@@ -391,7 +392,7 @@ fn the_comparison_catches_flipped_green_and_the_thesis_gamma() {
     let gamma = compare(&image, |x, y| {
         let (p, uv) = ortho_point(x, y);
         let srgb = expected(&thesis, p, uv, ShadingModel::BlinnPhong, shading::sample_nearest);
-        Some(srgb.map(|c| (shading::srgb_to_linear(c as f32 / 255.0) * 255.0).round() as u8))
+        Some(srgb.map(|c| (colour::srgb_to_linear(c as f32 / 255.0) * 255.0).round() as u8))
     });
     assert!(gamma.max_diff > 10, "a wrong transfer function must be visible (max diff {})", gamma.max_diff);
 }

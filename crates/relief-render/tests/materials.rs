@@ -6,8 +6,8 @@
 mod common;
 
 use glam::{Mat4, Quat, Vec3};
+use relief_core::colour::encode_srgb8;
 use relief_core::scene::{Object, Scene};
-use relief_core::shading::encode_srgb8;
 use relief_core::texture::{ColorSpace, Filter, Texture};
 use relief_core::{AlphaMode, Camera, Light, Material, NormalMapMode, Projection, heightmap, primitives};
 use relief_render::{FrameOptions, GpuContext, OffscreenTarget, RenderTarget, Renderer, ViewMode};

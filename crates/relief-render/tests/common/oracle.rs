@@ -11,6 +11,7 @@
 
 use glam::{Mat3, Vec2, Vec3};
 use image::RgbaImage;
+use relief_core::colour;
 use relief_core::scene::Scene;
 use relief_core::shading::{self, Surface};
 use relief_render::{FrameOptions, GpuContext, OffscreenTarget, RenderTarget, Renderer, ViewMode};
@@ -126,14 +127,14 @@ pub fn check(
             }
             let decode = |p: &image::Rgba<u8>| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 255.0;
             let n = (decode(normals.get_pixel(x, y)) * 2.0 - 1.0).normalize();
-            let a = decode(albedo.get_pixel(x, y)).to_array().map(shading::srgb_to_linear);
+            let a = decode(albedo.get_pixel(x, y)).to_array().map(colour::srgb_to_linear);
             let material = &scene.materials[scene.objects[object].material];
             let model = options.shading_override.unwrap_or(material.shading);
             let surface = Surface { position, normal: n, albedo: Vec3::from(a) };
-            let expect = shading::encode_srgb8(
+            let expect = colour::encode_srgb8(
                 shading::shade(&surface, material, model, scene.camera.position, &scene.lights).color(),
             );
-            let ambient = shading::encode_srgb8(
+            let ambient = colour::encode_srgb8(
                 shading::shade(&surface, material, model, scene.camera.position, &ambient_only).ambient,
             );
             let got = image.get_pixel(x, y);
