@@ -1,8 +1,11 @@
 //! Relief's GPU side: the wgpu context, render targets (offscreen now, window surfaces through the
-//! same trait), the forward Blinn-Phong renderer with both normal-mapping paths, and readback.
+//! same trait), the forward and deferred renderer (Blinn-Phong, Phong and PBR shading) with both
+//! normal-mapping paths and clustered light culling, and readback.
 //!
 //! This crate owns everything that touches wgpu; scene data comes from `relief-core` and is turned
 //! into GPU structs (`gpu_types`) here, never elsewhere.
+
+#![warn(missing_docs)]
 
 pub mod context;
 pub mod cull;
@@ -11,7 +14,7 @@ pub mod forward;
 pub mod gpu_types;
 pub mod renderer;
 pub mod shader;
-pub mod storage;
+pub(crate) mod storage;
 pub mod target;
 pub mod texture;
 

@@ -1,10 +1,10 @@
-//! The renderer. A frame is a plan of passes (`plan`): light culling (`lights`, `cull.rs`), then
-//! forward opaque, or the G-buffer and deferred lighting, then forward blended (`passes`). What is
-//! drawn is decided without the GPU (`render_list`); the scene's GPU copies live in `sync`, compiled
-//! pipelines in `pipelines`.
+//! The renderer. A frame is a plan of passes (`plan`): light culling (`lights`,
+//! [`crate::cull`]), then forward opaque, or the G-buffer and deferred lighting, then forward
+//! blended (`passes`). What is drawn is decided without the GPU (`render_list`); the scene's GPU
+//! copies live in `sync`, compiled pipelines in `pipelines`.
 
 mod lights;
-pub mod passes;
+mod passes;
 mod pipelines;
 pub mod plan;
 pub mod render_list;
@@ -43,6 +43,7 @@ pub enum NormalPath {
 }
 
 impl NormalPath {
+    /// Reads `tangent` / `tangent-space` or `world` / `world-space`; `None` for anything else.
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "tangent" | "tangent-space" => Some(Self::TangentSpace),
@@ -55,6 +56,7 @@ impl NormalPath {
 /// Forward (one pass, lights per fragment) or deferred (G-buffer, then lighting per pixel).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Pipeline {
+    /// Every object in one pass, lit per fragment (forward+ when culling is on).
     #[default]
     Forward,
     /// Opaque objects through the G-buffer; blended ones forward afterwards with the same lights.
@@ -62,6 +64,7 @@ pub enum Pipeline {
 }
 
 impl Pipeline {
+    /// Reads `forward` or `deferred`; `None` for anything else.
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "forward" => Some(Self::Forward),
@@ -71,12 +74,18 @@ impl Pipeline {
     }
 }
 
+/// How one frame is drawn; the scene says what is drawn. The default is forward, culled,
+/// tangent-space, shaded, each material's own model, a near-black clear colour, time 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameOptions {
+    /// The pipeline asked for; [`RenderList::pipeline`] is the one that runs (deferred falls back
+    /// to forward for some views).
     pub pipeline: Pipeline,
     /// Clustered light culling (forward+ and tiled deferred); off applies every light everywhere.
     pub culling: bool,
+    /// Which space normal mapping happens in.
     pub normal_path: NormalPath,
+    /// What the fragment shader writes: the lit image or a debug view.
     pub view: ViewMode,
     /// Forces one reflection model on every material.
     pub shading_override: Option<ShadingModel>,
@@ -100,30 +109,64 @@ impl Default for FrameOptions {
     }
 }
 
+/// Why a frame, an upload or a sync was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
+    /// The scene failed [`Scene::validate`].
     #[error("invalid scene: {0}")]
     Scene(#[from] SceneError),
+    /// A texture is larger than the adapter allows.
     #[error(transparent)]
     Texture(#[from] TextureTooLarge),
+    /// More lights than one storage binding holds (or, culled on the GPU, than one dispatch
+    /// covers).
     #[error("the scene has {lights} lights; this adapter's storage buffers hold at most {max}")]
-    TooManyLights { lights: usize, max: usize },
+    TooManyLights {
+        /// The scene's lights.
+        lights: usize,
+        /// The most lights this adapter takes.
+        max: usize,
+    },
+    /// The cluster lists (or the cluster boxes) would need more entries than one storage binding
+    /// holds.
     #[error(
         "the {lights} lights' cluster lists could need {entries} entries; this adapter's storage buffers hold \
          at most {max}: use fewer or shorter-range lights, or --culling off"
     )]
-    ClusterListsTooLarge { lights: usize, entries: usize, max: usize },
+    ClusterListsTooLarge {
+        /// The scene's lights.
+        lights: usize,
+        /// The 32-bit words needed (an upper bound when culling on the GPU).
+        entries: usize,
+        /// The 32-bit words one storage binding holds on this adapter.
+        max: usize,
+    },
+    /// An unculled frame with more lights than a software adapter's shader loops reach.
     #[error(
         "{lights} lights with culling off: on this software adapter a pixel can loop over at most {max} \
          lights (Mesa ends longer shader loops early); use --culling on"
     )]
-    TooManyUnculledLights { lights: usize, max: usize },
+    TooManyUnculledLights {
+        /// The scene's lights.
+        lights: usize,
+        /// [`MAX_UNCULLED_LIGHTS_SOFTWARE`].
+        max: usize,
+    },
+    /// The target's colour format and sample count (in that order) are not those the renderer was
+    /// built for.
     #[error("target format {0:?} or sample count {1} differs from the renderer's; create a renderer for it")]
     TargetMismatch(wgpu::TextureFormat, u32),
+    /// A deferred frame was asked of a multisampled target.
     #[error("the deferred pipeline renders without MSAA: use a target with one sample (--msaa 1)")]
     DeferredMsaa,
+    /// A material's custom shader failed to parse or validate.
     #[error("material {material}: its custom shader does not compile: {message}")]
-    Shader { material: usize, message: String },
+    Shader {
+        /// Index into `scene.materials`.
+        material: usize,
+        /// naga's diagnostic, rendered against the composed module's source.
+        message: String,
+    },
 }
 
 /// The most lights an unculled frame may have on an adapter with a shader loop budget
@@ -131,6 +174,9 @@ pub enum RenderError {
 /// the fragment shader's other loops.
 pub const MAX_UNCULLED_LIGHTS_SOFTWARE: usize = relief_core::clusters::SHADER_LOOP_BUDGET as usize - 535;
 
+/// Draws scenes into targets of one colour format and sample count. Holds the compiled pipelines
+/// and per-frame buffers; the scene's own GPU copies are a separate [`GpuScene`], so one renderer
+/// can draw several scenes.
 #[derive(Debug)]
 pub struct Renderer {
     format: wgpu::TextureFormat,
@@ -139,7 +185,7 @@ pub struct Renderer {
     material_layout: wgpu::BindGroupLayout,
     object_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    /// One module per tangent-light variant (see `shader::TANGENT_LIGHT_VARIANTS`) and custom
+    /// One module per tangent-light variant (see `forward::TANGENT_LIGHT_VARIANTS`) and custom
     /// shader, compiled on first use.
     modules: HashMap<(u32, u64), wgpu::ShaderModule>,
     /// Custom shader sources by id, validated once.

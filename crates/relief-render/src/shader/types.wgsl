@@ -92,7 +92,7 @@ struct Object {
     _pad0: f32,
     _pad1: f32,
     _pad2: f32,
-    // The object's forward-masked properties in name order (relief_core::scene::Scene::user_uniforms).
+    // The object's forward-masked properties in name order (relief_core::scene::Object::user_uniforms).
     user: array<vec4<f32>, 8>,
 };
 
