@@ -77,16 +77,30 @@ impl Dispatch {
         let (light_groups, cluster_groups) = (groups(lights), groups(clusters));
         let max_groups = limits.max_compute_workgroups_per_dimension;
         if light_groups > max_groups {
-            return Err(RenderError::TooManyLights { lights, max: max_groups as usize * 64 });
+            return Err(RenderError::TooManyLights {
+                lights,
+                max: max_groups as usize * 64,
+                limit: "one culling dispatch",
+            });
         }
         let binding_words = limits.max_storage_buffer_binding_size as usize / 4;
         // The boxes take 8 words a cluster, the headers 2; the grid is bounded (ClusterGrid::new),
         // so this holds on every adapter WebGPU allows, but say so if it ever does not.
         if cluster_groups > max_groups || clusters * 8 > binding_words {
-            return Err(RenderError::ClusterListsTooLarge { lights, entries: clusters * 8, max: binding_words });
+            return Err(RenderError::ClusterListsTooLarge {
+                lights,
+                what: "cluster boxes",
+                entries: clusters * 8,
+                max: binding_words,
+            });
         }
         if entries_bound > binding_words {
-            return Err(RenderError::ClusterListsTooLarge { lights, entries: entries_bound, max: binding_words });
+            return Err(RenderError::ClusterListsTooLarge {
+                lights,
+                what: "cluster lists",
+                entries: entries_bound,
+                max: binding_words,
+            });
         }
         Ok(Self { light_groups, cluster_groups })
     }
@@ -273,9 +287,10 @@ mod tests {
         assert_eq!(ok, Dispatch { light_groups: max_groups as u32, cluster_groups: 16 });
         assert!(matches!(
             Dispatch::plan(max_groups * 64 + 1, 1000, 10, &limits),
-            Err(RenderError::TooManyLights { max, .. }) if max == max_groups * 64
+            Err(RenderError::TooManyLights { max, limit: "one culling dispatch", .. }) if max == max_groups * 64
         ));
         let too_long = Dispatch::plan(10, 1000, words + 1, &limits).unwrap_err();
+        assert!(matches!(too_long, RenderError::ClusterListsTooLarge { what: "cluster lists", .. }), "{too_long}");
         assert!(too_long.to_string().contains(&format!("{}", words + 1)), "{too_long}");
         assert!(Dispatch::plan(0, 1, 1, &limits).is_ok_and(|d| d.light_groups == 1), "an empty frame still dispatches");
     }

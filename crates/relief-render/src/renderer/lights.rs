@@ -49,7 +49,7 @@ impl Renderer {
     pub(super) fn upload_lights(&mut self, ctx: &GpuContext, scene: &Scene, culled: bool) -> Result<(), RenderError> {
         let max = ctx.device.limits().max_storage_buffer_binding_size as usize / LIGHT_SIZE;
         if scene.lights.len() > max {
-            return Err(RenderError::TooManyLights { lights: scene.lights.len(), max });
+            return Err(RenderError::TooManyLights { lights: scene.lights.len(), max, limit: "the light buffer" });
         }
         // Unculled, every fragment loops over every light; on Mesa's software rasterisers the loop
         // would stop silently at their loop budget and drop the lights after it.
@@ -101,6 +101,7 @@ impl Renderer {
             if lists.indices.len() > max_entries {
                 return Err(RenderError::ClusterListsTooLarge {
                     lights: scene.lights.len(),
+                    what: "cluster lists",
                     entries: lists.indices.len(),
                     max: max_entries,
                 });

@@ -120,22 +120,26 @@ pub enum RenderError {
     Texture(#[from] TextureTooLarge),
     /// More lights than one storage binding holds (or, culled on the GPU, than one dispatch
     /// covers).
-    #[error("the scene has {lights} lights; this adapter's storage buffers hold at most {max}")]
+    #[error("the scene has {lights} lights; {limit} holds at most {max} on this adapter")]
     TooManyLights {
         /// The scene's lights.
         lights: usize,
-        /// The most lights this adapter takes.
+        /// The most lights `limit` takes.
         max: usize,
+        /// Which limit: the light storage buffer, or one culling dispatch.
+        limit: &'static str,
     },
     /// The cluster lists (or the cluster boxes) would need more entries than one storage binding
     /// holds.
     #[error(
-        "the {lights} lights' cluster lists could need {entries} entries; this adapter's storage buffers hold \
-         at most {max}: use fewer or shorter-range lights, or --culling off"
+        "with {lights} lights the {what} could need {entries} 32-bit entries; this adapter's storage \
+         buffers hold at most {max}: use fewer or shorter-range lights, or --culling off"
     )]
     ClusterListsTooLarge {
         /// The scene's lights.
         lights: usize,
+        /// What is too large: the cluster lists, or the cluster boxes (a grid too fine).
+        what: &'static str,
         /// The 32-bit words needed (an upper bound when culling on the GPU).
         entries: usize,
         /// The 32-bit words one storage binding holds on this adapter.
@@ -152,10 +156,14 @@ pub enum RenderError {
         /// [`MAX_UNCULLED_LIGHTS_SOFTWARE`].
         max: usize,
     },
-    /// The target's colour format and sample count (in that order) are not those the renderer was
-    /// built for.
-    #[error("target format {0:?} or sample count {1} differs from the renderer's; create a renderer for it")]
-    TargetMismatch(wgpu::TextureFormat, u32),
+    /// The target's colour format or sample count is not the one the renderer was built for.
+    #[error("target format {format:?} or sample count {samples} differs from the renderer's; create a renderer for it")]
+    TargetMismatch {
+        /// The target's colour format.
+        format: wgpu::TextureFormat,
+        /// The target's samples per pixel.
+        samples: u32,
+    },
     /// A deferred frame was asked of a multisampled target.
     #[error("the deferred pipeline renders without MSAA: use a target with one sample (--msaa 1)")]
     DeferredMsaa,
@@ -287,7 +295,7 @@ impl Renderer {
         options: &FrameOptions,
     ) -> Result<wgpu::SubmissionIndex, RenderError> {
         if target.format() != self.format || target.sample_count() != self.sample_count {
-            return Err(RenderError::TargetMismatch(target.format(), target.sample_count()));
+            return Err(RenderError::TargetMismatch { format: target.format(), samples: target.sample_count() });
         }
         if RenderList::pipeline_for(options).0 == Pipeline::Deferred && target.sample_count() != 1 {
             return Err(RenderError::DeferredMsaa);
