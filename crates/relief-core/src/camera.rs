@@ -5,17 +5,39 @@ use glam::{Mat4, Vec3};
 /// How view space maps to clip space. Both use WebGPU's 0..1 depth.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Projection {
-    /// `fov_y` in radians, measured vertically.
-    Perspective { fov_y: f32, near: f32, far: f32 },
-    /// `height` is the visible extent along view +Y in scene units; width follows the aspect ratio.
-    Orthographic { height: f32, near: f32, far: f32 },
+    /// A pinhole camera; the horizontal field of view follows the aspect ratio.
+    Perspective {
+        /// Full vertical field of view, in radians.
+        fov_y: f32,
+        /// Distance to the near plane along view −Z, in scene units; must be > 0. Maps to depth 0.
+        near: f32,
+        /// Distance to the far plane along view −Z, in scene units; must exceed `near`. Maps to depth 1.
+        far: f32,
+    },
+    /// Parallel projection; width follows the aspect ratio.
+    Orthographic {
+        /// Visible extent along view +Y, in scene units.
+        height: f32,
+        /// Distance to the near plane along view −Z, in scene units. Maps to depth 0.
+        near: f32,
+        /// Distance to the far plane along view −Z, in scene units. Maps to depth 1.
+        far: f32,
+    },
 }
 
+/// A look-at camera in world space: it sits at `position`, looks at `target`, and keeps `up` as
+/// close to view +Y as the view direction allows. The default sits at (0, 0, 5) looking at the
+/// origin with a 45° vertical field of view.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
+    /// Eye point, world space.
     pub position: Vec3,
+    /// Point looked at, world space; must differ from `position`.
     pub target: Vec3,
+    /// World-space direction that appears upwards on screen; must not be parallel to the view
+    /// direction. Need not be normalised.
     pub up: Vec3,
+    /// How view space maps to clip space.
     pub projection: Projection,
 }
 
@@ -31,11 +53,12 @@ impl Default for Camera {
 }
 
 impl Camera {
+    /// World space to view space (right-handed, looking down −Z, +Y up).
     pub fn view_from_world(&self) -> Mat4 {
         glam::camera::rh::view::look_at_mat4(self.position, self.target, self.up)
     }
 
-    /// `aspect` is width / height of the target.
+    /// View space to clip space with WebGPU's 0..1 depth. `aspect` is width / height of the target.
     pub fn clip_from_view(&self, aspect: f32) -> Mat4 {
         match self.projection {
             Projection::Perspective { fov_y, near, far } => {
@@ -49,6 +72,7 @@ impl Camera {
         }
     }
 
+    /// `clip_from_view(aspect) * view_from_world()`; `aspect` is width / height of the target.
     pub fn clip_from_world(&self, aspect: f32) -> Mat4 {
         self.clip_from_view(aspect) * self.view_from_world()
     }

@@ -7,7 +7,8 @@
 //! distance terms) are listed everywhere.
 //!
 //! This module is the reference assignment, used by the renderer and by tests as the oracle; its
-//! shader twin is `clusters.wgsl` in relief-render.
+//! shader twins are relief-render's `cull/cluster_cull.wgsl` (the compute assignment) and
+//! `shader/light_list.wgsl` (the lookup).
 
 use glam::{Mat4, UVec3, Vec3, Vec4Swizzles};
 
@@ -30,26 +31,41 @@ pub const MAX_TILES_PER_SLICE: u32 = 16_384;
 /// (llvmpipe, lavapipe) stops looping without an error (`LP_MAX_TGSI_LOOP_ITERATIONS`).
 pub const SHADER_LOOP_BUDGET: u32 = 65_535;
 
+/// The cluster grid of one render target and depth range: `tiles_x × tiles_y` screen tiles of
+/// `tile_px` pixels (tile (0, 0) at the top-left), times `slices` depth slices spaced
+/// exponentially from `near` to `far`. Cluster coordinates are `UVec3(tile x, tile y, slice)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClusterGrid {
+    /// Tile columns: `width / tile_px`, rounded up.
     pub tiles_x: u32,
+    /// Tile rows: `height / tile_px`, rounded up.
     pub tiles_y: u32,
+    /// Depth slices between `near` and `far`, [`SLICES`].
     pub slices: u32,
+    /// Tile side in pixels: [`TILE_PX`], doubled until one slice has at most
+    /// [`MAX_TILES_PER_SLICE`] tiles.
     pub tile_px: u32,
+    /// View depth (distance along −Z) where slice 0 begins, in scene units; at least 1e-4.
     pub near: f32,
+    /// View depth where the last slice ends, in scene units; always beyond `near`.
     pub far: f32,
+    /// Target width in pixels.
     pub width: u32,
+    /// Target height in pixels.
     pub height: u32,
 }
 
 /// Inclusive cluster ranges on each axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ClusterBounds {
+    /// First cluster on each axis (tile x, tile y, slice).
     pub min: UVec3,
+    /// Last cluster on each axis, included.
     pub max: UVec3,
 }
 
 impl ClusterBounds {
+    /// How many clusters the box covers.
     pub fn cluster_count(&self) -> usize {
         let d = self.max - self.min + UVec3::ONE;
         (d.x * d.y * d.z) as usize
@@ -59,11 +75,16 @@ impl ClusterBounds {
 /// For each cluster `(offset, count)` into `indices`, which holds light indices.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ClusterLists {
+    /// One `[offset, count]` per cluster, in [`ClusterGrid::index`] order.
     pub headers: Vec<[u32; 2]>,
+    /// Indices into the light slice given to [`ClusterGrid::assign`], the lists back to back.
     pub indices: Vec<u32>,
 }
 
 impl ClusterGrid {
+    /// The grid for a `width × height` pixel target whose view depths run from `near` to `far`
+    /// (scene units). `near` is clamped to at least 1e-4 and `far` to just beyond `near`, so a
+    /// degenerate range still gives a usable grid.
     pub fn new(width: u32, height: u32, near: f32, far: f32) -> Self {
         let near = near.max(1e-4);
         let tiles = |px: u32| (width.div_ceil(px).max(1), height.div_ceil(px).max(1));
@@ -76,10 +97,12 @@ impl ClusterGrid {
         Self { tiles_x, tiles_y, slices: SLICES, tile_px, near, far: far.max(near * 1.001), width, height }
     }
 
+    /// Clusters in the grid: `tiles_x × tiles_y × slices`.
     pub fn count(&self) -> usize {
         (self.tiles_x * self.tiles_y * self.slices) as usize
     }
 
+    /// The linear index of cluster `c` (x fastest, then y, then slice), as the shader computes it.
     pub fn index(&self, c: UVec3) -> usize {
         ((c.z * self.tiles_y + c.y) * self.tiles_x + c.x) as usize
     }

@@ -94,6 +94,7 @@ pub fn light_position(time: f32) -> Vec3 {
 pub struct DemoOptions {
     /// Seconds along the light's orbit.
     pub time: f32,
+    /// How the cubes' tangents are generated (MikkTSpace by default).
     pub tangents: TangentMethod,
     /// Which cubes get the normal map: (left, right). Picture 13 is (false, true).
     pub normal_mapped: (bool, bool),
@@ -194,6 +195,7 @@ mod tests {
 /// Options of the many-lights demo (`relief render --demo lights`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightsOptions {
+    /// Coloured point lights in the room (256 by default); 0 is read as 1.
     pub lights: u32,
     /// Seconds; every light circles its own home position.
     pub time: f32,

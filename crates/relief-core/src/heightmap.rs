@@ -6,8 +6,12 @@ use glam::Vec3;
 /// A tiling grid of heights, row-major with row 0 the top row of the image.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeightField {
+    /// Texels per row.
     pub width: u32,
+    /// Rows.
     pub height: u32,
+    /// `width · height` heights, row-major from the top row; units are arbitrary (the normal
+    /// conversion's `strength` scales them).
     pub data: Vec<f32>,
 }
 

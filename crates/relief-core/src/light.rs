@@ -4,9 +4,14 @@ use glam::Vec3;
 
 /// The thesis's equation 21: `1 / (constant + linear·d + quadratic·d²)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+/// `d` is the distance to the light in scene units. With the default (1, 0.09, 0.032) a light of
+/// colour 1 falls to [`LIGHT_CUTOFF`] at about 88 units.
 pub struct Attenuation {
+    /// Term independent of distance; 1 keeps the light at full strength at its own position.
     pub constant: f32,
+    /// Coefficient of `d`, per scene unit.
     pub linear: f32,
+    /// Coefficient of `d²`, per scene unit squared.
     pub quadratic: f32,
 }
 
@@ -20,6 +25,8 @@ impl Attenuation {
     /// No fall-off at all: used by tests that want the bare reflection terms.
     pub const NONE: Self = Self { constant: 1.0, linear: 0.0, quadratic: 0.0 };
 
+    /// The fraction of the light left at `distance` scene units. All three terms zero (or a
+    /// denominator that is not positive) gives 1 rather than infinite light.
     pub fn factor(&self, distance: f32) -> f32 {
         let denominator = self.constant + self.linear * distance + self.quadratic * distance * distance;
         // A user may set all three terms to zero; infinite light is never what they meant.
@@ -31,13 +38,33 @@ impl Attenuation {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LightKind {
     /// Emits in all directions from `position` (the thesis's only kind, `position.w = 1`).
-    Point { position: Vec3, attenuation: Attenuation },
-    /// Parallel light; `direction` is where the light travels (the `w = 0` case the thesis cannot
-    /// express). Not attenuated.
-    Directional { direction: Vec3 },
+    Point {
+        /// World space.
+        position: Vec3,
+        /// Fall-off with distance from `position`.
+        attenuation: Attenuation,
+    },
+    /// Parallel light (the `w = 0` case the thesis cannot express). Not attenuated.
+    Directional {
+        /// World-space direction the light travels (from the light towards the scene); need not
+        /// be normalised, and a zero vector is read as straight down.
+        direction: Vec3,
+    },
     /// A point light restricted to a cone around `direction`; full intensity inside `inner_angle`,
-    /// none outside `outer_angle` (half-angles, radians), smooth in between.
-    Spot { position: Vec3, direction: Vec3, attenuation: Attenuation, inner_angle: f32, outer_angle: f32 },
+    /// none outside `outer_angle`, smooth in between.
+    Spot {
+        /// World space.
+        position: Vec3,
+        /// World-space axis of the cone, the way the light travels; need not be normalised, and a
+        /// zero vector is read as −Z.
+        direction: Vec3,
+        /// Fall-off with distance from `position`.
+        attenuation: Attenuation,
+        /// Half-angle of the fully lit core, radians from the axis.
+        inner_angle: f32,
+        /// Half-angle beyond which nothing is lit, radians from the axis; at least `inner_angle`.
+        outer_angle: f32,
+    },
 }
 
 impl LightKind {
@@ -55,16 +82,21 @@ impl LightKind {
 /// [`LightType::name`] gives), and what scripts write.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum LightType {
+    /// [`LightKind::Point`], named `"point"`.
     Point,
+    /// [`LightKind::Directional`], named `"directional"`.
     Directional,
+    /// [`LightKind::Spot`], named `"spot"`.
     Spot,
 }
 
 impl LightType {
+    /// Every light type, in the order of [`LightType::NAMES`].
     pub const ALL: [Self; 3] = [Self::Point, Self::Directional, Self::Spot];
     /// The names [`LightType::parse`] accepts, for messages.
     pub const NAMES: &'static str = "point, directional, spot";
 
+    /// The lower-case name scripts and the `light_type` property use.
     pub fn name(self) -> &'static str {
         match self {
             Self::Point => "point",
@@ -73,6 +105,8 @@ impl LightType {
         }
     }
 
+    /// The type [`LightType::name`] gives `name` for (exact, case-sensitive); `None` for any other
+    /// string.
     pub fn parse(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|t| t.name() == name)
     }
@@ -91,8 +125,10 @@ pub fn range_window(distance: f32, range: f32) -> f32 {
     t * t
 }
 
+/// A light source as scene data, in world space.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Light {
+    /// What kind of light it is, with its position, direction and fall-off.
     pub kind: LightKind,
     /// Linear RGB, already multiplied by any intensity.
     pub color: Vec3,
@@ -133,6 +169,8 @@ impl Light {
         }
     }
 
+    /// A point light at `position` (world space) with linear-RGB `color`, the default
+    /// [`Attenuation`], no ambient term and a range derived from the attenuation.
     pub fn point(position: Vec3, color: Vec3) -> Self {
         Self {
             kind: LightKind::Point { position, attenuation: Attenuation::default() },
@@ -142,6 +180,8 @@ impl Light {
         }
     }
 
+    /// A directional light travelling along `direction` (world space; normalised here, a zero
+    /// vector becomes straight down) with linear-RGB `color` and no ambient term.
     pub fn directional(direction: Vec3, color: Vec3) -> Self {
         Self {
             kind: LightKind::Directional { direction: direction.normalize_or(Vec3::NEG_Y) },
@@ -151,11 +191,13 @@ impl Light {
         }
     }
 
+    /// The same light with the ambient coefficient set (see [`Light::ambient`]).
     pub fn with_ambient(mut self, ambient: f32) -> Self {
         self.ambient = ambient;
         self
     }
 
+    /// The same light with its fall-off replaced; a directional light is returned unchanged.
     pub fn with_attenuation(mut self, value: Attenuation) -> Self {
         match &mut self.kind {
             LightKind::Point { attenuation, .. } | LightKind::Spot { attenuation, .. } => *attenuation = value,

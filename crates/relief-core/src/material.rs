@@ -31,6 +31,8 @@ pub enum ShadingModel {
 }
 
 impl ShadingModel {
+    /// The model named `"blinn-phong"`, `"phong"` or `"pbr"` (the names the CLI and scripts use);
+    /// `None` for anything else.
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "blinn-phong" => Some(Self::BlinnPhong),
@@ -41,6 +43,8 @@ impl ShadingModel {
     }
 }
 
+/// How a material's alpha (`opacity` × diffuse texture alpha × vertex colour alpha) is used
+/// (glTF's `alphaMode`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum AlphaMode {
     /// Alpha is ignored; the surface is drawn with the opaque objects.
@@ -58,9 +62,11 @@ pub enum AlphaMode {
 pub struct UvTransform {
     /// 0 reads the mesh's `uvs`; 1 the second set (`Mesh::optional.uv1`).
     pub set: u32,
+    /// Added last, in UV units (1 = one texture width or height).
     pub offset: Vec2,
     /// Radians; the specification's matrix `[cos −sin; sin cos]` applied to (u, v).
     pub rotation: f32,
+    /// Multiplies (u, v) first; 2 repeats the texture twice across the surface.
     pub scale: Vec2,
 }
 
@@ -71,6 +77,8 @@ impl Default for UvTransform {
 }
 
 impl UvTransform {
+    /// True when [`apply`](Self::apply) leaves every UV unchanged (whichever set is chosen), so the
+    /// transform can be skipped.
     pub fn is_identity(&self) -> bool {
         *self == Self { set: self.set, ..Self::default() }
     }
@@ -84,28 +92,40 @@ impl UvTransform {
     }
 }
 
+/// A surface's parameters and textures. Colours are linear RGB; texture fields index
+/// [`Scene::textures`](crate::scene::Scene::textures) (or a world's textures), and a missing
+/// texture reads as white (normal maps: flat). The default is a white Blinn-Phong surface with a
+/// mid-grey highlight, opaque and single-sided.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     /// Linear RGB; multiplies the diffuse texture (a missing texture is white).
     pub diffuse: Vec3,
     /// Multiplies each light's ambient term.
     pub ambient: Vec3,
+    /// Linear RGB reflectance of the highlight (Blinn-Phong and Phong only).
     pub specular: Vec3,
+    /// Linear RGB light the surface emits itself, added unlit; multiplied by `emissive_texture`.
     pub emissive: Vec3,
     /// The Blinn-Phong/Phong exponent.
     pub shininess: f32,
+    /// 0..1; multiplies the diffuse texture's alpha. Only `Mask` and `Blend` read the result.
     pub opacity: f32,
+    /// Whether the alpha is ignored, tested against `alpha_cutoff`, or blended.
     pub alpha_mode: AlphaMode,
+    /// Fragments with alpha below this are discarded in `Mask` and `Blend` modes (the thesis's 0.1,
+    /// the default; glTF's `alphaCutoff`).
     pub alpha_cutoff: f32,
     /// sRGB colour texture.
     pub diffuse_texture: Option<TextureId>,
     /// Linear normal texture, read according to `normal_mode`.
     pub normal_texture: Option<TextureId>,
+    /// How `normal_texture` is read; `None` ignores it.
     pub normal_mode: NormalMapMode,
     /// Scales the tangent-space x and y of the decoded normal (glTF's `normalTexture.scale`).
     pub normal_scale: f32,
     /// The normal map follows the DirectX convention (+Y down the image): green is flipped on read.
     pub normal_green_down: bool,
+    /// The reflection model, unless the frame overrides it.
     pub shading: ShadingModel,
     /// WGSL defining `fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32>`, applied to the
     /// lit colour in the forward pass; `c.user[i]` are the object's forward-masked properties (see
@@ -126,10 +146,15 @@ pub struct Material {
     pub emissive_texture: Option<TextureId>,
     /// Both faces are lit and drawn (with the normal flipped on the back face).
     pub double_sided: bool,
+    /// UV set and transform of `diffuse_texture`.
     pub diffuse_uv: UvTransform,
+    /// UV set and transform of `normal_texture`.
     pub normal_uv: UvTransform,
+    /// UV set and transform of `emissive_texture`.
     pub emissive_uv: UvTransform,
+    /// UV set and transform of `occlusion_texture`.
     pub occlusion_uv: UvTransform,
+    /// UV set and transform of `metallic_roughness_texture`.
     pub metallic_roughness_uv: UvTransform,
     /// Drawn in its base colour (`diffuse` × diffuse texture × vertex colour, with its alpha) and
     /// nothing else: no light, ambient or emission, whatever the shading model or `--shading`

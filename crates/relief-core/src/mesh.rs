@@ -10,12 +10,15 @@ use glam::{Vec2, Vec3, Vec4};
 /// normal points to.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
+    /// Vertex positions in the mesh's local space.
     pub positions: Vec<Vec3>,
+    /// Unit vertex normals in local space (transform them with the inverse transpose).
     pub normals: Vec<Vec3>,
     /// Texture coordinates, (0, 0) at the image's top-left.
     pub uvs: Vec<Vec2>,
     /// xyz along +u, w = ±1; bitangent = cross(normal, xyz) · w points up the image (−v).
     pub tangents: Vec<Vec4>,
+    /// Three vertex indices per triangle.
     pub indices: Vec<u32>,
     /// Per-vertex data beyond the four attributes every mesh has.
     pub optional: OptionalAttributes,
@@ -95,23 +98,50 @@ impl OptionalAttributes {
 /// A mesh that breaks the layout contract; produced by [`Mesh::validate`] for data from outside.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshError {
+    /// An attribute array (or a present optional attribute) does not have one entry per position.
     #[error("attribute `{name}` has {len} entries but the mesh has {expected} positions")]
-    AttributeLength { name: &'static str, len: usize, expected: usize },
+    AttributeLength {
+        /// The field: `normals`, `uvs`, `tangents`, `uv1` or `colors`.
+        name: &'static str,
+        /// Entries the attribute has.
+        len: usize,
+        /// Entries it should have: the number of positions.
+        expected: usize,
+    },
+    /// `indices.len()`, which is not a multiple of 3.
     #[error("index count {0} is not a multiple of 3")]
     IndexCount(usize),
+    /// A triangle refers to a vertex the mesh does not have.
     #[error("index {index} at position {at} is out of range for {vertices} vertices")]
-    IndexOutOfRange { at: usize, index: u32, vertices: usize },
+    IndexOutOfRange {
+        /// Where in `indices` the bad index sits.
+        at: usize,
+        /// The index itself.
+        index: u32,
+        /// Vertices the mesh has.
+        vertices: usize,
+    },
+    /// An attribute holds a NaN or an infinity.
     #[error("vertex {at} has a non-finite {name}")]
-    NonFinite { name: &'static str, at: usize },
+    NonFinite {
+        /// The attribute, singular: `position`, `normal`, `uv`, `tangent`, `uv1` or `color`.
+        name: &'static str,
+        /// The first vertex with a non-finite value.
+        at: usize,
+    },
+    /// Tangent generation could not finish; the text says why. Nothing in this crate produces it
+    /// at present (a MikkTSpace failure falls back to per-triangle tangents).
     #[error("tangent generation failed: {0}")]
     Tangents(String),
 }
 
 impl Mesh {
+    /// Vertices: the length of `positions` (and of every other attribute in a valid mesh).
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
     }
 
+    /// Triangles: `indices.len() / 3`, a trailing partial triangle not counted.
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
     }

@@ -18,44 +18,76 @@ pub struct MaterialId(pub u32);
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct TextureId(pub u32);
 
+/// One property value. Vectors, quaternions and matrices carry no space of their own: an engine
+/// property's documentation says which (`position` and `rotation` are relative to the parent).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
+    /// A flag; a shader sees 0 or 1.
     Bool(bool),
+    /// A whole number; written where a float is stored, it widens to the float.
     Int(i64),
+    /// A number.
     Float(f32),
+    /// Two numbers.
     Vec2(Vec2),
+    /// Three numbers: a point, direction, scale or linear RGB colour, by the property's meaning.
     Vec3(Vec3),
+    /// Four numbers.
     Vec4(Vec4),
+    /// A rotation (unit quaternion).
     Quat(Quat),
+    /// A 3×3 matrix, column-major.
     Mat3(Mat3),
+    /// A 4×4 matrix, column-major.
     Mat4(Mat4),
+    /// Text, shared cheaply between copies.
     String(Arc<str>),
     /// Linear RGBA.
     Color(Vec4),
+    /// A mesh asset of the same world.
     Mesh(MeshId),
+    /// A material asset of the same world.
     Material(MaterialId),
+    /// A texture asset of the same world.
     Texture(TextureId),
 }
 
+/// The type of a [`Value`], without the value: what a property keeps once created. Its `Display`
+/// is [`ValueType::name`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ValueType {
+    /// [`Value::Bool`], named `bool`.
     Bool,
+    /// [`Value::Int`], named `integer`.
     Int,
+    /// [`Value::Float`], named `float`.
     Float,
+    /// [`Value::Vec2`], named `vec2`.
     Vec2,
+    /// [`Value::Vec3`], named `vec3`.
     Vec3,
+    /// [`Value::Vec4`], named `vec4`.
     Vec4,
+    /// [`Value::Quat`], named `quat`.
     Quat,
+    /// [`Value::Mat3`], named `mat3`.
     Mat3,
+    /// [`Value::Mat4`], named `mat4`.
     Mat4,
+    /// [`Value::String`], named `string`.
     String,
+    /// [`Value::Color`], named `colour`.
     Color,
+    /// [`Value::Mesh`], named `mesh`.
     Mesh,
+    /// [`Value::Material`], named `material`.
     Material,
+    /// [`Value::Texture`], named `texture`.
     Texture,
 }
 
 impl ValueType {
+    /// The lower-case name messages use ("integer", "vec3", "colour").
     pub fn name(self) -> &'static str {
         match self {
             Self::Bool => "bool",
@@ -74,6 +106,26 @@ impl ValueType {
             Self::Texture => "texture",
         }
     }
+
+    /// The name with its indefinite article, for messages: "a vec3", "an integer".
+    pub fn with_article(self) -> &'static str {
+        match self {
+            Self::Bool => "a bool",
+            Self::Int => "an integer",
+            Self::Float => "a float",
+            Self::Vec2 => "a vec2",
+            Self::Vec3 => "a vec3",
+            Self::Vec4 => "a vec4",
+            Self::Quat => "a quat",
+            Self::Mat3 => "a mat3",
+            Self::Mat4 => "a mat4",
+            Self::String => "a string",
+            Self::Color => "a colour",
+            Self::Mesh => "a mesh",
+            Self::Material => "a material",
+            Self::Texture => "a texture",
+        }
+    }
 }
 
 impl fmt::Display for ValueType {
@@ -83,6 +135,7 @@ impl fmt::Display for ValueType {
 }
 
 impl Value {
+    /// Which variant this is.
     pub fn value_type(&self) -> ValueType {
         match self {
             Self::Bool(_) => ValueType::Bool,
@@ -111,36 +164,68 @@ impl Value {
     }
 }
 
-/// Which passes receive a property as a shader input (the thesis's render mask).
+/// Which passes receive a property as a shader input (the thesis's render mask): a bit set, one
+/// bit per pass, combined with `|` on the inner `u32`. New properties get [`RenderMask::NONE`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct RenderMask(pub u32);
 
 impl RenderMask {
     /// Engine-internal or script-only: no shader sees it.
     pub const NONE: Self = Self(0);
+    /// The forward pass: the value reaches a custom shader as one of the object's
+    /// [`user_uniforms`](crate::scene::Object::user_uniforms).
     pub const FORWARD: Self = Self(1);
+    /// The deferred G-buffer pass. No pass reads it yet.
     pub const DEFERRED_GEOMETRY: Self = Self(2);
+    /// The deferred lighting pass. No pass reads it yet.
     pub const DEFERRED_LIGHTING: Self = Self(4);
+    /// Every pass, present and future.
     pub const ALL: Self = Self(u32::MAX);
 
+    /// True when every bit of `other` is set here; never for an empty `other`.
     pub fn contains(self, other: Self) -> bool {
         self.0 & other.0 == other.0 && other.0 != 0
     }
 }
 
+/// A property read or write that cannot be done; the message names the property.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PropertyError {
+    /// A read (or a mask change) of a property that does not exist.
     #[error("no property `{name}`")]
-    Missing { name: String },
-    #[error("property `{name}` holds a {expected}, not a {found}")]
-    TypeMismatch { name: String, expected: ValueType, found: ValueType },
+    Missing {
+        /// The property asked for.
+        name: String,
+    },
+    /// A write of another type than the property holds, or a read as another type.
+    #[error("property `{name}` holds {}, not {}", .expected.with_article(), .found.with_article())]
+    TypeMismatch {
+        /// The property.
+        name: String,
+        /// The type the property holds (or, for an engine property, must hold).
+        expected: ValueType,
+        /// The type the caller wrote or asked for.
+        found: ValueType,
+    },
+    /// A value of the right type that the property still cannot take (a `light_type` naming no
+    /// light type).
     #[error("`{value}` is not a valid value for property `{name}`: {why}")]
-    Invalid { name: String, value: String, why: &'static str },
+    Invalid {
+        /// The property.
+        name: String,
+        /// The refused value, as text.
+        value: String,
+        /// What the property accepts.
+        why: &'static str,
+    },
 }
 
+/// One stored property: its value and the passes that receive it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Property {
+    /// The current value; its type is fixed when the property is created.
     pub value: Value,
+    /// Which shader passes see it.
     pub mask: RenderMask,
 }
 
@@ -152,7 +237,9 @@ pub struct PropertyStore {
 
 /// Conversion from a stored value, for typed getters.
 pub trait FromValue: Sized {
+    /// The [`ValueType`] this Rust type reads.
     const TYPE: ValueType;
+    /// The value as `Self`, or `None` when it holds another type (no widening on reads).
     fn from_value(value: &Value) -> Option<Self>;
 }
 
@@ -185,6 +272,7 @@ from_value!(MaterialId, Material);
 from_value!(TextureId, Texture);
 
 impl PropertyStore {
+    /// The value of `name`, if the store has it.
     pub fn get(&self, name: &str) -> Option<&Value> {
         self.entries.get(name).map(|p| &p.value)
     }
@@ -250,20 +338,24 @@ impl PropertyStore {
         Ok(old)
     }
 
+    /// Changes which passes see an existing property; [`PropertyError::Missing`] if there is none.
     pub fn set_mask(&mut self, name: &str, mask: RenderMask) -> Result<(), PropertyError> {
         let p = self.entries.get_mut(name).ok_or_else(|| PropertyError::Missing { name: name.into() })?;
         p.mask = mask;
         Ok(())
     }
 
+    /// The render mask of `name`, if the store has it.
     pub fn mask(&self, name: &str) -> Option<RenderMask> {
         self.entries.get(name).map(|p| p.mask)
     }
 
+    /// Deletes the property and returns its value; a later `set` may give it any type.
     pub fn remove(&mut self, name: &str) -> Option<Value> {
         self.entries.remove(name).map(|p| p.value)
     }
 
+    /// True when the store has a property `name`.
     pub fn contains(&self, name: &str) -> bool {
         self.entries.contains_key(name)
     }
@@ -319,6 +411,11 @@ mod tests {
         );
         let e = store.set("position", Value::Bool(true)).unwrap_err();
         assert_eq!(e.to_string(), "property `position` holds a vec3, not a bool");
+        store.set("count", Value::Int(3)).unwrap();
+        let e = store.get_as::<Arc<str>>("count").unwrap_err();
+        assert_eq!(e.to_string(), "property `count` holds an integer, not a string");
+        let e = store.set("count", Value::String("x".into())).unwrap_err();
+        assert_eq!(e.to_string(), "property `count` holds an integer, not a string");
     }
 
     #[test]

@@ -10,13 +10,16 @@ use crate::{Camera, Light, Material, Mesh, texture::Texture};
 /// One drawable: a mesh with a material at a place, and the values its custom shader reads.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Object {
+    /// Index into [`Scene::meshes`].
     pub mesh: usize,
+    /// Index into [`Scene::materials`].
     pub material: usize,
+    /// The mesh's local space to world space; normals go through its inverse transpose.
     pub world_from_local: Mat4,
     /// The values of the object's properties whose render mask includes the forward pass, in
     /// property-name order, each widened to a vec4 (a float or integer fills x, a bool is 0 or 1,
     /// vec2/vec3 fill xy/xyz, vec4, colours and quaternions all four). At most [`USER_UNIFORMS`]
-    /// reach the shader; they are `c.user[0..]` in a custom shader.
+    /// reach the shader; they are `c.user[0..]` in a custom shader. Every value must be finite.
     pub user_uniforms: Vec<(Arc<str>, glam::Vec4)>,
 }
 
@@ -27,36 +30,99 @@ impl Object {
     }
 }
 
+/// Everything one frame draws, flat and in world space: objects refer to meshes and materials by
+/// index, materials to textures. [`Scene::validate`] checks that the references hold and the
+/// numbers are finite; a hand-built scene should pass it before it reaches the renderer.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scene {
     /// Shared with the world that made the snapshot, so a frame copies handles, not vertices.
     pub meshes: Vec<Arc<Mesh>>,
+    /// Images the materials' texture fields index.
     pub textures: Vec<Arc<Texture>>,
+    /// Surfaces the objects index.
     pub materials: Vec<Material>,
+    /// What is drawn; blended objects are sorted by the renderer, not here.
     pub objects: Vec<Object>,
+    /// Every light, world space; each lights every object within its range.
     pub lights: Vec<Light>,
+    /// The viewpoint, world space.
     pub camera: Camera,
 }
 
 /// How many forward-masked properties of one object reach its custom shader.
 pub const USER_UNIFORMS: usize = 8;
 
+/// A scene the renderer cannot draw, from [`Scene::validate`]. Objects, meshes, materials and
+/// lights are named by their index in the scene.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SceneError {
+    /// An object's mesh index is past the end of [`Scene::meshes`].
     #[error("object {object} refers to mesh {mesh}, but the scene has {count} meshes")]
-    MissingMesh { object: usize, mesh: usize, count: usize },
+    MissingMesh {
+        /// Index of the object.
+        object: usize,
+        /// The mesh index it holds.
+        mesh: usize,
+        /// Meshes the scene has.
+        count: usize,
+    },
+    /// An object's material index is past the end of [`Scene::materials`].
     #[error("object {object} refers to material {material}, but the scene has {count} materials")]
-    MissingMaterial { object: usize, material: usize, count: usize },
+    MissingMaterial {
+        /// Index of the object.
+        object: usize,
+        /// The material index it holds.
+        material: usize,
+        /// Materials the scene has.
+        count: usize,
+    },
+    /// One of a material's texture indices is past the end of [`Scene::textures`].
     #[error("material {material} refers to texture {texture}, but the scene has {count} textures")]
-    MissingTexture { material: usize, texture: usize, count: usize },
+    MissingTexture {
+        /// Index of the material.
+        material: usize,
+        /// The texture index it holds.
+        texture: usize,
+        /// Textures the scene has.
+        count: usize,
+    },
+    /// A mesh breaks the layout contract ([`Mesh::validate`]).
     #[error("mesh {mesh}: {source}")]
-    Mesh { mesh: usize, source: crate::MeshError },
+    Mesh {
+        /// Index of the mesh.
+        mesh: usize,
+        /// What is wrong with it.
+        source: crate::MeshError,
+    },
+    /// An object's `world_from_local` holds a NaN or an infinity.
     #[error("object {object}: its world transform has a value that is not finite (NaN or infinite)")]
-    NonFiniteTransform { object: usize },
+    NonFiniteTransform {
+        /// Index of the object.
+        object: usize,
+    },
+    /// One of an object's [`user_uniforms`](Object::user_uniforms) holds a NaN or an infinity.
+    #[error("object {object}: its user uniform `{property}` is not finite (NaN or infinite)")]
+    NonFiniteUserUniform {
+        /// Index of the object.
+        object: usize,
+        /// The property the uniform comes from.
+        property: Arc<str>,
+    },
+    /// One of a light's numbers holds a NaN or an infinity.
     #[error("light {light}: its {what} is not finite (NaN or infinite)")]
-    NonFiniteLight { light: usize, what: &'static str },
+    NonFiniteLight {
+        /// Index of the light.
+        light: usize,
+        /// Which number: `colour`, `ambient coefficient`, `range`, `position`, `direction`,
+        /// `attenuation` or `cone angle`.
+        what: &'static str,
+    },
+    /// The camera's pose or projection holds a NaN or an infinity.
     #[error("the camera's {what} is not finite (NaN or infinite)")]
-    NonFiniteCamera { what: &'static str },
+    NonFiniteCamera {
+        /// `position, target or up vector`, or `projection`.
+        what: &'static str,
+    },
 }
 
 /// The first of a light's numbers that is not finite, by name.
@@ -124,6 +190,9 @@ impl Scene {
             }
             if !o.world_from_local.is_finite() {
                 return Err(SceneError::NonFiniteTransform { object });
+            }
+            if let Some((property, _)) = o.user_uniforms.iter().find(|(_, v)| !v.is_finite()) {
+                return Err(SceneError::NonFiniteUserUniform { object, property: property.clone() });
             }
         }
         for (light, l) in self.lights.iter().enumerate() {
@@ -207,5 +276,22 @@ mod tests {
         camera.camera = good.camera;
         camera.camera.projection = Projection::Perspective { fov_y: f32::NAN, near: 0.1, far: 10.0 };
         assert_eq!(camera.validate(), Err(SceneError::NonFiniteCamera { what: "projection" }));
+    }
+
+    #[test]
+    fn non_finite_user_uniforms_are_refused_by_object_and_property() {
+        let mut scene = demo::demo_scene(&DemoOptions::default());
+        scene.objects[1].user_uniforms = vec![
+            (Arc::from("glow"), glam::Vec4::new(0.5, 0.0, 0.0, 0.0)),
+            (Arc::from("tint"), glam::Vec4::new(1.0, f32::INFINITY, 0.0, 1.0)),
+        ];
+        let e = scene.validate().unwrap_err();
+        assert_eq!(e, SceneError::NonFiniteUserUniform { object: 1, property: Arc::from("tint") });
+        assert_eq!(e.to_string(), "object 1: its user uniform `tint` is not finite (NaN or infinite)");
+
+        scene.objects[1].user_uniforms[1].1.y = 0.25;
+        assert_eq!(scene.validate(), Ok(()));
+        scene.objects[0].user_uniforms.push((Arc::from("glow"), glam::Vec4::splat(f32::NAN)));
+        assert_eq!(scene.validate(), Err(SceneError::NonFiniteUserUniform { object: 0, property: Arc::from("glow") }));
     }
 }

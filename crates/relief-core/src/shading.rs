@@ -111,9 +111,13 @@ pub fn shininess_to_roughness(shininess: f32) -> f32 {
 pub struct SurfaceParams {
     /// Diffuse colour (Blinn-Phong, Phong) or base colour (PBR), linear.
     pub albedo: Vec3,
+    /// Linear RGB highlight colour (Blinn-Phong, Phong).
     pub specular: Vec3,
+    /// The Blinn-Phong/Phong exponent.
     pub shininess: f32,
+    /// 0..1 (PBR).
     pub metallic: f32,
+    /// Perceptual roughness, 0..1 (PBR).
     pub roughness: f32,
 }
 
@@ -207,6 +211,7 @@ pub fn pbr_terms(n: Vec3, l: Vec3, v: Vec3, p: &SurfaceParams, light_color: Vec3
 /// What one surface point looks like to the lighting code.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Surface {
+    /// World space.
     pub position: Vec3,
     /// Shading normal (after normal mapping), unit.
     pub normal: Vec3,
@@ -217,9 +222,13 @@ pub struct Surface {
 /// The per-term sums of equation 20 over all lights, kept apart for the debug views.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Shaded {
+    /// Σ over lights of ambient coefficient × light colour × ambient albedo × material ambient.
     pub ambient: Vec3,
+    /// Σ of the attenuated diffuse terms.
     pub diffuse: Vec3,
+    /// Σ of the attenuated specular terms.
     pub specular: Vec3,
+    /// The material's emission, once (not per light).
     pub emissive: Vec3,
 }
 
@@ -285,7 +294,7 @@ pub fn shade(surface: &Surface, material: &Material, model: ShadingModel, camera
 
 /// Octahedral encoding of a unit vector into [-1, 1]² (Cigolle et al., "A Survey of Efficient
 /// Representations for Independent Unit Vectors", JCGT 2014): the G-buffer's normal format. The
-/// WGSL twin is `oct_encode` in conventions.wgsl.
+/// WGSL twin is `oct_encode` in relief-render's `shader/normals.wgsl`.
 pub fn oct_encode(n: Vec3) -> glam::Vec2 {
     let p = glam::Vec2::new(n.x, n.y) / (n.x.abs() + n.y.abs() + n.z.abs());
     if n.z >= 0.0 { p } else { oct_wrap(p) }

@@ -6,36 +6,52 @@ pub type TextureId = usize;
 /// Whether texels are sRGB-encoded colour (decoded to linear by the sampler) or linear data.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ColorSpace {
+    /// RGB holds sRGB-encoded colour (diffuse and emissive maps); alpha is linear.
     Srgb,
+    /// The bytes are used as stored: normal, occlusion and metallic-roughness maps, data.
     Linear,
 }
 
+/// How texels are interpolated, for magnification, minification and between mip levels alike.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Filter {
+    /// The closest texel (and the closest mip level): blocky, for pixel art and lookup tables.
     Nearest,
+    /// Bilinear, and trilinear between mip levels.
     #[default]
     Linear,
 }
 
+/// How a texture coordinate outside 0..1 is read along one axis.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Wrap {
+    /// The image tiles: only the fractional part counts.
     #[default]
     Repeat,
+    /// Coordinates are clamped to the edge texels.
     ClampToEdge,
+    /// The image tiles with every other copy mirrored, so edges meet seamlessly.
     MirroredRepeat,
 }
 
+/// An RGBA8 image with its sampling settings. [`Texture::new`] checks the size; code that fills
+/// the fields directly must keep `rgba8.len() == width · height · 4`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
+    /// Width in texels, at least 1.
     pub width: u32,
+    /// Height in texels, at least 1.
     pub height: u32,
     /// Row-major RGBA8, row 0 at the top; `width · height · 4` bytes.
     pub rgba8: Vec<u8>,
+    /// Whether the RGB bytes are sRGB-encoded colour or linear data.
     pub color_space: ColorSpace,
+    /// Interpolation between texels and mip levels.
     pub filter: Filter,
-    /// How texture coordinates outside 0..1 are read, across (U) and down (V) the image; glTF
-    /// samplers set the two independently.
+    /// How texture coordinates outside 0..1 are read across the image (U); glTF samplers set U
+    /// and V independently.
     pub wrap_u: Wrap,
+    /// How texture coordinates outside 0..1 are read down the image (V).
     pub wrap_v: Wrap,
     /// Sample through a full mip chain.
     pub mipmaps: bool,
@@ -48,21 +64,44 @@ pub struct Texture {
 /// One level of a mip chain below the image itself.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MipLevel {
+    /// Width in texels: the level above's halved, at least 1.
     pub width: u32,
+    /// Height in texels: the level above's halved, at least 1.
     pub height: u32,
     /// Row-major RGBA8, as [`Texture::rgba8`].
     pub rgba8: Vec<u8>,
 }
 
+/// Texel data that does not make an image; from [`Texture::new`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TextureError {
+    /// The byte count is not `width · height · 4`.
     #[error("texture is {width}×{height} but has {len} bytes; expected {expected}")]
-    Size { width: u32, height: u32, len: usize, expected: usize },
+    Size {
+        /// Claimed width in texels.
+        width: u32,
+        /// Claimed height in texels.
+        height: u32,
+        /// Bytes given.
+        len: usize,
+        /// Bytes needed: `width · height · 4`.
+        expected: usize,
+    },
+    /// Width or height is 0.
     #[error("texture has a zero dimension ({width}×{height})")]
-    Empty { width: u32, height: u32 },
+    Empty {
+        /// Claimed width in texels.
+        width: u32,
+        /// Claimed height in texels.
+        height: u32,
+    },
 }
 
 impl Texture {
+    /// A `width × height` texture from row-major RGBA8 bytes (top row first), filtered linearly,
+    /// repeating in both directions and mipmapped (the chain built at upload unless
+    /// [`build_mips`](Self::build_mips) runs first). Errors when a side is 0 or the byte count
+    /// is not `width · height · 4`.
     pub fn new(width: u32, height: u32, rgba8: Vec<u8>, color_space: ColorSpace) -> Result<Self, TextureError> {
         if width == 0 || height == 0 {
             return Err(TextureError::Empty { width, height });
@@ -124,6 +163,9 @@ impl Texture {
             })
     }
 
+    /// The RGBA8 bytes at column `x`, row `y` (row 0 at the top), as stored (no sRGB decoding).
+    /// `x < width` and `y < height` are the caller's to keep: a row past the end panics, a column
+    /// past the width reads into the next row.
     pub fn texel(&self, x: u32, y: u32) -> [u8; 4] {
         let i = (y as usize * self.width as usize + x as usize) * 4;
         [self.rgba8[i], self.rgba8[i + 1], self.rgba8[i + 2], self.rgba8[i + 3]]

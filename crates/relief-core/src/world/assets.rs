@@ -23,18 +23,22 @@ impl World {
         MeshId(assets.meshes.len() as u32 - 1)
     }
 
+    /// Adds a texture; materials refer to it by the handle's index.
     pub fn add_texture(&self, texture: Texture) -> TextureId {
         let mut assets = write(&self.inner.assets);
         assets.textures.push(Arc::new(texture));
         TextureId(assets.textures.len() as u32 - 1)
     }
 
+    /// Adds a material. Its texture indices are not checked here, only by
+    /// [`Scene::validate`](crate::scene::Scene::validate) and [`World::update_material`].
     pub fn add_material(&self, material: Material) -> MaterialId {
         let mut assets = write(&self.inner.assets);
         assets.materials.push(material);
         MaterialId(assets.materials.len() as u32 - 1)
     }
 
+    /// A copy of the material; [`WorldError::NoAsset`] for a handle this world never gave out.
     pub fn material(&self, id: MaterialId) -> Result<Material, WorldError> {
         read(&self.inner.assets)
             .materials
@@ -68,10 +72,12 @@ impl World {
         Ok(r)
     }
 
+    /// Meshes added so far (assets are never removed).
     pub fn mesh_count(&self) -> usize {
         read(&self.inner.assets).meshes.len()
     }
 
+    /// Textures added so far (assets are never removed).
     pub fn texture_count(&self) -> usize {
         read(&self.inner.assets).textures.len()
     }

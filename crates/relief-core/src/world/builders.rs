@@ -46,6 +46,8 @@ impl World {
         Ok(id)
     }
 
+    /// A point light at `position` (relative to `parent`) with linear-RGB `color`, intensity 1, no
+    /// ambient term and the default [`Attenuation`].
     pub fn spawn_point_light(
         &self,
         parent: EntityId,
@@ -71,6 +73,8 @@ impl World {
         Ok(id)
     }
 
+    /// A spot light at `position` shining along `direction` (both relative to `parent`), with
+    /// linear-RGB `color`, the default [`Attenuation`] and cone half-angles 0.35 and 0.5 radians.
     pub fn spawn_spot_light(
         &self,
         parent: EntityId,

@@ -78,22 +78,27 @@ impl World {
         Ok(())
     }
 
+    /// True while `id` is spawned and not yet despawned.
     pub fn exists(&self, id: EntityId) -> bool {
         read(&self.inner.entities).contains_key(&id)
     }
 
+    /// The entity's parent; `None` for the root.
     pub fn parent(&self, id: EntityId) -> Result<Option<EntityId>, WorldError> {
         read(&self.inner.hierarchy).get(&id).map(|n| n.parent).ok_or(WorldError::NoEntity(id.0))
     }
 
+    /// The entity's direct children, in the order they were spawned or moved under it.
     pub fn children(&self, id: EntityId) -> Result<Vec<EntityId>, WorldError> {
         read(&self.inner.hierarchy).get(&id).map(|n| n.children.clone()).ok_or(WorldError::NoEntity(id.0))
     }
 
+    /// What the entity is; fixed when it is spawned.
     pub fn kind(&self, id: EntityId) -> Result<EntityKind, WorldError> {
         Ok(self.cell(id)?.kind)
     }
 
+    /// The name given at spawn; names need not be unique.
     pub fn name(&self, id: EntityId) -> Result<String, WorldError> {
         Ok(lock(&self.cell(id)?.state).name.clone())
     }
@@ -130,6 +135,8 @@ impl World {
         Ok(m)
     }
 
+    /// Makes `id` the camera the snapshot looks through. Errors when `id` does not exist or is
+    /// not a camera entity.
     pub fn set_active_camera(&self, id: EntityId) -> Result<(), WorldError> {
         // Held while the choice is recorded, so a concurrent despawn cannot leave a removed
         // camera active.

@@ -61,14 +61,17 @@ pub mod props {
     /// Float, scene units: where a point or spot light ends (glTF's `range`); absent, the range
     /// follows from the attenuation and the 1/256 cut-off.
     pub const RANGE: &str = "range";
-    /// Floats, radians: spot cone half-angles.
+    /// Float, radians: a spot light's fully lit half-angle (0.35 when absent).
     pub const INNER_ANGLE: &str = "inner_angle";
+    /// Float, radians: the half-angle beyond which a spot light gives nothing (0.5 when absent).
     pub const OUTER_ANGLE: &str = "outer_angle";
     /// Float, radians: a perspective camera's vertical field of view.
     pub const FOV_Y: &str = "fov_y";
     /// Float: an orthographic camera's visible height; present means orthographic.
     pub const ORTHO_HEIGHT: &str = "ortho_height";
+    /// Float, scene units: a camera's near-plane distance (0.1 when absent, at least 1e-4).
     pub const NEAR: &str = "near";
+    /// Float, scene units: a camera's far-plane distance (200 when absent, at least twice `near`).
     pub const FAR: &str = "far";
 }
 
@@ -81,12 +84,16 @@ pub struct EntityId(pub u64);
 pub enum EntityKind {
     /// A grouping node: transform and properties only.
     Entity,
+    /// Drawn: its `mesh` with its `material`, at its world transform, while visible.
     Model,
+    /// A viewpoint looking down its local −Z with +Y up; the active one is the snapshot's camera.
     Camera,
+    /// A light source of its `light_type`, placed and aimed (local −Z) by its transform.
     Light,
 }
 
 impl EntityKind {
+    /// The lower-case name messages and scripts use: `entity`, `model`, `camera` or `light`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Entity => "entity",
@@ -97,26 +104,53 @@ impl EntityKind {
     }
 }
 
+/// A world operation that cannot be done; entity ids are the inner numbers of [`EntityId`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum WorldError {
+    /// The entity id was never spawned or has been despawned.
     #[error("entity {0} does not exist (it may have been removed)")]
     NoEntity(u64),
+    /// A property read or write of an existing entity failed.
     #[error("entity {entity} (`{name}`): {source}")]
-    Property { entity: u64, name: String, source: PropertyError },
+    Property {
+        /// The entity's id.
+        entity: u64,
+        /// The entity's name, as given to [`World::spawn`].
+        name: String,
+        /// What was wrong with the property.
+        source: PropertyError,
+    },
+    /// [`World::reparent`] would put an entity below itself.
     #[error("cannot make entity {child} a child of {parent}: {parent} is {child} or one of its descendants")]
-    Cycle { child: u64, parent: u64 },
+    Cycle {
+        /// The entity being moved.
+        child: u64,
+        /// The parent it was to move under.
+        parent: u64,
+    },
+    /// The root was passed to [`World::despawn`] or [`World::reparent`].
     #[error("the root entity cannot be removed or moved")]
     Root,
+    /// A mesh, material or texture handle that this world never handed out.
     #[error("{kind} handle {id} does not exist")]
-    NoAsset { kind: &'static str, id: u32 },
+    NoAsset {
+        /// `mesh`, `material` or `texture`.
+        kind: &'static str,
+        /// The handle's index.
+        id: u32,
+    },
 }
 
 /// A property change, recorded for entities that asked to be told (see [`World::watch`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropertyChange {
+    /// The watched entity.
     pub entity: EntityId,
+    /// The property written.
     pub name: String,
+    /// Its value before the write; `None` when the write created it.
     pub old: Option<Value>,
+    /// The value stored (after an integer's widening to a float).
     pub new: Value,
 }
 
@@ -183,6 +217,7 @@ fn write<T>(m: &RwLock<T>) -> RwLockWriteGuard<'_, T> {
 }
 
 impl World {
+    /// An empty world: only the root entity, no assets, no active camera.
     pub fn new() -> Self {
         let root = EntityId(0);
         let inner = Inner {
@@ -197,6 +232,7 @@ impl World {
         Self { inner: Arc::new(inner) }
     }
 
+    /// The root entity, parent of every top-level entity; it cannot be removed or moved.
     pub fn root(&self) -> EntityId {
         self.inner.root
     }

@@ -99,6 +99,8 @@ impl World {
         Ok(old)
     }
 
+    /// [`set`](Self::set), then the property's render mask (see [`RenderMask`]); the two are
+    /// separate writes, so another thread may see the value before the mask.
     pub fn set_with_mask(&self, id: EntityId, name: &str, value: Value, mask: RenderMask) -> Result<(), WorldError> {
         self.set(id, name, value)?;
         self.with_properties(id, |p| p.set_mask(name, mask))?.map_err(|source| WorldError::Property {
@@ -108,6 +110,7 @@ impl World {
         })
     }
 
+    /// A copy of one property's value; an error when the entity or the property does not exist.
     pub fn get(&self, id: EntityId, name: &str) -> Result<Value, WorldError> {
         let cell = self.cell(id)?;
         let state = lock(&cell.state);
@@ -118,6 +121,7 @@ impl World {
         })
     }
 
+    /// One property as `T`, with a typed error when it is missing or holds another type.
     pub fn get_as<T: FromValue>(&self, id: EntityId, name: &str) -> Result<T, WorldError> {
         let cell = self.cell(id)?;
         let state = lock(&cell.state);
@@ -128,10 +132,14 @@ impl World {
         })
     }
 
+    /// Deletes a property and returns its value (`None` when it had none). The snapshot reads a
+    /// missing engine property as its default, except that a model without `mesh` or `material`
+    /// is not drawn. Not recorded by [`World::watch`].
     pub fn remove_property(&self, id: EntityId, name: &str) -> Result<Option<Value>, WorldError> {
         self.with_properties(id, |p| p.remove(name))
     }
 
+    /// `(name, type, mask)` of every property of the entity, in name order.
     pub fn list(&self, id: EntityId) -> Result<Vec<(String, ValueType, RenderMask)>, WorldError> {
         self.with_properties(id, |p| p.list())
     }
