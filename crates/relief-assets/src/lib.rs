@@ -5,12 +5,15 @@
 //! This crate owns reading files and converting their conventions into Relief's; it never touches
 //! the GPU. Relief's conventions (right-handed, +Y up, UV (0, 0) at the image's top-left, tangent w
 //! with bitangent = cross(n, t) · w up the image) are glTF's, so glTF data is used as stored; OBJ's
-//! V-up texture coordinates are flipped once, in [`geometry::v_up_uv_to_relief`].
+//! V-up texture coordinates (as Assimp's) are flipped once, at import (`v' = 1 − v`), by one
+//! function that every importer needing it shares.
 //!
 //! Bad input is an [`ImportError`] naming the file and the fault, never a panic, and claimed sizes
 //! are checked against the bytes actually present before anything is allocated. What an import
 //! survives (an unreadable texture, replaced by a magenta/black checker; an optional extension it
 //! ignores; sanitised attributes) is listed in [`Imported::warnings`] and logged with `tracing`.
+
+#![warn(missing_docs)]
 
 #[cfg(feature = "assimp")]
 mod assimp;
@@ -41,6 +44,8 @@ pub use scene_build::{AUTO_FOV_Y, default_light_rig, framing_camera};
 pub struct ImportedMesh {
     /// The glTF mesh name (with `#primitive` when it has several) or the OBJ object name.
     pub name: String,
+    /// The geometry in its node's local space and Relief's conventions, tangents included (read
+    /// from the file or generated).
     pub mesh: Mesh,
     /// True when the file supplied the tangents (used unchanged) rather than Relief generating them.
     pub tangents_supplied: bool,
@@ -49,7 +54,10 @@ pub struct ImportedMesh {
 /// A camera as the file describes it; it looks down its node's local −Z with +Y up.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImportedCamera {
+    /// The file's camera name, or its node's name when it has none.
     pub name: String,
+    /// As the file gives it, converted to Relief's form (an orthographic height is the full
+    /// extent, twice glTF's `ymag`; a glTF camera without `zfar` gets a distant far plane).
     pub projection: Projection,
     /// Width / height the camera was authored for, when the file says.
     pub aspect_ratio: Option<f32>,
@@ -58,19 +66,25 @@ pub struct ImportedCamera {
 /// The closed set of punctual light kinds (KHR_lights_punctual).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ImportedLightKind {
+    /// Shines in all directions from its node's origin.
     Point,
-    /// Cone half-angles in radians.
+    /// A cone around the node's local −Z.
     Spot {
+        /// Half-angle of the fully lit core, radians.
         inner_angle: f32,
+        /// Half-angle beyond which nothing is lit, radians.
         outer_angle: f32,
     },
+    /// Parallel light along the node's local −Z.
     Directional,
 }
 
 /// A KHR_lights_punctual light; it shines along its node's local −Z.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImportedLight {
+    /// The file's light name, or its node's name when it has none.
     pub name: String,
+    /// Point, spot (with its cone) or directional.
     pub kind: ImportedLightKind,
     /// Linear RGB.
     pub color: Vec3,
@@ -86,16 +100,23 @@ pub struct ImportedLight {
 /// One node of the imported hierarchy.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImportedNode {
+    /// The file's node name, `node<index>` when it has none, with `#i` appended for the instances
+    /// of `EXT_mesh_gpu_instancing`.
     pub name: String,
     /// Index into [`Imported::nodes`]; always earlier than this node.
     pub parent: Option<usize>,
+    /// Relative to the parent node, in the file's units (glTF: metres).
     pub translation: Vec3,
+    /// Relative to the parent node; unit length.
     pub rotation: Quat,
+    /// Relative to the parent node, applied first.
     pub scale: Vec3,
     /// `(mesh, material)` pairs drawn at this node: indices into [`Imported::meshes`] and
     /// [`Imported::materials`].
     pub instances: Vec<(usize, usize)>,
+    /// The camera at this node, looking down its local −Z.
     pub camera: Option<ImportedCamera>,
+    /// The light at this node, shining along its local −Z.
     pub light: Option<ImportedLight>,
 }
 
@@ -122,6 +143,8 @@ impl ImportedNode {
 /// Everything a model file held, in Relief's types and conventions.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Imported {
+    /// One per glTF primitive, Assimp mesh, or run of OBJ faces (a new run at every `o`, `g` and
+    /// material change); nodes' `instances` index it.
     pub meshes: Vec<ImportedMesh>,
     /// Each texture once per colour space it is used in (a glTF image used both as base colour and
     /// as data appears twice).
@@ -192,6 +215,7 @@ pub struct ImportTimings {
     pub tangents_thread_time: std::time::Duration,
     /// Building every texture's mip chain (in parallel across textures), for every format.
     pub mips: std::time::Duration,
+    /// The whole import, from opening the file to the last mip chain.
     pub total: std::time::Duration,
 }
 

@@ -70,6 +70,7 @@ pub struct SystemClock {
 }
 
 impl SystemClock {
+    /// A clock reading zero now.
     pub fn new() -> Self {
         Self { origin: Instant::now() }
     }
@@ -94,10 +95,12 @@ pub struct FakeClock {
 }
 
 impl FakeClock {
+    /// A clock standing at zero.
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// Moves the clock forward by `by`; every thread sees the new time at once.
     pub fn advance(&self, by: Duration) {
         self.nanos.fetch_add(u64::try_from(by.as_nanos()).unwrap_or(u64::MAX), Ordering::SeqCst);
     }
@@ -114,6 +117,7 @@ impl Clock for FakeClock {
 pub enum AssetState<T> {
     /// Not ready yet (first load, or reload after unloading); holds the placeholder to draw meanwhile.
     Loading(Arc<T>),
+    /// Loaded; the asset itself. During a hot reload this is still the old asset.
     Ready(Arc<T>),
     /// The load failed; the message names the file.
     Failed(String),
@@ -128,6 +132,7 @@ impl<T> AssetState<T> {
         }
     }
 
+    /// True while the placeholder is served (first load, or reload after unloading).
     pub fn is_loading(&self) -> bool {
         matches!(self, Self::Loading(_))
     }
@@ -144,9 +149,11 @@ impl<T> AssetState<T> {
 /// Where a slot stands, read without marking the asset used or triggering a reload.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LoadStatus {
+    /// The first load, or a reload after unloading, is queued or running.
     Loading,
     /// Ready (possibly with a hot reload in flight, which keeps serving the old asset).
     Ready,
+    /// The last load failed; [`Handle::get`] gives the message.
     Failed,
     /// Unloaded by [`AssetManager::collect_idle`]; the next [`Handle::get`] reloads it.
     Unloaded,
@@ -480,6 +487,7 @@ impl TextureUse {
     /// In declaration order.
     pub const ALL: [Self; 3] = [Self::Color, Self::NormalMap, Self::Data];
 
+    /// The colour space the file is decoded in: sRGB for [`TextureUse::Color`], linear otherwise.
     pub fn color_space(self) -> ColorSpace {
         match self {
             Self::Color => ColorSpace::Srgb,
@@ -657,11 +665,14 @@ impl AssetManagerBuilder {
         self
     }
 
+    /// How long a ready asset may go without a [`Handle::get`] before
+    /// [`AssetManager::collect_idle`] unloads it ([`DEFAULT_IDLE_TIMEOUT`] unless set).
     pub fn idle_timeout(mut self, idle_timeout: Duration) -> Self {
         self.idle_timeout = idle_timeout;
         self
     }
 
+    /// The time source for idle tracking ([`SystemClock`] unless set; tests pass a [`FakeClock`]).
     pub fn clock(mut self, clock: Arc<dyn Clock>) -> Self {
         self.clock = clock;
         self
@@ -741,6 +752,7 @@ impl AssetManager {
         Self::builder().build()
     }
 
+    /// A builder starting from the defaults of [`AssetManager::new`].
     pub fn builder() -> AssetManagerBuilder {
         AssetManagerBuilder::default()
     }

@@ -6,7 +6,8 @@
 //! cannot hold, and its errors say nothing of where. Every error here names the file and line.
 //!
 //! OBJ's conventions differ from Relief's in one place only: `vt` has v pointing *up* the image
-//! (origin bottom-left), so every UV goes through [`geometry::v_up_uv_to_relief`] once, here. Positions and
+//! (origin bottom-left), so every UV is flipped (`v' = 1 − v`) once, here, by the function the
+//! importers share for it. Positions and
 //! normals are already right-handed with +Y up. A corner without `vn` gets the smooth normal of its
 //! position over the object's faces (OBJ exporters that omit normals mean a smooth surface); one
 //! without `vt` gets UV (0, 0), as a mesh without UVs does. Tangents come from MikkTSpace where a
@@ -32,6 +33,8 @@ use crate::{ImportError, Imported, ImportedNode};
 pub struct TextureStatement {
     /// `-bm`: bump multiplier (1 when absent).
     pub bump_multiplier: f32,
+    /// The file name after the options, relative to the MTL file; it may hold spaces (each run of
+    /// whitespace becomes one space).
     pub file: String,
 }
 
@@ -513,6 +516,9 @@ fn load_mtl(path: &Path) -> Result<Vec<tobj::Material>, String> {
     parsed.map(|(materials, _)| materials).map_err(|e| e.to_string())
 }
 
+/// Imports an OBJ file and the MTL libraries it names, reading every other file under
+/// `options`' read policy. [`crate::import`] calls it for `.obj`; an unreadable library or texture
+/// is a warning, a malformed OBJ line an [`ImportError::ObjLine`].
 pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, ImportError> {
     let bytes =
         crate::uri::read_bounded(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
