@@ -16,7 +16,7 @@ fn parse(name: &str, source: &str) -> naga::Module {
 }
 
 fn forward_module() -> naga::Module {
-    parse("forward", &forward::forward_source(8))
+    parse("forward", &forward::forward_source(8, &forward::ShaderVariant::default()))
 }
 
 /// A Rust struct's layout: its size and `(field name, offset)` in declaration order.
@@ -145,7 +145,7 @@ fn every_module_parses_and_validates() {
         // The renderer asks for these entry points by name; a rename would only fail at pipeline creation.
         let entries: &[&str] = if name.starts_with("forward") {
             &["vs_tangent", "fs_tangent", "vs_world", "fs_world", "fs_gbuffer"]
-        } else if name == "deferred" {
+        } else if name.starts_with("deferred") {
             &["vs_fullscreen", "fs_deferred"]
         } else {
             &[]
@@ -350,7 +350,9 @@ fn wgsl_code_constants_equal_their_rust_enums() {
     let prefixes = ["VIEW_", "MODEL_", "ALPHA_", "NORMAL_", "LIGHT_"];
     for (_, c) in module.constants.iter() {
         let name = c.name.as_deref().unwrap_or_default();
-        if prefixes.iter().any(|p| name.starts_with(p)) {
+        // Variant constants (NORMAL_MODE, ALPHA_TEST, …) hold codes or flags; they are not codes.
+        let variant = forward::VARIANT_CONSTANTS.contains(&name);
+        if !variant && prefixes.iter().any(|p| name.starts_with(p)) {
             assert!(expected.iter().any(|(e, _)| e == name), "WGSL constant {name} has no Rust enum code");
         }
     }

@@ -58,5 +58,5 @@ fn fs_deferred(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     view.alpha = 1.0;
     view.n_world = n;
     view.light_count = acc.listed;
-    return view_color(frame.view_mode, view);
+    return view_color(VIEW, view);
 }

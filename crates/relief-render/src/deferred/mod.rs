@@ -206,15 +206,16 @@ pub fn gbuffer_pipeline(
     )
 }
 
-/// The full-screen lighting pipeline, writing the target's colour.
+/// The full-screen lighting pipeline for `frame`'s view and culling, writing the target's colour.
 pub fn lighting_pipeline(
     ctx: &GpuContext,
     layout: &wgpu::PipelineLayout,
     format: wgpu::TextureFormat,
+    frame: &crate::forward::FrameVariant,
 ) -> wgpu::RenderPipeline {
     let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("relief deferred.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(deferred_source().into()),
+        label: Some("relief deferred lighting"),
+        source: wgpu::ShaderSource::Wgsl(deferred_source(frame).into()),
     });
     ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("relief deferred lighting"),
@@ -239,8 +240,12 @@ pub fn lighting_pipeline(
     })
 }
 
-/// The deferred lighting module: the shared library, then the full-screen pass (`lighting.wgsl`).
-/// The G-buffer is written by the draw module's `fs_gbuffer` (see [`crate::forward`]).
-pub fn deferred_source() -> String {
-    crate::shader::compose(&crate::shader::LIT_PASS_LIBRARY, &[include_str!("lighting.wgsl")])
+/// The deferred lighting module for `frame`'s view and culling: the shared library, then the
+/// full-screen pass (`lighting.wgsl`). The G-buffer is written by the draw module's `fs_gbuffer`
+/// (see [`crate::forward`]).
+pub fn deferred_source(frame: &crate::forward::FrameVariant) -> String {
+    crate::shader::compose(
+        &[&frame.wgsl()],
+        &[&crate::shader::LIT_PASS_LIBRARY.join("\n"), include_str!("lighting.wgsl")],
+    )
 }

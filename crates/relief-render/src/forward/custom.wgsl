@@ -14,7 +14,7 @@ struct CustomInput {
 // @custom-shade
 
 fn apply_custom(color: vec4<f32>, uv: vec2<f32>, position_world: vec3<f32>, n_world: vec3<f32>) -> vec4<f32> {
-    if frame.view_mode != VIEW_SHADED {
+    if VIEW != VIEW_SHADED {
         return color;
     }
     var c: CustomInput;

@@ -1,5 +1,8 @@
-// The draw passes' material: its bindings (group 1) and the object's (group 2), every texture
-// sampled once, the reflection model's parameters, alpha and normal mapping in world space.
+// The draw passes' material: its bindings (group 1) and the object's (group 2), the textures it
+// has sampled once, the reflection model's parameters, alpha and normal mapping in world space.
+// Each pipeline is compiled for one material feature set (the variant constants HAS_*_TEXTURE,
+// NORMAL_MODE, AUTHORED_MODEL, SHADING_MODEL, UNLIT, ALPHA_TEST, written by forward/variant.rs), so
+// a material pays only for what it uses: the branches on them fold away when the driver compiles.
 
 @group(1) @binding(0) var<uniform> material: Material;
 @group(1) @binding(1) var diffuse_texture: texture_2d<f32>;
@@ -14,12 +17,9 @@
 @group(1) @binding(10) var occlusion_sampler: sampler;
 @group(2) @binding(0) var<uniform> object: Object;
 
-
+// The reflection model lit with: the frame's override, else the material's own (decided on the CPU).
 fn shading_model() -> u32 {
-    if frame.shading_override != MODEL_FROM_MATERIAL {
-        return frame.shading_override;
-    }
-    return material.shading_model;
+    return SHADING_MODEL;
 }
 
 struct Sampled {
@@ -48,44 +48,62 @@ fn tex_uv(slot: u32, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z);
 }
 
-// Every texture is sampled before any branch or discard, as uniform control flow requires.
-// `color` is the vertex colour, which multiplies the base colour as glTF's COLOR_0 does.
+// Every texture is sampled before any branch on pixel values or discard, as uniform control flow
+// requires (the variant constants are uniform). A texture the material lacks is not sampled: its
+// factor stands alone, as a white 1×1 texture would leave it. `color` is the vertex colour, which
+// multiplies the base colour as glTF's COLOR_0 does.
 fn sample_material(uv0: vec2<f32>, uv1: vec2<f32>, color: vec4<f32>) -> Sampled {
     var s: Sampled;
-    let texel = textureSample(diffuse_texture, diffuse_sampler, tex_uv(TEX_DIFFUSE, uv0, uv1)) * color;
+    var texel = color;
+    if HAS_DIFFUSE_TEXTURE {
+        texel = textureSample(diffuse_texture, diffuse_sampler, tex_uv(TEX_DIFFUSE, uv0, uv1)) * color;
+    }
     s.albedo = vec4<f32>(texel.rgb * material.diffuse, texel.a * material.opacity);
-    s.normal_texel = textureSample(normal_texture, normal_sampler, tex_uv(TEX_NORMAL, uv0, uv1)).rgb;
-    s.emissive = material.emissive
-        * textureSample(emissive_texture, emissive_sampler, tex_uv(TEX_EMISSIVE, uv0, uv1)).rgb;
-    let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, tex_uv(TEX_METALLIC_ROUGHNESS, uv0, uv1));
-    s.metallic = material.metallic * mr.b;
-    s.roughness = material.roughness * mr.g;
-    let ao = textureSample(occlusion_texture, occlusion_sampler, tex_uv(TEX_OCCLUSION, uv0, uv1)).r;
-    s.occlusion = 1.0 + material.occlusion_strength * (ao - 1.0);
+    s.normal_texel = vec3<f32>(0.5, 0.5, 1.0);
+    if NORMAL_MODE != NORMAL_NONE {
+        s.normal_texel = textureSample(normal_texture, normal_sampler, tex_uv(TEX_NORMAL, uv0, uv1)).rgb;
+    }
+    s.emissive = material.emissive;
+    if HAS_EMISSIVE_TEXTURE {
+        s.emissive *= textureSample(emissive_texture, emissive_sampler, tex_uv(TEX_EMISSIVE, uv0, uv1)).rgb;
+    }
+    s.metallic = material.metallic;
+    s.roughness = material.roughness;
+    if HAS_METALLIC_ROUGHNESS_TEXTURE {
+        let uv = tex_uv(TEX_METALLIC_ROUGHNESS, uv0, uv1);
+        let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, uv);
+        s.metallic *= mr.b;
+        s.roughness *= mr.g;
+    }
+    s.occlusion = 1.0;
+    if HAS_OCCLUSION_TEXTURE {
+        let ao = textureSample(occlusion_texture, occlusion_sampler, tex_uv(TEX_OCCLUSION, uv0, uv1)).r;
+        s.occlusion = 1.0 + material.occlusion_strength * (ao - 1.0);
+    }
     return s;
 }
 
 // The chosen model's parameters for this material at this pixel.
 fn surface_of(s: Sampled, model: u32) -> SurfaceParams {
-    return convert_surface(material.shading_model, model, s.albedo.rgb, material.specular, material.shininess, s.metallic, s.roughness);
+    return convert_surface(AUTHORED_MODEL, model, s.albedo.rgb, material.specular, material.shininess, s.metallic, s.roughness);
 }
 
 // KHR_materials_unlit: the base colour is the whole result.
 fn is_unlit() -> bool {
-    return material.unlit > 0.5;
+    return UNLIT;
 }
 
 fn alpha_rejected(alpha: f32) -> bool {
-    return material.alpha_mode != ALPHA_OPAQUE && alpha < material.alpha_cutoff;
+    return ALPHA_TEST && alpha < material.alpha_cutoff;
 }
 
 // The map's normal in world space, given the interpolated world frame.
 fn mapped_normal_world(texel: vec3<f32>, f: TangentFrame) -> vec3<f32> {
-    if material.normal_mode == NORMAL_TANGENT {
+    if NORMAL_MODE == NORMAL_TANGENT {
         let n_tangent = decode_tangent_normal(texel, material.normal_scale, material.green_down != 0u);
         return normalize(f.t * n_tangent.x + f.b * n_tangent.y + f.n * n_tangent.z);
     }
-    if material.normal_mode == NORMAL_OBJECT {
+    if NORMAL_MODE == NORMAL_OBJECT {
         return normalize(object.normal_from_local * (texel * 2.0 - 1.0));
     }
     return f.n;
@@ -103,7 +121,7 @@ fn unlit(s: Sampled) -> vec3<f32> {
 // base colour.
 fn view_inputs(acc: LightSum, s: Sampled, n_world: vec3<f32>, frame: TangentFrame, uv: vec2<f32>) -> ViewInputs {
     var v: ViewInputs;
-    v.alpha = select(s.albedo.a, 1.0, material.alpha_mode == ALPHA_OPAQUE);
+    v.alpha = select(s.albedo.a, 1.0, !ALPHA_TEST);
     v.albedo = s.albedo.rgb;
     v.diffuse = acc.diffuse;
     v.specular = acc.specular;

@@ -5,6 +5,10 @@
 //! The tangent-space path is specialised by the number of light vectors it interpolates (see
 //! [`TANGENT_LIGHT_VARIANTS`]).
 
+mod variant;
+
+pub use variant::{FrameVariant, MaterialVariant, ShaderVariant, VARIANT_CONSTANTS};
+
 use crate::shader;
 
 const VERTEX: &str = include_str!("vertex.wgsl");
@@ -28,29 +32,37 @@ pub fn tangent_light_variant(light_count: usize) -> u32 {
 pub const DEFAULT_CUSTOM_SHADE: &str =
     "fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32> {\n    return color;\n}\n";
 
-/// The draw module with `tangent_lights` interpolated light vectors on the tangent-space path
-/// and the built-in (identity) `custom_shade`.
-pub fn forward_source(tangent_lights: u32) -> String {
-    forward_source_with(tangent_lights, DEFAULT_CUSTOM_SHADE)
+/// The draw module with `tangent_lights` interpolated light vectors on the tangent-space path,
+/// the built-in (identity) `custom_shade`, for `variant`.
+pub fn forward_source(tangent_lights: u32, variant: &ShaderVariant) -> String {
+    forward_source_with(tangent_lights, DEFAULT_CUSTOM_SHADE, variant)
 }
 
 /// The draw module with a material's own `custom_shade` (WGSL that defines that function).
-pub fn forward_source_with(tangent_lights: u32, custom_shade: &str) -> String {
+pub fn forward_source_with(tangent_lights: u32, custom_shade: &str, variant: &ShaderVariant) -> String {
     let varyings: String =
         (0..tangent_lights).map(|i| format!("    @location({}) l{i}: vec3<f32>,\n", 7 + i)).collect();
     let vertex: String = (0..tangent_lights)
         .map(|i| format!("    out.l{i} = to_tangent * interpolated_light({i}u, b.position_world);\n"))
         .collect();
-    let fragment: String = (0..tangent_lights).map(|i| format!("        in.l{i},\n")).collect();
+    let fragment: String = (0..tangent_lights)
+        .map(|i| {
+            format!(
+                "        let t{i} = interpolated_light_terms({i}u, in.l{i}, facing, in.position_world, n_tangent, v, p);\n        \
+                 acc.diffuse += t{i}.diffuse;\n        acc.specular += t{i}.specular;\n"
+            )
+        })
+        .collect();
     let tangent_path = TANGENT_PATH
         .replace("    // @tangent-lights-varyings\n", &varyings)
         .replace("    // @tangent-lights-vertex\n", &vertex)
         .replace("        // @tangent-lights-fragment\n", &fragment);
     let custom = CUSTOM.replace("// @custom-shade\n", custom_shade);
-    let variant = format!("const TANGENT_LIGHTS: u32 = {tangent_lights}u;\n");
+    let constants =
+        format!("const TANGENT_LIGHTS: u32 = {tangent_lights}u;\n{}{}", variant.frame.wgsl(), variant.material.wgsl());
     shader::compose(
-        &shader::LIT_PASS_LIBRARY,
-        &[MATERIAL, &custom, VERTEX, &variant, WORLD_PATH, GBUFFER, &tangent_path],
+        &[&constants],
+        &[&shader::LIT_PASS_LIBRARY.join("\n"), MATERIAL, &custom, VERTEX, WORLD_PATH, GBUFFER, &tangent_path],
     )
 }
 
@@ -70,10 +82,12 @@ mod tests {
     #[test]
     fn every_marker_is_expanded() {
         for k in TANGENT_LIGHT_VARIANTS {
-            let source = forward_source(k);
+            let source = forward_source(k, &ShaderVariant::default());
             assert!(!source.contains("@tangent-lights") && !source.contains("@custom-shade"), "variant {k}");
         }
-        assert!(forward_source(2).contains("@location(8) l1: vec3<f32>,"));
-        assert!(!forward_source(2).contains(" l2:"));
+        let two = forward_source(2, &ShaderVariant::default());
+        assert!(two.contains("@location(8) l1: vec3<f32>,"));
+        assert!(two.contains("interpolated_light_terms(1u, in.l1,"));
+        assert!(!two.contains(" l2:") && !two.contains("(2u, in.l2"));
     }
 }

@@ -27,6 +27,26 @@ fn interpolated_light(i: u32, position_world: vec3<f32>) -> vec3<f32> {
     return light_vector_world(lights[i], position_world);
 }
 
+// Light i's terms from its interpolated tangent-space vector; nothing past the frame's lights.
+fn interpolated_light_terms(
+    i: u32,
+    interpolated: vec3<f32>,
+    facing: vec3<f32>,
+    position_world: vec3<f32>,
+    n: vec3<f32>,
+    v: vec3<f32>,
+    p: SurfaceParams,
+) -> Terms {
+    var out: Terms;
+    if i >= frame.light_count {
+        return out;
+    }
+    let light = lights[i];
+    let l = safe_normalize(interpolated * facing);
+    let factor = light_factor(light, light_vector_world(light, position_world));
+    return light_terms(light, shading_model(), n, l, v, factor, p);
+}
+
 @vertex
 fn vs_tangent(v: VertexIn) -> TangentVarying {
     let b = vertex_basis(v);
@@ -50,12 +70,11 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
     if alpha_rejected(s.albedo.a) {
         discard;
     }
-    let culled = frame.culled != 0u;
     // The thesis's fast case needs no per-fragment frame at all: a tangent-space map is used as read
     // and the light vectors arrive in tangent space. The frame is rebuilt only for object-space
     // maps, culled or surplus lights, and the debug views that show world-space vectors.
-    let needs_frame = material.normal_mode == NORMAL_OBJECT || culled || frame.light_count > TANGENT_LIGHTS
-        || frame.view_mode == VIEW_NORMALS || frame.view_mode == VIEW_TANGENTS || frame.view_mode == VIEW_UV;
+    let needs_frame = NORMAL_MODE == NORMAL_OBJECT || CULLED || frame.light_count > TANGENT_LIGHTS
+        || VIEW == VIEW_NORMALS || VIEW == VIEW_TANGENTS || VIEW == VIEW_UV;
     var f: TangentFrame;
     f.t = vec3<f32>(1.0, 0.0, 0.0);
     f.b = vec3<f32>(0.0, 1.0, 0.0);
@@ -69,36 +88,32 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
     let facing = select(vec3<f32>(1.0, -1.0, -1.0), vec3<f32>(1.0), front);
     let to_tangent = tangent_from_world(f);
     var n_tangent = vec3<f32>(0.0, 0.0, 1.0);
-    if material.normal_mode == NORMAL_TANGENT {
+    if NORMAL_MODE == NORMAL_TANGENT {
         n_tangent = decode_tangent_normal(s.normal_texel, material.normal_scale, material.green_down != 0u);
-    } else if material.normal_mode == NORMAL_OBJECT {
+    } else if NORMAL_MODE == NORMAL_OBJECT {
         n_tangent = normalize(to_tangent * mapped_normal_world(s.normal_texel, f));
     }
     let v = normalize(in.v_tangent * facing);
     let model = shading_model();
+    let p = surface_of(s, model);
     var acc: LightSum;
-    if culled {
-        acc = light_all(in.clip.xy, in.position_world, to_tangent, model, n_tangent, v, surface_of(s, model));
+    if CULLED {
+        acc = light_all(in.clip.xy, in.position_world, to_tangent, model, n_tangent, v, p);
     } else {
         acc.listed = frame.light_count;
-        var interpolated = array<vec3<f32>, TANGENT_LIGHTS>(
-            // @tangent-lights-fragment
-        );
-        for (var i = 0u; i < frame.light_count; i++) {
+        // The first TANGENT_LIGHTS lights, one statement each, from their interpolated vectors
+        // (unrolled, so no local array is indexed per pixel).
+        // @tangent-lights-fragment
+        for (var i = TANGENT_LIGHTS; i < frame.light_count; i++) {
             let light = lights[i];
-            var l: vec3<f32>;
-            if i < TANGENT_LIGHTS {
-                l = safe_normalize(interpolated[i] * facing);
-            } else {
-                l = to_tangent * light_direction_world(light, in.position_world);
-            }
-            let factor = light_factor(light, in.position_world);
-            let terms = light_terms(light, model, n_tangent, l, v, factor, surface_of(s, model));
+            let to_light = light_vector_world(light, in.position_world);
+            let l = to_tangent * safe_normalize(to_light);
+            let terms = light_terms(light, model, n_tangent, l, v, light_factor(light, to_light), p);
             acc.diffuse += terms.diffuse;
             acc.specular += terms.specular;
         }
     }
     let n_world = f.t * n_tangent.x + f.b * n_tangent.y + f.n * n_tangent.z;
-    let color = view_color(frame.view_mode, view_inputs(acc, s, n_world, f, in.uv));
+    let color = view_color(VIEW, view_inputs(acc, s, n_world, f, in.uv));
     return apply_custom(color, in.uv, in.position_world, normalize(n_world));
 }

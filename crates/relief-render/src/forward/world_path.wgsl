@@ -45,6 +45,6 @@ fn fs_world(in: WorldVarying, @builtin(front_facing) front: bool) -> @location(0
     let identity = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
     let model = shading_model();
     let acc = light_all(in.clip.xy, in.position_world, identity, model, n, v, surface_of(s, model));
-    let color = view_color(frame.view_mode, view_inputs(acc, s, n, f, in.uv));
+    let color = view_color(VIEW, view_inputs(acc, s, n, f, in.uv));
     return apply_custom(color, in.uv, in.position_world, n);
 }

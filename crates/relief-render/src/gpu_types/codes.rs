@@ -5,7 +5,7 @@
 use relief_core::{AlphaMode, LightKind, NormalMapMode, ShadingModel};
 
 /// What the fragment shader writes (the `--view` option).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum ViewMode {
     /// Full lighting.
     #[default]

@@ -193,9 +193,9 @@ pub struct Renderer {
     material_layout: wgpu::BindGroupLayout,
     object_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    /// One module per tangent-light variant (see `forward::TANGENT_LIGHT_VARIANTS`) and custom
-    /// shader, compiled on first use.
-    modules: HashMap<(u32, u64), wgpu::ShaderModule>,
+    /// One module per tangent-light variant (see `forward::TANGENT_LIGHT_VARIANTS`), custom shader
+    /// and feature variant (`forward::ShaderVariant`), compiled on first use.
+    modules: pipelines::ModuleCache,
     /// Custom shader sources by id, validated once.
     custom_shaders: HashMap<u64, Arc<str>>,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
@@ -311,7 +311,7 @@ impl Renderer {
             self.ensure_pipeline(ctx, *key);
         }
         if list.pipeline == Pipeline::Deferred {
-            self.ensure_deferred(ctx, target.size());
+            self.ensure_deferred(ctx, target.size(), &list);
         }
 
         let mut encoder =

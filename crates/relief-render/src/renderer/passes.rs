@@ -112,14 +112,14 @@ pub(super) fn gbuffer(
         frame.depth(wgpu::LoadOp::Clear(1.0), frame.store(index, Resource::Depth)),
     );
     pass.set_bind_group(0, frame.frame_bind_group, &[]);
-    let two_sided = |i: usize| frame.list.keys[i].double_sided;
-    draw_objects(&mut pass, frame, &frame.list.gbuffer, |i| &state.gbuffer_pipelines[usize::from(two_sided(i))]);
+    let key = |i: usize| (frame.list.keys[i].variant.material, frame.list.keys[i].double_sided);
+    draw_objects(&mut pass, frame, &frame.list.gbuffer, |i| &state.gbuffer_pipelines[&key(i)]);
 }
 
 /// Deferred: one full-screen triangle lights every pixel from the G-buffer into the output.
 pub(super) fn deferred_lighting(encoder: &mut wgpu::CommandEncoder, frame: &FrameContext<'_>, state: &DeferredState) {
     let mut pass = begin(encoder, "relief deferred lighting", &[frame.color(wgpu::LoadOp::Clear(frame.clear))], None);
-    pass.set_pipeline(&state.lighting_pipeline);
+    pass.set_pipeline(&state.lighting_pipelines[&frame.list.frame]);
     pass.set_bind_group(0, frame.frame_bind_group, &[]);
     pass.set_bind_group(1, &state.bind_group, &[]);
     pass.draw(0..3, 0..1);

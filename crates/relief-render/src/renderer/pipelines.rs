@@ -5,10 +5,14 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use super::render_list::PipelineKey;
+use super::render_list::{PipelineKey, RenderList};
 use super::{NormalPath, RenderError, Renderer};
 use crate::deferred::{self, GBuffer};
+use crate::forward::{FrameVariant, MaterialVariant, ShaderVariant};
 use crate::{GpuContext, forward};
+
+/// Shader modules by tangent-light variant, custom shader id and feature variant.
+pub(super) type ModuleCache = HashMap<(u32, u64, ShaderVariant), wgpu::ShaderModule>;
 
 /// The pipeline-key hash of a custom shader source.
 fn shader_id(source: &str) -> u64 {
@@ -22,26 +26,30 @@ fn shader_id(source: &str) -> u64 {
 #[derive(Debug)]
 pub(super) struct DeferredState {
     gbuffer_layout: wgpu::BindGroupLayout,
-    /// Single-sided, then double-sided.
-    pub(super) gbuffer_pipelines: [wgpu::RenderPipeline; 2],
-    pub(super) lighting_pipeline: wgpu::RenderPipeline,
+    lighting_layout: wgpu::PipelineLayout,
+    /// By material variant and double-sidedness.
+    pub(super) gbuffer_pipelines: HashMap<(MaterialVariant, bool), wgpu::RenderPipeline>,
+    /// By the frame's view and culling.
+    pub(super) lighting_pipelines: HashMap<FrameVariant, wgpu::RenderPipeline>,
     pub(super) gbuffer: GBuffer,
     pub(super) bind_group: wgpu::BindGroup,
 }
 
 impl Renderer {
     pub(super) fn module<'a>(
-        modules: &'a mut HashMap<(u32, u64), wgpu::ShaderModule>,
+        modules: &'a mut ModuleCache,
         custom: &HashMap<u64, Arc<str>>,
         ctx: &GpuContext,
         tangent_lights: u32,
         shader: u64,
+        variant: ShaderVariant,
     ) -> &'a wgpu::ShaderModule {
-        modules.entry((tangent_lights, shader)).or_insert_with(|| {
+        modules.entry((tangent_lights, shader, variant)).or_insert_with(|| {
             let custom_shade = custom.get(&shader).map_or(forward::DEFAULT_CUSTOM_SHADE, |s| s);
+            let source = forward::forward_source_with(tangent_lights, custom_shade, &variant);
             ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("relief forward.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(forward::forward_source_with(tangent_lights, custom_shade).into()),
+                label: Some("relief forward"),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
             })
         })
     }
@@ -67,7 +75,9 @@ impl Renderer {
         if self.custom_shaders.contains_key(&id) {
             return Ok(id);
         }
-        let full = forward::forward_source_with(8, source);
+        // Checked once, in the default variant: the variant constants do not change what the
+        // custom function may use.
+        let full = forward::forward_source_with(8, source, &ShaderVariant::default());
         let module = wgpu::naga::front::wgsl::parse_str(&full)
             .map_err(|e| RenderError::Shader { material, message: e.emit_to_string(&full) })?;
         wgpu::naga::valid::Validator::new(
@@ -85,7 +95,8 @@ impl Renderer {
         if self.pipelines.contains_key(&key) {
             return;
         }
-        let module = Self::module(&mut self.modules, &self.custom_shaders, ctx, key.tangent_lights, key.shader);
+        let module =
+            Self::module(&mut self.modules, &self.custom_shaders, ctx, key.tangent_lights, key.shader, key.variant);
         let (vs, fs) = match key.path {
             NormalPath::TangentSpace => ("vs_tangent", "fs_tangent"),
             NormalPath::WorldSpace => ("vs_world", "fs_world"),
@@ -113,31 +124,43 @@ impl Renderer {
         self.pipelines.insert(key, pipeline);
     }
 
-    /// Creates the deferred pipelines on first use and (re)sizes the G-buffer to the target.
-    pub(super) fn ensure_deferred(&mut self, ctx: &GpuContext, size: (u32, u32)) {
+    /// Creates the deferred state on first use, (re)sizes the G-buffer to the target, and compiles
+    /// the G-buffer and lighting pipelines `list` needs that do not exist yet.
+    pub(super) fn ensure_deferred(&mut self, ctx: &GpuContext, size: (u32, u32), list: &RenderList) {
         if let Some(state) = self.deferred.as_mut().filter(|s| s.gbuffer.size != size) {
             state.gbuffer = GBuffer::new(ctx, size.0, size.1);
             state.bind_group = deferred::gbuffer_bind_group(ctx, &state.gbuffer_layout, &state.gbuffer);
         }
-        if self.deferred.is_none() {
+        let state = self.deferred.get_or_insert_with(|| {
             let gbuffer_layout = deferred::gbuffer_layout(ctx);
             let lighting_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("relief deferred lighting"),
                 bind_group_layouts: &[Some(&self.frame_layout), Some(&gbuffer_layout)],
                 immediate_size: 0,
             });
-            let module = Self::module(&mut self.modules, &self.custom_shaders, ctx, 1, 0);
             let gbuffer = GBuffer::new(ctx, size.0, size.1);
-            self.deferred = Some(DeferredState {
-                gbuffer_pipelines: [
-                    deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module, false),
-                    deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module, true),
-                ],
-                lighting_pipeline: deferred::lighting_pipeline(ctx, &lighting_layout, self.format),
+            DeferredState {
+                gbuffer_pipelines: HashMap::new(),
+                lighting_pipelines: HashMap::new(),
                 bind_group: deferred::gbuffer_bind_group(ctx, &gbuffer_layout, &gbuffer),
                 gbuffer,
                 gbuffer_layout,
-            });
+                lighting_layout,
+            }
+        });
+        for &i in &list.gbuffer {
+            let key = list.keys[i];
+            let entry = (key.variant.material, key.double_sided);
+            if let std::collections::hash_map::Entry::Vacant(slot) = state.gbuffer_pipelines.entry(entry) {
+                // The G-buffer stage does not depend on the view or culling: one module per material.
+                let variant = ShaderVariant { frame: FrameVariant::default(), material: key.variant.material };
+                let module = Self::module(&mut self.modules, &self.custom_shaders, ctx, 1, 0, variant);
+                slot.insert(deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module, key.double_sided));
+            }
         }
+        state
+            .lighting_pipelines
+            .entry(list.frame)
+            .or_insert_with(|| deferred::lighting_pipeline(ctx, &state.lighting_layout, self.format, &list.frame));
     }
 }

@@ -126,6 +126,7 @@ mod tests {
             custom_opaque,
             blended,
             keys: Vec::new(),
+            frame: crate::forward::FrameVariant::default(),
         }
     }
 

@@ -8,7 +8,7 @@ use relief_core::scene::Scene;
 
 use super::{FrameOptions, NormalPath, Pipeline};
 use crate::ViewMode;
-use crate::forward;
+use crate::forward::{self, FrameVariant, MaterialVariant, ShaderVariant};
 
 /// Everything that selects a compiled forward pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -24,6 +24,8 @@ pub struct PipelineKey {
     pub shader: u64,
     /// Back faces are drawn too (no culling).
     pub double_sided: bool,
+    /// The material features, view and culling its shader is compiled for.
+    pub variant: ShaderVariant,
 }
 
 /// Why a frame asked for deferred shading is drawn forward.
@@ -52,6 +54,8 @@ pub struct RenderList {
     pub blended: Vec<usize>,
     /// Per object: the forward pipeline it is drawn with.
     pub keys: Vec<PipelineKey>,
+    /// The view and culling the frame's lit passes are compiled for.
+    pub frame: FrameVariant,
 }
 
 impl RenderList {
@@ -66,6 +70,7 @@ impl RenderList {
             _ => 1,
         };
         let material_of = |i: usize| &scene.materials[scene.objects[i].material];
+        let frame = FrameVariant::new(options.view, options.culling, &scene.lights);
         let shader_of = |i: usize| material_shaders.get(scene.objects[i].material).copied().unwrap_or(0);
         let keys = (0..scene.objects.len())
             .map(|i| PipelineKey {
@@ -74,6 +79,10 @@ impl RenderList {
                 tangent_lights,
                 shader: shader_of(i),
                 double_sided: material_of(i).double_sided,
+                variant: ShaderVariant {
+                    frame,
+                    material: MaterialVariant::of(material_of(i), options.shading_override),
+                },
             })
             .collect::<Vec<_>>();
         let view_from_world = scene.camera.view_from_world();
@@ -86,7 +95,7 @@ impl RenderList {
         // View space looks down −Z: the most negative z is the farthest, drawn first.
         blended.sort_by(|&a, &b| depth_of(a).total_cmp(&depth_of(b)));
         let (custom_opaque, gbuffer): (Vec<usize>, Vec<usize>) = opaque.iter().partition(|&&i| keys[i].shader != 0);
-        Self { pipeline, fallback, opaque, gbuffer, custom_opaque, blended, keys }
+        Self { pipeline, fallback, opaque, gbuffer, custom_opaque, blended, keys, frame }
     }
 }
 
@@ -194,5 +203,30 @@ mod tests {
     fn mesh_centres_are_bounding_box_centres() {
         assert_eq!(mesh_center(&[]), Vec3::ZERO);
         assert_eq!(mesh_center(&[Vec3::new(-1.0, 0.0, 2.0), Vec3::new(3.0, 4.0, 2.0)]), Vec3::new(1.0, 2.0, 2.0));
+    }
+
+    #[test]
+    fn each_object_is_keyed_by_its_materials_features_and_the_frames_view() {
+        use crate::gpu_types::{normal_mode_code, shading_model_code};
+        use relief_core::{NormalMapMode, ShadingModel};
+        let scene = scene();
+        let shaders = vec![0; scene.materials.len()];
+        let options = FrameOptions { view: ViewMode::Specular, culling: false, ..FrameOptions::default() };
+        let list = RenderList::build(&scene, &options, &centers(&scene), &shaders);
+        // The demo: the left cube is diffuse only, the right one normal-mapped; both textured.
+        let (left, right) = (list.keys[0].variant.material, list.keys[1].variant.material);
+        assert_eq!(left.normal_mode, normal_mode_code(NormalMapMode::None));
+        assert_eq!(right.normal_mode, normal_mode_code(NormalMapMode::TangentSpace));
+        assert!(left.diffuse_texture && right.diffuse_texture && !left.emissive_texture);
+        assert_ne!(list.keys[0], list.keys[1], "different features, different pipelines");
+        assert!(list.keys[2].variant.material.alpha_test, "the glass is alpha-tested");
+        assert_eq!(list.frame, FrameVariant::new(ViewMode::Specular, false, &scene.lights));
+        assert_eq!(list.frame.unrolled_lights, 1, "the demo's one light is unrolled");
+        assert!(list.keys.iter().all(|k| k.variant.frame == list.frame));
+
+        let pbr = FrameOptions { shading_override: Some(ShadingModel::Pbr), ..options };
+        let list = RenderList::build(&scene, &pbr, &centers(&scene), &shaders);
+        assert_eq!(list.keys[0].variant.material.shading_model, shading_model_code(ShadingModel::Pbr));
+        assert_eq!(list.keys[0].variant.material.authored_model, shading_model_code(ShadingModel::BlinnPhong));
     }
 }

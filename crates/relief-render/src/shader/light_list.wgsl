@@ -22,14 +22,14 @@ fn cluster_index(frag_xy: vec2<f32>, position_world: vec3<f32>) -> u32 {
 
 // (first, count): where this fragment's lights are, in cluster_indices or (unculled) in lights.
 fn light_span(frag_xy: vec2<f32>, position_world: vec3<f32>) -> vec2<u32> {
-    if frame.culled == 0u {
+    if !CULLED {
         return vec2<u32>(0u, frame.light_count);
     }
     return cluster_headers[cluster_index(frag_xy, position_world)];
 }
 
 fn light_at(span: vec2<u32>, i: u32) -> u32 {
-    if frame.culled == 0u {
+    if !CULLED {
         return i;
     }
     return cluster_indices[span.x + i];
@@ -43,8 +43,35 @@ struct LightSum {
     listed: u32,
 };
 
-// Sum of every reaching light's terms for a surface point, lit in the space `space_from_world`
-// maps to (identity for world-space lighting, the TBN transpose for tangent space).
+// One light's terms added to `acc`, for a surface point lit in the space `space_from_world` maps
+// to (identity for world-space lighting, the TBN transpose for tangent space).
+fn add_light(
+    acc: ptr<function, LightSum>,
+    light: Light,
+    position_world: vec3<f32>,
+    space_from_world: mat3x3<f32>,
+    model: u32,
+    n: vec3<f32>,
+    v: vec3<f32>,
+    p: SurfaceParams,
+) {
+    let to_light = light_vector_world(light, position_world);
+    let factor = light_factor(light, to_light);
+    // Listed lights whose range ends short of this pixel (clusters are boxes, ranges spheres) add
+    // nothing; skip their shading.
+    if factor <= 0.0 {
+        return;
+    }
+    let l = space_from_world * safe_normalize(to_light);
+    let t = light_terms(light, model, n, l, v, factor, p);
+    (*acc).diffuse += t.diffuse;
+    (*acc).specular += t.specular;
+}
+
+// Sum of every reaching light's terms for a surface point (see add_light). Unculled, the first
+// UNROLLED_LIGHTS lights (a variant constant: 0, 1, 2, 4 or 8) are one statement each with a
+// constant index, which software rasterisers run far faster than a loop over the light buffer;
+// the loop takes the rest, and every light of a culled frame.
 fn light_all(
     frag_xy: vec2<f32>,
     position_world: vec3<f32>,
@@ -57,18 +84,36 @@ fn light_all(
     var acc: LightSum;
     let span = light_span(frag_xy, position_world);
     acc.listed = span.y;
-    for (var i = 0u; i < span.y; i++) {
-        let light = lights[light_at(span, i)];
-        let factor = light_factor(light, position_world);
-        // Listed lights whose range ends short of this pixel (clusters are boxes, ranges spheres)
-        // add nothing; skip their shading.
-        if factor <= 0.0 {
-            continue;
+    var first = 0u;
+    if !CULLED {
+        if UNROLLED_LIGHTS > 0u && span.y > 0u {
+            add_light(&acc, lights[0u], position_world, space_from_world, model, n, v, p);
         }
-        let l = space_from_world * light_direction_world(light, position_world);
-        let t = light_terms(light, model, n, l, v, factor, p);
-        acc.diffuse += t.diffuse;
-        acc.specular += t.specular;
+        if UNROLLED_LIGHTS > 1u && span.y > 1u {
+            add_light(&acc, lights[1u], position_world, space_from_world, model, n, v, p);
+        }
+        if UNROLLED_LIGHTS > 2u && span.y > 2u {
+            add_light(&acc, lights[2u], position_world, space_from_world, model, n, v, p);
+        }
+        if UNROLLED_LIGHTS > 3u && span.y > 3u {
+            add_light(&acc, lights[3u], position_world, space_from_world, model, n, v, p);
+        }
+        if UNROLLED_LIGHTS > 4u && span.y > 4u {
+            add_light(&acc, lights[4u], position_world, space_from_world, model, n, v, p);
+        }
+        if UNROLLED_LIGHTS > 5u && span.y > 5u {
+            add_light(&acc, lights[5u], position_world, space_from_world, model, n, v, p);
+        }
+        if UNROLLED_LIGHTS > 6u && span.y > 6u {
+            add_light(&acc, lights[6u], position_world, space_from_world, model, n, v, p);
+        }
+        if UNROLLED_LIGHTS > 7u && span.y > 7u {
+            add_light(&acc, lights[7u], position_world, space_from_world, model, n, v, p);
+        }
+        first = min(UNROLLED_LIGHTS, span.y);
+    }
+    for (var i = first; i < span.y; i++) {
+        add_light(&acc, lights[light_at(span, i)], position_world, space_from_world, model, n, v, p);
     }
     return acc;
 }

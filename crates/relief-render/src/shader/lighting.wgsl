@@ -88,26 +88,35 @@ fn pbr_terms(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, p: SurfaceParams, light_c
     return out;
 }
 
+// The per-light functions below avoid branching on pixel values where a select gives the same
+// result: a software rasteriser runs a branch that differs between the pixels of one SIMD group
+// both ways, with masks, and the light loop is where the time goes.
+
 fn pow_positive(x: f32, e: f32) -> f32 {
-    if x <= 0.0 {
-        return 0.0;
-    }
-    return pow(x, e);
+    return select(0.0, pow(max(x, 1e-30), e), x > 0.0);
 }
 
 fn attenuation_factor(a: vec3<f32>, range: f32, d: f32) -> f32 {
     let denominator = a.x + a.y * d + a.z * d * d;
-    var f = 1.0;
-    if denominator > 1.1920929e-7 {
-        f = 1.0 / denominator;
+    let f = select(1.0, 1.0 / denominator, denominator > 1.1920929e-7);
+    // The range window (relief_core::light::range_window); a range of 0 means none.
+    let x = d / max(range, 1e-30);
+    let t = clamp(1.0 - x * x * x * x, 0.0, 1.0);
+    return select(f, f * t * t, range > 0.0);
+}
+
+// Whether `light` is of `kind` (a LIGHT_* code). LIGHT_KINDS, a variant constant, has a bit per
+// kind the frame's lights use, so with one kind in the frame (the common case: all point lights)
+// the test is a constant and the branches on it fold away.
+fn light_is(light: Light, kind: u32) -> bool {
+    let bit = 1u << kind;
+    if (LIGHT_KINDS & bit) == 0u {
+        return false;
     }
-    // The range window (relief_core::light::range_window).
-    if range > 0.0 {
-        let x = d / range;
-        let t = clamp(1.0 - x * x * x * x, 0.0, 1.0);
-        f = f * t * t;
+    if LIGHT_KINDS == bit {
+        return true;
     }
-    return f;
+    return light.light_kind == kind;
 }
 
 fn spot_smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
@@ -127,25 +136,20 @@ fn safe_normalize(x: vec3<f32>) -> vec3<f32> {
 // it linearly across a triangle; unit length for directional lights. The one place a light's
 // position or direction is read.
 fn light_vector_world(light: Light, position_world: vec3<f32>) -> vec3<f32> {
-    if light.light_kind == LIGHT_DIRECTIONAL {
+    if light_is(light, LIGHT_DIRECTIONAL) {
         return -normalize(light.position.xyz);
     }
     return light.position.xyz - position_world;
 }
 
-// Unit direction from the surface to the light, in world space.
-fn light_direction_world(light: Light, position_world: vec3<f32>) -> vec3<f32> {
-    return safe_normalize(light_vector_world(light, position_world));
-}
-
 // Attenuation (equation 21) with the range window, times the spot cone; 1 for directional lights.
-fn light_factor(light: Light, position_world: vec3<f32>) -> f32 {
-    if light.light_kind == LIGHT_DIRECTIONAL {
+// `to_light` is light_vector_world's result, computed once per light and pixel by the caller.
+fn light_factor(light: Light, to_light: vec3<f32>) -> f32 {
+    if light_is(light, LIGHT_DIRECTIONAL) {
         return 1.0;
     }
-    let to_light = light_vector_world(light, position_world);
     var factor = attenuation_factor(light.attenuation, light.range, length(to_light));
-    if light.light_kind == LIGHT_SPOT {
+    if light_is(light, LIGHT_SPOT) {
         let l = safe_normalize(to_light);
         factor = factor * spot_smoothstep(light.spot_cos_outer, light.spot_cos_inner, dot(-l, light.spot_direction));
     }
@@ -164,17 +168,17 @@ fn light_terms(light: Light, model: u32, n: vec3<f32>, l: vec3<f32>, v: vec3<f32
     }
     let n_dot_l = dot(n, l);
     out.diffuse = factor * max(0.0, n_dot_l) * light.color.rgb * p.albedo;
-    var s = 0.0;
-    if n_dot_l > 0.0 {
-        if model == MODEL_PHONG {
-            s = pow_positive(dot(v, reflect(-l, n)), p.shininess);
-        } else {
-            let h_sum = v + l;
-            let h_len = length(h_sum);
-            let h = select(vec3<f32>(0.0), h_sum / h_len, h_len > 0.0);
-            s = pow_positive(dot(n, h), p.shininess);
-        }
+    var cos_angle: f32;
+    if model == MODEL_PHONG {
+        cos_angle = dot(v, reflect(-l, n));
+    } else {
+        let h_sum = v + l;
+        let h_len = length(h_sum);
+        let h = select(vec3<f32>(0.0), h_sum / h_len, h_len > 0.0);
+        cos_angle = dot(n, h);
     }
+    // No highlight where the light is behind the surface.
+    let s = select(0.0, pow_positive(cos_angle, p.shininess), n_dot_l > 0.0);
     out.specular = factor * s * p.specular * light.color.rgb;
     return out;
 }

@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use relief_core::demo::{self, DemoOptions};
-use relief_render::{FrameOptions, NormalPath, Pipeline, RenderTarget, Renderer};
+use relief_render::{FrameOptions, GpuContext, NormalPath, OffscreenTarget, Pipeline, RenderTarget, Renderer};
 
 use super::args::BenchArgs;
 use super::stats::median;
@@ -16,6 +16,10 @@ struct Case {
     normal_mapped: bool,
     path: NormalPath,
 }
+
+/// The small frame of the fixed-cost row: a tenth of 1920×1080 each way, so per-pixel work is a
+/// hundredth and what remains is per frame (submission, uniforms, passes, readiness waits).
+const SMALL: (u32, u32) = (192, 108);
 
 const CASES: [Case; 3] = [
     Case { name: "(a) diffuse only", normal_mapped: false, path: NormalPath::WorldSpace },
@@ -78,5 +82,30 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         println!("ratio b/a (cost of normal mapping, tangent path): {:.3}", medians[1] / medians[0]);
         println!("ratio c/b (world-space path vs tangent-space path): {:.3}", medians[2] / medians[1]);
     }
+    small_frame_row(args, &ctx)?;
+    Ok(())
+}
+
+/// Case (a) with one light at [`SMALL`]: the frame's fixed cost, beside the per-pixel cost above.
+fn small_frame_row(args: &BenchArgs, ctx: &GpuContext) -> anyhow::Result<()> {
+    let target = OffscreenTarget::new(ctx, SMALL.0, SMALL.1, args.gpu.samples(Pipeline::Forward))?;
+    let mut renderer = Renderer::new(ctx, target.format(), target.sample_count());
+    let scene = demo::demo_scene(&DemoOptions { normal_mapped: (false, false), ..DemoOptions::default() });
+    let mut gpu_scene = renderer.upload(ctx, &scene)?;
+    let options = FrameOptions { normal_path: NormalPath::WorldSpace, culling: false, ..FrameOptions::default() };
+    let mut times = Vec::new();
+    for round in 0..args.frames + 3 {
+        let start = Instant::now();
+        renderer.render(ctx, &mut gpu_scene, &scene, &target, &options)?;
+        ctx.wait_idle();
+        if round >= 3 {
+            times.push(start.elapsed().as_secs_f64() * 1000.0);
+        }
+    }
+    let min = times.iter().copied().fold(f64::MAX, f64::min);
+    println!("\nfixed cost: {}×{} (a hundredth of the pixels), 1 light:", SMALL.0, SMALL.1);
+    println!("| case | median frame (ms) | min (ms) |");
+    println!("|---|---:|---:|");
+    println!("| (a) diffuse only, {}×{} | {:.2} | {min:.2} |", SMALL.0, SMALL.1, median(times));
     Ok(())
 }
