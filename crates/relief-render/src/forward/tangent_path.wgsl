@@ -24,7 +24,7 @@ fn interpolated_light(i: u32, position_world: vec3<f32>) -> vec3<f32> {
     if i >= frame.light_count {
         return vec3<f32>(0.0, 0.0, 1.0);
     }
-    return light_vector_world(lights[i], position_world);
+    return light_vector_world(frame.first_lights[i], position_world);
 }
 
 // Light i's terms from its interpolated tangent-space vector; nothing past the frame's lights.
@@ -41,7 +41,7 @@ fn interpolated_light_terms(
     if i >= frame.light_count {
         return out;
     }
-    let light = lights[i];
+    let light = frame.first_lights[i];
     let l = safe_normalize(interpolated * facing);
     let factor = light_factor(light, light_vector_world(light, position_world));
     return light_terms(light, shading_model(), n, l, v, factor, p);

@@ -55,7 +55,15 @@ pub struct FrameRaw {
     pub target_size: [f32; 2],
     /// Padding to the WGSL layout; zero.
     pub _pad0: [f32; 2],
+    /// The scene's first [`FIRST_LIGHTS`] lights again (zero past the end), so that unculled
+    /// frames read the lights they unroll from this uniform rather than the storage buffer:
+    /// software rasterisers load uniforms at a constant index far more cheaply.
+    pub first_lights: [LightRaw; FIRST_LIGHTS],
 }
+
+/// How many lights [`FrameRaw::first_lights`] repeats: the largest tangent-light and unrolled
+/// variant.
+pub const FIRST_LIGHTS: usize = 8;
 
 /// Per-frame settings that go into [`FrameRaw`] beside the camera.
 #[derive(Clone, Copy, Debug)]
@@ -101,6 +109,9 @@ impl FrameRaw {
             time: settings.time,
             target_size: [grid.width as f32, grid.height as f32],
             _pad0: [0.0; 2],
+            first_lights: std::array::from_fn(|i| {
+                settings.lights.get(i).map_or_else(LightRaw::zeroed, LightRaw::from_light)
+            }),
         }
     }
 }

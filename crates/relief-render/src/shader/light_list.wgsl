@@ -87,28 +87,28 @@ fn light_all(
     var first = 0u;
     if !CULLED {
         if UNROLLED_LIGHTS > 0u && span.y > 0u {
-            add_light(&acc, lights[0u], position_world, space_from_world, model, n, v, p);
+            add_light(&acc, frame.first_lights[0u], position_world, space_from_world, model, n, v, p);
         }
         if UNROLLED_LIGHTS > 1u && span.y > 1u {
-            add_light(&acc, lights[1u], position_world, space_from_world, model, n, v, p);
+            add_light(&acc, frame.first_lights[1u], position_world, space_from_world, model, n, v, p);
         }
         if UNROLLED_LIGHTS > 2u && span.y > 2u {
-            add_light(&acc, lights[2u], position_world, space_from_world, model, n, v, p);
+            add_light(&acc, frame.first_lights[2u], position_world, space_from_world, model, n, v, p);
         }
         if UNROLLED_LIGHTS > 3u && span.y > 3u {
-            add_light(&acc, lights[3u], position_world, space_from_world, model, n, v, p);
+            add_light(&acc, frame.first_lights[3u], position_world, space_from_world, model, n, v, p);
         }
         if UNROLLED_LIGHTS > 4u && span.y > 4u {
-            add_light(&acc, lights[4u], position_world, space_from_world, model, n, v, p);
+            add_light(&acc, frame.first_lights[4u], position_world, space_from_world, model, n, v, p);
         }
         if UNROLLED_LIGHTS > 5u && span.y > 5u {
-            add_light(&acc, lights[5u], position_world, space_from_world, model, n, v, p);
+            add_light(&acc, frame.first_lights[5u], position_world, space_from_world, model, n, v, p);
         }
         if UNROLLED_LIGHTS > 6u && span.y > 6u {
-            add_light(&acc, lights[6u], position_world, space_from_world, model, n, v, p);
+            add_light(&acc, frame.first_lights[6u], position_world, space_from_world, model, n, v, p);
         }
         if UNROLLED_LIGHTS > 7u && span.y > 7u {
-            add_light(&acc, lights[7u], position_world, space_from_world, model, n, v, p);
+            add_light(&acc, frame.first_lights[7u], position_world, space_from_world, model, n, v, p);
         }
         first = min(UNROLLED_LIGHTS, span.y);
     }

@@ -35,6 +35,9 @@ struct Frame {
     // Target size in pixels.
     target_size: vec2<f32>,
     _pad0: vec2<f32>,
+    // The first 8 lights again (zero past light_count): the unrolled lights read them here, as a
+    // uniform at a constant index, rather than from the storage buffer.
+    first_lights: array<Light, 8>,
 };
 
 struct Light {
