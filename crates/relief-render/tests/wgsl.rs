@@ -126,7 +126,10 @@ fn material_layout() -> RustLayout {
         roughness,
         occlusion_strength,
         unlit,
-        uv
+        uv,
+        converted_roughness,
+        converted_shininess,
+        _pad0
     })
 }
 
@@ -172,7 +175,7 @@ fn gpu_structs_match_their_wgsl_twins() {
 
     // Known values, so a change that moved both sides in step (e.g. a new field) is still noticed.
     let sizes: Vec<usize> = pairs.iter().map(|(_, r)| r.size).collect();
-    assert_eq!(sizes, [928, 80, 256, 256]);
+    assert_eq!(sizes, [928, 80, 272, 256]);
     assert_eq!(offset_of!(ObjectRaw, mirror_sign), 112, "mat3x3 columns are padded to 16 bytes");
 
     // The comparison must catch a reordered field: swap two offsets and it has to complain.

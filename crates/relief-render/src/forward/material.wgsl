@@ -42,6 +42,10 @@ const TEX_OCCLUSION: u32 = 4u;
 
 // Texture `slot`'s coordinate: its UV set, through its transform (KHR_texture_transform).
 fn tex_uv(slot: u32, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
+    // Most materials read the first set untransformed (UV_TRANSFORMS, a variant constant).
+    if !UV_TRANSFORMS {
+        return uv0;
+    }
     let r0 = material.uv[slot * 2u];
     let r1 = material.uv[slot * 2u + 1u];
     let uv = select(uv0, uv1, r0.w > 0.5);
@@ -54,9 +58,15 @@ fn tex_uv(slot: u32, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
 // multiplies the base colour as glTF's COLOR_0 does.
 fn sample_material(uv0: vec2<f32>, uv1: vec2<f32>, color: vec4<f32>) -> Sampled {
     var s: Sampled;
-    var texel = color;
+    // VERTEX_COLORS (a variant constant) is false for meshes without colours, whose vertices
+    // carry white.
+    var tint = vec4<f32>(1.0);
+    if VERTEX_COLORS {
+        tint = color;
+    }
+    var texel = tint;
     if HAS_DIFFUSE_TEXTURE {
-        texel = textureSample(diffuse_texture, diffuse_sampler, tex_uv(TEX_DIFFUSE, uv0, uv1)) * color;
+        texel = textureSample(diffuse_texture, diffuse_sampler, tex_uv(TEX_DIFFUSE, uv0, uv1)) * tint;
     }
     s.albedo = vec4<f32>(texel.rgb * material.diffuse, texel.a * material.opacity);
     s.normal_texel = vec3<f32>(0.5, 0.5, 1.0);
@@ -83,9 +93,17 @@ fn sample_material(uv0: vec2<f32>, uv1: vec2<f32>, color: vec4<f32>) -> Sampled 
     return s;
 }
 
-// The chosen model's parameters for this material at this pixel.
+// The chosen model's parameters for this material at this pixel. What depends on no texel was
+// converted once on the CPU (Material::converted_*): only what a texture changes is converted here.
 fn surface_of(s: Sampled, model: u32) -> SurfaceParams {
-    return convert_surface(AUTHORED_MODEL, model, s.albedo.rgb, material.specular, material.shininess, s.metallic, s.roughness);
+    var p = convert_surface(AUTHORED_MODEL, model, s.albedo.rgb, material.specular, material.shininess, s.metallic, s.roughness);
+    if model == MODEL_PBR && AUTHORED_MODEL != MODEL_PBR {
+        p.roughness = material.converted_roughness;
+    }
+    if model != MODEL_PBR && AUTHORED_MODEL == MODEL_PBR && !HAS_METALLIC_ROUGHNESS_TEXTURE {
+        p.shininess = material.converted_shininess;
+    }
+    return p;
 }
 
 // KHR_materials_unlit: the base colour is the whole result.

@@ -12,7 +12,7 @@ use crate::gpu_types::{light_kind_code, normal_mode_code, shading_model_code};
 
 /// The names of the constants a variant writes (not codes themselves, though `NORMAL_MODE` holds
 /// one).
-pub const VARIANT_CONSTANTS: [&str; 13] = [
+pub const VARIANT_CONSTANTS: [&str; 15] = [
     "VIEW",
     "CULLED",
     "UNROLLED_LIGHTS",
@@ -26,6 +26,8 @@ pub const VARIANT_CONSTANTS: [&str; 13] = [
     "SHADING_MODEL",
     "UNLIT",
     "ALPHA_TEST",
+    "UV_TRANSFORMS",
+    "VERTEX_COLORS",
 ];
 
 /// The frame settings a lit pass (forward, or deferred lighting) is compiled for.
@@ -44,7 +46,8 @@ pub struct FrameVariant {
     pub light_kinds: u32,
 }
 
-/// The material features a draw pipeline (forward or G-buffer) is compiled for.
+/// The surface features a draw pipeline (forward or G-buffer) is compiled for: the material's,
+/// and whether the mesh has vertex colours.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct MaterialVariant {
     /// The material has a base-colour texture (else its colour stands alone).
@@ -65,12 +68,26 @@ pub struct MaterialVariant {
     pub unlit: bool,
     /// Pixels under the alpha cut-off are discarded (every mode but opaque).
     pub alpha_test: bool,
+    /// A texture the material has reads the second UV set or transforms its UVs.
+    pub uv_transforms: bool,
+    /// The mesh has vertex colours (else its vertices carry white, which multiplies nothing).
+    pub vertex_colors: bool,
 }
 
 impl MaterialVariant {
-    /// The variant that draws `material`, lit with `shading_override` when there is one.
+    /// The variant that draws `material` on a mesh without vertex colours, lit with
+    /// `shading_override` when there is one.
     pub fn of(material: &Material, shading_override: Option<ShadingModel>) -> Self {
         let normal_mode = if material.normal_texture.is_some() { material.normal_mode } else { NormalMapMode::None };
+        let m = material;
+        let slots = [
+            (m.diffuse_texture, m.diffuse_uv),
+            (m.normal_texture, m.normal_uv),
+            (m.emissive_texture, m.emissive_uv),
+            (m.metallic_roughness_texture, m.metallic_roughness_uv),
+            (m.occlusion_texture, m.occlusion_uv),
+        ];
+        let uv_transforms = slots.iter().any(|(t, uv)| t.is_some() && (uv.set != 0 || !uv.is_identity()));
         Self {
             diffuse_texture: material.diffuse_texture.is_some(),
             normal_mode: normal_mode_code(normal_mode),
@@ -82,7 +99,14 @@ impl MaterialVariant {
             shading_model: shading_model_code(shading_override.unwrap_or(material.shading)),
             unlit: material.unlit,
             alpha_test: material.alpha_mode != AlphaMode::Opaque,
+            uv_transforms,
+            vertex_colors: false,
         }
+    }
+
+    /// The same, on a mesh that has vertex colours when `colors` is true.
+    pub fn with_vertex_colors(self, colors: bool) -> Self {
+        Self { vertex_colors: colors, ..self }
     }
 }
 
@@ -130,7 +154,8 @@ impl MaterialVariant {
             "const HAS_DIFFUSE_TEXTURE: bool = {};\nconst NORMAL_MODE: u32 = {}u;\n\
              const HAS_EMISSIVE_TEXTURE: bool = {};\nconst HAS_METALLIC_ROUGHNESS_TEXTURE: bool = {};\n\
              const HAS_OCCLUSION_TEXTURE: bool = {};\nconst AUTHORED_MODEL: u32 = {}u;\n\
-             const SHADING_MODEL: u32 = {}u;\nconst UNLIT: bool = {};\nconst ALPHA_TEST: bool = {};\n",
+             const SHADING_MODEL: u32 = {}u;\nconst UNLIT: bool = {};\nconst ALPHA_TEST: bool = {};\n\
+             const UV_TRANSFORMS: bool = {};\nconst VERTEX_COLORS: bool = {};\n",
             self.diffuse_texture,
             self.normal_mode,
             self.emissive_texture,
@@ -140,6 +165,8 @@ impl MaterialVariant {
             self.shading_model,
             self.unlit,
             self.alpha_test,
+            self.uv_transforms,
+            self.vertex_colors,
         )
     }
 
@@ -165,6 +192,8 @@ impl MaterialVariant {
                             shading_model: shading_model_code(*model),
                             unlit: textures == 15 && n == 2,
                             alpha_test: textures % 3 == 0,
+                            uv_transforms: textures % 4 == 1,
+                            vertex_colors: textures % 2 == 0,
                         });
                     }
                 }
@@ -202,6 +231,18 @@ mod tests {
         assert_eq!(v.authored_model, shading_model_code(ShadingModel::Pbr));
         assert_eq!(v.shading_model, shading_model_code(ShadingModel::Phong));
         assert!(MaterialVariant::of(&Material { alpha_mode: AlphaMode::Mask, ..Material::default() }, None).alpha_test);
+
+        // UVs are transformed only where a texture the material has asks for it.
+        let mut shifted = Material::default();
+        shifted.occlusion_uv.offset = glam::Vec2::new(0.5, 0.0);
+        assert!(!MaterialVariant::of(&shifted, None).uv_transforms, "no occlusion texture to read");
+        shifted.occlusion_texture = Some(0);
+        assert!(MaterialVariant::of(&shifted, None).uv_transforms);
+        let mut second_set = Material { diffuse_texture: Some(0), ..Material::default() };
+        assert!(!MaterialVariant::of(&second_set, None).uv_transforms);
+        second_set.diffuse_uv.set = 1;
+        assert!(MaterialVariant::of(&second_set, None).uv_transforms);
+        assert!(MaterialVariant::of(&second_set, None).with_vertex_colors(true).vertex_colors);
     }
 
     #[test]

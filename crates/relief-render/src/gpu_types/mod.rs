@@ -223,6 +223,16 @@ pub struct MaterialRaw {
     /// transform, `(a, b, tx, set)` and `(c, d, ty, 0)`: uv' = (a·u + b·v + tx, c·u + d·v + ty),
     /// read from UV set `set` (KHR_texture_transform and TEXCOORD_1).
     pub uv: [[f32; 4]; 10],
+    /// [`shininess_to_roughness`](relief_core::shading::shininess_to_roughness) of `shininess`:
+    /// the roughness of a Blinn-Phong or Phong material lit as PBR, converted once here since no
+    /// texel changes it.
+    pub converted_roughness: f32,
+    /// [`roughness_to_shininess`](relief_core::shading::roughness_to_shininess) of `roughness`:
+    /// the exponent of a PBR material without a metallic-roughness texture lit as Blinn-Phong or
+    /// Phong.
+    pub converted_shininess: f32,
+    /// Zero.
+    pub _pad0: [f32; 2],
 }
 
 impl MaterialRaw {
@@ -248,6 +258,9 @@ impl MaterialRaw {
             occlusion_strength: m.occlusion_strength.clamp(0.0, 1.0),
             unlit: f32::from(u8::from(m.unlit)),
             uv: uv_rows([m.diffuse_uv, m.normal_uv, m.emissive_uv, m.metallic_roughness_uv, m.occlusion_uv]),
+            converted_roughness: relief_core::shading::shininess_to_roughness(m.shininess),
+            converted_shininess: relief_core::shading::roughness_to_shininess(m.roughness.clamp(0.0, 1.0)),
+            _pad0: [0.0; 2],
         }
     }
 }

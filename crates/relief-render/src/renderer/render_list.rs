@@ -71,6 +71,7 @@ impl RenderList {
         };
         let material_of = |i: usize| &scene.materials[scene.objects[i].material];
         let frame = FrameVariant::new(options.view, options.culling, &scene.lights);
+        let has_colors = |m: usize| scene.meshes.get(m).is_some_and(|m| m.optional.colors.is_some());
         let shader_of = |i: usize| material_shaders.get(scene.objects[i].material).copied().unwrap_or(0);
         let keys = (0..scene.objects.len())
             .map(|i| PipelineKey {
@@ -81,7 +82,8 @@ impl RenderList {
                 double_sided: material_of(i).double_sided,
                 variant: ShaderVariant {
                     frame,
-                    material: MaterialVariant::of(material_of(i), options.shading_override),
+                    material: MaterialVariant::of(material_of(i), options.shading_override)
+                        .with_vertex_colors(has_colors(scene.objects[i].mesh)),
                 },
             })
             .collect::<Vec<_>>();
@@ -220,6 +222,13 @@ mod tests {
         assert!(left.diffuse_texture && right.diffuse_texture && !left.emissive_texture);
         assert_ne!(list.keys[0], list.keys[1], "different features, different pipelines");
         assert!(list.keys[2].variant.material.alpha_test, "the glass is alpha-tested");
+        assert!(!left.vertex_colors && !left.uv_transforms, "the demo's cube has neither");
+        let mut coloured = scene.clone();
+        let mut mesh = (*coloured.meshes[0]).clone();
+        mesh.optional.colors = Some(vec![glam::Vec4::ONE; mesh.positions.len()]);
+        coloured.meshes[0] = mesh.into();
+        let list_coloured = RenderList::build(&coloured, &options, &centers(&coloured), &shaders);
+        assert!(list_coloured.keys[0].variant.material.vertex_colors);
         assert_eq!(list.frame, FrameVariant::new(ViewMode::Specular, false, &scene.lights));
         assert_eq!(list.frame.unrolled_lights, 1, "the demo's one light is unrolled");
         assert!(list.keys.iter().all(|k| k.variant.frame == list.frame));

@@ -85,6 +85,11 @@ struct Material {
     // Two rows per texture (diffuse, normal, emissive, metallic-roughness, occlusion) of its UV
     // transform: (a, b, tx, set) and (c, d, ty, 0).
     uv: array<vec4<f32>, 10>,
+    // Conversions that depend on no texel, done once on the CPU (MaterialRaw): the roughness of a
+    // Blinn-Phong/Phong material lit as PBR, the exponent of a PBR material lit as Blinn-Phong.
+    converted_roughness: f32,
+    converted_shininess: f32,
+    _pad0: vec2<f32>,
 };
 
 struct Object {
