@@ -217,6 +217,56 @@ fn a_broken_custom_shader_is_an_error_naming_the_material() {
 }
 
 #[test]
+fn a_custom_shader_with_resources_or_entry_points_of_its_own_is_refused_naming_them() {
+    // Each passes naga on its own; the first would then not match the engine's pipeline layout
+    // (which wgpu reports by panicking), the others would never run.
+    let cases = [
+        ("@group(3) @binding(0) var<uniform> extra: vec4<f32>;\n", "extra"),
+        ("@group(1) @binding(11) var<storage, read> more: array<f32>;\n", "more"),
+        ("var<workgroup> shared_cache: array<f32, 4>;\n", "shared_cache"),
+        ("@fragment fn fs_mine() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }\n", "fs_mine"),
+    ];
+    for (backend, ctx) in common::contexts() {
+        for (declaration, name) in cases {
+            let source = format!("{declaration}{}", relief_render::forward::DEFAULT_CUSTOM_SHADE);
+            let scene = Scene {
+                meshes: vec![primitives::quad(2.0, 2.0).into()],
+                materials: vec![Material { custom_shader: Some(source.into()), ..Material::default() }],
+                objects: vec![Object::new(0, 0, Mat4::IDENTITY)],
+                camera: ortho_camera(),
+                ..Scene::default()
+            };
+            let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
+            let mut renderer = Renderer::new(&ctx, target.format(), 1);
+            let mut gpu = renderer.upload(&ctx, &scene).unwrap();
+            let err = renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap_err();
+            let text = err.to_string();
+            assert!(
+                matches!(err, relief_render::RenderError::CustomShaderResource { material: 0, .. }),
+                "{backend}: {name}: {text}"
+            );
+            assert!(text.contains("material 0") && text.contains(name), "{backend}: {text}");
+        }
+        // Helpers and private variables stay allowed.
+        let helper = format!(
+            "var<private> scale: f32 = 0.5;\nfn halve(c: vec4<f32>) -> vec4<f32> {{ return c * scale; }}\n{}",
+            "fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32> {\n    return halve(color);\n}\n"
+        );
+        let scene = Scene {
+            meshes: vec![primitives::quad(2.0, 2.0).into()],
+            materials: vec![Material { custom_shader: Some(helper.into()), ..Material::default() }],
+            objects: vec![Object::new(0, 0, Mat4::IDENTITY)],
+            camera: ortho_camera(),
+            ..Scene::default()
+        };
+        let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
+        let mut renderer = Renderer::new(&ctx, target.format(), 1);
+        let mut gpu = renderer.upload(&ctx, &scene).unwrap();
+        renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap();
+    }
+}
+
+#[test]
 fn double_sided_materials_show_and_light_their_back_faces() {
     use relief_render::{NormalPath, Pipeline};
     // A quad turned away from the camera, lit from the camera's side: single-sided it is culled;

@@ -22,6 +22,45 @@ fn shader_id(source: &str) -> u64 {
     h.finish().max(1)
 }
 
+/// A custom shader may use only what the engine passes it (`CustomInput`, the frame and material
+/// it can read): a resource of its own would pass naga but not match the engine's pipeline layout,
+/// which wgpu reports by panicking, and an entry point of its own would never run. Both are refused
+/// here, naming the material and the declaration.
+fn refuse_own_resources(material: usize, module: &wgpu::naga::Module) -> Result<(), RenderError> {
+    use std::sync::OnceLock;
+    use wgpu::naga::AddressSpace;
+    // The names the built-in module declares; anything else with a binding is the material's own.
+    static BUILT_IN: OnceLock<(Vec<String>, Vec<String>)> = OnceLock::new();
+    let (globals, entries) = BUILT_IN.get_or_init(|| {
+        let source = forward::forward_source(8, &ShaderVariant::default());
+        wgpu::naga::front::wgsl::parse_str(&source).map_or_else(
+            |_| (Vec::new(), Vec::new()),
+            |m| {
+                let globals = m.global_variables.iter().filter_map(|(_, g)| g.name.clone()).collect();
+                let entries = m.entry_points.iter().map(|e| e.name.clone()).collect();
+                (globals, entries)
+            },
+        )
+    });
+    for (_, global) in module.global_variables.iter() {
+        let name = global.name.clone().unwrap_or_default();
+        let own_resource = !matches!(global.space, AddressSpace::Private | AddressSpace::Function);
+        if own_resource && !globals.contains(&name) {
+            return Err(RenderError::CustomShaderResource {
+                material,
+                declaration: format!("`var {name}` in the {:?} address space", global.space),
+            });
+        }
+    }
+    if let Some(entry) = module.entry_points.iter().find(|e| !entries.contains(&e.name)) {
+        return Err(RenderError::CustomShaderResource {
+            material,
+            declaration: format!("the entry point `{}`", entry.name),
+        });
+    }
+    Ok(())
+}
+
 /// The deferred pipelines, and the G-buffer with its bind group for the current target size.
 #[derive(Debug)]
 pub(super) struct DeferredState {
@@ -86,6 +125,7 @@ impl Renderer {
         )
         .validate(&module)
         .map_err(|e| RenderError::Shader { material, message: e.emit_to_string(&full) })?;
+        refuse_own_resources(material, &module)?;
         self.custom_shaders.insert(id, source.clone());
         Ok(id)
     }

@@ -81,6 +81,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         println!("ratio b/a (cost of normal mapping, tangent path): {:.3}", medians[1] / medians[0]);
         println!("ratio c/b (world-space path vs tangent-space path): {:.3}", medians[2] / medians[1]);
+        // Like with like: (a) is drawn on the world-space path too, so c/a is normal mapping's own
+        // cost, with the path held fixed.
+        println!("ratio c/a (cost of normal mapping, world-space path, same path): {:.3}", medians[2] / medians[0]);
     }
     small_frame_row(args, &ctx)?;
     Ok(())
