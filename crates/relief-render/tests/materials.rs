@@ -216,6 +216,21 @@ fn a_broken_custom_shader_is_an_error_naming_the_material() {
     assert!(err.contains("oops"), "naga's message points at the problem: {err}");
 }
 
+/// One quad with `source` as its material's custom shader, rendered once: the frame's result.
+fn render_custom(ctx: &GpuContext, source: String) -> Result<wgpu::SubmissionIndex, relief_render::RenderError> {
+    let scene = Scene {
+        meshes: vec![primitives::quad(2.0, 2.0).into()],
+        materials: vec![Material { custom_shader: Some(source.into()), ..Material::default() }],
+        objects: vec![Object::new(0, 0, Mat4::IDENTITY)],
+        camera: ortho_camera(),
+        ..Scene::default()
+    };
+    let target = OffscreenTarget::new(ctx, SIZE, SIZE, 1).unwrap();
+    let mut renderer = Renderer::new(ctx, target.format(), 1);
+    let mut gpu = renderer.upload(ctx, &scene).unwrap();
+    renderer.render(ctx, &mut gpu, &scene, &target, &FrameOptions::default())
+}
+
 #[test]
 fn a_custom_shader_with_resources_or_entry_points_of_its_own_is_refused_naming_them() {
     // Each passes naga on its own; the first would then not match the engine's pipeline layout
@@ -229,17 +244,7 @@ fn a_custom_shader_with_resources_or_entry_points_of_its_own_is_refused_naming_t
     for (backend, ctx) in common::contexts() {
         for (declaration, name) in cases {
             let source = format!("{declaration}{}", relief_render::forward::DEFAULT_CUSTOM_SHADE);
-            let scene = Scene {
-                meshes: vec![primitives::quad(2.0, 2.0).into()],
-                materials: vec![Material { custom_shader: Some(source.into()), ..Material::default() }],
-                objects: vec![Object::new(0, 0, Mat4::IDENTITY)],
-                camera: ortho_camera(),
-                ..Scene::default()
-            };
-            let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
-            let mut renderer = Renderer::new(&ctx, target.format(), 1);
-            let mut gpu = renderer.upload(&ctx, &scene).unwrap();
-            let err = renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap_err();
+            let err = render_custom(&ctx, source).unwrap_err();
             let text = err.to_string();
             assert!(
                 matches!(err, relief_render::RenderError::CustomShaderResource { material: 0, .. }),
@@ -252,17 +257,7 @@ fn a_custom_shader_with_resources_or_entry_points_of_its_own_is_refused_naming_t
             "var<private> scale: f32 = 0.5;\nfn halve(c: vec4<f32>) -> vec4<f32> {{ return c * scale; }}\n{}",
             "fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32> {\n    return halve(color);\n}\n"
         );
-        let scene = Scene {
-            meshes: vec![primitives::quad(2.0, 2.0).into()],
-            materials: vec![Material { custom_shader: Some(helper.into()), ..Material::default() }],
-            objects: vec![Object::new(0, 0, Mat4::IDENTITY)],
-            camera: ortho_camera(),
-            ..Scene::default()
-        };
-        let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
-        let mut renderer = Renderer::new(&ctx, target.format(), 1);
-        let mut gpu = renderer.upload(&ctx, &scene).unwrap();
-        renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap();
+        render_custom(&ctx, helper).unwrap();
     }
 }
 
