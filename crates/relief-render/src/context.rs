@@ -2,6 +2,7 @@
 //! what to install when nothing is found.
 
 use std::fmt;
+use std::sync::{Arc, Mutex};
 
 /// Which wgpu backend to use. `Auto` tries Vulkan first (a real GPU or lavapipe), then GL (llvmpipe
 /// through surfaceless EGL works on any Linux machine with Mesa).
@@ -97,6 +98,18 @@ pub struct GpuContext {
     pub device: wgpu::Device,
     /// The device's only queue.
     pub queue: wgpu::Queue,
+    /// The first wgpu error no error scope caught (wgpu's default handler would panic on it).
+    uncaptured: Arc<Mutex<Option<String>>>,
+}
+
+/// A wgpu validation or out-of-memory error, caught rather than left to panic the process.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("the GPU refused {what}: {message}")]
+pub struct GpuError {
+    /// What was being done, in words ("the frame", "the scene's upload").
+    pub what: String,
+    /// wgpu's message, which names the resource or pipeline by its label.
+    pub message: String,
 }
 
 impl GpuContext {
@@ -150,7 +163,35 @@ impl GpuContext {
         let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).map_err(|source| {
             ContextError::Device { backend: format!("{:?}", info.backend), adapter: info.name.clone(), source }
         })?;
-        Ok(Self { instance, adapter, device, queue })
+        // wgpu's default handler panics on any error outside an error scope: keep the first one
+        // instead, for `take_uncaptured_error` to report.
+        let uncaptured = Arc::new(Mutex::new(None));
+        let slot = Arc::clone(&uncaptured);
+        device.on_uncaptured_error(Arc::new(move |error: wgpu::Error| {
+            if let Ok(mut first) = slot.lock() {
+                first.get_or_insert_with(|| error.to_string());
+            }
+        }));
+        Ok(Self { instance, adapter, device, queue, uncaptured })
+    }
+
+    /// Runs `f` inside validation and out-of-memory error scopes: an error wgpu raises while it runs
+    /// is returned as a [`GpuError`] about `what`, instead of reaching the uncaptured-error handler.
+    pub fn scoped<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+        let memory = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let value = f();
+        let errors = [pollster::block_on(validation.pop()), pollster::block_on(memory.pop())];
+        match errors.into_iter().flatten().next() {
+            Some(error) => Err(GpuError { what: what.into(), message: error.to_string() }),
+            None => Ok(value),
+        }
+    }
+
+    /// The first wgpu error raised outside any error scope since the last call, if there was one.
+    pub fn take_uncaptured_error(&self) -> Option<GpuError> {
+        let message = self.uncaptured.lock().ok()?.take()?;
+        Some(GpuError { what: "work outside a frame or upload".into(), message })
     }
 
     /// "Gl" or "Vulkan", and the adapter's name, for reports and benchmark tables.

@@ -18,7 +18,7 @@ pub(crate) mod storage;
 pub mod target;
 pub mod texture;
 
-pub use context::{BackendChoice, ContextError, GpuContext};
+pub use context::{BackendChoice, ContextError, GpuContext, GpuError};
 pub use gpu_types::ViewMode;
 pub use renderer::{FrameOptions, GpuScene, NormalPath, Pipeline, RenderError, Renderer};
 pub use target::{OffscreenTarget, RenderTarget, TargetError};

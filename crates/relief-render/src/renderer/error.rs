@@ -3,6 +3,7 @@
 
 use relief_core::scene::SceneError;
 
+use crate::context::GpuError;
 use crate::texture::TextureTooLarge;
 
 /// Why a frame, an upload or a sync was refused.
@@ -11,6 +12,9 @@ pub enum RenderError {
     /// The scene failed [`Scene::validate`](relief_core::scene::Scene::validate).
     #[error("invalid scene: {0}")]
     Scene(#[from] SceneError),
+    /// wgpu refused something the frame or the upload asked of it (caught, not a panic).
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
     /// A texture is larger than the adapter allows.
     #[error(transparent)]
     Texture(#[from] TextureTooLarge),

@@ -233,6 +233,23 @@ impl Renderer {
         if RenderList::pipeline_for(options).0 == Pipeline::Deferred && target.sample_count() != 1 {
             return Err(RenderError::DeferredMsaa);
         }
+        // Anything wgpu refuses while the frame is built is this frame's error, not a panic.
+        let submitted = ctx.scoped("the frame", || self.draw(ctx, gpu, scene, target, options))??;
+        match ctx.take_uncaptured_error() {
+            Some(error) => Err(error.into()),
+            None => Ok(submitted),
+        }
+    }
+
+    /// [`render`](Self::render) once the target is known to fit.
+    fn draw(
+        &mut self,
+        ctx: &GpuContext,
+        gpu: &mut GpuScene,
+        scene: &Scene,
+        target: &dyn RenderTarget,
+        options: &FrameOptions,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
         self.sync(ctx, gpu, scene)?;
         let material_shaders = self.material_shaders(scene)?;
         let list = RenderList::build(scene, options, &gpu.mesh_centers(), &material_shaders);

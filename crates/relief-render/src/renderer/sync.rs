@@ -188,7 +188,7 @@ impl Renderer {
     /// bad indices are an error here, not a panic later.
     pub fn upload(&self, ctx: &GpuContext, scene: &Scene) -> Result<GpuScene, RenderError> {
         let mut gpu = GpuScene::default();
-        self.sync(ctx, &mut gpu, scene)?;
+        ctx.scoped("the scene's upload", || self.sync(ctx, &mut gpu, scene))??;
         Ok(gpu)
     }
 
