@@ -15,6 +15,18 @@ pub enum RenderError {
     /// wgpu refused something the frame or the upload asked of it (caught, not a panic).
     #[error(transparent)]
     Gpu(#[from] GpuError),
+    /// A mesh's vertex or index buffer would be larger than the adapter's largest buffer.
+    #[error("mesh {mesh}: its {buffer} buffer would take {bytes} bytes; this adapter's buffers hold at most {max}")]
+    MeshTooLarge {
+        /// Index into `scene.meshes`.
+        mesh: usize,
+        /// "vertex" or "index".
+        buffer: &'static str,
+        /// The buffer's size.
+        bytes: u64,
+        /// The adapter's `max_buffer_size`.
+        max: u64,
+    },
     /// A texture is larger than the adapter allows.
     #[error(transparent)]
     Texture(#[from] TextureTooLarge),

@@ -197,7 +197,7 @@ impl Renderer {
     /// Unchanged assets cost one pointer comparison, so this runs every frame.
     pub fn sync(&self, ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<(), RenderError> {
         scene.validate()?;
-        sync_meshes(ctx, gpu, scene);
+        sync_meshes(ctx, gpu, scene)?;
         let textures_changed = sync_textures(ctx, gpu, scene)?;
         self.sync_materials(ctx, gpu, scene, textures_changed);
         for i in gpu.objects.len()..scene.objects.len() {
@@ -254,13 +254,25 @@ impl Renderer {
     }
 }
 
-fn sync_meshes(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) {
+/// Refuses a mesh whose vertex or index buffer would pass the adapter's buffer limit, before
+/// wgpu is asked for it (and would refuse it less clearly).
+fn check_mesh_size(mesh: usize, vertices: usize, indices: usize, max_bytes: u64) -> Result<(), RenderError> {
+    let bytes = [vertices as u64 * std::mem::size_of::<VertexRaw>() as u64, indices as u64 * 4];
+    match bytes.into_iter().zip(["vertex", "index"]).find(|&(b, _)| b > max_bytes) {
+        Some((bytes, buffer)) => Err(RenderError::MeshTooLarge { mesh, buffer, bytes, max: max_bytes }),
+        None => Ok(()),
+    }
+}
+
+fn sync_meshes(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<(), RenderError> {
     gpu.meshes.truncate(scene.meshes.len());
+    let max_bytes = ctx.device.limits().max_buffer_size;
     for (i, mesh) in scene.meshes.iter().enumerate() {
         // A mesh's optional attributes live inside it, so the same mesh means the same vertices.
         if gpu.meshes.get(i).is_some_and(|g| Arc::ptr_eq(&g.source, mesh)) {
             continue;
         }
+        check_mesh_size(i, mesh.positions.len(), mesh.indices.len(), max_bytes)?;
         let label = format!("relief mesh {i}");
         let uploaded = GpuMesh {
             source: mesh.clone(),
@@ -279,6 +291,7 @@ fn sync_meshes(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) {
         };
         put(&mut gpu.meshes, i, uploaded);
     }
+    Ok(())
 }
 
 /// Uploads new or replaced textures; true when any was.
@@ -310,4 +323,20 @@ fn sync_textures(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<
         put(&mut gpu.textures, i, (texture.clone(), uploaded));
     }
     Ok(!changed.is_empty())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn meshes_past_the_buffer_limit_are_refused_by_buffer_before_wgpu_sees_them() {
+        let max = 72 * 1000;
+        assert!(check_mesh_size(3, 1000, 18_000, max).is_ok(), "exactly at the limit fits");
+        let err = check_mesh_size(3, 1001, 10, max).unwrap_err();
+        assert!(matches!(err, RenderError::MeshTooLarge { mesh: 3, buffer: "vertex", bytes: 72_072, .. }), "{err}");
+        let err = check_mesh_size(4, 10, 18_001, max).unwrap_err();
+        assert!(matches!(err, RenderError::MeshTooLarge { mesh: 4, buffer: "index", bytes: 72_004, .. }), "{err}");
+        assert!(err.to_string().contains("mesh 4: its index buffer"), "{err}");
+    }
 }
