@@ -59,7 +59,14 @@ fn clusters(c: &mut Criterion) {
         let grid = ClusterGrid::new(1920, 1080, near, far);
         let (view, clip) = (scene.camera.view_from_world(), scene.camera.clip_from_view(1920.0 / 1080.0));
         group.throughput(Throughput::Elements(u64::from(lights)));
-        group.bench_with_input(BenchmarkId::from_parameter(lights), &scene.lights, |b, l| {
+        // What a frame does: the renderer keeps the cluster boxes until the size or projection
+        // changes, so only the assignment runs.
+        let boxes = grid.cluster_aabbs(clip);
+        group.bench_with_input(BenchmarkId::new("per frame (boxes kept)", lights), &scene.lights, |b, l| {
+            b.iter(|| grid.assign_with(&boxes, black_box(l), view, clip));
+        });
+        // The first frame, or one after a resize: the boxes are built too.
+        group.bench_with_input(BenchmarkId::new("boxes rebuilt", lights), &scene.lights, |b, l| {
             b.iter(|| grid.assign(black_box(l), view, clip));
         });
     }
