@@ -37,6 +37,9 @@ pub use gltf_import::SUPPORTED_EXTENSIONS;
 pub use images::fallback_texture;
 pub use manager::{AssetManager, AssetState, Handle, TextureUse};
 pub use scene_build::{AUTO_FOV_Y, default_light_rig, framing_camera};
+/// The bounded read policy every importer uses (regular files only, at most [`MAX_FILE_BYTES`]),
+/// exposed so other loaders (script texture loading) read files the same way.
+pub use uri::{MAX_FILE_BYTES, check_readable, read_bounded};
 
 /// One primitive's geometry, named, with its optional attributes (`TEXCOORD_1`, `COLOR_0`) in
 /// [`Mesh::optional`].

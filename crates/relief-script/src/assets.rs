@@ -389,8 +389,16 @@ fn load_texture(lua: &Lua, path: &str, options: Option<&Table>) -> mlua::Result<
         }
     }
     let resolved = resolve_readable(&shared.script_dir, &shared.allowed, path).map_err(fail)?;
-    let image = image::ImageReader::open(&resolved)
-        .and_then(|r| r.with_guessed_format())
+    // The importers' bounded read: regular files only (a FIFO, device or folder is refused before
+    // it is opened, so nothing blocks) and at most `MAX_FILE_BYTES`.
+    let bytes = relief_assets::read_bounded(&resolved).map_err(|e| {
+        fail(format!(
+            "cannot read `{path}`: {e} (textures are read only from regular files of at most {} bytes)",
+            relief_assets::MAX_FILE_BYTES
+        ))
+    })?;
+    let image = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
         .map_err(|e| fail(format!("cannot read `{path}`: {e}")))?
         .decode()
         .map_err(|e| fail(format!("cannot decode `{path}` (PNG, JPEG and WebP are supported): {e}")))?

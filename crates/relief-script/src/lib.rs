@@ -24,6 +24,7 @@
 //! - `math`: glam's types as Lua values with operators. (error)
 //! - `sandbox`: standard libraries allowed, refusals, per-callback budgets. (error)
 //! - `state`: [`ScriptOptions`] and what all Lua states of one script share. (error, sandbox)
+//! - `output`: `print`, marked as the script's and capped at [`PRINT_LIMIT_BYTES`]. (state)
 //! - `convert`: property values to Lua and back; what messages call a Lua value. (handle, math)
 //! - `entity`: entities as Lua values, their fields and methods. (convert, error, handle, math, state)
 //! - `assets`: meshes, materials, textures, model files. (convert, entity, error, handle, math, state)
@@ -42,11 +43,13 @@ mod entity;
 mod error;
 mod handle;
 mod math;
+mod output;
 mod sandbox;
 mod script;
 mod state;
 mod thread;
 
 pub use error::{BudgetKind, Location, ScriptError};
+pub use output::PRINT_LIMIT_BYTES;
 pub use script::Script;
 pub use state::ScriptOptions;

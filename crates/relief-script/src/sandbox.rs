@@ -52,6 +52,25 @@ impl Budget {
         self.last_seen.lock().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
+    /// Wall time the callback now running may still take.
+    pub(crate) fn remaining_time(&self) -> Duration {
+        self.time.saturating_sub(self.elapsed())
+    }
+
+    /// Marks the time budget as spent at `location` (for a wait that reached it, such as
+    /// `relief.sleep`) and returns the error to raise; a script's `pcall` re-raises it.
+    pub(crate) fn trip_time(&self, location: Location) -> mlua::Error {
+        *self.last_seen.lock().unwrap_or_else(|e| e.into_inner()) = Some(location.clone());
+        self.tripped.store(true, Ordering::Relaxed);
+        mlua::Error::external(BudgetExceeded { location, budget: BudgetKind::Time(self.time.as_millis() as u64) })
+    }
+
+    /// Marks the state as stopped by its owner (the scene shuts down) and returns the error to raise.
+    pub(crate) fn trip_stop(&self) -> mlua::Error {
+        self.tripped.store(true, Ordering::Relaxed);
+        mlua::Error::external(Stopped)
+    }
+
     fn elapsed(&self) -> Duration {
         self.start.lock().unwrap_or_else(|e| e.into_inner()).elapsed()
     }

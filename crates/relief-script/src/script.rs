@@ -20,6 +20,7 @@ use crate::state::{ScriptOptions, Shared, sandboxed};
 fn new_lua(shared: Arc<Shared>, main: bool) -> mlua::Result<(Lua, Arc<Budget>)> {
     let (lua, budget) = sandboxed(shared, main)?;
     crate::math::install(&lua)?;
+    crate::output::install(&lua)?;
     let (relief, entity_methods) = crate::api::install(&lua, new_lua)?;
     crate::class::install(&lua, &relief, &entity_methods)?;
     lua.globals().set("relief", relief)?;

@@ -60,6 +60,8 @@ pub(crate) struct Shared {
     pub errors: Mutex<Vec<ScriptError>>,
     pub builtin_textures: Mutex<HashMap<&'static str, TextureId>>,
     pub default_material: Mutex<Option<MaterialId>>,
+    /// What the script's `print` has written so far (see `output`).
+    pub printed: Mutex<crate::output::Printed>,
 }
 
 impl Shared {
@@ -83,6 +85,7 @@ impl Shared {
             errors: Mutex::new(Vec::new()),
             builtin_textures: Mutex::new(HashMap::new()),
             default_material: Mutex::new(None),
+            printed: Mutex::new(crate::output::Printed::default()),
         }
     }
 }

@@ -188,19 +188,30 @@ fn dump(f: &Function) -> Vec<u8> {
     f.dump(false)
 }
 
-/// `relief.sleep(seconds)`: waits, waking early when the scene shuts down. In a spawned thread the
-/// callback budget starts again afterwards, so a loop that sleeps each step may run indefinitely.
+/// `relief.sleep(seconds)`: waits, waking early when the scene shuts down (the sleep then raises
+/// the stop, so the thread ends instead of running on). In the main state the wait never outlasts
+/// the callback's time budget: a sleep longer than what remains waits only for the rest and then
+/// raises the budget error at the caller's line. In a spawned thread the callback budget starts
+/// again afterwards, so a loop that sleeps each step may run indefinitely.
 fn sleep(lua: &Lua, seconds: f64) -> mlua::Result<()> {
     if !(seconds.is_finite() && seconds >= 0.0) {
         return Err(where_error(lua, format!("relief.sleep takes seconds ≥ 0, not {seconds}")));
     }
     let shared = shared(lua)?;
     let (budget, main) = state_budget(lua)?;
-    let until = Instant::now() + Duration::from_secs_f64(seconds.min(86_400.0));
+    let wanted = Duration::from_secs_f64(seconds.min(86_400.0));
+    let remaining = if main { budget.remaining_time() } else { wanted };
+    let over_budget = main && wanted > remaining;
+    let until = Instant::now() + wanted.min(remaining);
     if !main {
         shared.busy.fetch_sub(1, Ordering::SeqCst);
     }
-    while !shared.stop.load(Ordering::SeqCst) {
+    let mut stopped = false;
+    loop {
+        if shared.stop.load(Ordering::SeqCst) {
+            stopped = true;
+            break;
+        }
         let now = Instant::now();
         if now >= until {
             break;
@@ -210,6 +221,13 @@ fn sleep(lua: &Lua, seconds: f64) -> mlua::Result<()> {
     if !main {
         shared.busy.fetch_add(1, Ordering::SeqCst);
         budget.reset();
+    }
+    if stopped {
+        return Err(budget.trip_stop());
+    }
+    if over_budget {
+        let location = caller_location(lua).unwrap_or(Location { file: shared.chunk_file.clone(), line: 0 });
+        return Err(budget.trip_time(location));
     }
     Ok(())
 }
