@@ -27,6 +27,7 @@ pub mod property;
 pub mod scene;
 pub mod shading;
 pub mod tangents;
+pub mod test_support;
 pub mod texture;
 pub mod world;
 

@@ -19,7 +19,7 @@ fn gl_context() -> Option<GpuContext> {
         Err(e) => {
             let required = std::env::var("RELIEF_REQUIRE_BACKENDS").unwrap_or_default();
             assert!(!required.split(',').any(|b| b.trim() == "gl"), "GL is required but unavailable: {e}");
-            eprintln!("\n*** NOTICE: GL unavailable, the example renders are SKIPPED here: {e}\n");
+            relief_core::test_support::skipped("example renders", &format!("GL unavailable: {e}"));
             None
         }
     }

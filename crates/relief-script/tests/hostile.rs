@@ -166,8 +166,9 @@ fn texture_load_refuses_a_fifo_without_blocking() {
     texture_refusal("hostile-fifo", "pipe.png", |path| match std::process::Command::new("mkfifo").arg(path).status() {
         Ok(s) if s.success() => true,
         other => {
-            println!(
-                "NOTICE: SKIPPED texture_load_refuses_a_fifo_without_blocking: mkfifo is not available ({other:?})"
+            relief_core::test_support::skipped(
+                "texture_load_refuses_a_fifo_without_blocking",
+                &format!("mkfifo is not available ({other:?})"),
             );
             false
         }

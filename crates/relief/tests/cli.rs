@@ -325,8 +325,11 @@ fn model_files_render_with_a_default_rig() {
     let corpus = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../../shared/assets/gltf/NormalTangentTest/glTF-Binary/NormalTangentTest.glb");
     if !corpus.exists() {
-        assert!(std::env::var("CI").is_err(), "the asset corpus is missing in CI: {}", corpus.display());
-        eprintln!("\n*** NOTICE: asset corpus not found at {}; model render test SKIPPED\n", corpus.display());
+        assert!(!relief_core::test_support::ci(), "the asset corpus is missing in CI: {}", corpus.display());
+        relief_core::test_support::skipped(
+            "model render test",
+            &format!("asset corpus not found at {}", corpus.display()),
+        );
         return;
     }
     let dir = scratch_dir("model");

@@ -17,9 +17,8 @@ pub fn corpus() -> Option<PathBuf> {
     if dir.join("MANIFEST.md").is_file() {
         return Some(dir);
     }
-    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
-    assert!(!ci, "the asset corpus is missing at {} (CI=true requires it)", dir.display());
-    eprintln!("\n*** NOTICE: asset corpus not found at {}; corpus tests SKIPPED\n", dir.display());
+    assert!(!relief_core::test_support::ci(), "the asset corpus is missing at {} (CI requires it)", dir.display());
+    relief_core::test_support::skipped("corpus tests", &format!("asset corpus not found at {}", dir.display()));
     None
 }
 
@@ -31,7 +30,7 @@ pub fn gl() -> Option<GpuContext> {
         Err(e) => {
             let required = std::env::var("RELIEF_REQUIRE_BACKENDS").unwrap_or_default();
             assert!(!required.to_ascii_lowercase().contains("gl"), "GL is required but unavailable: {e}");
-            eprintln!("\n*** NOTICE: GL backend unavailable, image tests SKIPPED: {e}\n");
+            relief_core::test_support::skipped("relief-assets image tests", &format!("GL backend unavailable: {e}"));
             None
         }
     }

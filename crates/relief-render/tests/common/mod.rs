@@ -29,7 +29,10 @@ pub fn contexts() -> Vec<(BackendChoice, GpuContext)> {
                     !required.contains(&name.to_string()),
                     "backend {name} is required by RELIEF_REQUIRE_BACKENDS but unavailable: {e}"
                 );
-                eprintln!("\n*** NOTICE: backend {name} unavailable, its image tests are SKIPPED here: {e}\n");
+                relief_core::test_support::skipped(
+                    &format!("{name} image tests"),
+                    &format!("backend unavailable: {e}"),
+                );
             }
         }
     }
