@@ -160,11 +160,19 @@ fn non_finite_light_field(light: &crate::Light) -> Option<&'static str> {
 }
 
 impl Scene {
-    /// Checks every cross-reference so the renderer can index without bounds failures.
+    /// Checks every mesh's contents and every cross-reference, so the renderer can index without
+    /// bounds failures.
     pub fn validate(&self) -> Result<(), SceneError> {
         for (mesh, m) in self.meshes.iter().enumerate() {
             m.validate().map_err(|source| SceneError::Mesh { mesh, source })?;
         }
+        self.validate_except_meshes()
+    }
+
+    /// [`validate`](Self::validate) without the meshes' own contents (their vertices, indices and
+    /// attributes): for a renderer that validates each mesh once, when it first uploads it (a
+    /// `Mesh` behind its `Arc` cannot change), instead of walking every vertex every frame.
+    pub fn validate_except_meshes(&self) -> Result<(), SceneError> {
         for (material, m) in self.materials.iter().enumerate() {
             for texture in [
                 m.diffuse_texture,

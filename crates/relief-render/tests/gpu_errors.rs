@@ -59,3 +59,29 @@ fn an_uncaught_error_is_kept_not_a_panic_and_the_next_frame_reports_it() {
         renderer.render(&ctx, &mut gpu, &scene, &target, &options).unwrap();
     }
 }
+
+#[test]
+fn a_bad_mesh_is_refused_by_index_when_it_first_reaches_the_gpu() {
+    use relief_core::scene::SceneError;
+    // Meshes are validated once, when uploaded, not every frame; a mesh swapped in later is still
+    // validated before it is drawn.
+    let (_, ctx) = common::contexts().swap_remove(0);
+    let mut scene = demo::demo_scene(&DemoOptions::default());
+    let target = OffscreenTarget::new(&ctx, 64, 36, 1).unwrap();
+    let mut renderer = Renderer::new(&ctx, target.format(), target.sample_count());
+    let mut gpu = renderer.upload(&ctx, &scene).unwrap();
+    let options = FrameOptions::default();
+    renderer.render(&ctx, &mut gpu, &scene, &target, &options).unwrap();
+
+    let mut broken = (*scene.meshes[0]).clone();
+    broken.indices[0] = broken.positions.len() as u32;
+    scene.meshes.push(broken.into());
+    let err = renderer.render(&ctx, &mut gpu, &scene, &target, &options).unwrap_err();
+    assert!(
+        matches!(err, relief_render::RenderError::Scene(SceneError::Mesh { mesh, .. }) if mesh == scene.meshes.len() - 1),
+        "{err}"
+    );
+    assert!(renderer.upload(&ctx, &scene).is_err(), "a fresh upload refuses it too");
+    scene.meshes.pop();
+    renderer.render(&ctx, &mut gpu, &scene, &target, &options).unwrap();
+}

@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use glam::Vec3;
-use relief_core::scene::Scene;
+use relief_core::scene::{Scene, SceneError};
 use relief_core::texture::{ColorSpace, Texture};
 use relief_core::{Material, Mesh};
 use wgpu::util::DeviceExt;
@@ -196,7 +196,8 @@ impl Renderer {
     /// `Arc` changed, as after a reload), rebuilds materials that changed, and adds object slots.
     /// Unchanged assets cost one pointer comparison, so this runs every frame.
     pub fn sync(&self, ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<(), RenderError> {
-        scene.validate()?;
+        // Mesh contents are validated in sync_meshes, once per uploaded mesh.
+        scene.validate_except_meshes()?;
         sync_meshes(ctx, gpu, scene)?;
         let textures_changed = sync_textures(ctx, gpu, scene)?;
         self.sync_materials(ctx, gpu, scene, textures_changed);
@@ -272,6 +273,7 @@ fn sync_meshes(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<()
         if gpu.meshes.get(i).is_some_and(|g| Arc::ptr_eq(&g.source, mesh)) {
             continue;
         }
+        mesh.validate().map_err(|source| SceneError::Mesh { mesh: i, source })?;
         check_mesh_size(i, mesh.positions.len(), mesh.indices.len(), max_bytes)?;
         let label = format!("relief mesh {i}");
         let uploaded = GpuMesh {
