@@ -176,6 +176,7 @@ pub(crate) fn build(lua: &Lua, b: Builder, args: Option<&Table>, strict: bool) -
     };
     let name = a.string("name")?.unwrap_or_else(|| b.kind.name().to_string());
     let position = a.vec3("position")?;
+    crate::outside::reserve_entity(lua, &name)?;
     let id = match b.kind {
         EntityKind::Entity => world.spawn(parent, EntityKind::Entity, &name).map_err(w)?,
         EntityKind::Model => {
@@ -252,6 +253,7 @@ pub(crate) fn build(lua: &Lua, b: Builder, args: Option<&Table>, strict: bool) -
             id
         }
     };
+    crate::outside::spawned(lua, id, &name)?;
     if let Some(p) = position {
         world.set(id, props::POSITION, Value::Vec3(p)).map_err(w)?;
     }

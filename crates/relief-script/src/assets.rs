@@ -241,6 +241,7 @@ pub(crate) fn create_material(lua: &Lua, args: Option<Table>) -> mlua::Result<Ma
     if m.normal_texture.is_some() && !mode_given {
         m.normal_mode = NormalMapMode::TangentSpace;
     }
+    crate::outside::add_asset(lua, "a new material", crate::outside::MATERIAL_BYTES)?;
     Ok(MaterialHandle(world.add_material(m)))
 }
 
@@ -262,6 +263,8 @@ fn count(lua: &Lua, what: &str, v: Option<i64>, default: u32, min: u32) -> mlua:
 }
 
 fn add_mesh(lua: &Lua, mesh: Mesh) -> mlua::Result<MeshHandle> {
+    let bytes = crate::outside::mesh_bytes(&mesh);
+    crate::outside::add_asset(lua, &format!("a mesh of {bytes} bytes"), bytes)?;
     Ok(MeshHandle(shared(lua)?.world.add_mesh(mesh)))
 }
 
@@ -397,13 +400,19 @@ fn load_texture(lua: &Lua, path: &str, options: Option<&Table>) -> mlua::Result<
             relief_assets::MAX_FILE_BYTES
         ))
     })?;
-    let image = image::ImageReader::new(std::io::Cursor::new(bytes))
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
-        .map_err(|e| fail(format!("cannot read `{path}`: {e}")))?
+        .map_err(|e| fail(format!("cannot read `{path}`: {e}")))?;
+    // The decoded image lives on the Rust heap: it may take only what the memory limit has left.
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(crate::outside::room(lua)? as u64);
+    reader.limits(limits);
+    let image = reader
         .decode()
         .map_err(|e| fail(format!("cannot decode `{path}` (PNG, JPEG and WebP are supported): {e}")))?
         .into_rgba8();
     let (w, h) = image.dimensions();
+    crate::outside::add_asset(lua, &format!("the texture `{path}` ({w}×{h})"), image.as_raw().len())?;
     let space = if srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
     let mut texture = Texture::new(w, h, image.into_raw(), space).map_err(|e| fail(format!("`{path}`: {e}")))?;
     texture.filter = filter;
@@ -437,7 +446,7 @@ pub(crate) fn load_model(
             _ => Ok(()),
         }
     });
-    let options = relief_assets::ImportOptions { read_policy: Some(policy) };
+    let options = relief_assets::ImportOptions { read_policy: Some(policy), ..Default::default() };
     let (imported, _) = relief_assets::import_with(&resolved, &options).map_err(|e| fail(e.to_string()))?;
     for dependency in imported.dependencies.iter().filter(|d| d.is_file()) {
         let inside = dependency
@@ -457,6 +466,14 @@ pub(crate) fn load_model(
     let group = world
         .spawn(parent.unwrap_or_else(|| world.root()), relief_core::world::EntityKind::Entity, &name)
         .map_err(|e| fail(e.to_string()))?;
+    let bytes = imported.meshes.iter().map(|m| crate::outside::mesh_bytes(&m.mesh)).sum::<usize>()
+        + imported.textures.iter().map(|t| t.rgba8.len()).sum::<usize>()
+        + imported.nodes.len() * crate::outside::ENTITY_BYTES;
+    crate::outside::add_asset(
+        lua,
+        &format!("the model `{path}` ({bytes} bytes of meshes, textures and entities)"),
+        bytes,
+    )?;
     imported.instantiate(world, group).map_err(|e| fail(e.to_string()))?;
     Ok(LuaValue::UserData(push_entity(lua, group)?))
 }

@@ -123,7 +123,7 @@ pub(crate) fn assign(lua: &Lua, id: EntityId, name: &str, value: LuaValue) -> ml
     }
     if value.is_nil() {
         world.remove_property(id, name).map_err(|e| where_error(lua, e))?;
-        return Ok(());
+        return crate::outside::remove_property(lua, id, name);
     }
     let hint: Option<ValueType> =
         world.with_properties(id, |p| p.get(name).map(|v| v.value_type())).map_err(|e| where_error(lua, e))?;
@@ -142,7 +142,9 @@ pub(crate) fn assign(lua: &Lua, id: EntityId, name: &str, value: LuaValue) -> ml
             ),
         ));
     };
-    world.set(id, name, v).map_err(|e| where_error(lua, e))?;
+    crate::outside::write_property(lua, id, name, &v, || {
+        world.set(id, name, v.clone()).map_err(|e| where_error(lua, e))
+    })?;
     Ok(())
 }
 
@@ -250,6 +252,7 @@ pub(crate) fn install(lua: &Lua) -> mlua::Result<Table> {
                 i += 1;
             }
             world.despawn(id).map_err(|e| where_error(lua, e))?;
+            crate::outside::despawned(lua, &doomed)?;
             let instances: Table = lua.named_registry_value(INSTANCES)?;
             for d in doomed {
                 instances.raw_set(d.0, LuaValue::Nil)?;

@@ -31,7 +31,11 @@
 //! - `thread`: `relief.spawn`, a Lua state per OS thread. (convert, entity, error, handle, sandbox, state)
 //! - `api`: the `relief` table and its builders. (assets, convert, entity, error, handle, math, state, thread)
 //! - `class`: `relief.class`, Lua classes over the entity kinds. (api, convert, entity, error, state)
-//! - `script`: [`Script`], the main state. (api, class, convert, entity, error, math, sandbox, state)
+//! - `outside`: memory held outside Lua on a script's behalf, counted against its limit. (error, state)
+//! - `pattern`: Lua's string patterns, charged to the budget. (convert, error, outside, sandbox, state)
+//! - `watchdog`: ends the process when one call cannot be interrupted. (error, state)
+//! - `script`: [`Script`], the main state. (api, class, convert, entity, error, math, pattern, sandbox,
+//!   state, watchdog)
 
 #![warn(missing_docs)]
 
@@ -44,12 +48,16 @@ mod error;
 mod handle;
 mod math;
 mod output;
+mod outside;
+mod pattern;
 mod sandbox;
 mod script;
 mod state;
 mod thread;
+mod watchdog;
 
 pub use error::{BudgetKind, Location, ScriptError};
 pub use output::PRINT_LIMIT_BYTES;
 pub use script::Script;
 pub use state::ScriptOptions;
+pub use watchdog::WATCHDOG_EXIT_CODE;

@@ -19,6 +19,7 @@ use crate::state::{ScriptOptions, Shared, sandboxed};
 /// Spawned threads get theirs from here too, through the API's installer.
 fn new_lua(shared: Arc<Shared>, main: bool) -> mlua::Result<(Lua, Arc<Budget>)> {
     let (lua, budget) = sandboxed(shared, main)?;
+    crate::pattern::install(&lua, &budget)?;
     crate::math::install(&lua)?;
     crate::output::install(&lua)?;
     let (relief, entity_methods) = crate::api::install(&lua, new_lua)?;
@@ -33,6 +34,7 @@ pub struct Script {
     lua: Lua,
     budget: Arc<Budget>,
     shared: Arc<Shared>,
+    watchdog: Option<std::thread::JoinHandle<()>>,
 }
 
 impl std::fmt::Debug for Script {
@@ -79,11 +81,20 @@ impl Script {
         let limit = shared.options.memory_limit_bytes;
         let file = Location { file: name.to_string(), line: 0 };
         let (lua, budget) = new_lua(shared.clone(), true).map_err(|e| from_lua(&e, &file, limit))?;
-        let script = Self { lua, budget, shared };
+        let watchdog = match shared.options.watchdog {
+            Some(grace) => Some(crate::watchdog::start(shared.clone(), grace).map_err(|e| ScriptError::Read {
+                path: PathBuf::from(name),
+                message: format!("cannot start the script's watchdog thread: {e}"),
+            })?),
+            None => None,
+        };
+        let script = Self { lua, budget, shared, watchdog };
         // Binary chunks can crash the interpreter, so even the main file must be text.
         let chunk = script.lua.load(source).set_name(format!("@{name}")).set_mode(mlua::chunk::ChunkMode::Text);
-        script.budget.reset();
-        chunk.exec().map_err(|e| script.error(&e))?;
+        let running = script.budget.start();
+        let result = chunk.exec();
+        drop(running);
+        result.map_err(|e| script.error(&e))?;
         Ok(script)
     }
 
@@ -111,7 +122,7 @@ impl Script {
     pub fn update(&mut self, dt: f32, t: f32) -> Result<(), ScriptError> {
         let lua = &self.lua;
         if let LuaValue::Function(f) = lua.globals().get::<LuaValue>("update").map_err(|e| self.error(&e))? {
-            self.budget.reset();
+            let _running = self.budget.start();
             f.call::<()>((dt, t)).map_err(|e| self.error(&e))?;
         }
         let world = self.shared.world.clone();
@@ -126,7 +137,7 @@ impl Script {
                 }
                 let ud = push_entity(lua, id)?;
                 if let LuaValue::Function(f) = ud.get::<LuaValue>("update")? {
-                    self.budget.reset();
+                    let _running = self.budget.start();
                     f.call::<()>((&ud, dt))?;
                 }
                 Ok(())
@@ -147,7 +158,7 @@ impl Script {
                     None => LuaValue::Nil,
                 };
                 let new = to_lua(lua, &change.new)?;
-                self.budget.reset();
+                let _running = self.budget.start();
                 f.call::<()>((&ud, change.name.as_str(), old, new))
             };
             deliver().map_err(|e| self.error(&e))?;
@@ -161,7 +172,7 @@ impl Script {
         match self.lua.globals().get::<LuaValue>(name).map_err(|e| self.error(&e))? {
             LuaValue::Function(f) => {
                 let f: Function = f;
-                self.budget.reset();
+                let _running = self.budget.start();
                 f.call::<()>(()).map_err(|e| self.error(&e))?;
                 Ok(true)
             }
@@ -219,6 +230,10 @@ impl Drop for Script {
             for h in handles {
                 let _ = h.join();
             }
+        }
+        self.shared.ended.store(true, Ordering::SeqCst);
+        if let Some(w) = self.watchdog.take() {
+            let _ = w.join();
         }
     }
 }

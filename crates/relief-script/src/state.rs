@@ -8,7 +8,7 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, Weak};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -28,8 +28,16 @@ pub struct ScriptOptions {
     pub instructions_per_callback: u64,
     /// Wall time one callback may take.
     pub time_per_callback: Duration,
-    /// Memory of each Lua state (the main one and each spawned thread's), in bytes.
+    /// Memory of each Lua state (the main one and each spawned thread's), in bytes. What the
+    /// script makes the engine hold outside Lua (property values, entities, meshes, textures,
+    /// spawn arguments) counts against it too: see `outside`.
     pub memory_limit_bytes: usize,
+    /// When set, a watchdog thread ends the process (exit status
+    /// [`WATCHDOG_EXIT_CODE`](crate::WATCHDOG_EXIT_CODE), a message on standard error naming the
+    /// script and its last line) if a callback runs this long past its time budget inside one call
+    /// that cannot be interrupted. Off by default, so a host's process is never ended unasked; the
+    /// `relief` program turns it on.
+    pub watchdog: Option<Duration>,
 }
 
 impl Default for ScriptOptions {
@@ -39,6 +47,7 @@ impl Default for ScriptOptions {
             instructions_per_callback: 50_000_000,
             time_per_callback: Duration::from_secs(2),
             memory_limit_bytes: 256 * 1024 * 1024,
+            watchdog: None,
         }
     }
 }
@@ -62,6 +71,12 @@ pub(crate) struct Shared {
     pub default_material: Mutex<Option<MaterialId>>,
     /// What the script's `print` has written so far (see `output`).
     pub printed: Mutex<crate::output::Printed>,
+    /// The budgets of the script's Lua states, for the watchdog.
+    pub budgets: Mutex<Vec<Weak<Budget>>>,
+    /// Set once the script and all its threads are gone, so the watchdog ends.
+    pub ended: AtomicBool,
+    /// Bytes held outside Lua on the script's behalf (see `outside`).
+    pub outside: Mutex<crate::outside::Outside>,
 }
 
 impl Shared {
@@ -86,6 +101,9 @@ impl Shared {
             builtin_textures: Mutex::new(HashMap::new()),
             default_material: Mutex::new(None),
             printed: Mutex::new(crate::output::Printed::default()),
+            budgets: Mutex::new(Vec::new()),
+            ended: AtomicBool::new(false),
+            outside: Mutex::new(crate::outside::Outside::default()),
         }
     }
 }
@@ -103,6 +121,7 @@ pub(crate) fn sandboxed(shared: Arc<Shared>, main: bool) -> mlua::Result<(Lua, A
     let o = &shared.options;
     let budget = Arc::new(Budget::new(o.instructions_per_callback, o.time_per_callback, shared.stop.clone()));
     let lua = new_state(budget.clone(), o.memory_limit_bytes)?;
+    shared.budgets.lock().unwrap_or_else(|e| e.into_inner()).push(Arc::downgrade(&budget));
     lua.set_app_data(StateData { shared, budget: budget.clone(), main });
     Ok((lua, budget))
 }

@@ -17,6 +17,7 @@ use crate::convert::{from_lua, to_lua, type_name};
 use crate::entity::push_entity;
 use crate::error::{Location, ScriptError, caller_location, from_lua as error_from_lua, where_error};
 use crate::handle::EntityHandle;
+use crate::outside::InFlight;
 use crate::sandbox::Budget;
 use crate::state::{Shared, shared, state_budget};
 
@@ -111,7 +112,24 @@ impl Drop for Busy {
     }
 }
 
-fn run_thread(shared: &Arc<Shared>, new_lua: NewState, bytecode: &[u8], args: &[Transfer]) -> Result<(), ScriptError> {
+/// Heap bytes of a packed argument, for the memory count: its bytes and an entry's size.
+fn transfer_bytes(t: &Transfer) -> usize {
+    std::mem::size_of::<Transfer>()
+        + match t {
+            Transfer::Str(s) => s.len(),
+            Transfer::Prop(p) => crate::outside::value_bytes(p),
+            Transfer::Table(pairs) => pairs.iter().map(|(k, v)| transfer_bytes(k) + transfer_bytes(v)).sum(),
+            _ => 0,
+        }
+}
+
+fn run_thread(
+    shared: &Arc<Shared>,
+    new_lua: NewState,
+    bytecode: &[u8],
+    args: Vec<Transfer>,
+    in_flight: InFlight,
+) -> Result<(), ScriptError> {
     let fallback = Location { file: shared.chunk_file.clone(), line: 0 };
     let limit = shared.options.memory_limit_bytes;
     let (lua, budget) = new_lua(shared.clone(), false).map_err(|e| error_from_lua(&e, &fallback, limit))?;
@@ -119,10 +137,13 @@ fn run_thread(shared: &Arc<Shared>, new_lua: NewState, bytecode: &[u8], args: &[
         let f = lua.load(bytecode).set_mode(ChunkMode::Binary).into_function()?;
         f.set_environment(lua.globals())?;
         let mut values = Vec::with_capacity(args.len());
-        for a in args {
+        for a in &args {
             values.push(unpack(&lua, a)?);
         }
-        budget.reset();
+        // The arguments now live in the thread's own state, under its own limit.
+        drop(args);
+        drop(in_flight);
+        let _running = budget.start();
         f.call::<()>(Variadic::from_iter(values))
     };
     run().map_err(|e| {
@@ -155,6 +176,8 @@ fn spawn(lua: &Lua, new_lua: NewState, f: LuaValue, args: Variadic<LuaValue>) ->
     }
     let packed: Vec<Transfer> = args.iter().map(|a| pack(lua, a, 0)).collect::<mlua::Result<_>>()?;
     let bytecode = dump(&f);
+    // Counted until the thread has copied them into its own state.
+    let in_flight = InFlight::new(lua, packed.iter().map(transfer_bytes).sum::<usize>() + bytecode.len())?;
     let spawned_at = caller_location(lua).unwrap_or(Location { file: shared.chunk_file.clone(), line: 0 });
     let mut threads = shared.threads.lock().unwrap_or_else(|e| e.into_inner());
     threads.retain(|h| !h.is_finished());
@@ -167,7 +190,7 @@ fn spawn(lua: &Lua, new_lua: NewState, f: LuaValue, args: Variadic<LuaValue>) ->
         .name("relief-script".into())
         .spawn(move || {
             let _busy = busy;
-            if let Err(error) = run_thread(&thread_shared, new_lua, &bytecode, &packed) {
+            if let Err(error) = run_thread(&thread_shared, new_lua, &bytecode, packed, in_flight) {
                 // Stopping at shutdown is the owner's doing, not the script's fault.
                 if !thread_shared.stop.load(Ordering::SeqCst) {
                     thread_shared
@@ -205,6 +228,8 @@ fn sleep(lua: &Lua, seconds: f64) -> mlua::Result<()> {
     let until = Instant::now() + wanted.min(remaining);
     if !main {
         shared.busy.fetch_sub(1, Ordering::SeqCst);
+        // A thread may sleep for as long as the scene runs: not a stuck call.
+        budget.set_active(false);
     }
     let mut stopped = false;
     loop {
@@ -221,6 +246,7 @@ fn sleep(lua: &Lua, seconds: f64) -> mlua::Result<()> {
     if !main {
         shared.busy.fetch_add(1, Ordering::SeqCst);
         budget.reset();
+        budget.set_active(true);
     }
     if stopped {
         return Err(budget.trip_stop());
