@@ -137,6 +137,23 @@ pub enum ImportError {
         /// Assimp's message, or what is wrong with the mesh.
         message: String,
     },
+    /// The file declares more than [`crate::ImportOptions::budget`] allows (vertices, indices,
+    /// instances or texels in total), found out before the memory for them was allocated.
+    #[error(
+        "{}: over the import budget: at least {found} {what}, more than the {limit} allowed \
+         (ImportOptions::budget)",
+        path.display()
+    )]
+    OverBudget {
+        /// The model file.
+        path: PathBuf,
+        /// Which of the budget's counts it is over.
+        what: crate::BudgetItem,
+        /// That count's limit in the budget.
+        limit: u64,
+        /// The total counted when the limit was passed: what the file holds is at least this.
+        found: u64,
+    },
     /// The extension is one of [`crate::ASSIMP_EXTENSIONS`], but this build has no `assimp`
     /// feature.
     #[error(

@@ -79,31 +79,71 @@ pub fn height_to_normal_texture(decoded: &Decoded, multiplier: f32) -> Texture {
     Decoded { width: w, height: decoded.height, rgba8 }.to_texture(ColorSpace::Linear)
 }
 
-/// Decodes PNG, JPEG or WebP bytes (format sniffed from the content, not trusted from a name or MIME type).
-pub fn decode(bytes: &[u8]) -> Result<Decoded, String> {
-    let mut reader =
-        image::ImageReader::new(Cursor::new(bytes)).with_guessed_format().map_err(|e| format!("cannot read: {e}"))?;
-    let mut limits = image::Limits::default();
-    limits.max_image_width = Some(MAX_DIMENSION);
-    limits.max_image_height = Some(MAX_DIMENSION);
-    limits.max_alloc = Some(MAX_ALLOC);
-    reader.limits(limits);
-    if reader.format().is_none() {
-        return Err("not a PNG, JPEG or WebP image".into());
+/// An image's bytes and the size its header declares, read before any texel is decoded, so that
+/// an import can count the texels against its budget first (a 1 MB PNG can declare 16384² texels).
+#[derive(Debug)]
+pub struct Encoded<'b> {
+    bytes: std::borrow::Cow<'b, [u8]>,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl<'b> Encoded<'b> {
+    /// Reads PNG, JPEG or WebP bytes' header (format sniffed from the content, not trusted from a
+    /// name or MIME type); a zero or larger-than-any-GPU size is refused here.
+    pub fn new(bytes: impl Into<std::borrow::Cow<'b, [u8]>>) -> Result<Self, String> {
+        let bytes = bytes.into();
+        let reader = image::ImageReader::new(Cursor::new(&bytes[..]))
+            .with_guessed_format()
+            .map_err(|e| format!("cannot read: {e}"))?;
+        if reader.format().is_none() {
+            return Err("not a PNG, JPEG or WebP image".into());
+        }
+        let (width, height) = reader.into_dimensions().map_err(|e| e.to_string())?;
+        if width == 0 || height == 0 {
+            return Err(format!("image has a zero dimension ({width}×{height})"));
+        }
+        if width > MAX_DIMENSION || height > MAX_DIMENSION {
+            return Err(format!("{width}×{height} is larger than {MAX_DIMENSION} on a side"));
+        }
+        Ok(Self { bytes, width, height })
     }
-    let image = reader.decode().map_err(|e| e.to_string())?;
-    let rgba = image.into_rgba8();
-    let (width, height) = rgba.dimensions();
-    if width == 0 || height == 0 {
-        return Err(format!("image has a zero dimension ({width}×{height})"));
+
+    /// Width × height as declared.
+    pub fn texels(&self) -> u64 {
+        u64::from(self.width) * u64::from(self.height)
     }
-    Ok(Decoded { width, height, rgba8: rgba.into_raw() })
+
+    /// Decodes to RGBA8, refusing anything larger than the header declared (the decoder's own
+    /// limits are set to it), so what was counted is what is allocated.
+    pub fn decode(&self) -> Result<Decoded, String> {
+        let mut reader = image::ImageReader::new(Cursor::new(&self.bytes[..]))
+            .with_guessed_format()
+            .map_err(|e| format!("cannot read: {e}"))?;
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(self.width);
+        limits.max_image_height = Some(self.height);
+        limits.max_alloc = Some(MAX_ALLOC);
+        reader.limits(limits);
+        let image = reader.decode().map_err(|e| e.to_string())?;
+        let rgba = image.into_rgba8();
+        let (width, height) = rgba.dimensions();
+        if (width, height) != (self.width, self.height) {
+            return Err(format!("decoded {width}×{height}, but the header says {}×{}", self.width, self.height));
+        }
+        Ok(Decoded { width, height, rgba8: rgba.into_raw() })
+    }
+}
+
+/// Reads an image file (under the bounded read policy) and its header, without decoding it.
+pub fn read_header(path: &Path) -> Result<Encoded<'static>, String> {
+    let bytes = crate::uri::read_bounded(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Encoded::new(bytes).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// Reads and decodes an image file.
 pub fn decode_file(path: &Path) -> Result<Decoded, String> {
-    let bytes = crate::uri::read_bounded(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+    read_header(path)?.decode().map_err(|e| format!("{}: {e}", path.display()))
 }
 
 #[cfg(test)]
@@ -118,10 +158,48 @@ mod tests {
         assert_eq!(t.texel(1, 0), [0, 0, 0, 255]);
     }
 
+    /// A PNG signature and IHDR chunk declaring `width × height` RGBA8, with no texel data.
+    fn png_header(width: u32, height: u32) -> Vec<u8> {
+        let mut ihdr = b"IHDR".to_vec();
+        ihdr.extend(width.to_be_bytes());
+        ihdr.extend(height.to_be_bytes());
+        ihdr.extend([8, 6, 0, 0, 0]);
+        let mut png = vec![0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
+        png.extend(13u32.to_be_bytes());
+        png.extend(&ihdr);
+        png.extend(crc32(&ihdr).to_be_bytes());
+        // An empty IDAT: the PNG reader reads chunks up to the first one before it reports a size.
+        png.extend(0u32.to_be_bytes());
+        png.extend(b"IDAT");
+        png.extend(crc32(b"IDAT").to_be_bytes());
+        png
+    }
+
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut crc = !0u32;
+        for &b in bytes {
+            crc ^= u32::from(b);
+            for _ in 0..8 {
+                crc = if crc & 1 == 1 { (crc >> 1) ^ 0xedb8_8320 } else { crc >> 1 };
+            }
+        }
+        !crc
+    }
+
+    #[test]
+    fn headers_are_read_without_decoding_and_bound_the_decode() {
+        let header = Encoded::new(png_header(16384, 12288)).expect("a readable header");
+        assert_eq!((header.width, header.height, header.texels()), (16384, 12288, 201_326_592));
+        assert!(header.decode().is_err(), "no texel data follows");
+        let e = Encoded::new(png_header(16385, 1)).expect_err("wider than any GPU");
+        assert!(e.contains("16385×1"), "{e}");
+        assert!(Encoded::new(png_header(0, 4)).is_err());
+    }
+
     #[test]
     fn garbage_and_truncated_images_are_errors() {
-        assert!(decode(b"not an image at all").is_err());
+        assert!(Encoded::new(&b"not an image at all"[..]).is_err());
         // A PNG signature and nothing else.
-        assert!(decode(&[0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a]).is_err());
+        assert!(Encoded::new(&[0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a][..]).is_err());
     }
 }

@@ -9,7 +9,11 @@
 //! function that every importer needing it shares.
 //!
 //! Bad input is an [`ImportError`] naming the file and the fault, never a panic, and claimed sizes
-//! are checked against the bytes actually present before anything is allocated. What an import
+//! are checked against the bytes actually present before anything is allocated. What a file
+//! declares is bounded too: total vertices, indices, instances and texels are held to an
+//! [`ImportBudget`] ([`ImportOptions::budget`], by default one a 4 GiB machine survives), checked
+//! from accessor counts, instance counts and image headers before their memory is allocated, and
+//! a file beyond it is an [`ImportError::OverBudget`]. What an import
 //! survives (an unreadable texture, replaced by a magenta/black checker; an optional extension it
 //! ignores; sanitised attributes) is listed in [`Imported::warnings`] and logged with `tracing`.
 
@@ -17,6 +21,7 @@
 
 #[cfg(feature = "assimp")]
 mod assimp;
+mod budget;
 mod error;
 mod geometry;
 mod gltf_import;
@@ -32,6 +37,7 @@ use glam::{Quat, Vec3};
 use relief_core::texture::Texture;
 use relief_core::{Material, Mesh, Projection};
 
+pub use budget::{BudgetItem, ImportBudget};
 pub use error::{ImportError, InstantiateError};
 pub use gltf_import::SUPPORTED_EXTENSIONS;
 pub use images::fallback_texture;
@@ -247,16 +253,23 @@ pub fn named_files(path: impl AsRef<Path>) -> Vec<std::path::PathBuf> {
 /// listed in [`Imported::dependencies`].
 pub type ReadPolicy = std::sync::Arc<dyn Fn(&Path) -> Result<(), String> + Send + Sync>;
 
-/// How [`import_with`] imports.
+/// How [`import_with`] imports. [`import`], [`import_timed`] and the [`AssetManager`] use
+/// `ImportOptions::default()`: no read policy, the default [`ImportBudget`].
 #[derive(Clone, Default)]
 pub struct ImportOptions {
     /// `None` reads whatever the model names (regular files under 2 GiB); a sandbox sets one.
     pub read_policy: Option<ReadPolicy>,
+    /// The most the import may bring into memory; a file beyond it is an
+    /// [`ImportError::OverBudget`]. The default survives a 4 GiB machine (see [`ImportBudget`]).
+    pub budget: ImportBudget,
 }
 
 impl std::fmt::Debug for ImportOptions {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("ImportOptions").field("read_policy", &self.read_policy.as_ref().map(|_| "..")).finish()
+        f.debug_struct("ImportOptions")
+            .field("read_policy", &self.read_policy.as_ref().map(|_| ".."))
+            .field("budget", &self.budget)
+            .finish()
     }
 }
 
@@ -272,7 +285,7 @@ pub fn import_timed(path: impl AsRef<Path>) -> Result<(Imported, ImportTimings),
     import_with(path, &ImportOptions::default())
 }
 
-/// [`import_timed`] under `options` (a read policy for sandboxed callers).
+/// [`import_timed`] under `options` (a read policy for sandboxed callers, an import budget).
 pub fn import_with(path: impl AsRef<Path>, options: &ImportOptions) -> Result<(Imported, ImportTimings), ImportError> {
     let path = path.as_ref();
     let started = std::time::Instant::now();

@@ -24,6 +24,7 @@ use relief_core::normals::{FALLBACK_NORMAL, smooth_normals};
 use relief_core::texture::{ColorSpace, TextureId};
 use relief_core::{AlphaMode, Material, NormalMapMode};
 
+use crate::budget::{BudgetItem, Meter, Over};
 use crate::geometry::{self, GeometryError, MissingNormals, RawPrimitive, Shading};
 use crate::images;
 use crate::{ImportError, Imported, ImportedNode};
@@ -71,6 +72,8 @@ struct ObjImporter {
     out: Imported,
     /// The caller's read policy, consulted before each material library or texture is read.
     options: crate::ImportOptions,
+    /// The import's totals against `options.budget`.
+    meter: Meter,
 }
 
 impl ObjImporter {
@@ -97,21 +100,30 @@ impl ObjImporter {
     }
 
     /// Loads (once) the texture for a statement; with `bump`, a grey image is a height map and is
-    /// converted to a normal map (the second value says so).
+    /// converted to a normal map (the second value says so). An unreadable image is a warning and
+    /// the checker; one whose header takes the texels past the budget fails the import.
     fn texture_of(
         &mut self,
         mtl_dir: &Path,
         statement: &TextureStatement,
         color_space: ColorSpace,
         bump: bool,
-    ) -> (TextureId, bool) {
+    ) -> Result<(TextureId, bool), ImportError> {
         let file = self.resolve(mtl_dir, &statement.file);
         let key = (file.clone(), color_space == ColorSpace::Srgb, bump, statement.bump_multiplier.to_bits());
         if let Some(&done) = self.textures.get(&key) {
-            return done;
+            return Ok(done);
         }
         let mut from_height = false;
-        let texture = match self.options.may_read(&file).and_then(|()| images::decode_file(&file)) {
+        let decoded = match self.options.may_read(&file).and_then(|()| images::read_header(&file)) {
+            Ok(header) => {
+                // The header's size is counted before a texel is decoded.
+                self.meter.take(BudgetItem::Texels, header.texels()).map_err(|over| over.into_error(&self.path))?;
+                header.decode()
+            }
+            Err(e) => Err(e),
+        };
+        let texture = match decoded {
             Ok(decoded) if bump && decoded.is_greyscale() => {
                 from_height = true;
                 images::height_to_normal_texture(&decoded, statement.bump_multiplier)
@@ -129,10 +141,10 @@ impl ObjImporter {
         let id = self.out.textures.len();
         self.out.textures.push(texture);
         self.textures.insert(key, (id, from_height));
-        (id, from_height)
+        Ok((id, from_height))
     }
 
-    fn material(&mut self, m: &tobj::Material, mtl_dir: &Path) -> Material {
+    fn material(&mut self, m: &tobj::Material, mtl_dir: &Path) -> Result<Material, ImportError> {
         let rgb = |c: Option<[f32; 3]>, default: Vec3| c.map_or(default, Vec3::from);
         let defaults = Material::default();
         let mut out = Material {
@@ -153,7 +165,7 @@ impl ObjImporter {
         out.unlit = m.illumination_model == Some(0);
         if let Some(map) = &m.diffuse_texture {
             let statement = parse_texture_statement(map);
-            out.diffuse_texture = Some(self.texture_of(mtl_dir, &statement, ColorSpace::Srgb, false).0);
+            out.diffuse_texture = Some(self.texture_of(mtl_dir, &statement, ColorSpace::Srgb, false)?.0);
         }
         // `norm` names a normal map outright; `map_Bump`/`bump` is a height map by the MTL
         // specification but a normal map in most exports, so the image decides (see `texture`).
@@ -164,13 +176,13 @@ impl ObjImporter {
         };
         if let Some(map) = normal {
             let statement = parse_texture_statement(map);
-            let (id, from_height) = self.texture_of(mtl_dir, &statement, ColorSpace::Linear, bump);
+            let (id, from_height) = self.texture_of(mtl_dir, &statement, ColorSpace::Linear, bump)?;
             out.normal_texture = Some(id);
             out.normal_mode = NormalMapMode::TangentSpace;
             // A converted height map already has -bm in its slopes.
             out.normal_scale = if from_height { 1.0 } else { statement.bump_multiplier };
         }
-        out
+        Ok(out)
     }
 }
 
@@ -221,6 +233,44 @@ struct LineError {
     object: String,
     line: usize,
     why: String,
+}
+
+/// Why an OBJ's text cannot be imported: a line that cannot be read, or more than the budget.
+#[derive(Debug)]
+enum ParseError {
+    Line(LineError),
+    Over(Over),
+}
+
+impl From<LineError> for ParseError {
+    fn from(e: LineError) -> Self {
+        Self::Line(e)
+    }
+}
+
+/// One statement with its `\` continuations joined by single spaces, comments cut from each
+/// physical line first (so a comment ending in `\`, a Windows folder, swallows no statement).
+/// Joining appends to one buffer, so a statement continued over n lines costs O(total length),
+/// where re-formatting the joined text at each line cost O(n · length).
+fn logical_line<'t>(first: &'t str, rest: &mut impl Iterator<Item = (usize, &'t str)>) -> std::borrow::Cow<'t, str> {
+    let mut piece = strip_comment(first).trim_end();
+    let mut joined: Option<String> = None;
+    while let Some(head) = piece.strip_suffix('\\') {
+        let buffer = joined.get_or_insert_with(String::new);
+        buffer.push_str(head);
+        buffer.push(' ');
+        piece = match rest.next() {
+            Some((_, next)) => strip_comment(next).trim_end(),
+            None => "",
+        };
+    }
+    match joined {
+        Some(mut buffer) => {
+            buffer.push_str(piece);
+            std::borrow::Cow::Owned(buffer)
+        }
+        None => std::borrow::Cow::Borrowed(piece),
+    }
 }
 
 /// Cuts a `#` comment off, where `#` starts a word (a `#` inside a name is part of it).
@@ -279,8 +329,9 @@ fn parse_corner(token: &str, counts: [usize; 3]) -> Result<Corner, String> {
 
 /// Reads the statements Relief draws from: `v` (with optional vertex colour), `vt`, `vn`, `f`,
 /// `o`/`g`, `usemtl` and `mtllib`. Points, lines, smoothing groups, curves and surfaces are
-/// skipped. A trailing `\` continues a statement on the next line.
-fn parse_obj(text: &str) -> Result<ObjText, LineError> {
+/// skipped. A trailing `\` continues a statement on the next line. `v`, `vt` and `vn` statements
+/// are each held to the vertex budget, and faces' triangles to the index budget, as they are read.
+fn parse_obj(text: &str, meter: &mut Meter) -> Result<ObjText, ParseError> {
     let mut out = ObjText::default();
     let mut object = UNNAMED_OBJECT.to_string();
     let mut material: Option<String> = None;
@@ -290,19 +341,22 @@ fn parse_obj(text: &str) -> Result<ObjText, LineError> {
     let mut lines = text.lines().enumerate();
     while let Some((index, first)) = lines.next() {
         let line = index + 1;
-        // Comments go first, so a comment ending in `\` (a Windows folder) swallows no statement.
-        let mut statement = std::borrow::Cow::Borrowed(strip_comment(first).trim_end());
-        while let Some(head) = statement.strip_suffix('\\') {
-            let joined = match lines.next() {
-                Some((_, next)) => format!("{head} {}", strip_comment(next).trim_end()),
-                None => head.to_string(),
-            };
-            statement = std::borrow::Cow::Owned(joined);
-        }
+        let statement = logical_line(first, &mut lines);
         let statement = statement.trim();
         let fail = |why: String| LineError { object: object.clone(), line, why };
         let mut words = statement.split_whitespace();
         let Some(keyword) = words.next() else { continue };
+        // Positions, UVs and normals are held before they are stored: none of them can outnumber
+        // the vertices the budget allows and still be used.
+        let stored = match keyword {
+            "v" => Some(out.positions.len()),
+            "vt" => Some(out.texcoords.len()),
+            "vn" => Some(out.normals.len()),
+            _ => None,
+        };
+        if let Some(stored) = stored {
+            meter.check(BudgetItem::Vertices, stored as u64 + 1).map_err(ParseError::Over)?;
+        }
         // What follows the keyword, spaces and all: names may contain them.
         let rest = statement[keyword.len()..].trim();
         match keyword {
@@ -315,7 +369,8 @@ fn parse_obj(text: &str) -> Result<ObjText, LineError> {
                     _ => {
                         return Err(fail(format!(
                             "`v` takes x y z, optionally followed by w or by r g b; found {count} numbers"
-                        )));
+                        ))
+                        .into());
                     }
                 };
                 out.positions.push(Vec3::new(n[0], n[1], n[2]));
@@ -324,14 +379,14 @@ fn parse_obj(text: &str) -> Result<ObjText, LineError> {
             "vt" => {
                 let (n, count) = numbers::<3>(keyword, words).map_err(fail)?;
                 if count == 0 {
-                    return Err(fail("`vt` takes u, optionally v and w; found no numbers".into()));
+                    return Err(fail("`vt` takes u, optionally v and w; found no numbers".into()).into());
                 }
                 out.texcoords.push(Vec2::new(n[0], n[1]));
             }
             "vn" => {
                 let (n, count) = numbers::<3>(keyword, words).map_err(fail)?;
                 if count != 3 {
-                    return Err(fail(format!("`vn` takes x y z; found {count} numbers")));
+                    return Err(fail(format!("`vn` takes x y z; found {count} numbers")).into());
                 }
                 out.normals.push(Vec3::from_array(n));
             }
@@ -345,6 +400,8 @@ fn parse_obj(text: &str) -> Result<ObjText, LineError> {
                     out.short_faces.get_or_insert((0, line)).0 += 1;
                     continue;
                 }
+                let fanned = (corners.len() as u64 - 2) * 3;
+                meter.take(BudgetItem::Indices, fanned).map_err(ParseError::Over)?;
                 let run = match open_run {
                     Some(run) => run,
                     None => {
@@ -369,7 +426,7 @@ fn parse_obj(text: &str) -> Result<ObjText, LineError> {
             }
             "usemtl" => {
                 if rest.is_empty() {
-                    return Err(fail("`usemtl` names no material".into()));
+                    return Err(fail("`usemtl` names no material".into()).into());
                 }
                 if material.as_deref() != Some(rest) {
                     material = Some(rest.to_string());
@@ -403,9 +460,22 @@ fn welded_smooth_normals(positions: &[Vec3], corners: &[Corner]) -> HashMap<u32,
     local.into_iter().map(|(v, i)| (v, normals.get(i as usize).copied().unwrap_or(FALLBACK_NORMAL))).collect()
 }
 
-/// One run's vertices (one per distinct corner, in order of first use), or the line of the first
-/// triangle that cannot be built and why.
-fn run_to_raw(text: &ObjText, run: &FaceRun) -> Result<RawPrimitive, (usize, String)> {
+/// Why a run of faces cannot become a mesh: the line of the first triangle that cannot be built
+/// and why, or more vertices than the budget.
+enum RunError {
+    Line(usize, String),
+    Over(Over),
+}
+
+impl From<(usize, String)> for RunError {
+    fn from((line, why): (usize, String)) -> Self {
+        Self::Line(line, why)
+    }
+}
+
+/// One run's vertices (one per distinct corner, in order of first use), each counted against the
+/// vertex budget before it is stored.
+fn run_to_raw(text: &ObjText, run: &FaceRun, meter: &mut Meter) -> Result<RawPrimitive, RunError> {
     for (triangle, &line) in run.corners.chunks_exact(3).zip(&run.lines) {
         for c in triangle {
             let in_range = |index: Option<u32>, len: usize, what: &str| match index {
@@ -420,7 +490,10 @@ fn run_to_raw(text: &ObjText, run: &FaceRun) -> Result<RawPrimitive, (usize, Str
             in_range(c.vn, text.normals.len(), "normal")?;
             let p = text.positions[c.v as usize];
             if !p.is_finite() {
-                return Err((line, format!("position {} is {p}, which is not finite", u64::from(c.v) + 1)));
+                return Err(RunError::Line(
+                    line,
+                    format!("position {} is {p}, which is not finite", u64::from(c.v) + 1),
+                ));
             }
         }
     }
@@ -436,17 +509,21 @@ fn run_to_raw(text: &ObjText, run: &FaceRun) -> Result<RawPrimitive, (usize, Str
     let mut indices = Vec::with_capacity(run.corners.len());
     for (c, &line) in run.corners.iter().zip(run.lines.iter().flat_map(|line| [line; 3])) {
         let next = u32::try_from(positions.len()).map_err(|_| (line, "more than 2³² vertices".to_string()))?;
-        let index = *vertex_of.entry(*c).or_insert_with(|| {
-            positions.push(text.positions[c.v as usize]);
-            normals.push(match c.vn {
-                Some(n) => text.normals[n as usize],
-                None => smooth.get(&c.v).copied().unwrap_or(FALLBACK_NORMAL),
-            });
-            // A corner without `vt` gets Relief's (0, 0), as a mesh without any UVs does.
-            uvs.push(c.vt.map_or(Vec2::ZERO, |t| geometry::v_up_uv_to_relief(text.texcoords[t as usize])));
-            colors.push(text.colors[c.v as usize].unwrap_or(Vec3::ONE).extend(1.0));
-            next
-        });
+        let index = match vertex_of.entry(*c) {
+            std::collections::hash_map::Entry::Occupied(known) => *known.get(),
+            std::collections::hash_map::Entry::Vacant(new) => {
+                meter.take(BudgetItem::Vertices, 1).map_err(RunError::Over)?;
+                positions.push(text.positions[c.v as usize]);
+                normals.push(match c.vn {
+                    Some(n) => text.normals[n as usize],
+                    None => smooth.get(&c.v).copied().unwrap_or(FALLBACK_NORMAL),
+                });
+                // A corner without `vt` gets Relief's (0, 0), as a mesh without any UVs does.
+                uvs.push(c.vt.map_or(Vec2::ZERO, |t| geometry::v_up_uv_to_relief(text.texcoords[t as usize])));
+                colors.push(text.colors[c.v as usize].unwrap_or(Vec3::ONE).extend(1.0));
+                *new.insert(next)
+            }
+        };
         indices.push(index);
     }
     Ok(RawPrimitive {
@@ -525,12 +602,15 @@ pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, I
     // Object and file names in old exports are often Latin-1; a stray byte should cost a
     // character, not the file.
     let text = String::from_utf8_lossy(&bytes);
-    let obj = parse_obj(&text).map_err(|e| ImportError::ObjLine {
-        path: path.to_path_buf(),
-        line: e.line,
-        object: e.object,
-        why: e.why,
+    let mut meter = Meter::new(options.budget);
+    let obj = parse_obj(&text, &mut meter).map_err(|e| match e {
+        ParseError::Line(e) => {
+            ImportError::ObjLine { path: path.to_path_buf(), line: e.line, object: e.object, why: e.why }
+        }
+        ParseError::Over(over) => over.into_error(path),
     })?;
+    drop(text);
+    drop(bytes);
     let model_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut importer = ObjImporter {
         path: path.to_path_buf(),
@@ -538,6 +618,7 @@ pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, I
         textures: HashMap::new(),
         out: Imported::default(),
         options: options.clone(),
+        meter,
     };
 
     let mut material_of: HashMap<String, usize> = HashMap::new();
@@ -550,7 +631,7 @@ pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, I
                     // Textures are relative to the library, not to the OBJ.
                     let mtl_dir = mtl_path.parent().map(Path::to_path_buf).unwrap_or_else(|| model_dir.clone());
                     for m in &materials {
-                        let material = importer.material(m, &mtl_dir);
+                        let material = importer.material(m, &mtl_dir)?;
                         // A name defined again means the later definition.
                         material_of.insert(m.name.clone(), importer.out.materials.len());
                         importer.out.materials.push(material);
@@ -593,11 +674,11 @@ pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, I
             }
         };
         let fail = |why: String| ImportError::ObjMesh { path: path.to_path_buf(), name: run.name.clone(), why };
-        let raw = run_to_raw(&obj, run).map_err(|(line, why)| ImportError::ObjLine {
-            path: path.to_path_buf(),
-            line,
-            object: run.name.clone(),
-            why,
+        let raw = run_to_raw(&obj, run, &mut importer.meter).map_err(|e| match e {
+            RunError::Line(line, why) => {
+                ImportError::ObjLine { path: path.to_path_buf(), line, object: run.name.clone(), why }
+            }
+            RunError::Over(over) => over.into_error(path),
         })?;
         let mat = &importer.out.materials[material];
         let shading = Shading {
@@ -657,7 +738,7 @@ mod tests {
     fn comments_continuations_and_names_parse_as_written() {
         let text = "# exported from C:\\models\\\nv 0 0 0 # origin\nv 1 0 0\nv 0 1 0 1\nv 1 1 0\n\
                     o my part#1\nf 1 2 \\\n 3 4\nf 1 2\n";
-        let obj = parse_obj(text).expect("parses");
+        let obj = parse_obj(text, &mut Meter::new(crate::ImportBudget::UNLIMITED)).expect("parses");
         assert_eq!(obj.positions.len(), 4, "the comment ending in `\\` swallowed no statement");
         assert_eq!(obj.runs.len(), 1);
         assert_eq!(obj.runs[0].name, "my part#1", "`#` inside a name is part of it");

@@ -545,7 +545,16 @@ fn broken_files_give_typed_errors_naming_the_file() {
         ..Quad::default()
     }
     .write_gltf(&dir, "absurd-count.gltf");
-    expect_error(import(&path), &path, "4000000000 elements");
+    // The default budget refuses the count before any buffer is read; without one, the bytes
+    // the count would need are compared with the bytes present.
+    let e = import(&path).map(|_| ()).unwrap_err();
+    assert!(
+        matches!(e, ImportError::OverBudget { what: relief_assets::BudgetItem::Vertices, found: 4_000_000_000, .. }),
+        "{e}"
+    );
+    let unlimited =
+        relief_assets::ImportOptions { budget: relief_assets::ImportBudget::UNLIMITED, ..Default::default() };
+    expect_error(relief_assets::import_with(&path, &unlimited).map(|(i, _)| i), &path, "4000000000 elements");
 
     let path = Quad { edits: vec![(r#""byteLength":"#.into(), r#""byteLength":1"#.into())], ..Quad::default() }
         .write_gltf(&dir, "short-buffer.gltf");
@@ -834,6 +843,7 @@ fn a_read_policy_is_asked_before_any_named_file_is_read() {
             let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
             if canonical.starts_with(&inside) { Ok(()) } else { Err("outside the sandbox".into()) }
         })),
+        ..ImportOptions::default()
     };
     // OBJ: a valid PNG outside is refused, so the checker stands in with a warning.
     write(&dir, "m.mtl", b"newmtl m\nmap_Kd ../outside.png\n");

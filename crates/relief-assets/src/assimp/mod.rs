@@ -40,6 +40,7 @@ use russimp::material::{DataContent, Material as AiMaterial, PropertyTypeInfo, T
 use russimp::node::Node;
 use russimp::scene::{PostProcess, Scene};
 
+use crate::budget::{BudgetItem, Meter};
 use crate::geometry::{self, GeometryError, MissingNormals, RawPrimitive, Shading};
 use crate::images::{self, Decoded};
 use crate::{ImportError, Imported, ImportedCamera, ImportedLight, ImportedLightKind, ImportedNode};
@@ -64,6 +65,8 @@ struct AssimpImporter {
     /// The caller's read policy, consulted before each texture file is read (Assimp reads the
     /// model itself).
     options: crate::ImportOptions,
+    /// The import's totals against `options.budget`.
+    meter: Meter,
 }
 
 fn floats<'a>(m: &'a AiMaterial, key: &str) -> Option<&'a [f32]> {
@@ -121,12 +124,25 @@ pub fn looks_like_normal_map(decoded: &Decoded) -> bool {
     bluish * 100 >= total * 60
 }
 
-/// Decodes TGA bytes, with the same size and allocation limits as [`images::decode`].
+/// A TGA's declared size, from its header alone (TGA has no signature for [`images::Encoded`] to
+/// sniff).
+fn tga_size(bytes: &[u8]) -> Result<(u32, u32), String> {
+    let reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Tga);
+    let (w, h) = reader.into_dimensions().map_err(|e| format!("TGA: {e}"))?;
+    if w == 0 || h == 0 || w > MAX_DIMENSION || h > MAX_DIMENSION {
+        return Err(format!("TGA size {w}×{h} is out of range"));
+    }
+    Ok((w, h))
+}
+
+/// Decodes TGA bytes no larger than their header declared, with the allocation limit of
+/// [`images::Encoded::decode`].
 fn decode_tga(bytes: &[u8]) -> Result<Decoded, String> {
+    let (w, h) = tga_size(bytes)?;
     let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Tga);
     let mut limits = image::Limits::default();
-    limits.max_image_width = Some(MAX_DIMENSION);
-    limits.max_image_height = Some(MAX_DIMENSION);
+    limits.max_image_width = Some(w);
+    limits.max_image_height = Some(h);
     limits.max_alloc = Some(1 << 30);
     reader.limits(limits);
     let rgba = reader.decode().map_err(|e| format!("TGA: {e}"))?.into_rgba8();
@@ -137,6 +153,18 @@ fn decode_tga(bytes: &[u8]) -> Result<Decoded, String> {
     Ok(Decoded { width, height, rgba8: rgba.into_raw() })
 }
 
+/// An embedded texture's texels as declared (its header for compressed bytes, its size for raw
+/// texels), before any is decoded.
+fn embedded_texels(t: &russimp::material::Texture) -> Result<u64, String> {
+    match (&t.data, t.height) {
+        (DataContent::Bytes(bytes), 0) if t.ach_format_hint.eq_ignore_ascii_case("tga") => {
+            tga_size(bytes).map(|(w, h)| u64::from(w) * u64::from(h))
+        }
+        (DataContent::Bytes(bytes), 0) => images::Encoded::new(&bytes[..]).map(|e| e.texels()),
+        _ => Ok(u64::from(t.width) * u64::from(t.height)),
+    }
+}
+
 /// Decodes an embedded texture: compressed bytes (`height` 0; PNG or JPEG sniffed from content, TGA
 /// by the format hint) or
 /// `width × height` raw ARGB8888 texels (stored b, g, r, a; row 0 at the top).
@@ -145,7 +173,7 @@ fn decode_embedded(t: &russimp::material::Texture) -> Result<Decoded, String> {
         return match &t.data {
             // TGA has no signature to sniff; Assimp's format hint names it.
             DataContent::Bytes(bytes) if t.ach_format_hint.eq_ignore_ascii_case("tga") => decode_tga(bytes),
-            DataContent::Bytes(bytes) => images::decode(bytes).map_err(|e| {
+            DataContent::Bytes(bytes) => images::Encoded::new(&bytes[..]).and_then(|e| e.decode()).map_err(|e| {
                 if t.ach_format_hint.is_empty() { e } else { format!("{e} (format hint `{}`)", t.ach_format_hint) }
             }),
             DataContent::Texel(_) => Err("compressed texture delivered as texels".into()),
@@ -202,15 +230,16 @@ impl AssimpImporter {
     }
 
     /// Loads (once) the texture in a material slot; in the height slot an image that does not look
-    /// like a normal map is converted from heights (the second value says so).
+    /// like a normal map is converted from heights (the second value says so). Its declared texels
+    /// are counted against the budget before it is decoded.
     fn texture_of(
         &mut self,
         m: &AiMaterial,
         slot: TextureType,
         color_space: ColorSpace,
         multiplier: f32,
-    ) -> Option<(TextureId, bool)> {
-        let (source, name) = source(m, slot)?;
+    ) -> Result<Option<(TextureId, bool)>, ImportError> {
+        let Some((source, name)) = source(m, slot) else { return Ok(None) };
         let height_slot = slot == TextureType::Height;
         let identity = match &source {
             Source::Embedded(t) => format!("embedded:{:p}", Rc::as_ptr(t)),
@@ -219,10 +248,19 @@ impl AssimpImporter {
         };
         let key = (identity, color_space == ColorSpace::Srgb, height_slot);
         if let Some(&done) = self.textures.get(&key) {
-            return Some(done);
+            return Ok(Some(done));
         }
+        let path = self.path.clone();
+        let over = |over: crate::budget::Over| over.into_error(&path);
         let decoded = match &source {
-            Source::Embedded(t) => decode_embedded(&t.borrow()).map_err(|e| format!("embedded texture: {e}")),
+            Source::Embedded(t) => match embedded_texels(&t.borrow()) {
+                Ok(texels) => {
+                    self.meter.take(BudgetItem::Texels, texels).map_err(over)?;
+                    decode_embedded(&t.borrow())
+                }
+                Err(e) => Err(e),
+            }
+            .map_err(|e| format!("embedded texture: {e}")),
             Source::File(f) if f.starts_with('*') => Err("embedded texture reference with no such texture".into()),
             Source::File(f) => {
                 let resolved = self.resolve(f);
@@ -234,7 +272,13 @@ impl AssimpImporter {
                         self.out.dependencies.push(path);
                     }
                 }
-                self.options.may_read(&resolved).and_then(|()| images::decode_file(&resolved))
+                match self.options.may_read(&resolved).and_then(|()| images::read_header(&resolved)) {
+                    Ok(header) => {
+                        self.meter.take(BudgetItem::Texels, header.texels()).map_err(over)?;
+                        header.decode().map_err(|e| format!("{}: {e}", resolved.display()))
+                    }
+                    Err(e) => Err(e),
+                }
             }
         };
         let mut from_height = false;
@@ -255,10 +299,26 @@ impl AssimpImporter {
         let id = self.out.textures.len();
         self.out.textures.push(texture);
         self.textures.insert(key, (id, from_height));
-        Some((id, from_height))
+        Ok(Some((id, from_height)))
     }
 
-    fn material(&mut self, m: &AiMaterial) -> Material {
+    /// The first of `slots` that has a texture.
+    fn first_texture(
+        &mut self,
+        m: &AiMaterial,
+        slots: &[TextureType],
+        color_space: ColorSpace,
+        multiplier: f32,
+    ) -> Result<Option<(TextureId, bool)>, ImportError> {
+        for &slot in slots {
+            if let Some(found) = self.texture_of(m, slot, color_space, multiplier)? {
+                return Ok(Some(found));
+            }
+        }
+        Ok(None)
+    }
+
+    fn material(&mut self, m: &AiMaterial) -> Result<Material, ImportError> {
         let defaults = Material::default();
         let mut out = Material {
             ambient: color(m, "$clr.ambient").unwrap_or(defaults.ambient),
@@ -286,13 +346,10 @@ impl AssimpImporter {
         }
         out.double_sided = integer(m, "$mat.twosided").is_some_and(|v| v != 0);
 
-        let diffuse = [TextureType::Diffuse, TextureType::BaseColor]
-            .into_iter()
-            .find_map(|slot| self.texture_of(m, slot, ColorSpace::Srgb, 1.0));
+        let diffuse = self.first_texture(m, &[TextureType::Diffuse, TextureType::BaseColor], ColorSpace::Srgb, 1.0)?;
         out.diffuse_texture = diffuse.map(|t| t.0);
-        let emissive = [TextureType::Emissive, TextureType::EmissionColor]
-            .into_iter()
-            .find_map(|slot| self.texture_of(m, slot, ColorSpace::Srgb, 1.0));
+        let emissive =
+            self.first_texture(m, &[TextureType::Emissive, TextureType::EmissionColor], ColorSpace::Srgb, 1.0)?;
         if let Some((id, _)) = emissive {
             out.emissive_texture = Some(id);
             // The texture multiplies `emissive`; a texture with a black factor means "as drawn".
@@ -301,16 +358,15 @@ impl AssimpImporter {
             }
         }
         let bump_scale = float(m, "$mat.bumpscaling").filter(|s| *s > 0.0).unwrap_or(1.0);
-        let normal = [TextureType::Normals, TextureType::NormalCamera, TextureType::Height]
-            .into_iter()
-            .find_map(|slot| self.texture_of(m, slot, ColorSpace::Linear, bump_scale));
+        let slots = [TextureType::Normals, TextureType::NormalCamera, TextureType::Height];
+        let normal = self.first_texture(m, &slots, ColorSpace::Linear, bump_scale)?;
         if let Some((id, from_height)) = normal {
             out.normal_texture = Some(id);
             out.normal_mode = NormalMapMode::TangentSpace;
             // A converted height map already has the bump scale in its slopes.
             out.normal_scale = if from_height { 1.0 } else { bump_scale };
         }
-        out
+        Ok(out)
     }
 }
 
@@ -370,15 +426,24 @@ pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, I
         Err(panic) => return Err(fail(format!("the Assimp binding panicked: {}", panic_message(panic.as_ref())))),
     };
 
+    // Assimp has built its scene already (bounded only by the file's size); the budget bounds
+    // what is converted from it, counted before any of it is.
+    let mut meter = Meter::new(options.budget);
+    for m in &scene.meshes {
+        let triangles = m.faces.iter().filter(|f| f.0.len() == 3).count() as u64;
+        meter.take(BudgetItem::Vertices, m.vertices.len() as u64).map_err(|over| over.into_error(path))?;
+        meter.take(BudgetItem::Indices, triangles * 3).map_err(|over| over.into_error(path))?;
+    }
     let mut importer = AssimpImporter {
         path: path.to_path_buf(),
         model_dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
         textures: HashMap::new(),
         out: Imported::default(),
         options: options.clone(),
+        meter,
     };
     for m in &scene.materials {
-        let material = importer.material(m);
+        let material = importer.material(m)?;
         importer.out.materials.push(material);
     }
     let mut default_material = None;
@@ -467,6 +532,10 @@ pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, I
                 }
                 let mut warnings = Vec::new();
                 out.instances = node.meshes.iter().filter_map(|m| instance_of(m, &node.name, &mut warnings)).collect();
+                importer
+                    .meter
+                    .take(BudgetItem::Instances, out.instances.len() as u64)
+                    .map_err(|over| over.into_error(path))?;
                 for w in warnings {
                     importer.out.warn(w);
                 }
@@ -483,6 +552,10 @@ pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, I
                 None,
             );
             root.instances = instances.iter().flatten().copied().collect();
+            importer
+                .meter
+                .take(BudgetItem::Instances, root.instances.len() as u64)
+                .map_err(|over| over.into_error(path))?;
             importer.out.nodes.push(root);
         }
     }

@@ -14,26 +14,33 @@ impl Importer {
     }
 
     /// Decodes every image a material uses, in parallel, into the cache [`Importer::image`] reads.
-    /// Failures are cached too and reported by the texture that meets them.
-    pub(super) fn decode_images(&mut self, document: &gltf::Document, threads: usize) {
+    /// Failures are cached too and reported by the texture that meets them. Every image's header
+    /// is read first, and the texels of every texture the materials will make (one per texture
+    /// and colour space) are counted against the budget before any image is decoded.
+    pub(super) fn decode_images(&mut self, document: &gltf::Document, threads: usize) -> Result<(), ImportError> {
         enum Input<'b> {
             Bytes(&'b [u8]),
             Owned(Vec<u8>),
             File { file: PathBuf, beside: Option<PathBuf> },
             Failed(String),
         }
-        let mut used = Vec::new();
+        // Each texture use as `texture()` will key it: (texture, sRGB).
+        let mut uses: Vec<(gltf::Texture, bool)> = Vec::new();
         for m in document.materials() {
             let pbr = m.pbr_metallic_roughness();
-            used.extend(pbr.base_color_texture().and_then(|i| image_of(document, &i.texture())));
-            used.extend(pbr.metallic_roughness_texture().and_then(|i| image_of(document, &i.texture())));
-            used.extend(m.normal_texture().and_then(|i| image_of(document, &i.texture())));
-            used.extend(m.occlusion_texture().and_then(|i| image_of(document, &i.texture())));
-            used.extend(m.emissive_texture().and_then(|i| image_of(document, &i.texture())));
+            uses.extend(pbr.base_color_texture().map(|i| (i.texture(), true)));
+            uses.extend(pbr.metallic_roughness_texture().map(|i| (i.texture(), false)));
+            uses.extend(m.normal_texture().map(|i| (i.texture(), false)));
+            uses.extend(m.occlusion_texture().map(|i| (i.texture(), false)));
+            uses.extend(m.emissive_texture().map(|i| (i.texture(), true)));
         }
+        uses.sort_by_key(|(t, srgb)| (t.index(), *srgb));
+        uses.dedup_by_key(|(t, srgb)| (t.index(), *srgb));
+        let mut used: Vec<gltf::Image> = uses.iter().filter_map(|(t, _)| image_of(document, t)).collect();
         used.sort_by_key(gltf::Image::index);
         used.dedup_by_key(|i| i.index());
         let mut dependencies = Vec::new();
+        let (buffers, base_dir) = (&self.buffers, &self.base_dir);
         let inputs: Vec<(usize, Input)> = used
             .iter()
             .map(|image| {
@@ -49,17 +56,17 @@ impl Importer {
                     return (image.index(), Input::Failed(why.into()));
                 }
                 let input = match image.source() {
-                    gltf::image::Source::View { view, .. } => match self.view_bytes(&view) {
+                    gltf::image::Source::View { view, .. } => match view_bytes(buffers, &view) {
                         Ok(bytes) => Input::Bytes(bytes),
                         Err(e) => Input::Failed(e),
                     },
-                    gltf::image::Source::Uri { uri, .. } => match uri::resolve(uri, &self.base_dir) {
+                    gltf::image::Source::Uri { uri, .. } => match uri::resolve(uri, base_dir) {
                         Ok(UriSource::Data { bytes, .. }) => Input::Owned(bytes),
                         Ok(UriSource::File(file)) => {
                             // Exporters sometimes write absolute or foreign paths; the file beside
                             // the model with the same name is what was meant. Both are watched, so
                             // either appearing later reloads the model.
-                            let beside = file.file_name().map(|name| self.base_dir.join(name)).filter(|b| *b != file);
+                            let beside = file.file_name().map(|name| base_dir.join(name)).filter(|b| *b != file);
                             dependencies.push(file.clone());
                             dependencies.extend(beside.clone());
                             Input::File { file, beside }
@@ -70,38 +77,46 @@ impl Importer {
                 (image.index(), input)
             })
             .collect();
+        self.out.dependencies.extend(dependencies);
         let policy = &self.options;
-        let decoded = relief_core::parallel::run_jobs(
-            inputs,
-            threads,
-            usize::MAX,
-            |(_, input)| match input {
-                Input::Bytes(b) => b.len(),
-                Input::Owned(b) => b.len(),
-                Input::File { file, .. } => std::fs::metadata(file).map_or(0, |m| m.len() as usize),
-                Input::Failed(_) => 0,
-            },
-            |(index, input), _| {
-                let result = match input {
-                    Input::Bytes(bytes) => images::decode(bytes),
-                    Input::Owned(bytes) => images::decode(&bytes),
+        // Headers only: reading a file costs its (bounded) size, decoding it the declared texels.
+        let headers: Vec<(usize, Result<images::Encoded, String>)> = inputs
+            .into_iter()
+            .map(|(index, input)| {
+                let header = match input {
+                    Input::Bytes(bytes) => images::Encoded::new(bytes),
+                    Input::Owned(bytes) => images::Encoded::new(bytes),
                     Input::File { file, beside } => {
-                        policy.may_read(&file).and_then(|()| images::decode_file(&file)).or_else(|first| match beside {
+                        policy.may_read(&file).and_then(|()| images::read_header(&file)).or_else(|first| match beside {
                             Some(beside) if beside.is_file() => {
-                                policy.may_read(&beside).and_then(|()| images::decode_file(&beside))
+                                policy.may_read(&beside).and_then(|()| images::read_header(&beside))
                             }
                             _ => Err(first),
                         })
                     }
                     Input::Failed(e) => Err(e),
                 };
-                (index, result)
-            },
+                (index, header)
+            })
+            .collect();
+        let declared: HashMap<usize, u64> =
+            headers.iter().filter_map(|(i, h)| h.as_ref().ok().map(|h| (*i, h.texels()))).collect();
+        let texels = uses
+            .iter()
+            .filter_map(|(t, _)| image_of(document, t).and_then(|i| declared.get(&i.index())))
+            .fold(0u64, |sum, &n| sum.saturating_add(n));
+        self.meter.take(BudgetItem::Texels, texels).map_err(|over| over.into_error(&self.path))?;
+        let decoded = relief_core::parallel::run_jobs(
+            headers,
+            threads,
+            usize::MAX,
+            |(_, header)| header.as_ref().map_or(0, |h| usize::try_from(h.texels()).unwrap_or(usize::MAX)),
+            |(index, header), _| (index, header.and_then(|h| h.decode())),
         );
-        self.out.dependencies.extend(dependencies);
         for (index, result) in decoded {
             self.images.insert(index, result.map(Rc::new));
         }
+        Ok(())
     }
 
     /// The texture for one use, decoded and converted once per (texture, colour space).

@@ -26,6 +26,7 @@ use relief_core::material::UvTransform;
 use relief_core::texture::{ColorSpace, Filter, TextureId, Wrap};
 use relief_core::{AlphaMode, Material, NormalMapMode, Projection, ShadingModel};
 
+use crate::budget::{BudgetItem, Meter};
 use crate::geometry::{self, GeometryError, MissingNormals, RawPrimitive, Shading};
 use crate::images::{self, Decoded};
 use crate::uri::{self, UriSource};
@@ -74,6 +75,9 @@ pub fn import(path: &Path, timings: &mut ImportTimings, options: &ImportOptions)
     json.extensions_required.retain(|e| e != "KHR_mesh_quantization" && e != INSTANCING);
     check_position_accessors(path, &json)?;
     let document = gltf::Document::from_json(json).map_err(gltf_error)?;
+    // Before any buffer is read: a few hundred bytes of JSON can declare any count.
+    let mut meter = Meter::new(options.budget);
+    count_declared_geometry(&document, &mut meter).map_err(|over| over.into_error(path))?;
 
     let mut out = Imported::default();
     for extension in document.extensions_used().filter(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
@@ -90,11 +94,12 @@ pub fn import(path: &Path, timings: &mut ImportTimings, options: &ImportOptions)
         out,
         default_material: None,
         options: options.clone(),
+        meter,
     };
     let threads = relief_core::parallel::available_threads();
     let read = started.elapsed();
     let decoding = Instant::now();
-    importer.decode_images(&document, threads);
+    importer.decode_images(&document, threads)?;
     importer.materials(&document);
     timings.decode = decoding.elapsed();
     let mesh_instances = importer.meshes(&document, threads, timings)?;
@@ -125,6 +130,39 @@ fn check_position_accessors(path: &Path, json: &gltf::json::Root) -> Result<(), 
                     why: format!("POSITION names accessor {} but the file has {}", index.value(), json.accessors.len()),
                 });
             }
+        }
+    }
+    Ok(())
+}
+
+/// Counts every triangle primitive's vertices and indices, as its accessors declare them, against
+/// the budget (see [`crate::ImportBudget`] for what counts): what [`Importer::primitive`] reads
+/// and [`geometry::finish`] makes of it is never more.
+fn count_declared_geometry(document: &gltf::Document, meter: &mut Meter) -> Result<(), crate::budget::Over> {
+    for mesh in document.meshes() {
+        for p in mesh.primitives() {
+            if !matches!(p.mode(), Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+                continue;
+            }
+            let read = [
+                gltf::Semantic::Positions,
+                gltf::Semantic::Normals,
+                gltf::Semantic::TexCoords(0),
+                gltf::Semantic::TexCoords(1),
+                gltf::Semantic::Colors(0),
+                gltf::Semantic::Tangents,
+            ];
+            let attributes = read.iter().filter_map(|s| p.get(s)).map(|a| a.count()).max().unwrap_or(0) as u64;
+            let positions = p.get(&gltf::Semantic::Positions).map_or(0, |a| a.count()) as u64;
+            let corners = p.indices().map_or(positions, |a| a.count() as u64);
+            let listed = match p.mode() {
+                Mode::Triangles => corners,
+                _ => corners.saturating_sub(2).saturating_mul(3),
+            };
+            // Flat normals give every corner its own vertex.
+            let flat = p.get(&gltf::Semantic::Normals).is_none();
+            meter.take(BudgetItem::Vertices, if flat { attributes.max(listed) } else { attributes })?;
+            meter.take(BudgetItem::Indices, listed)?;
         }
     }
     Ok(())
@@ -180,6 +218,23 @@ fn load_buffers(
         buffers.push(data);
     }
     Ok(buffers)
+}
+
+/// Bytes `[offset, offset + len)` of a buffer view, checked against the buffer's real length.
+fn view_bytes<'b>(buffers: &'b [Vec<u8>], view: &gltf::buffer::View) -> Result<&'b [u8], String> {
+    let buffer = buffers
+        .get(view.buffer().index())
+        .ok_or_else(|| format!("buffer view {} names a missing buffer", view.index()))?;
+    let end = view.offset().checked_add(view.length()).ok_or("buffer view range overflows")?;
+    buffer.get(view.offset()..end).ok_or_else(|| {
+        format!(
+            "buffer view {} covers bytes {}..{end} of buffer {}, which has {} bytes",
+            view.index(),
+            view.offset(),
+            view.buffer().index(),
+            buffer.len()
+        )
+    })
 }
 
 /// Where an accessor's elements lie: `count` elements of `size` bytes, `stride` apart, from the
@@ -241,6 +296,8 @@ struct Importer {
     default_material: Option<usize>,
     /// The caller's read policy, consulted before each buffer or image file is read.
     options: ImportOptions,
+    /// The import's totals against `options.budget`.
+    meter: Meter,
 }
 
 impl Importer {
@@ -250,20 +307,7 @@ impl Importer {
 
     /// Bytes `[offset, offset + len)` of a buffer view, checked against the buffer's real length.
     fn view_bytes(&self, view: &gltf::buffer::View) -> Result<&[u8], String> {
-        let buffer = self
-            .buffers
-            .get(view.buffer().index())
-            .ok_or_else(|| format!("buffer view {} names a missing buffer", view.index()))?;
-        let end = view.offset().checked_add(view.length()).ok_or("buffer view range overflows")?;
-        buffer.get(view.offset()..end).ok_or_else(|| {
-            format!(
-                "buffer view {} covers bytes {}..{end} of buffer {}, which has {} bytes",
-                view.index(),
-                view.offset(),
-                view.buffer().index(),
-                buffer.len()
-            )
-        })
+        view_bytes(&self.buffers, view)
     }
 
     /// Checks that `count` elements of `size` bytes at `offset` with the view's stride fit the view.

@@ -50,7 +50,12 @@ impl Importer {
                 let drawn = mesh_instances.get(mesh.index()).cloned().unwrap_or_default();
                 match node.extension_value(INSTANCING) {
                     Some(value) => instanced = self.gpu_instances(document, &node, &name, value, &drawn)?,
-                    None => out.instances = drawn,
+                    None => {
+                        self.meter
+                            .take(BudgetItem::Instances, drawn.len() as u64)
+                            .map_err(|over| over.into_error(&self.path))?;
+                        out.instances = drawn;
+                    }
                 }
             }
             out.camera = node.camera().map(|c| camera(&c, &name));
@@ -90,23 +95,34 @@ impl Importer {
                     .ok_or_else(|| fail(format!("{INSTANCING} {key} names no accessor ({index})"))),
             }
         };
-        let translations = attribute("TRANSLATION")?.map(|a| self.read_vec3(&a)).transpose()?;
-        let rotations = attribute("ROTATION")?.map(|a| self.read_vec4(&a)).transpose()?;
-        let scales = attribute("SCALE")?.map(|a| self.read_vec3(&a)).transpose()?;
-        let lengths: Vec<usize> =
-            [translations.as_ref().map(Vec::len), rotations.as_ref().map(Vec::len), scales.as_ref().map(Vec::len)]
-                .into_iter()
-                .flatten()
-                .collect();
-        let Some(&count) = lengths.first() else {
+        let (translation, rotation, scale) = (attribute("TRANSLATION")?, attribute("ROTATION")?, attribute("SCALE")?);
+        // The counts the accessors declare, compared and budgeted before any is read: each
+        // instance becomes a node (even when its mesh draws nothing) drawing every primitive.
+        let lengths: Vec<usize> = [&translation, &rotation, &scale].into_iter().flatten().map(|a| a.count()).collect();
+        let count = lengths.first().copied();
+        if lengths.iter().any(|&n| Some(n) != count) {
+            return Err(fail(format!("{INSTANCING} attributes have different lengths {lengths:?}")));
+        }
+        let nodes = count.unwrap_or(1) as u64;
+        self.meter
+            .take(BudgetItem::Instances, nodes.saturating_mul(drawn.len().max(1) as u64))
+            .map_err(|over| over.into_error(&self.path))?;
+        let Some(count) = count else {
             self.out
                 .warn(format!("{}: node `{name}`: {INSTANCING} has no attributes; drawn once", self.path.display()));
             let mut once = ImportedNode::new(format!("{name}#0"), None);
             once.instances = drawn.to_vec();
             return Ok(vec![once]);
         };
-        if lengths.iter().any(|&n| n != count) {
-            return Err(fail(format!("{INSTANCING} attributes have different lengths {lengths:?}")));
+        let translations = translation.map(|a| self.read_vec3(&a)).transpose()?;
+        let rotations = rotation.map(|a| self.read_vec4(&a)).transpose()?;
+        let scales = scale.map(|a| self.read_vec3(&a)).transpose()?;
+        // Sparse substitutions cannot change a count, so the lengths still agree; this only
+        // keeps the indexing below in range whatever the reader did.
+        let read =
+            [translations.as_ref().map(Vec::len), rotations.as_ref().map(Vec::len), scales.as_ref().map(Vec::len)];
+        if read.iter().flatten().any(|&n| n != count) {
+            return Err(fail(format!("{INSTANCING} attributes read as {read:?} for {count} instances")));
         }
         (0..count)
             .map(|i| {
