@@ -248,7 +248,8 @@ end
 -- hang the state's close. An object is only marked for finalisation when its metatable has a raw
 -- `__gc` field at the moment `setmetatable` is called, so refusing that one moment closes the way in.
 local raw_setmetatable = setmetatable
-setmetatable = function(t, mt)
+-- The global, not the local of the same name above that the refusals use.
+_ENV.setmetatable = function(t, mt)
   if type(mt) == "table" and rawget(mt, "__gc") ~= nil then
     refuse("setmetatable with a __gc field", "finalizers run outside every budget; release resources explicitly, or use a to-be-closed variable (local x <close>)")
   end

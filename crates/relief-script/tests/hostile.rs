@@ -189,3 +189,260 @@ fn texture_load_refuses_an_oversized_file() {
         true
     });
 }
+
+/// Files in a scratch folder besides the script itself: a hostile script must write nothing.
+fn written(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "scene.lua")
+        .collect();
+    names.sort();
+    names
+}
+
+const CHILD: &str = "RELIEF_HOSTILE_CHILD";
+const CHILD_OPTIONS: &str = "RELIEF_HOSTILE_CHILD_OPTIONS";
+
+/// Runs a script as a whole program would, when started by `in_a_child`: load, a few frames,
+/// then drop (stop and join the threads, close the Lua state), and return. Does nothing otherwise.
+#[test]
+fn hostile_child() {
+    let Some(dir) = std::env::var_os(CHILD) else { return };
+    let dir = Path::new(&dir);
+    let mut options = one_second_budget();
+    for option in std::env::var(CHILD_OPTIONS).unwrap_or_default().split(',').filter(|o| !o.is_empty()) {
+        match option.split_once('=') {
+            Some(("time_ms", ms)) => options.time_per_callback = Duration::from_millis(ms.parse().unwrap()),
+            Some(("watchdog_ms", ms)) => options.watchdog = Some(Duration::from_millis(ms.parse().unwrap())),
+            _ => panic!("unknown child option {option}"),
+        }
+    }
+    match Script::load(dir.join("scene.lua"), World::new(), options) {
+        Ok(mut script) => {
+            for i in 0..40 {
+                if let Err(e) = script.update(0.1, i as f32 * 0.1) {
+                    println!("child error: {e}");
+                    break;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(50));
+            for e in script.take_thread_errors() {
+                println!("child thread error: {e}");
+            }
+            println!("child dropping the script");
+        }
+        Err(e) => println!("child error: {e}"),
+    }
+    println!("child done");
+}
+
+/// Runs `scene.lua` of `dir` in a child process (this test binary's `hostile_child`), killed if it
+/// has not exited within `timeout`; returns its exit status (`None` when it had to be killed), its
+/// standard output and error together, and the time it took.
+fn in_a_child(dir: &Path, options: &str, timeout: Duration) -> (Option<i32>, String, Duration) {
+    let start = Instant::now();
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["hostile_child", "--exact", "--nocapture", "--test-threads=1"])
+        .env(CHILD, dir)
+        .env(CHILD_OPTIONS, options)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break Some(status);
+        }
+        if start.elapsed() > timeout {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let took = start.elapsed();
+    let out = child.wait_with_output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (status.and_then(|s| s.code()), text, took)
+}
+
+// Item 1: finalizers.
+
+#[test]
+fn a_finalizer_is_refused_with_the_line() {
+    let dir = scratch("hostile-gc");
+    std::fs::write(
+        dir.join("scene.lua"),
+        "local a = 1\nlocal b = 2\nsetmetatable({}, {__gc = function() while true do end end})\nerror('not refused')\n",
+    )
+    .unwrap();
+    let (error, took) = load_in(&dir, one_second_budget(), Duration::from_secs(10));
+    let error = error.expect("a metatable with __gc was accepted");
+    for w in ["scene.lua:3:", "setmetatable with a __gc field is not available", "finalizers"] {
+        assert!(error.contains(w), "the error does not contain `{w}`: {error}");
+    }
+    assert!(took < MARGIN, "refusing took {took:?}");
+    assert!(written(&dir).is_empty(), "{:?}", written(&dir));
+}
+
+#[test]
+fn no_finalizer_gets_in_and_the_process_exits() {
+    let dir = scratch("hostile-gc-child");
+    // Every way in tried at once, each behind pcall so the script goes on to the next; garbage is
+    // made so a finalizer, had one been marked, would run at a collection or when the state closes.
+    std::fs::write(
+        dir.join("scene.lua"),
+        r#"local loop = function() while true do end end
+local tried = 0
+local function try(f) tried = tried + 1; pcall(f) end
+try(function() setmetatable({}, {__gc = loop}) end)
+try(function() setmetatable({}, {__gc = false}) end)
+try(function() local mt = {}; setmetatable({}, mt); mt.__gc = loop end)
+try(function() getmetatable(relief.root).__gc = loop end)
+try(function() getmetatable(vec3(1, 2, 3)).__gc = loop end)
+try(function() getmetatable("").__gc = loop end)
+try(function() debug.setmetatable({}, {__gc = loop}) end)
+for i = 1, 20000 do local t = {i}; local v = vec3(i, 0, 0) end
+print("tried " .. tried)
+"#,
+    )
+    .unwrap();
+    let (status, out, took) = in_a_child(&dir, "", Duration::from_secs(20));
+    assert_eq!(status, Some(0), "the child did not exit by itself ({took:?}):\n{out}");
+    assert!(out.contains("[scene.lua] tried 7"), "{out}");
+    assert!(out.contains("child done"), "{out}");
+    assert!(took < Duration::from_secs(1) + MARGIN * 2, "took {took:?}");
+    assert!(written(&dir).is_empty(), "{:?}", written(&dir));
+}
+
+#[test]
+fn a_to_be_closed_variable_runs_under_the_budget() {
+    let dir = scratch("hostile-close");
+    std::fs::write(
+        dir.join("scene.lua"),
+        "local a = 1\ndo\n  local x <close> = setmetatable({}, {__close = function()\n    while true do end\n  end})\nend\n",
+    )
+    .unwrap();
+    let (error, took) = load_in(&dir, one_second_budget(), Duration::from_secs(10));
+    let error = error.expect("an endless __close was not stopped");
+    assert!(error.contains("script stopped: exceeded its budget"), "{error}");
+    assert!(error.contains("scene.lua:4:"), "{error}");
+    assert!(took < Duration::from_secs(1) + MARGIN, "took {took:?}");
+}
+
+// Item 2: `load` with a reader function.
+
+#[test]
+fn a_load_reader_is_under_the_budget() {
+    for (i, code) in [
+        "while true do load(function() while true do end end) end",
+        "while true do pcall(load, function() while true do end end) end",
+        "local s = ('x'):rep(1 << 20); load(function() return s end)",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let dir = scratch(&format!("hostile-load-{i}"));
+        std::fs::write(dir.join("scene.lua"), format!("local a = 1\nlocal b = 2\n{code}\nerror('not stopped')\n"))
+            .unwrap();
+        let (error, took) = load_in(&dir, one_second_budget(), Duration::from_secs(10));
+        let error = error.unwrap_or_else(|| panic!("`{code}` was not stopped"));
+        // The third reader never ends its chunk: it is stopped by the size cap, not the budget.
+        let expected =
+            if i == 2 { "load of a chunk over 16777216 bytes" } else { "script stopped: exceeded its budget" };
+        assert!(error.contains(expected), "`{code}`: {error}");
+        assert!(error.contains("scene.lua:3:"), "`{code}`: {error}");
+        assert!(took < Duration::from_secs(1) + MARGIN, "`{code}` took {took:?}");
+    }
+}
+
+#[test]
+fn a_load_reader_still_loads_and_reports_its_errors() {
+    let dir = scratch("hostile-load-ok");
+    std::fs::write(
+        dir.join("scene.lua"),
+        r#"local parts = {"return ", "1 ", "+ 41"}
+local i = 0
+local f = assert(load(function() i = i + 1; return parts[i] end))
+assert(f() == 42)
+local g, err = load(function() error("reader broke") end)
+assert(g == nil and err:find("reader broke"), tostring(err))
+local h, err2 = load(function() return 5 end)
+assert(h == nil and err2:find("reader function must return a string"), tostring(err2))
+relief.root.ok = true
+"#,
+    )
+    .unwrap();
+    let (error, _) = load_in(&dir, one_second_budget(), Duration::from_secs(10));
+    assert_eq!(error, None);
+}
+
+#[test]
+fn a_thread_in_a_load_reader_sees_the_stop_and_the_process_exits() {
+    let dir = scratch("hostile-load-thread");
+    std::fs::write(
+        dir.join("scene.lua"),
+        "relief.spawn(function()\n  while true do load(function() while true do end end) end\nend)\n",
+    )
+    .unwrap();
+    // A budget far beyond the test, so only the stop signal can end the thread.
+    let (status, out, took) = in_a_child(&dir, "time_ms=600000", Duration::from_secs(20));
+    assert_eq!(status, Some(0), "the child did not exit by itself ({took:?}):\n{out}");
+    assert!(out.contains("child done"), "{out}");
+    assert!(took < MARGIN * 3, "took {took:?}");
+    assert!(written(&dir).is_empty(), "{:?}", written(&dir));
+}
+
+// Item 3: one long C call.
+
+#[test]
+fn a_backtracking_pattern_is_stopped_by_the_budget() {
+    let calls = [
+        r#"string.find(("a"):rep(200), ("a-"):rep(6) .. "b")"#,
+        r#"pcall(string.match, ("a"):rep(200), ("a*"):rep(6) .. "b")"#,
+        r#"local s = ("a"):rep(300); s:gsub(("a-"):rep(8) .. "c", "x")"#,
+        r#"for _ in ("a"):rep(200):gmatch(("a-"):rep(6) .. "b") do end"#,
+        r#"string.find(("a"):rep(1 << 24), ("a"):rep(1 << 20) .. "b", 1, true)"#,
+        r#"string.rep("", math.maxinteger); string.rep("", 1e18, ""); table.move({}, 1, 1 << 50, 2)"#,
+        r#"table.insert(setmetatable({}, {__len = function() return 1 << 50 end}), 1, 0)"#,
+    ];
+    for (i, call) in calls.iter().enumerate() {
+        let dir = scratch(&format!("hostile-pattern-{i}"));
+        std::fs::write(dir.join("scene.lua"), format!("local a = 1\nlocal b = 2\n{call}\nerror('not stopped')\n"))
+            .unwrap();
+        let (error, took) = load_in(&dir, one_second_budget(), Duration::from_secs(30));
+        let error = error.unwrap_or_else(|| panic!("`{call}` was not stopped"));
+        assert!(error.contains("script stopped: exceeded its budget"), "`{call}`: {error}");
+        assert!(error.contains("scene.lua:3:"), "`{call}`: {error}");
+        assert!(took < Duration::from_secs(1) + MARGIN, "`{call}` took {took:?}");
+        assert!(written(&dir).is_empty(), "{:?}", written(&dir));
+    }
+}
+
+#[test]
+fn the_watchdog_ends_a_call_that_cannot_be_interrupted() {
+    let dir = scratch("hostile-watchdog");
+    // table.sort of a big array without a comparator is one C call that is bounded only by the
+    // memory limit; the array is built over several frames so no callback but the sort is long.
+    std::fs::write(
+        dir.join("scene.lua"),
+        "local t, n = {}, 0\nfunction update()\n  if n < 4000000 then\n    for i = n + 1, n + 400000 do t[i] = (i * 7919) % 4000037 end\n    n = n + 400000\n  else\n    table.sort(t)\n  end\nend\n",
+    )
+    .unwrap();
+    let (status, out, took) = in_a_child(&dir, "time_ms=200,watchdog_ms=200", Duration::from_secs(60));
+    if status == Some(0) && out.contains("child done") {
+        // The machine sorted 4 million numbers within the budget: nothing for the watchdog to do.
+        relief_core::test_support::skipped(
+            "the_watchdog_ends_a_call_that_cannot_be_interrupted",
+            "table.sort finished within 0.4 s",
+        );
+        return;
+    }
+    assert_eq!(status, Some(relief_script::WATCHDOG_EXIT_CODE), "({took:?}):\n{out}");
+    for w in ["scene.lua:", "script stopped by the watchdog", "past the budget of 0.200 s"] {
+        assert!(out.contains(w), "the message does not contain `{w}`:\n{out}");
+    }
+    assert!(!out.contains("child done"), "{out}");
+    assert!(written(&dir).is_empty(), "{:?}", written(&dir));
+}
