@@ -3,7 +3,8 @@
 
 use std::sync::Arc;
 
-use super::{World, WorldError, read, write};
+use super::held::Held;
+use super::{World, WorldError, lock, read, write};
 use crate::property::{MaterialId, MeshId, TextureId};
 use crate::texture::Texture;
 use crate::{Material, Mesh};
@@ -48,12 +49,22 @@ impl World {
     }
 
     /// Changes a material in place (all models using it see the change next frame).
+    ///
+    /// `f` edits a copy with no lock on the assets held, so it may read them, add assets or take
+    /// snapshots; edits are serialised, so two never lose each other's changes. A texture index
+    /// the world does not have fails the call and leaves the material as it was. Inside a
+    /// [`World::with_properties`] or another `update_material` closure, the call is refused with
+    /// [`WorldError::Reentrant`].
     pub fn update_material<R>(&self, id: MaterialId, f: impl FnOnce(&mut Material) -> R) -> Result<R, WorldError> {
+        self.may_take_outer_lock("World::update_material")?;
+        let _edit = lock(&self.inner.material_edit);
+        let mut edited = self.material(id)?;
+        let r = {
+            let _held = self.hold(Held::MaterialEdit);
+            f(&mut edited)
+        };
         let mut assets = write(&self.inner.assets);
         let texture_count = assets.textures.len();
-        let m = assets.materials.get_mut(id.0 as usize).ok_or(WorldError::NoAsset { kind: "material", id: id.0 })?;
-        let mut edited = m.clone();
-        let r = f(&mut edited);
         for t in [
             edited.diffuse_texture,
             edited.normal_texture,
@@ -68,7 +79,10 @@ impl World {
                 return Err(WorldError::NoAsset { kind: "texture", id: t as u32 });
             }
         }
-        *m = edited;
+        // Materials are never removed, so the slot read above is still there.
+        if let Some(m) = assets.materials.get_mut(id.0 as usize) {
+            *m = edited;
+        }
         Ok(r)
     }
 

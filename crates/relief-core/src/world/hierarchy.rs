@@ -100,6 +100,7 @@ impl World {
 
     /// The name given at spawn; names need not be unique.
     pub fn name(&self, id: EntityId) -> Result<String, WorldError> {
+        self.may_lock_entity("World::name")?;
         Ok(lock(&self.cell(id)?.state).name.clone())
     }
 
@@ -138,23 +139,29 @@ impl World {
     /// Makes `id` the camera the snapshot looks through. Errors when `id` does not exist or is
     /// not a camera entity.
     pub fn set_active_camera(&self, id: EntityId) -> Result<(), WorldError> {
-        // Held while the choice is recorded, so a concurrent despawn cannot leave a removed
-        // camera active.
-        let entities = read(&self.inner.entities);
-        let cell = entities.get(&id).ok_or(WorldError::NoEntity(id.0))?;
-        if cell.kind != EntityKind::Camera {
-            return Err(WorldError::Property {
-                entity: id.0,
-                name: lock(&cell.state).name.clone(),
-                source: PropertyError::Invalid {
-                    name: "camera".into(),
-                    value: cell.kind.name().into(),
-                    why: "only a camera entity can be the active camera",
-                },
-            });
-        }
-        *lock(&self.inner.active_camera) = Some(id);
-        Ok(())
+        let kind = {
+            // Held while the choice is recorded, so a concurrent despawn cannot leave a removed
+            // camera active.
+            let entities = read(&self.inner.entities);
+            let cell = entities.get(&id).ok_or(WorldError::NoEntity(id.0))?;
+            if cell.kind == EntityKind::Camera {
+                *lock(&self.inner.active_camera) = Some(id);
+                return Ok(());
+            }
+            cell.kind
+        };
+        // The name is read after the entity table is released: the state lock comes after it in
+        // the lock order, and a closure holding this entity's lock may be the caller.
+        let name = self.name(id).unwrap_or_else(|_| "?".into());
+        Err(WorldError::Property {
+            entity: id.0,
+            name,
+            source: PropertyError::Invalid {
+                name: "camera".into(),
+                value: kind.name().into(),
+                why: "only a camera entity can be the active camera",
+            },
+        })
     }
 
     /// The camera the snapshot looks through, once one is chosen: the first made by

@@ -19,6 +19,7 @@
 
 mod assets;
 mod builders;
+mod held;
 mod hierarchy;
 mod properties;
 mod snapshot;
@@ -131,6 +132,18 @@ pub enum WorldError {
     /// The root was passed to [`World::despawn`] or [`World::reparent`].
     #[error("the root entity cannot be removed or moved")]
     Root,
+    /// A call made inside a closure the World runs under a lock, which would wait for a lock the
+    /// thread already holds or take locks out of order (and so could deadlock).
+    #[error(
+        "{call} cannot be called inside a {callback} closure on the same thread (it would wait for \
+         a lock the closure holds); make the call after the closure returns"
+    )]
+    Reentrant {
+        /// The refused call, such as `World::set`.
+        call: &'static str,
+        /// The closure it was called from, such as `World::with_properties`.
+        callback: &'static str,
+    },
     /// A mesh, material or texture handle that this world never handed out.
     #[error("{kind} handle {id} does not exist")]
     NoAsset {
@@ -141,17 +154,27 @@ pub enum WorldError {
     },
 }
 
-/// A property change, recorded for entities that asked to be told (see [`World::watch`]).
+/// A property change, recorded for entities that asked to be told (see [`World::watch`]): one
+/// per property that changed since the changes were last taken, however often it was written.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropertyChange {
     /// The watched entity.
     pub entity: EntityId,
     /// The property written.
     pub name: String,
-    /// Its value before the write; `None` when the write created it.
+    /// Its value before the first write since the changes were last taken; `None` when that write
+    /// created it.
     pub old: Option<Value>,
-    /// The value stored (after an integer's widening to a float).
+    /// The value stored by the last write (after an integer's widening to a float).
     pub new: Value,
+}
+
+/// Changes since the last [`World::take_changes`], one entry per (entity, property), in the order
+/// of each one's first write; bounded by the number of watched properties, not of writes.
+#[derive(Debug, Default)]
+struct ChangeLog {
+    changes: Vec<PropertyChange>,
+    index: HashMap<(EntityId, String), usize>,
 }
 
 #[derive(Debug)]
@@ -189,7 +212,14 @@ struct Inner {
     hierarchy: RwLock<HashMap<EntityId, Node>>,
     assets: RwLock<assets::Assets>,
     active_camera: Mutex<Option<EntityId>>,
-    changes: Mutex<Vec<PropertyChange>>,
+    changes: Mutex<ChangeLog>,
+    /// Held shared by the running [`World::batch`] and exclusively by a snapshot.
+    gate: RwLock<()>,
+    /// Held by the running [`World::batch`], so batches take turns.
+    batch_turn: Mutex<()>,
+    /// Held while an [`World::update_material`] closure runs, so two edits cannot lose each
+    /// other's changes.
+    material_edit: Mutex<()>,
 }
 
 /// A handle to a shared entity hierarchy and its assets.
@@ -227,7 +257,10 @@ impl World {
             hierarchy: RwLock::new(HashMap::from([(root, Node::default())])),
             assets: RwLock::new(assets::Assets::default()),
             active_camera: Mutex::new(None),
-            changes: Mutex::new(Vec::new()),
+            changes: Mutex::new(ChangeLog::default()),
+            gate: RwLock::new(()),
+            batch_turn: Mutex::new(()),
+            material_edit: Mutex::new(()),
         };
         Self { inner: Arc::new(inner) }
     }

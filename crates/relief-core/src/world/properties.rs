@@ -4,6 +4,7 @@
 
 use glam::{Mat4, Quat, Vec3};
 
+use super::held::Held;
 use super::{EntityId, EntityKind, EntityState, PropertyChange, World, WorldError, lock, props};
 use crate::LightType;
 use crate::property::{FromValue, PropertyError, PropertyStore, RenderMask, Value, ValueType};
@@ -58,8 +59,16 @@ impl World {
     /// with respect to every other thread and to snapshots.
     ///
     /// A light whose `light_type` `f` leaves naming no light type gets its previous value back
-    /// and the call fails; `f`'s other writes stay.
+    /// and the call fails; `f`'s other writes stay. Writes made through the store are not
+    /// recorded for [`World::watch`].
+    ///
+    /// `f` may call back into the World, except for calls that lock an entity (reading or
+    /// writing properties, [`World::snapshot`], [`World::batch`], [`World::update_material`]):
+    /// those return [`WorldError::Reentrant`] (`snapshot` panics; [`World::try_snapshot`]
+    /// returns the error), since waiting for a second entity's lock while holding this one could
+    /// deadlock against another thread doing the same.
     pub fn with_properties<R>(&self, id: EntityId, f: impl FnOnce(&mut PropertyStore) -> R) -> Result<R, WorldError> {
+        self.may_lock_entity("World::with_properties")?;
         let cell = self.cell(id)?;
         let mut state = lock(&cell.state);
         let checked = cell.kind == EntityKind::Light;
@@ -67,7 +76,10 @@ impl World {
             let p = &state.properties;
             (p.get(props::LIGHT_TYPE).cloned(), p.mask(props::LIGHT_TYPE).unwrap_or(RenderMask::NONE))
         });
-        let r = f(&mut state.properties);
+        let r = {
+            let _held = self.hold(Held::Entity(id));
+            f(&mut state.properties)
+        };
         if let Some((old, mask)) = before
             && let Some(new) = state.properties.get(props::LIGHT_TYPE)
             && let Err(source) = check_engine_property(cell.kind, props::LIGHT_TYPE, new)
@@ -85,33 +97,59 @@ impl World {
     /// Sets one property; returns the value it replaced. Engine properties with a closed set of
     /// values (a light's `light_type`) refuse anything outside it.
     pub fn set(&self, id: EntityId, name: &str, value: Value) -> Result<Option<Value>, WorldError> {
+        self.write_property(id, name, value, None, "World::set")
+    }
+
+    /// [`set`](Self::set) and the property's render mask (see [`RenderMask`]) in one write, so no
+    /// thread or snapshot sees the value without its mask.
+    pub fn set_with_mask(&self, id: EntityId, name: &str, value: Value, mask: RenderMask) -> Result<(), WorldError> {
+        self.write_property(id, name, value, Some(mask), "World::set_with_mask").map(|_| ())
+    }
+
+    fn write_property(
+        &self,
+        id: EntityId,
+        name: &str,
+        value: Value,
+        mask: Option<RenderMask>,
+        call: &'static str,
+    ) -> Result<Option<Value>, WorldError> {
+        self.may_lock_entity(call)?;
         let cell = self.cell(id)?;
         let mut state = lock(&cell.state);
         let refused =
             |state: &EntityState, source| WorldError::Property { entity: id.0, name: state.name.clone(), source };
         check_engine_property(cell.kind, name, &value).map_err(|source| refused(&state, source))?;
-        let new = value.clone();
-        let old = state.properties.set(name, value).map_err(|source| refused(&state, source))?;
-        if state.watched {
-            let new = state.properties.get(name).cloned().unwrap_or(new);
-            lock(&self.inner.changes).push(PropertyChange { entity: id, name: name.into(), old: old.clone(), new });
+        let old = match mask {
+            Some(mask) => state.properties.set_with_mask(name, value, mask),
+            None => state.properties.set(name, value),
+        }
+        .map_err(|source| refused(&state, source))?;
+        if state.watched
+            && let Some(new) = state.properties.get(name)
+        {
+            self.record_change(id, name, old.clone(), new.clone());
         }
         Ok(old)
     }
 
-    /// [`set`](Self::set), then the property's render mask (see [`RenderMask`]); the two are
-    /// separate writes, so another thread may see the value before the mask.
-    pub fn set_with_mask(&self, id: EntityId, name: &str, value: Value, mask: RenderMask) -> Result<(), WorldError> {
-        self.set(id, name, value)?;
-        self.with_properties(id, |p| p.set_mask(name, mask))?.map_err(|source| WorldError::Property {
-            entity: id.0,
-            name: name.into(),
-            source,
-        })
+    /// Folds a write into the change log: a property written again keeps its first `old` and
+    /// takes the new `new`, so the log holds one entry per property however often it is written.
+    fn record_change(&self, entity: EntityId, name: &str, old: Option<Value>, new: Value) {
+        let mut log = lock(&self.inner.changes);
+        let log = &mut *log;
+        match log.index.get(&(entity, name.to_owned())) {
+            Some(&i) => log.changes[i].new = new,
+            None => {
+                log.index.insert((entity, name.to_owned()), log.changes.len());
+                log.changes.push(PropertyChange { entity, name: name.into(), old, new });
+            }
+        }
     }
 
     /// A copy of one property's value; an error when the entity or the property does not exist.
     pub fn get(&self, id: EntityId, name: &str) -> Result<Value, WorldError> {
+        self.may_lock_entity("World::get")?;
         let cell = self.cell(id)?;
         let state = lock(&cell.state);
         state.properties.get(name).cloned().ok_or_else(|| WorldError::Property {
@@ -123,6 +161,7 @@ impl World {
 
     /// One property as `T`, with a typed error when it is missing or holds another type.
     pub fn get_as<T: FromValue>(&self, id: EntityId, name: &str) -> Result<T, WorldError> {
+        self.may_lock_entity("World::get_as")?;
         let cell = self.cell(id)?;
         let state = lock(&cell.state);
         state.properties.get_as(name).map_err(|source| WorldError::Property {
@@ -146,14 +185,19 @@ impl World {
 
     /// Records every later change of this entity's properties for [`World::take_changes`].
     pub fn watch(&self, id: EntityId, on: bool) -> Result<(), WorldError> {
+        self.may_lock_entity("World::watch")?;
         let cell = self.cell(id)?;
         lock(&cell.state).watched = on;
         Ok(())
     }
 
-    /// Changes recorded since the last call, oldest first.
+    /// The properties of watched entities that changed since the last call, one entry each
+    /// however often they were written, in the order of their first write since then, each with
+    /// its value before that write and after the last. A property written back to the value it
+    /// had is not listed: it did not change.
     pub fn take_changes(&self) -> Vec<PropertyChange> {
-        std::mem::take(&mut *lock(&self.inner.changes))
+        let log = std::mem::take(&mut *lock(&self.inner.changes));
+        log.changes.into_iter().filter(|c| c.old.as_ref() != Some(&c.new)).collect()
     }
 }
 

@@ -6,8 +6,9 @@ use std::sync::Arc;
 
 use glam::{Mat4, Vec3, Vec4};
 
+use super::held::Held;
 use super::properties::light_type_of;
-use super::{EntityCell, EntityId, EntityKind, World, local_transform, lock, props, read};
+use super::{EntityCell, EntityId, EntityKind, World, WorldError, local_transform, lock, props, read, write};
 use crate::property::{MaterialId, MeshId, PropertyStore, RenderMask, Value};
 use crate::scene::{Object, Scene};
 use crate::{Attenuation, Camera, Light, LightKind, LightType, Projection};
@@ -22,8 +23,51 @@ impl World {
         }
     }
 
-    /// A consistent, render-ready copy of the world: every entity is read once under its own lock.
+    /// Runs `f` so that its writes reach snapshots together: a snapshot taken on another thread
+    /// sees all of them or none. Spawns, despawns, reparenting and camera changes made in `f` are
+    /// included. Batches run one at a time, so two that write the same entities never interleave;
+    /// a batch inside a batch is part of the outer one. Writes outside any batch do not wait.
+    ///
+    /// Without a batch, a snapshot is consistent per entity only. Snapshots and other batches wait
+    /// for a running batch, so keep `f` short. Refused with [`WorldError::Reentrant`] inside a
+    /// [`World::with_properties`] or [`World::update_material`] closure.
+    pub fn batch<R>(&self, f: impl FnOnce(&World) -> R) -> Result<R, WorldError> {
+        if self.in_batch() {
+            return Ok(f(self));
+        }
+        self.may_take_outer_lock("World::batch")?;
+        // Batches take turns on their own lock, then share the gate, so a snapshot (which takes
+        // the gate exclusively, and is preferred by it) waits for at most the one batch running
+        // and is never starved by a queue of them.
+        let _turn = lock(&self.inner.batch_turn);
+        let _gate = read(&self.inner.gate);
+        let _held = self.hold(Held::Batch);
+        Ok(f(self))
+    }
+
+    /// A consistent, render-ready copy of the world: every entity is read once under its own
+    /// lock, and no [`World::batch`] is half done.
+    ///
+    /// # Panics
+    ///
+    /// Inside a [`World::with_properties`] closure of this world on the same thread, where it
+    /// would deadlock; [`World::try_snapshot`] returns the error instead. Nothing a script or a
+    /// file does can call it there.
     pub fn snapshot(&self) -> Scene {
+        self.try_snapshot().unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// [`World::snapshot`], or [`WorldError::Reentrant`] inside a [`World::with_properties`]
+    /// closure. Inside a batch or an [`World::update_material`] closure on the same thread it
+    /// does not wait for other batches (that could deadlock), so it is consistent per entity
+    /// only, and it sees the enclosing batch's writes so far.
+    pub fn try_snapshot(&self) -> Result<Scene, WorldError> {
+        self.may_lock_entity("World::snapshot")?;
+        let _gate = (!self.in_batch() && !self.editing_material()).then(|| write(&self.inner.gate));
+        Ok(self.copy_scene())
+    }
+
+    fn copy_scene(&self) -> Scene {
         struct Copied {
             kind: EntityKind,
             properties: PropertyStore,
