@@ -82,13 +82,16 @@ pub enum ScriptError {
         /// Which limit it ran out of, with the limit's value.
         budget: BudgetKind,
     },
-    /// A Lua state asked for more than [`memory_limit_bytes`](crate::ScriptOptions::memory_limit_bytes).
-    #[error("{location}: script stopped: exceeded its memory limit of {limit} bytes ({} MiB)", limit / (1024 * 1024))]
+    /// A Lua state asked for more than [`memory_limit_bytes`](crate::ScriptOptions::memory_limit_bytes),
+    /// or a write would have taken what the engine holds outside Lua for the script past it.
+    #[error("{location}: script stopped: exceeded its memory limit of {limit} bytes ({} MiB){}", limit / (1024 * 1024), what.as_ref().map(|w| format!(": {w}")).unwrap_or_default())]
     Memory {
         /// The line that allocated, or the last one known.
         location: Location,
         /// The limit, in bytes.
         limit: usize,
+        /// What was refused, when it was memory outside Lua (a property value, an entity, a mesh …).
+        what: Option<String>,
     },
     /// A thread started with `relief.spawn` failed; threads report through
     /// [`crate::Script::take_thread_errors`] and [`crate::Script::check_threads`].
@@ -256,6 +259,7 @@ pub(crate) fn from_lua(error: &mlua::Error, fallback: &Location, memory_limit: u
         mlua::Error::MemoryError(_) => ScriptError::Memory {
             location: traceback.and_then(traceback_location).unwrap_or_else(|| fallback.clone()),
             limit: memory_limit,
+            what: None,
         },
         _ => {
             let message = describe(outer);
@@ -263,7 +267,8 @@ pub(crate) fn from_lua(error: &mlua::Error, fallback: &Location, memory_limit: u
             if let Some((loc, rest)) = split_location(&message)
                 && rest.starts_with("script stopped: exceeded its memory limit")
             {
-                return ScriptError::Memory { location: loc, limit: memory_limit };
+                let what = rest.split_once(" MiB): ").map(|(_, w)| w.to_string());
+                return ScriptError::Memory { location: loc, limit: memory_limit, what };
             }
             let (location, message) = located(&message);
             ScriptError::Runtime { location, message }

@@ -446,3 +446,69 @@ fn the_watchdog_ends_a_call_that_cannot_be_interrupted() {
     assert!(!out.contains("child done"), "{out}");
     assert!(written(&dir).is_empty(), "{:?}", written(&dir));
 }
+
+// Item 5: memory outside Lua.
+
+#[test]
+fn strings_copied_into_properties_count_against_the_memory_limit() {
+    let dir = scratch("hostile-memory-properties");
+    std::fs::write(
+        dir.join("scene.lua"),
+        "local s = string.rep('x', 32 * 1024 * 1024)\nrelief.root.same = s\nrelief.root.same = s .. ''\nfor i = 1, 500 do relief.root['p' .. i] = s end\n",
+    )
+    .unwrap();
+    let world = World::new();
+    let start = Instant::now();
+    let error = Script::load(dir.join("scene.lua"), world.clone(), ScriptOptions::default()).unwrap_err();
+    let took = start.elapsed();
+    assert!(matches!(error, ScriptError::Memory { limit: 268_435_456, .. }), "{error:?}");
+    let text = error.to_string();
+    assert!(text.contains("scene.lua:4:") && text.contains("property `p"), "{text}");
+    assert!(took < Duration::from_secs(2) + MARGIN, "took {took:?}");
+    let root = world.root();
+    let held: Vec<usize> =
+        (1..=500).filter(|i| world.get_as::<std::sync::Arc<str>>(root, &format!("p{i}")).is_ok()).collect();
+    // 256 MiB less Lua's own copy (32 MiB) and `same` (32 MiB, written twice, counted once) leaves
+    // room for five more copies of 32 MiB.
+    assert_eq!(held, vec![1, 2, 3, 4, 5], "the properties written before the refusal");
+    assert!(written(&dir).is_empty(), "{:?}", written(&dir));
+}
+
+#[test]
+fn entities_meshes_and_spawn_arguments_count_against_the_memory_limit() {
+    let small = ScriptOptions { memory_limit_bytes: 16 * 1024 * 1024, ..ScriptOptions::default() };
+    let cases = [
+        ("for i = 1, 1e7 do relief.entity{ name = 'e' .. i } end", "a new entity"),
+        ("for i = 1, 1000 do relief.mesh.sphere(1, 256, 256) end", "a mesh of"),
+        (
+            "local s = string.rep('x', 4 * 1024 * 1024)\nfor i = 1, 64 do relief.spawn(function(s) relief.sleep(60) end, s) end",
+            "arguments to a new thread",
+        ),
+        ("for i = 1, 1e7 do relief.material{} end", "a new material"),
+    ];
+    for (i, (code, what)) in cases.iter().enumerate() {
+        let dir = scratch(&format!("hostile-memory-{i}"));
+        std::fs::write(dir.join("scene.lua"), format!("local a = 1\n{code}\n")).unwrap();
+        let (error, took) = load_in(&dir, small.clone(), Duration::from_secs(30));
+        let error = error.unwrap_or_else(|| panic!("`{code}` was not refused"));
+        assert!(error.contains("exceeded its memory limit of 16777216 bytes"), "`{code}`: {error}");
+        assert!(error.contains(what), "`{code}`: {error}");
+        let line = if code.contains('\n') { "scene.lua:3:" } else { "scene.lua:2:" };
+        assert!(error.contains(line), "`{code}`: {error}");
+        assert!(took < Duration::from_secs(1) + MARGIN, "`{code}` took {took:?}");
+    }
+}
+
+#[test]
+fn removed_properties_and_entities_give_their_memory_back() {
+    let small = ScriptOptions { memory_limit_bytes: 16 * 1024 * 1024, ..ScriptOptions::default() };
+    let dir = scratch("hostile-memory-credit");
+    // 100 rounds of 4 MiB written, overwritten, removed: 400 MiB in all, never more than 8 at once.
+    std::fs::write(
+        dir.join("scene.lua"),
+        "local s = string.rep('x', 4 * 1024 * 1024)\nfor i = 1, 100 do\n  local e = relief.entity{}\n  e.big = s\n  e.big = s\n  relief.root.big = s\n  relief.root.big = nil\n  e:remove()\nend\n",
+    )
+    .unwrap();
+    let (error, _) = load_in(&dir, small, Duration::from_secs(30));
+    assert_eq!(error, None);
+}
