@@ -38,7 +38,13 @@ impl ScriptScene {
     /// and without a GPU.
     pub fn load(path: &Path, allow: &[PathBuf], fps: f32) -> anyhow::Result<Self> {
         let world = World::new();
-        let options = ScriptOptions { allowed_paths: allow.to_vec(), ..ScriptOptions::default() };
+        // The watchdog ends the program if one call of the script cannot be interrupted (see
+        // docs/lua-api.md, "Sandbox and budgets").
+        let options = ScriptOptions {
+            allowed_paths: allow.to_vec(),
+            watchdog: Some(Duration::from_secs(1)),
+            ..ScriptOptions::default()
+        };
         let script = Script::load(path, world.clone(), options)?;
         Ok(Self { path: path.display().to_string(), world, script, dt: 1.0 / fps })
     }
