@@ -26,8 +26,9 @@ use crate::ImportError;
 /// - `max_indices`: triangle-list indices, three per triangle (glTF strips and fans as the lists
 ///   they become, a non-indexed primitive as its vertex count; OBJ polygons as their fans).
 /// - `max_instances`: meshes drawn, as [`crate::ImportedNode::instances`] entries over every node
-///   (one object each in [`crate::Imported::to_scene`]); an `EXT_mesh_gpu_instancing` node counts
-///   its instance count times its mesh's primitives, checked from the accessors' declared counts
+///   (one object each in [`crate::Imported::to_scene`]; an OBJ draws each run of faces once); an
+///   `EXT_mesh_gpu_instancing` node counts its instance count times its mesh's primitives (at
+///   least one, since each instance is a node), checked from the accessors' declared counts
 ///   before they are read.
 /// - `max_texels`: width × height over every texture made (a glTF image used both as colour and
 ///   as data is two textures), read from each image's header before it is decoded.

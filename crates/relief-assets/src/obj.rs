@@ -692,6 +692,7 @@ pub fn import(path: &Path, options: &crate::ImportOptions) -> Result<Imported, I
                 ImportError::Mesh { path: path.to_path_buf(), name: run.name.clone(), source }
             }
         })?;
+        importer.meter.take(BudgetItem::Instances, 1).map_err(|over| over.into_error(path))?;
         root.instances.push((importer.out.meshes.len(), material));
         importer.out.meshes.push(imported);
     }
