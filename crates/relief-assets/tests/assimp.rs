@@ -319,3 +319,46 @@ fn fbx_camera_looking_along_x_is_placed_through_a_child_node() {
     assert!((attenuation.quadratic * 3000f32.powi(2) / 2.0 - 1.0).abs() < 1e-4, "{attenuation:?}");
     assert!(lamp.intensity > 0.0 && lamp.intensity.is_finite(), "{}", lamp.intensity);
 }
+
+/// The import budget holds for Assimp formats too: each count accepted at its limit and refused
+/// one below it, from the in-repo COLLADA scene and the corpus's embedded-texture FBX (whose
+/// texels come from the embedded image's header or size).
+#[test]
+fn assimp_imports_are_held_to_the_budget() {
+    use relief_assets::{BudgetItem, ImportBudget, ImportOptions};
+    let under = |path: &std::path::Path, budget: ImportBudget| {
+        relief_assets::import_with(path, &ImportOptions { budget, ..ImportOptions::default() }).map(|(i, _)| i)
+    };
+    let mut files = vec![lights_and_camera_dae()];
+    files.extend(fbx_dir().map(|dir| dir.join("box_embedded_texture_fragmented.fbx")));
+    for path in files {
+        let full = under(&path, ImportBudget::UNLIMITED).unwrap();
+        let indices: u64 = full.meshes.iter().map(|m| m.mesh.indices.len() as u64).sum();
+        let instances: u64 = full.nodes.iter().map(|n| n.instances.len() as u64).sum();
+        let texels: u64 = full.textures.iter().map(|t| u64::from(t.width) * u64::from(t.height)).sum();
+        // Tangent generation may split vertices after they were counted, so the total imported is
+        // an upper bound of the count checked.
+        let vertices: u64 = full.meshes.iter().map(|m| m.mesh.vertex_count() as u64).sum();
+        assert!(indices > 0 && instances > 0, "{}", path.display());
+        let at_limit =
+            ImportBudget { max_vertices: vertices, max_indices: indices, max_instances: instances, max_texels: texels };
+        assert!(under(&path, at_limit).is_ok(), "{}: at the limit", path.display());
+        let mut checks = vec![
+            (BudgetItem::Indices, ImportBudget { max_indices: indices - 1, ..at_limit }, indices),
+            (BudgetItem::Instances, ImportBudget { max_instances: instances - 1, ..at_limit }, instances),
+        ];
+        if texels > 0 {
+            checks.push((BudgetItem::Texels, ImportBudget { max_texels: texels - 1, ..at_limit }, texels));
+        }
+        for (what, budget, found) in checks {
+            match under(&path, budget) {
+                Err(ImportError::OverBudget { what: w, found: f, limit, .. }) => {
+                    assert_eq!((w, f, limit), (what, found, found - 1), "{}", path.display());
+                }
+                other => panic!("{}: {what} one below the limit: {:?}", path.display(), other.map(|_| ())),
+            }
+        }
+        let e = under(&path, ImportBudget { max_vertices: 1, ..at_limit }).map(|_| ()).unwrap_err();
+        assert!(matches!(e, ImportError::OverBudget { what: BudgetItem::Vertices, .. }), "{e}");
+    }
+}
