@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 
 use glam::Vec3;
-use mlua::{Lua, Table, Value as LuaValue};
+use mlua::{Function, Lua, MultiValue, Table, Value as LuaValue, Variadic};
 use relief_core::Material;
 use relief_core::property::{MaterialId, Value, ValueType};
 use relief_core::world::{EntityId, EntityKind, World, props};
@@ -313,6 +313,15 @@ pub(crate) fn install(lua: &Lua, new_lua: NewState) -> mlua::Result<(Table, Tabl
     relief.set("mesh", assets::mesh_table(lua)?)?;
     relief.set("texture", assets::texture_table(lua)?)?;
     relief.set("material", lua.create_function(|lua, args: Option<Table>| assets::create_material(lua, args))?)?;
+    relief.set(
+        "atomic",
+        lua.create_function(|lua, (f, args): (Function, Variadic<LuaValue>)| {
+            let world = shared(lua)?.world.clone();
+            world
+                .batch(|_| f.call::<MultiValue>(MultiValue::from_iter(args)))
+                .map_err(|e| where_error(lua, format!("relief.atomic: {e}")))?
+        })?,
+    )?;
     relief.set(
         "find",
         lua.create_function(|lua, name: String| {

@@ -221,6 +221,13 @@ fn sleep(lua: &Lua, seconds: f64) -> mlua::Result<()> {
         return Err(where_error(lua, format!("relief.sleep takes seconds ≥ 0, not {seconds}")));
     }
     let shared = shared(lua)?;
+    if shared.world.in_batch() {
+        // Frames wait for a batch to end; sleeping in one would stall them for the sleep.
+        return Err(where_error(
+            lua,
+            "relief.sleep cannot be called inside relief.atomic: frames wait for the atomic function to return",
+        ));
+    }
     let (budget, main) = state_budget(lua)?;
     let wanted = Duration::from_secs_f64(seconds.min(86_400.0));
     let remaining = if main { budget.remaining_time() } else { wanted };

@@ -208,6 +208,80 @@ fn on_property_changed_fires_with_old_and_new_values() {
 }
 
 #[test]
+fn on_property_changed_fires_once_per_changed_property_per_frame() {
+    let (world, script) = run(
+        "events_per_frame",
+        r#"
+        local Door = relief.class(relief.Entity)
+        function Door:init() self.log = "" end
+        function Door:update(dt)
+          for i = 1, 5 do self.angle = self.angle + 1 end   -- five writes, one change
+          self.colour_name = "blue"; self.colour_name = "red" -- written back: no change
+        end
+        function Door:on_property_changed(name, old, new)
+          if name ~= "log" then self.log = self.log .. name .. ":" .. tostring(old) .. "->" .. tostring(new) .. ";" end
+        end
+        door = Door.new{ name = "door" }
+        door.angle = 0
+        door.colour_name = "red"
+        "#,
+    );
+    let mut script = script.unwrap();
+    let door = world.depth_first().into_iter().find(|&id| world.name(id).unwrap() == "door").unwrap();
+    let log = |world: &relief_core::world::World| world.get_as::<std::sync::Arc<str>>(door, "log").unwrap();
+    // The first frame reports what the main chunk created, folded with the frame's own writes:
+    // `colour_name` was created red and is red after the frame, so old is nil.
+    script.update(1.0 / 60.0, 0.0).unwrap();
+    assert_eq!(log(&world).as_ref(), "angle:nil->5;colour_name:nil->red;");
+    // Five writes, one report; written and written back, none.
+    script.update(1.0 / 60.0, 1.0 / 60.0).unwrap();
+    assert_eq!(log(&world).as_ref(), "angle:nil->5;colour_name:nil->red;angle:5->10;");
+    // Rust writes between frames fold in with the frame's own: before the first, after the last.
+    world.set(door, "angle", relief_core::property::Value::Int(100)).unwrap();
+    script.update(1.0 / 60.0, 2.0 / 60.0).unwrap();
+    assert_eq!(log(&world).as_ref(), "angle:nil->5;colour_name:nil->red;angle:5->10;angle:10->105;");
+}
+
+#[test]
+fn relief_atomic_writes_reach_frames_together_and_refuses_a_sleep() {
+    let (world, script) = run(
+        "atomic",
+        r#"
+        local left = relief.model{ name = "left", mesh = relief.mesh.cube(1) }
+        local right = relief.model{ name = "right", mesh = relief.mesh.cube(1) }
+        relief.spawn(function(l, r)
+          for i = 1, 4000 do
+            relief.atomic(function(v)
+              l.position = vec3(v, 0, 0)
+              for _ = 1, 50 do end          -- time between the halves, so a torn frame would show
+              r.position = vec3(-v, 0, 0)
+            end, i)
+          end
+          l.done = true
+        end, left, right)
+        assert(relief.atomic(function(a, b) return a + b, "two" end, 1, 2) == 3)
+        local ok, err = pcall(relief.atomic, function() relief.sleep(0.01) end)
+        assert(not ok and tostring(err):find("relief.sleep cannot be called inside relief.atomic", 1, true), tostring(err))
+        "#,
+    );
+    let script = script.unwrap();
+    let left = world.depth_first().into_iter().find(|&id| world.name(id).unwrap() == "left").unwrap();
+    let (mut frames, mut states) = (0, std::collections::BTreeSet::new());
+    let started = std::time::Instant::now();
+    while world.get(left, "done").is_err() {
+        let scene = world.snapshot();
+        let (l, r) = (scene.objects[0].world_from_local.w_axis.x, scene.objects[1].world_from_local.w_axis.x);
+        assert_eq!(l, -r, "frame {frames} saw half of an atomic function: {l} and {r}");
+        states.insert(l as i64);
+        frames += 1;
+        assert!(started.elapsed() < Duration::from_secs(60), "the thread did not finish");
+    }
+    assert!(script.settle(Duration::from_secs(10)));
+    script.check_threads().unwrap();
+    assert!(states.len() >= 2, "{frames} frames saw only {states:?}: frames and the thread did not overlap");
+}
+
+#[test]
 fn a_spawned_thread_sets_properties_the_next_frame_sees() {
     let (world, script) = run(
         "threads",

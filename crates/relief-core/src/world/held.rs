@@ -72,8 +72,9 @@ impl World {
         HELD.with(|h| h.borrow().iter().rev().find(|(w, what)| *w == world && pred(*what)).map(|(_, what)| *what))
     }
 
-    /// True inside a [`World::batch`] of this world on this thread.
-    pub(super) fn in_batch(&self) -> bool {
+    /// True while this thread runs a [`World::batch`] of this world (for callers that must not
+    /// block inside one, such as a script's sleep).
+    pub fn in_batch(&self) -> bool {
         self.holding(|h| h == Held::Batch).is_some()
     }
 
