@@ -869,3 +869,30 @@ fn a_read_policy_is_asked_before_any_named_file_is_read() {
     let e = import_with(&gltf, &options).map(|_| ()).unwrap_err();
     assert!(matches!(e, ImportError::Buffer { .. }) && e.to_string().contains("outside the sandbox"), "{e}");
 }
+
+#[test]
+fn a_height_map_comes_from_the_material_extras_and_anything_malformed_is_a_warning() {
+    use relief_core::SurfaceDetail;
+    let dir = temp_dir("height-extras");
+    let with = |extras: &str| Quad {
+        image_uri: format!("data:image/png;base64,{}", base64(&png())),
+        edits: vec![(
+            r#""name":"quad","pbrMetallicRoughness""#.into(),
+            format!(r#""name":"quad","extras":{extras},"pbrMetallicRoughness""#),
+        )],
+        ..Quad::default()
+    };
+    let quad = with(r#"{"relief_height":{"index":0,"scale":0.02,"method":"relief"}}"#);
+    let imported = import(quad.write_gltf(&dir, "height.gltf")).unwrap();
+    assert!(imported.warnings.is_empty(), "{:?}", imported.warnings);
+    let m = &imported.materials[0];
+    assert_eq!((m.height_scale, m.surface_detail), (0.02, SurfaceDetail::Relief));
+    let height = &imported.textures[m.height_texture.unwrap()];
+    assert_eq!(height.color_space, ColorSpace::Linear, "heights are data, not colour");
+    assert_eq!(m.height_texture, m.normal_texture, "one linear texture for both uses of image 0");
+
+    let imported = import(with(r#"{"relief_height":{"index":7}}"#).write_gltf(&dir, "bad.gltf")).unwrap();
+    assert_eq!(imported.materials[0].height_texture, None);
+    assert_eq!(imported.warnings.len(), 1, "{:?}", imported.warnings);
+    assert!(imported.warnings[0].contains("bad.gltf: material `quad`: extras.relief_height.index 7 names no texture"));
+}

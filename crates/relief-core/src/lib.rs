@@ -33,6 +33,6 @@ pub mod world;
 
 pub use camera::{Camera, Projection};
 pub use light::{Attenuation, Light, LightKind, LightType};
-pub use material::{AlphaMode, Material, NormalMapMode, ShadingModel};
+pub use material::{AlphaMode, Material, NormalMapMode, ShadingModel, SurfaceDetail};
 pub use mesh::{Mesh, MeshError, OptionalAttributes};
 pub use tangents::TangentMethod;

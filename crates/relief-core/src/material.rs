@@ -17,6 +17,54 @@ pub enum NormalMapMode {
     ObjectSpace,
 }
 
+/// What a material's height texture does to its surface: one setting per material, the
+/// height-based methods of the thesis's Table 2 and the parallax family. Whatever the method, a
+/// normal texture still applies as [`NormalMapMode`] says (under parallax, read at the marched UV).
+///
+/// Heights are the texture's red channel, linear, white high. Bump mapping uses only their slopes;
+/// the parallax methods put white on the mesh's surface and black `height_scale` below it (the
+/// relief a mesh displaced by `(h − 1) · height_scale` along its normal would show).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SurfaceDetail {
+    /// The height texture is ignored.
+    #[default]
+    None,
+    /// The shading normal is tilted by the height field's slope (Mikkelsen's surface gradient).
+    Bump,
+    /// One parallax step from the height under the pixel, with offset limiting (Welsh 2004).
+    ParallaxOffset,
+    /// A linear march through the height field, interpolated between the last two layers.
+    ParallaxOcclusion,
+    /// The same march refined by bisection (relief mapping, Policarpo et al. 2005).
+    Relief,
+}
+
+impl SurfaceDetail {
+    /// Every method with the name the CLI, scripts and glTF extras use.
+    pub const ALL: [(&'static str, SurfaceDetail); 5] = [
+        ("none", Self::None),
+        ("bump", Self::Bump),
+        ("parallax-offset", Self::ParallaxOffset),
+        ("parallax-occlusion", Self::ParallaxOcclusion),
+        ("relief", Self::Relief),
+    ];
+
+    /// The method named `s` in [`ALL`](Self::ALL); `None` for any other name.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.iter().find(|(name, _)| *name == s).map(|&(_, d)| d)
+    }
+
+    /// The method's name in [`ALL`](Self::ALL).
+    pub fn name(self) -> &'static str {
+        Self::ALL.iter().find(|(_, d)| *d == self).map_or("none", |&(name, _)| name)
+    }
+
+    /// True for the methods that march the height field and move the UV.
+    pub fn is_parallax(self) -> bool {
+        matches!(self, Self::ParallaxOffset | Self::ParallaxOcclusion | Self::Relief)
+    }
+}
+
 /// The reflection model evaluated per light.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ShadingModel {
@@ -125,6 +173,16 @@ pub struct Material {
     pub normal_scale: f32,
     /// The normal map follows the DirectX convention (+Y down the image): green is flipped on read.
     pub normal_green_down: bool,
+    /// The tangent-space normal map stores x and y only (red and green, as BC5 does): z is rebuilt
+    /// as `sqrt(saturate(1 − x² − y²))` after x and y are decoded to −1..1; blue is ignored.
+    pub normal_two_channel: bool,
+    /// Linear greyscale height texture (red channel, white high), used as `surface_detail` says.
+    pub height_texture: Option<TextureId>,
+    /// What `height_texture` does: bump, parallax, or nothing.
+    pub surface_detail: SurfaceDetail,
+    /// The height of a white texel above a black one, in the mesh's local units (so it scales
+    /// with the object): bump slopes and parallax depth both follow from it.
+    pub height_scale: f32,
     /// The reflection model, unless the frame overrides it.
     pub shading: ShadingModel,
     /// WGSL defining `fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32>`, applied to the
@@ -150,6 +208,9 @@ pub struct Material {
     pub diffuse_uv: UvTransform,
     /// UV set and transform of `normal_texture`.
     pub normal_uv: UvTransform,
+    /// UV set and transform of `height_texture`. Parallax moves the first UV set, so a height
+    /// texture on the second set gives bump mapping only.
+    pub height_uv: UvTransform,
     /// UV set and transform of `emissive_texture`.
     pub emissive_uv: UvTransform,
     /// UV set and transform of `occlusion_texture`.
@@ -178,6 +239,10 @@ impl Default for Material {
             normal_mode: NormalMapMode::None,
             normal_scale: 1.0,
             normal_green_down: false,
+            normal_two_channel: false,
+            height_texture: None,
+            surface_detail: SurfaceDetail::None,
+            height_scale: 0.05,
             shading: ShadingModel::BlinnPhong,
             custom_shader: None,
             metallic: 0.0,
@@ -189,6 +254,7 @@ impl Default for Material {
             double_sided: false,
             diffuse_uv: UvTransform::default(),
             normal_uv: UvTransform::default(),
+            height_uv: UvTransform::default(),
             emissive_uv: UvTransform::default(),
             occlusion_uv: UvTransform::default(),
             metallic_roughness_uv: UvTransform::default(),
@@ -201,5 +267,49 @@ impl Material {
     /// True when the material is blended and must be drawn after opaque geometry, sorted.
     pub fn is_blended(&self) -> bool {
         self.alpha_mode == AlphaMode::Blend
+    }
+
+    /// The height method that applies: [`SurfaceDetail::None`] without a height texture or with a
+    /// zero or non-finite scale, and bump in place of parallax when the height texture reads the
+    /// second UV set (parallax moves the first).
+    pub fn effective_surface_detail(&self) -> SurfaceDetail {
+        if self.height_texture.is_none() || !self.height_scale.is_finite() || self.height_scale == 0.0 {
+            return SurfaceDetail::None;
+        }
+        if self.surface_detail.is_parallax() && self.height_uv.set != 0 {
+            return SurfaceDetail::Bump;
+        }
+        self.surface_detail
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn surface_detail_names_round_trip_and_unknown_names_are_refused() {
+        for (name, d) in SurfaceDetail::ALL {
+            assert_eq!(SurfaceDetail::parse(name), Some(d));
+            assert_eq!(d.name(), name);
+        }
+        assert_eq!(SurfaceDetail::parse("Relief"), None);
+        assert_eq!(SurfaceDetail::parse("pom"), None);
+        assert!(SurfaceDetail::Relief.is_parallax() && !SurfaceDetail::Bump.is_parallax());
+    }
+
+    #[test]
+    fn height_detail_needs_a_texture_a_scale_and_the_first_uv_set_for_parallax() {
+        let m = Material { surface_detail: SurfaceDetail::Relief, ..Material::default() };
+        assert_eq!(m.effective_surface_detail(), SurfaceDetail::None, "no texture");
+        let m = Material { height_texture: Some(0), ..m };
+        assert_eq!(m.effective_surface_detail(), SurfaceDetail::Relief);
+        let flat = Material { height_scale: 0.0, ..m.clone() };
+        assert_eq!(flat.effective_surface_detail(), SurfaceDetail::None);
+        let nan = Material { height_scale: f32::NAN, ..m.clone() };
+        assert_eq!(nan.effective_surface_detail(), SurfaceDetail::None);
+        let mut second = m;
+        second.height_uv.set = 1;
+        assert_eq!(second.effective_surface_detail(), SurfaceDetail::Bump);
     }
 }

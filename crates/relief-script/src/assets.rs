@@ -8,7 +8,7 @@ use glam::Vec3;
 use mlua::{Lua, MetaMethod, Table, UserData, UserDataMethods, Value as LuaValue};
 use relief_core::property::TextureId;
 use relief_core::texture::{ColorSpace, Filter, Texture, Wrap};
-use relief_core::{AlphaMode, Material, Mesh, NormalMapMode, ShadingModel, primitives};
+use relief_core::{AlphaMode, Material, Mesh, NormalMapMode, ShadingModel, SurfaceDetail, primitives};
 
 use crate::convert::type_name;
 use crate::entity::push_entity;
@@ -31,6 +31,10 @@ pub(crate) const MATERIAL_FIELDS: &[&str] = &[
     "normal_mode",
     "normal_scale",
     "normal_green_down",
+    "normal_two_channel",
+    "height_texture",
+    "height_scale",
+    "surface_detail",
     "shading",
     "shader",
     "metallic",
@@ -120,8 +124,14 @@ pub(crate) fn set_material_field(
             let s = word(value, field, &["blinn-phong", "phong", "pbr"])?;
             m.shading = ShadingModel::parse(s).unwrap_or_default();
         }
-        "normal_green_down" | "unlit" => match value {
+        "height_scale" => m.height_scale = number(value, field)?,
+        "surface_detail" => {
+            let names = SurfaceDetail::ALL.map(|(name, _)| name);
+            m.surface_detail = SurfaceDetail::parse(word(value, field, &names)?).unwrap_or_default();
+        }
+        "normal_green_down" | "unlit" | "normal_two_channel" => match value {
             LuaValue::Boolean(b) if field == "unlit" => m.unlit = *b,
+            LuaValue::Boolean(b) if field == "normal_two_channel" => m.normal_two_channel = *b,
             LuaValue::Boolean(b) => m.normal_green_down = *b,
             other => return Err(format!("material `{field}` must be true or false, not a {}", type_name(other))),
         },
@@ -141,6 +151,7 @@ pub(crate) fn set_material_field(
         }
         "diffuse_texture" => m.diffuse_texture = texture(value, field, texture_count)?,
         "normal_texture" => m.normal_texture = texture(value, field, texture_count)?,
+        "height_texture" => m.height_texture = texture(value, field, texture_count)?,
         _ => return Err(format!("materials have no field `{field}`; they have: {}", MATERIAL_FIELDS.join(", "))),
     }
     Ok(())
@@ -167,6 +178,9 @@ fn get_material_field(lua: &Lua, m: &Material, field: &str) -> mlua::Result<LuaV
         "metallic" => Ok(LuaValue::Number(m.metallic as f64)),
         "roughness" => Ok(LuaValue::Number(m.roughness as f64)),
         "normal_green_down" => Ok(LuaValue::Boolean(m.normal_green_down)),
+        "normal_two_channel" => Ok(LuaValue::Boolean(m.normal_two_channel)),
+        "height_scale" => Ok(LuaValue::Number(m.height_scale as f64)),
+        "surface_detail" => s(m.surface_detail.name()),
         "unlit" => Ok(LuaValue::Boolean(m.unlit)),
         "shader" => match &m.custom_shader {
             Some(source) => s(source),
@@ -189,6 +203,7 @@ fn get_material_field(lua: &Lua, m: &Material, field: &str) -> mlua::Result<LuaV
         }),
         "diffuse_texture" => tex(m.diffuse_texture),
         "normal_texture" => tex(m.normal_texture),
+        "height_texture" => tex(m.height_texture),
         "id" => Ok(LuaValue::Integer(0)),
         _ => Err(where_error(
             lua,

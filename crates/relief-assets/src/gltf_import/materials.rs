@@ -33,6 +33,9 @@ impl Importer {
             uses.extend(m.normal_texture().map(|i| (i.texture(), false)));
             uses.extend(m.occlusion_texture().map(|i| (i.texture(), false)));
             uses.extend(m.emissive_texture().map(|i| (i.texture(), true)));
+            // Warnings wait for the material itself (`Importer::material`), so each is said once.
+            let (height, _) = height::parse(m.extras().as_deref().map(|r| r.get()), document.textures().len(), "");
+            uses.extend(height.and_then(|h| document.textures().nth(h.texture)).map(|t| (t, false)));
         }
         uses.sort_by_key(|(t, srgb)| (t.index(), *srgb));
         uses.dedup_by_key(|(t, srgb)| (t.index(), *srgb));
@@ -254,6 +257,19 @@ impl Importer {
         if let Some(info) = m.emissive_texture() {
             out.emissive_texture = Some(self.texture(document, &info.texture(), ColorSpace::Srgb, "emissive", &name));
             out.emissive_uv = transform(info.tex_coord(), parsed(&info));
+        }
+        let what = format!("{}: material `{name}`", self.path.display());
+        let (height, warnings) =
+            height::parse(m.extras().as_deref().map(|r| r.get()), document.textures().len(), &what);
+        for w in warnings {
+            self.out.warn(w);
+        }
+        if let Some(h) = height
+            && let Some(texture) = document.textures().nth(h.texture)
+        {
+            out.height_texture = Some(self.texture(document, &texture, ColorSpace::Linear, "height", &name));
+            out.height_scale = h.scale;
+            out.surface_detail = h.method;
         }
         out.alpha_mode = match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,

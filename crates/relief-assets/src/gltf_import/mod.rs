@@ -10,6 +10,7 @@
 //! bitangent = cross(normal, tangent.xyz) · w. Positions, normals, UVs and tangents are therefore
 //! copied without any conversion.
 
+mod height;
 mod materials;
 mod scene;
 

@@ -1,0 +1,149 @@
+//! Height maps from a material's `extras`. glTF has no height slot (the proposed
+//! `KHR_parallax_mapping` was closed), so Relief reads one written as
+//!
+//! ```json
+//! "extras": { "relief_height": { "index": 3, "scale": 0.02, "method": "parallax-occlusion" } }
+//! ```
+//!
+//! `index` is a texture of the file (read linear, red channel, white high); `scale` is the height of
+//! white above black in the mesh's units (default 0.05); `method` is a
+//! [`SurfaceDetail`] name (default `"parallax-occlusion"`). Anything malformed is a warning and the
+//! height map (or the malformed member alone, where the rest is usable) is ignored: a model always
+//! imports, as it would without the extra.
+
+use gltf::json::Value;
+use relief_core::SurfaceDetail;
+
+/// The member of `extras` Relief reads.
+pub(super) const KEY: &str = "relief_height";
+
+/// A well-formed `relief_height`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct HeightExtra {
+    /// Index into the file's `textures`.
+    pub texture: usize,
+    pub scale: f32,
+    pub method: SurfaceDetail,
+}
+
+/// The material's `relief_height`, if it has a usable one, and a warning for each thing wrong with
+/// it (`what` names the material in them). `texture_count` is the file's number of textures.
+pub(super) fn parse(extras: Option<&str>, texture_count: usize, what: &str) -> (Option<HeightExtra>, Vec<String>) {
+    let mut warnings = Vec::new();
+    let Some(raw) = extras else { return (None, warnings) };
+    let value: Value = match gltf::json::deserialize::from_str(raw) {
+        Ok(v) => v,
+        // The JSON parser already accepted the file, so this is unreachable in practice; an extra
+        // that is not Relief's business is never an error.
+        Err(_) => return (None, warnings),
+    };
+    let Some(entry) = value.as_object().and_then(|o| o.get(KEY)) else { return (None, warnings) };
+    let Some(entry) = entry.as_object() else {
+        warnings.push(format!("{what}: extras.{KEY} must be an object {{\"index\": N, \"scale\": S}}; ignored"));
+        return (None, warnings);
+    };
+    for key in entry.keys().filter(|k| !["index", "scale", "method"].contains(&k.as_str())) {
+        warnings
+            .push(format!("{what}: extras.{KEY}.{key} is not a member Relief reads (index, scale, method); ignored"));
+    }
+    let texture = match entry.get("index").map(|i| (i, i.as_u64())) {
+        Some((_, Some(i))) if (i as usize) < texture_count => i as usize,
+        Some((_, Some(i))) => {
+            warnings.push(format!(
+                "{what}: extras.{KEY}.index {i} names no texture (the file has {texture_count}); height map ignored"
+            ));
+            return (None, warnings);
+        }
+        Some((other, None)) => {
+            warnings.push(format!(
+                "{what}: extras.{KEY}.index must be a texture index (a whole number ≥ 0), not {other}; height map ignored"
+            ));
+            return (None, warnings);
+        }
+        None => {
+            warnings.push(format!("{what}: extras.{KEY} has no index; height map ignored"));
+            return (None, warnings);
+        }
+    };
+    let scale = match entry.get("scale") {
+        None => relief_core::Material::default().height_scale,
+        Some(s) => match s.as_f64().map(|s| s as f32).filter(|s| s.is_finite()) {
+            Some(s) => s,
+            None => {
+                let fallback = relief_core::Material::default().height_scale;
+                warnings
+                    .push(format!("{what}: extras.{KEY}.scale must be a finite number, not {s}; {fallback} is used"));
+                fallback
+            }
+        },
+    };
+    let method = match entry.get("method") {
+        None => SurfaceDetail::ParallaxOcclusion,
+        Some(m) => match m.as_str().and_then(SurfaceDetail::parse) {
+            Some(d) => d,
+            None => {
+                let names: Vec<&str> = SurfaceDetail::ALL.iter().map(|(n, _)| *n).collect();
+                warnings.push(format!(
+                    "{what}: extras.{KEY}.method {m} is not one of {}; parallax-occlusion is used",
+                    names.join(", ")
+                ));
+                SurfaceDetail::ParallaxOcclusion
+            }
+        },
+    };
+    (Some(HeightExtra { texture, scale, method }), warnings)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(json: &str) -> (Option<HeightExtra>, Vec<String>) {
+        parse(Some(json), 4, "m.gltf: material `wall`")
+    }
+
+    #[test]
+    fn a_well_formed_extra_gives_its_texture_scale_and_method() {
+        let (h, w) = p(r#"{"relief_height": {"index": 2, "scale": 0.125, "method": "relief"}}"#);
+        assert_eq!(h, Some(HeightExtra { texture: 2, scale: 0.125, method: SurfaceDetail::Relief }));
+        assert!(w.is_empty(), "{w:?}");
+        let (h, w) = p(r#"{"relief_height": {"index": 0}, "other_tool": 7}"#);
+        assert_eq!(h, Some(HeightExtra { texture: 0, scale: 0.05, method: SurfaceDetail::ParallaxOcclusion }));
+        assert!(w.is_empty(), "{w:?}");
+    }
+
+    #[test]
+    fn no_extras_or_foreign_extras_say_nothing() {
+        assert_eq!(parse(None, 4, "x"), (None, vec![]));
+        assert_eq!(p(r#"{"author": "someone"}"#), (None, vec![]));
+        assert_eq!(p(r#"[1, 2]"#), (None, vec![]));
+    }
+
+    #[test]
+    fn malformed_extras_warn_and_keep_what_is_usable() {
+        let cases: [(&str, Option<HeightExtra>, &str); 7] = [
+            (r#"{"relief_height": 3}"#, None, "must be an object"),
+            (r#"{"relief_height": {"scale": 1}}"#, None, "has no index"),
+            (r#"{"relief_height": {"index": 4}}"#, None, "index 4 names no texture (the file has 4)"),
+            (r#"{"relief_height": {"index": -1}}"#, None, "index must be a texture index"),
+            (r#"{"relief_height": {"index": 1.5}}"#, None, "index must be a texture index"),
+            (
+                r#"{"relief_height": {"index": 1, "scale": "big"}}"#,
+                Some(HeightExtra { texture: 1, scale: 0.05, method: SurfaceDetail::ParallaxOcclusion }),
+                "scale must be a finite number",
+            ),
+            (
+                r#"{"relief_height": {"index": 1, "method": "pom", "size": 2}}"#,
+                Some(HeightExtra { texture: 1, scale: 0.05, method: SurfaceDetail::ParallaxOcclusion }),
+                "method \"pom\" is not one of none, bump",
+            ),
+        ];
+        for (json, expected, needle) in cases {
+            let (h, w) = p(json);
+            assert_eq!(h, expected, "{json}");
+            assert!(w.iter().any(|w| w.contains(needle) && w.starts_with("m.gltf: material `wall`")), "{json}: {w:?}");
+        }
+        let (_, w) = p(r#"{"relief_height": {"index": 1, "method": "pom", "size": 2}}"#);
+        assert_eq!(w.len(), 2, "the unknown member and the method: {w:?}");
+    }
+}

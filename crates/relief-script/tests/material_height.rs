@@ -1,0 +1,36 @@
+//! The height-map fields of a material (issue 13), set and read from Lua.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use common::{failure, run};
+use relief_core::SurfaceDetail;
+
+#[test]
+fn height_fields_are_set_and_read_and_bad_values_name_the_choices() {
+    let (world, script) = run(
+        "material-height",
+        r#"
+        local h = relief.texture.brick_normal()
+        local m = relief.material{ height_texture = h, height_scale = 0.02, surface_detail = "relief" }
+        assert(m.surface_detail == "relief" and math.abs(m.height_scale - 0.02) < 1e-6)
+        assert(m.height_texture ~= nil and m.normal_two_channel == false)
+        m.surface_detail = "bump"
+        m.normal_two_channel = true
+        relief.model{ mesh = relief.mesh.cube(1), material = m }
+        "#,
+    );
+    let _script = script.unwrap();
+    let scene = world.snapshot();
+    let m = &scene.materials[scene.objects[0].material];
+    assert_eq!(m.surface_detail, SurfaceDetail::Bump);
+    assert!((m.height_scale - 0.02).abs() < 1e-6 && m.normal_two_channel && m.height_texture.is_some());
+    let (_, text) = failure("bad-detail", "local m = relief.material{}\nm.surface_detail = 'pom'\n");
+    assert!(
+        text.contains("scene.lua:2:") && text.contains("none, bump, parallax-offset, parallax-occlusion, relief"),
+        "{text}"
+    );
+    let (_, text) = failure("bad-scale", "relief.material{ height_scale = 0/0 }\n");
+    assert!(text.contains("scene.lua:1:") && text.contains("`height_scale` must be finite"), "{text}");
+}
