@@ -62,6 +62,16 @@ pub fn decode_tangent_normal(texel: Vec3, scale: f32, green_down: bool) -> Vec3 
     n.normalize_or(Vec3::Z)
 }
 
+/// A two-channel map's texel (x, y in 0..1, as BC5 stores them) decoded as the WGSL's
+/// `decode_tangent_normal` with `two_channel` does: x and y to −1..1 first, then
+/// z = √(saturate(1 − x² − y²)), then the convention and the scale. The clamp keeps filtered or
+/// quantised texels whose x² + y² passes 1 from making a NaN (they lie in the surface's plane).
+pub fn decode_two_channel_normal(texel: glam::Vec2, scale: f32, green_down: bool) -> Vec3 {
+    let xy = texel * 2.0 - glam::Vec2::ONE;
+    let z = (1.0 - xy.length_squared()).clamp(0.0, 1.0).sqrt();
+    decode_tangent_normal(Vec3::new(texel.x, texel.y, z * 0.5 + 0.5), scale, green_down)
+}
+
 /// The orthonormal tangent-to-world basis (equation 24, corrected): `t` is Gram–Schmidt
 /// orthogonalised against `n`, and the bitangent is `cross(n, t) · w`, so mirrored UVs keep their
 /// relief the right way round. Columns are (T, B, N).
@@ -615,5 +625,21 @@ mod tests {
         assert_eq!(spot_factor(1.0, 0.9, 0.8), 1.0);
         assert_eq!(spot_factor(0.7, 0.9, 0.8), 0.0);
         assert!((spot_factor(0.85, 0.9, 0.8) - 0.5).abs() < 1e-5);
+    }
+
+    #[test]
+    fn two_channel_normals_rebuild_z_after_the_decode_and_clamp_outside_the_disc() {
+        let n = Vec3::new(0.36, -0.48, 0.8);
+        let texel = n * 0.5 + Vec3::splat(0.5);
+        let rg = decode_two_channel_normal(texel.truncate(), 1.0, false);
+        assert!((rg - n).length() < 1e-6, "{rg}");
+        assert!((rg - decode_tangent_normal(texel, 1.0, false)).length() < 1e-6);
+        // Rebuilt in 0..1 (the mistake) z would be √(1 − 0.68² − 0.26²) ≈ 0.686, not 0.8.
+        assert!((rg.z - 0.8).abs() < 1e-6);
+        // Outside the unit disc: z is 0, never NaN, and the vector stays unit length.
+        let edge = decode_two_channel_normal(glam::Vec2::new(1.0, 1.0), 1.0, false);
+        assert!(edge.is_finite() && edge.z == 0.0 && (edge.length() - 1.0).abs() < 1e-6, "{edge}");
+        let dx = decode_two_channel_normal(texel.truncate(), 1.0, true);
+        assert!((dx - Vec3::new(n.x, -n.y, n.z)).length() < 1e-6);
     }
 }

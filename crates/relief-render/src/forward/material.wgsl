@@ -118,7 +118,7 @@ fn alpha_rejected(alpha: f32) -> bool {
 // The map's normal in world space, given the interpolated world frame.
 fn mapped_normal_world(texel: vec3<f32>, f: TangentFrame) -> vec3<f32> {
     if NORMAL_MODE == NORMAL_TANGENT {
-        let n_tangent = decode_tangent_normal(texel, material.normal_scale, material.green_down != 0u);
+        let n_tangent = decode_tangent_normal(texel, material.normal_scale, material.green_down != 0u, TWO_CHANNEL_NORMALS);
         return normalize(f.t * n_tangent.x + f.b * n_tangent.y + f.n * n_tangent.z);
     }
     if NORMAL_MODE == NORMAL_OBJECT {

@@ -89,7 +89,7 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
     let to_tangent = tangent_from_world(f);
     var n_tangent = vec3<f32>(0.0, 0.0, 1.0);
     if NORMAL_MODE == NORMAL_TANGENT {
-        n_tangent = decode_tangent_normal(s.normal_texel, material.normal_scale, material.green_down != 0u);
+        n_tangent = decode_tangent_normal(s.normal_texel, material.normal_scale, material.green_down != 0u, TWO_CHANNEL_NORMALS);
     } else if NORMAL_MODE == NORMAL_OBJECT {
         n_tangent = normalize(to_tangent * mapped_normal_world(s.normal_texel, f));
     }

@@ -12,13 +12,14 @@ use crate::gpu_types::{light_kind_code, normal_mode_code, shading_model_code};
 
 /// The names of the constants a variant writes (not codes themselves, though `NORMAL_MODE` holds
 /// one).
-pub const VARIANT_CONSTANTS: [&str; 15] = [
+pub const VARIANT_CONSTANTS: [&str; 16] = [
     "VIEW",
     "CULLED",
     "UNROLLED_LIGHTS",
     "LIGHT_KINDS",
     "HAS_DIFFUSE_TEXTURE",
     "NORMAL_MODE",
+    "TWO_CHANNEL_NORMALS",
     "HAS_EMISSIVE_TEXTURE",
     "HAS_METALLIC_ROUGHNESS_TEXTURE",
     "HAS_OCCLUSION_TEXTURE",
@@ -54,6 +55,8 @@ pub struct MaterialVariant {
     pub diffuse_texture: bool,
     /// [`normal_mode_code`] of the mode that applies: `NORMAL_NONE` without a normal texture.
     pub normal_mode: u32,
+    /// The tangent-space map stores x and y only; z is rebuilt (false for every other mode).
+    pub two_channel_normals: bool,
     /// The material has an emissive texture.
     pub emissive_texture: bool,
     /// The material has a metallic-roughness texture.
@@ -91,6 +94,7 @@ impl MaterialVariant {
         Self {
             diffuse_texture: material.diffuse_texture.is_some(),
             normal_mode: normal_mode_code(normal_mode),
+            two_channel_normals: normal_mode == NormalMapMode::TangentSpace && material.normal_two_channel,
             emissive_texture: material.emissive_texture.is_some(),
             metallic_roughness_texture: material.metallic_roughness_texture.is_some(),
             // Strength 0 makes the occlusion factor exactly 1 whatever the texel.
@@ -152,12 +156,13 @@ impl MaterialVariant {
     pub fn wgsl(&self) -> String {
         format!(
             "const HAS_DIFFUSE_TEXTURE: bool = {};\nconst NORMAL_MODE: u32 = {}u;\n\
-             const HAS_EMISSIVE_TEXTURE: bool = {};\nconst HAS_METALLIC_ROUGHNESS_TEXTURE: bool = {};\n\
+             const TWO_CHANNEL_NORMALS: bool = {};\nconst HAS_EMISSIVE_TEXTURE: bool = {};\nconst HAS_METALLIC_ROUGHNESS_TEXTURE: bool = {};\n\
              const HAS_OCCLUSION_TEXTURE: bool = {};\nconst AUTHORED_MODEL: u32 = {}u;\n\
              const SHADING_MODEL: u32 = {}u;\nconst UNLIT: bool = {};\nconst ALPHA_TEST: bool = {};\n\
              const UV_TRANSFORMS: bool = {};\nconst VERTEX_COLORS: bool = {};\n",
             self.diffuse_texture,
             self.normal_mode,
+            self.two_channel_normals,
             self.emissive_texture,
             self.metallic_roughness_texture,
             self.occlusion_texture,
@@ -185,6 +190,7 @@ impl MaterialVariant {
                         out.push(Self {
                             diffuse_texture: textures & 1 != 0,
                             normal_mode: normal_mode_code(*normal_mode),
+                            two_channel_normals: n == 1 && textures % 2 == 1,
                             emissive_texture: textures & 2 != 0,
                             metallic_roughness_texture: textures & 4 != 0,
                             occlusion_texture: textures & 8 != 0,
@@ -218,6 +224,11 @@ mod tests {
         assert_eq!(MaterialVariant::of(&no_map, None).normal_mode, normal_mode_code(NormalMapMode::None));
         let mapped = Material { normal_texture: Some(0), ..no_map };
         assert_eq!(MaterialVariant::of(&mapped, None).normal_mode, normal_mode_code(NormalMapMode::TangentSpace));
+        assert!(!MaterialVariant::of(&mapped, None).two_channel_normals);
+        let rg = Material { normal_two_channel: true, ..mapped.clone() };
+        assert!(MaterialVariant::of(&rg, None).two_channel_normals);
+        let rg_object = Material { normal_mode: NormalMapMode::ObjectSpace, ..rg };
+        assert!(!MaterialVariant::of(&rg_object, None).two_channel_normals, "object-space maps need all three");
 
         // An occlusion texture at strength 0 changes nothing, so it is not sampled.
         let weak = Material { occlusion_texture: Some(1), occlusion_strength: 0.0, ..Material::default() };

@@ -17,9 +17,14 @@ fn orthogonal_tangent(n: vec3<f32>, t: vec3<f32>) -> vec3<f32> {
     return projected / len;
 }
 
-// Equation 22 inverted, with the material's scale and convention.
-fn decode_tangent_normal(texel: vec3<f32>, scale: f32, green_down: bool) -> vec3<f32> {
+// Equation 22 inverted, with the material's scale and convention. A two-channel map (RG, as BC5
+// stores it) rebuilds z from the decoded x and y: the rebuild must follow the [−1, 1] decode, and
+// the clamp keeps texels whose x² + y² passes 1 (filtering, quantisation) from making a NaN.
+fn decode_tangent_normal(texel: vec3<f32>, scale: f32, green_down: bool, two_channel: bool) -> vec3<f32> {
     var n = texel * 2.0 - 1.0;
+    if two_channel {
+        n.z = sqrt(saturate(1.0 - dot(n.xy, n.xy)));
+    }
     if green_down {
         n.y = -n.y;
     }
