@@ -11,7 +11,7 @@ use glam::{Mat4, Vec3};
 use relief_core::heightmap::{self, HeightField, NormalFilter};
 use relief_core::scene::{Object, Scene};
 use relief_core::texture::{ColorSpace, Filter, Texture};
-use relief_core::{Camera, Light, Material, NormalMapMode, Projection, primitives};
+use relief_core::{Camera, Light, Material, NormalMapMode, Projection, SurfaceDetail, primitives};
 use relief_render::{FrameOptions, GpuContext, NormalPath, OffscreenTarget, Pipeline, RenderTarget, Renderer};
 
 const SIZE: u32 = 128;
@@ -41,6 +41,10 @@ fn linear_texture(rgba: Vec<u8>) -> Texture {
     t.filter = Filter::Linear;
     t.mipmaps = false;
     t
+}
+
+fn height_texture(h: &HeightField) -> Texture {
+    linear_texture(h.data.iter().flat_map(|&v| [(v.clamp(0.0, 1.0) * 255.0).round() as u8, 0, 0, 255]).collect())
 }
 
 fn front_camera() -> Camera {
@@ -139,6 +143,64 @@ fn a_two_channel_normal_map_renders_as_the_three_channel_one() {
             assert!(
                 ok,
                 "{backend:?} {pipeline:?} {path:?}: mean {mean}, max {max}, relief {relief_mean}, misread {wrong_mean}"
+            );
+        }
+    }
+}
+
+#[test]
+fn bump_mapping_agrees_with_normal_mapping_by_a_map_of_the_same_heights() {
+    // The quad is 2 units wide and the texture TEXELS texels, so a texel is 2 / TEXELS units, and a
+    // normal map made with `strength` (height units per texel) shows the relief whose white is
+    // strength · 2 / TEXELS units above black: the height_scale that bump mapping must be given.
+    let strength = 8.0;
+    let height_scale = strength * 2.0 / TEXELS as f32;
+    let h = relief();
+    // Heights quantised as the 8-bit texture holds them, so both methods see the same field.
+    let stored =
+        HeightField { data: h.data.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() / 255.0).collect(), ..h };
+    let normals = heightmap::normal_map_rgba8(&stored, strength, NormalFilter::CentralDifference);
+    let normal_mapped = quad_scene(
+        Material { normal_texture: Some(0), normal_mode: NormalMapMode::TangentSpace, ..Material::default() },
+        vec![linear_texture(normals)],
+        front_camera(),
+    );
+    let bumped = quad_scene(
+        Material { height_texture: Some(0), height_scale, surface_detail: SurfaceDetail::Bump, ..Material::default() },
+        vec![height_texture(&stored)],
+        front_camera(),
+    );
+    let flat = quad_scene(Material::default(), vec![], front_camera());
+    // Half the scale: what a slope error of a factor two would give.
+    let weak = quad_scene(
+        Material { height_scale: height_scale * 0.5, ..bumped.materials[0].clone() },
+        bumped.textures.iter().map(|t| (**t).clone()).collect(),
+        front_camera(),
+    );
+    for (backend, ctx) in common::contexts() {
+        for (pipeline, path) in FRAMES {
+            let [a, b, plain, half] = [&normal_mapped, &bumped, &flat, &weak].map(|s| render(&ctx, s, pipeline, path));
+            // One texel from the border the bump taps wrap around the repeating texture while
+            // the normal map's stencil wraps the same way; the inset only drops the edge pixels
+            // whose 2×2 derivative quads straddle the quad's silhouette.
+            let (mean, max) = difference(&a, &b, 1);
+            let (relief_mean, _) = difference(&a, &plain, 1);
+            let (half_mean, _) = difference(&a, &half, 1);
+            eprintln!(
+                "{backend:?} {pipeline:?} {path:?}: bump vs normal map mean {mean:.3} max {max}; \
+                 flat {relief_mean:.2}; half strength {half_mean:.2}"
+            );
+            // Tolerance: both compute the same central difference of the same 8-bit heights
+            // (bilinear filtering commutes with a whole-texel difference), so what is left is the
+            // normal map's 8-bit encoding of the normal (±1/255 per component) and its filtering
+            // of normalised vectors, a level or two of output.
+            let ok = mean < 1.0 && max <= 3 && relief_mean > 5.0 && half_mean > 2.0 * mean.max(0.5);
+            if !ok {
+                save_on_failure(&format!("bump-{backend:?}-{pipeline:?}-{path:?}"), &[&a, &b, &half]);
+            }
+            assert!(
+                ok,
+                "{backend:?} {pipeline:?} {path:?}: mean {mean}, max {max}, flat {relief_mean}, half {half_mean}"
             );
         }
     }

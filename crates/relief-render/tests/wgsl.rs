@@ -129,12 +129,13 @@ fn material_layout() -> RustLayout {
         uv,
         converted_roughness,
         converted_shininess,
+        height_scale,
         _pad0
     })
 }
 
 fn object_layout() -> RustLayout {
-    rust_layout!(ObjectRaw { world_from_local, normal_from_local, mirror_sign, _pad0, _pad1, _pad2, user })
+    rust_layout!(ObjectRaw { world_from_local, normal_from_local, mirror_sign, scale, _pad1, _pad2, user })
 }
 
 #[test]
@@ -175,7 +176,7 @@ fn gpu_structs_match_their_wgsl_twins() {
 
     // Known values, so a change that moved both sides in step (e.g. a new field) is still noticed.
     let sizes: Vec<usize> = pairs.iter().map(|(_, r)| r.size).collect();
-    assert_eq!(sizes, [928, 80, 272, 256]);
+    assert_eq!(sizes, [928, 80, 304, 256]);
     assert_eq!(offset_of!(ObjectRaw, mirror_sign), 112, "mat3x3 columns are padded to 16 bytes");
 
     // The comparison must catch a reordered field: swap two offsets and it has to complain.
@@ -294,10 +295,11 @@ fn the_culling_uniforms_match_their_wgsl_twin() {
 /// code Rust writes for its enum value, and every enum value has its constant.
 #[test]
 fn wgsl_code_constants_equal_their_rust_enums() {
-    use relief_core::{AlphaMode, LightKind, NormalMapMode, ShadingModel};
+    use relief_core::{AlphaMode, LightKind, NormalMapMode, ShadingModel, SurfaceDetail};
     use relief_render::ViewMode;
     use relief_render::gpu_types::{
         MODEL_FROM_MATERIAL, MODEL_UNLIT, alpha_mode_code, light_kind_code, normal_mode_code, shading_model_code,
+        surface_detail_code,
     };
     let module = forward_module();
     let value = |name: &str| -> u32 {
@@ -332,6 +334,9 @@ fn wgsl_code_constants_equal_their_rust_enums() {
     ] {
         expected.push((format!("NORMAL_{name}"), normal_mode_code(mode)));
     }
+    for (name, detail) in SurfaceDetail::ALL {
+        expected.push((format!("DETAIL_{}", name.replace('-', "_").to_uppercase()), surface_detail_code(detail)));
+    }
     let point = relief_core::Light::point(glam::Vec3::ZERO, glam::Vec3::ONE);
     let sun = relief_core::Light::directional(glam::Vec3::NEG_Y, glam::Vec3::ONE);
     let spot = LightKind::Spot {
@@ -351,7 +356,7 @@ fn wgsl_code_constants_equal_their_rust_enums() {
         .collect();
     assert!(mismatches.is_empty(), "{}", mismatches.join("; "));
     // And no WGSL code constant is left without a Rust twin.
-    let prefixes = ["VIEW_", "MODEL_", "ALPHA_", "NORMAL_", "LIGHT_"];
+    let prefixes = ["VIEW_", "MODEL_", "ALPHA_", "NORMAL_", "DETAIL_", "LIGHT_"];
     for (_, c) in module.constants.iter() {
         let name = c.name.as_deref().unwrap_or_default();
         // Variant constants (NORMAL_MODE, ALPHA_TEST, …) hold codes or flags; they are not codes.

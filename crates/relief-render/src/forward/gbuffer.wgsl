@@ -17,11 +17,15 @@ struct GBuffer {
 
 @fragment
 fn fs_gbuffer(in: WorldVarying, @builtin(front_facing) front: bool) -> GBuffer {
-    let s = sample_material(in.uv, in.uv1, in.color);
+    let d = surface_derivatives(in.uv, in.uv1, in.position_world);
+    let f = fragment_frame(in.n_world, in.t_world, front);
+    let v = normalize(frame.camera_position.xyz - in.position_world);
+    let detail = parallax(in.uv, in.uv1, f.n, v, d);
+    let s = sample_material(in.uv, in.uv1, in.color, detail.shift, d);
     if alpha_rejected(s.albedo.a) {
         discard;
     }
-    let n = mapped_normal_world(s.normal_texel, fragment_frame(in.n_world, in.t_world, front));
+    let n = detail_normal_world(mapped_normal_world(s.normal_texel, f), f.n, detail, d);
     var out: GBuffer;
     let model = shading_model();
     let p = surface_of(s, model);

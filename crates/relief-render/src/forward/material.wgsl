@@ -15,6 +15,8 @@
 @group(1) @binding(8) var metallic_roughness_sampler: sampler;
 @group(1) @binding(9) var occlusion_texture: texture_2d<f32>;
 @group(1) @binding(10) var occlusion_sampler: sampler;
+@group(1) @binding(11) var height_texture: texture_2d<f32>;
+@group(1) @binding(12) var height_sampler: sampler;
 @group(2) @binding(0) var<uniform> object: Object;
 
 // The reflection model lit with: the frame's override, else the material's own (decided on the CPU).
@@ -55,8 +57,9 @@ fn tex_uv(slot: u32, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
 // Every texture is sampled before any branch on pixel values or discard, as uniform control flow
 // requires (the variant constants are uniform). A texture the material lacks is not sampled: its
 // factor stands alone, as a white 1×1 texture would leave it. `color` is the vertex colour, which
-// multiplies the base colour as glTF's COLOR_0 does.
-fn sample_material(uv0: vec2<f32>, uv1: vec2<f32>, color: vec4<f32>) -> Sampled {
+// multiplies the base colour as glTF's COLOR_0 does. `shift` moves the first UV set (parallax,
+// forward/surface_detail.wgsl); `d` are the UV derivatives taken before it.
+fn sample_material(uv0: vec2<f32>, uv1: vec2<f32>, color: vec4<f32>, shift: vec2<f32>, d: Derivatives) -> Sampled {
     var s: Sampled;
     // VERTEX_COLORS (a variant constant) is false for meshes without colours, whose vertices
     // carry white.
@@ -66,28 +69,27 @@ fn sample_material(uv0: vec2<f32>, uv1: vec2<f32>, color: vec4<f32>) -> Sampled 
     }
     var texel = tint;
     if HAS_DIFFUSE_TEXTURE {
-        texel = textureSample(diffuse_texture, diffuse_sampler, tex_uv(TEX_DIFFUSE, uv0, uv1)) * tint;
+        texel = sample_slot(diffuse_texture, diffuse_sampler, TEX_DIFFUSE, uv0, uv1, shift, d) * tint;
     }
     s.albedo = vec4<f32>(texel.rgb * material.diffuse, texel.a * material.opacity);
     s.normal_texel = vec3<f32>(0.5, 0.5, 1.0);
     if NORMAL_MODE != NORMAL_NONE {
-        s.normal_texel = textureSample(normal_texture, normal_sampler, tex_uv(TEX_NORMAL, uv0, uv1)).rgb;
+        s.normal_texel = sample_slot(normal_texture, normal_sampler, TEX_NORMAL, uv0, uv1, shift, d).rgb;
     }
     s.emissive = material.emissive;
     if HAS_EMISSIVE_TEXTURE {
-        s.emissive *= textureSample(emissive_texture, emissive_sampler, tex_uv(TEX_EMISSIVE, uv0, uv1)).rgb;
+        s.emissive *= sample_slot(emissive_texture, emissive_sampler, TEX_EMISSIVE, uv0, uv1, shift, d).rgb;
     }
     s.metallic = material.metallic;
     s.roughness = material.roughness;
     if HAS_METALLIC_ROUGHNESS_TEXTURE {
-        let uv = tex_uv(TEX_METALLIC_ROUGHNESS, uv0, uv1);
-        let mr = textureSample(metallic_roughness_texture, metallic_roughness_sampler, uv);
+        let mr = sample_slot(metallic_roughness_texture, metallic_roughness_sampler, TEX_METALLIC_ROUGHNESS, uv0, uv1, shift, d);
         s.metallic *= mr.b;
         s.roughness *= mr.g;
     }
     s.occlusion = 1.0;
     if HAS_OCCLUSION_TEXTURE {
-        let ao = textureSample(occlusion_texture, occlusion_sampler, tex_uv(TEX_OCCLUSION, uv0, uv1)).r;
+        let ao = sample_slot(occlusion_texture, occlusion_sampler, TEX_OCCLUSION, uv0, uv1, shift, d).r;
         s.occlusion = 1.0 + material.occlusion_strength * (ao - 1.0);
     }
     return s;

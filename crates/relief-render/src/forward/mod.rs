@@ -17,6 +17,7 @@ const CUSTOM: &str = include_str!("custom.wgsl");
 const WORLD_PATH: &str = include_str!("world_path.wgsl");
 const TANGENT_PATH: &str = include_str!("tangent_path.wgsl");
 const GBUFFER: &str = include_str!("gbuffer.wgsl");
+const SURFACE_DETAIL: &str = include_str!("surface_detail.wgsl");
 
 /// How many lights the tangent-space path moves into tangent space per vertex. A scene uses the
 /// smallest variant that covers its lights (up to 8; the rest are moved per fragment), so the
@@ -62,7 +63,16 @@ pub fn forward_source_with(tangent_lights: u32, custom_shade: &str, variant: &Sh
         format!("const TANGENT_LIGHTS: u32 = {tangent_lights}u;\n{}{}", variant.frame.wgsl(), variant.material.wgsl());
     shader::compose(
         &[&constants],
-        &[&shader::LIT_PASS_LIBRARY.join("\n"), MATERIAL, &custom, VERTEX, WORLD_PATH, GBUFFER, &tangent_path],
+        &[
+            &shader::LIT_PASS_LIBRARY.join("\n"),
+            MATERIAL,
+            SURFACE_DETAIL,
+            &custom,
+            VERTEX,
+            WORLD_PATH,
+            GBUFFER,
+            &tangent_path,
+        ],
     )
 }
 

@@ -66,15 +66,13 @@ fn vs_tangent(v: VertexIn) -> TangentVarying {
 
 @fragment
 fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = sample_material(in.uv, in.uv1, in.color);
-    if alpha_rejected(s.albedo.a) {
-        discard;
-    }
+    let d = surface_derivatives(in.uv, in.uv1, in.position_world);
     // The thesis's fast case needs no per-fragment frame at all: a tangent-space map is used as read
     // and the light vectors arrive in tangent space. The frame is rebuilt only for object-space
-    // maps, culled or surplus lights, and the debug views that show world-space vectors.
-    let needs_frame = NORMAL_MODE == NORMAL_OBJECT || CULLED || frame.light_count > TANGENT_LIGHTS
-        || VIEW == VIEW_NORMALS || VIEW == VIEW_TANGENTS || VIEW == VIEW_UV;
+    // maps, height maps (their slopes and rays are found in world space), culled or surplus
+    // lights, and the debug views that show world-space vectors.
+    let needs_frame = NORMAL_MODE == NORMAL_OBJECT || SURFACE_DETAIL != DETAIL_NONE || CULLED
+        || frame.light_count > TANGENT_LIGHTS || VIEW == VIEW_NORMALS || VIEW == VIEW_TANGENTS || VIEW == VIEW_UV;
     var f: TangentFrame;
     f.t = vec3<f32>(1.0, 0.0, 0.0);
     f.b = vec3<f32>(0.0, 1.0, 0.0);
@@ -82,6 +80,11 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
     f.w = 1.0;
     if needs_frame {
         f = fragment_frame(in.n_world, in.t_world, front);
+    }
+    let detail = parallax(in.uv, in.uv1, f.n, normalize(frame.camera_position.xyz - in.position_world), d);
+    let s = sample_material(in.uv, in.uv1, in.color, detail.shift, d);
+    if alpha_rejected(s.albedo.a) {
+        discard;
     }
     // Seen from behind (double-sided only), the frame turns around N; in its tangent coordinates a
     // vector's y and z change sign (B = cross(N, T) * w flips with N).
@@ -92,6 +95,10 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
         n_tangent = decode_tangent_normal(s.normal_texel, material.normal_scale, material.green_down != 0u, TWO_CHANNEL_NORMALS);
     } else if NORMAL_MODE == NORMAL_OBJECT {
         n_tangent = normalize(to_tangent * mapped_normal_world(s.normal_texel, f));
+    }
+    if height_tilts_normal() {
+        let n_mapped = f.t * n_tangent.x + f.b * n_tangent.y + f.n * n_tangent.z;
+        n_tangent = normalize(to_tangent * detail_normal_world(n_mapped, f.n, detail, d));
     }
     let v = normalize(in.v_tangent * facing);
     let model = shading_model();
@@ -114,6 +121,6 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
         }
     }
     let n_world = f.t * n_tangent.x + f.b * n_tangent.y + f.n * n_tangent.z;
-    let color = view_color(VIEW, view_inputs(acc, s, n_world, f, in.uv));
+    let color = view_color(VIEW, view_inputs(acc, s, n_world, f, in.uv + detail.shift));
     return apply_custom(color, in.uv, in.position_world, normalize(n_world));
 }

@@ -5,14 +5,14 @@
 //! switch. The driver folds the branches on these constants when it compiles the module, so one
 //! WGSL source still covers every combination; the variants are compiled on first use and kept.
 
-use relief_core::{AlphaMode, Light, Material, NormalMapMode, ShadingModel};
+use relief_core::{AlphaMode, Light, Material, NormalMapMode, ShadingModel, SurfaceDetail};
 
 use crate::ViewMode;
-use crate::gpu_types::{light_kind_code, normal_mode_code, shading_model_code};
+use crate::gpu_types::{light_kind_code, normal_mode_code, shading_model_code, surface_detail_code};
 
 /// The names of the constants a variant writes (not codes themselves, though `NORMAL_MODE` holds
 /// one).
-pub const VARIANT_CONSTANTS: [&str; 16] = [
+pub const VARIANT_CONSTANTS: [&str; 17] = [
     "VIEW",
     "CULLED",
     "UNROLLED_LIGHTS",
@@ -20,6 +20,7 @@ pub const VARIANT_CONSTANTS: [&str; 16] = [
     "HAS_DIFFUSE_TEXTURE",
     "NORMAL_MODE",
     "TWO_CHANNEL_NORMALS",
+    "SURFACE_DETAIL",
     "HAS_EMISSIVE_TEXTURE",
     "HAS_METALLIC_ROUGHNESS_TEXTURE",
     "HAS_OCCLUSION_TEXTURE",
@@ -57,6 +58,9 @@ pub struct MaterialVariant {
     pub normal_mode: u32,
     /// The tangent-space map stores x and y only; z is rebuilt (false for every other mode).
     pub two_channel_normals: bool,
+    /// [`surface_detail_code`] of the height method that applies
+    /// ([`Material::effective_surface_detail`]): `DETAIL_NONE` samples no height texture.
+    pub surface_detail: u32,
     /// The material has an emissive texture.
     pub emissive_texture: bool,
     /// The material has a metallic-roughness texture.
@@ -89,12 +93,14 @@ impl MaterialVariant {
             (m.emissive_texture, m.emissive_uv),
             (m.metallic_roughness_texture, m.metallic_roughness_uv),
             (m.occlusion_texture, m.occlusion_uv),
+            (m.height_texture.filter(|_| material.effective_surface_detail() != SurfaceDetail::None), m.height_uv),
         ];
         let uv_transforms = slots.iter().any(|(t, uv)| t.is_some() && (uv.set != 0 || !uv.is_identity()));
         Self {
             diffuse_texture: material.diffuse_texture.is_some(),
             normal_mode: normal_mode_code(normal_mode),
             two_channel_normals: normal_mode == NormalMapMode::TangentSpace && material.normal_two_channel,
+            surface_detail: surface_detail_code(material.effective_surface_detail()),
             emissive_texture: material.emissive_texture.is_some(),
             metallic_roughness_texture: material.metallic_roughness_texture.is_some(),
             // Strength 0 makes the occlusion factor exactly 1 whatever the texel.
@@ -156,13 +162,14 @@ impl MaterialVariant {
     pub fn wgsl(&self) -> String {
         format!(
             "const HAS_DIFFUSE_TEXTURE: bool = {};\nconst NORMAL_MODE: u32 = {}u;\n\
-             const TWO_CHANNEL_NORMALS: bool = {};\nconst HAS_EMISSIVE_TEXTURE: bool = {};\nconst HAS_METALLIC_ROUGHNESS_TEXTURE: bool = {};\n\
+             const TWO_CHANNEL_NORMALS: bool = {};\nconst SURFACE_DETAIL: u32 = {}u;\nconst HAS_EMISSIVE_TEXTURE: bool = {};\nconst HAS_METALLIC_ROUGHNESS_TEXTURE: bool = {};\n\
              const HAS_OCCLUSION_TEXTURE: bool = {};\nconst AUTHORED_MODEL: u32 = {}u;\n\
              const SHADING_MODEL: u32 = {}u;\nconst UNLIT: bool = {};\nconst ALPHA_TEST: bool = {};\n\
              const UV_TRANSFORMS: bool = {};\nconst VERTEX_COLORS: bool = {};\n",
             self.diffuse_texture,
             self.normal_mode,
             self.two_channel_normals,
+            self.surface_detail,
             self.emissive_texture,
             self.metallic_roughness_texture,
             self.occlusion_texture,
@@ -191,6 +198,7 @@ impl MaterialVariant {
                             diffuse_texture: textures & 1 != 0,
                             normal_mode: normal_mode_code(*normal_mode),
                             two_channel_normals: n == 1 && textures % 2 == 1,
+                            surface_detail: 0,
                             emissive_texture: textures & 2 != 0,
                             metallic_roughness_texture: textures & 4 != 0,
                             occlusion_texture: textures & 8 != 0,
@@ -203,6 +211,22 @@ impl MaterialVariant {
                         });
                     }
                 }
+            }
+        }
+        // Every height method with each normal mode, with and without UV transforms and alpha.
+        for (d, (_, detail)) in SurfaceDetail::ALL.iter().enumerate().skip(1) {
+            for (n, normal_mode) in normal_modes.iter().enumerate() {
+                out.push(Self {
+                    normal_mode: normal_mode_code(*normal_mode),
+                    surface_detail: surface_detail_code(*detail),
+                    diffuse_texture: true,
+                    emissive_texture: n == 2,
+                    occlusion_texture: d % 2 == 0,
+                    alpha_test: n == 1,
+                    uv_transforms: d % 2 == 1,
+                    two_channel_normals: n == 1 && d > 2,
+                    ..Self::default()
+                });
             }
         }
         out
@@ -254,6 +278,19 @@ mod tests {
         second_set.diffuse_uv.set = 1;
         assert!(MaterialVariant::of(&second_set, None).uv_transforms);
         assert!(MaterialVariant::of(&second_set, None).with_vertex_colors(true).vertex_colors);
+    }
+
+    #[test]
+    fn height_methods_need_their_texture() {
+        let bump = Material { surface_detail: SurfaceDetail::Bump, ..Material::default() };
+        assert_eq!(MaterialVariant::of(&bump, None).surface_detail, surface_detail_code(SurfaceDetail::None));
+        let mut bump = Material { height_texture: Some(0), ..bump };
+        assert_eq!(MaterialVariant::of(&bump, None).surface_detail, surface_detail_code(SurfaceDetail::Bump));
+        assert!(!MaterialVariant::of(&bump, None).uv_transforms);
+        bump.height_uv.scale = glam::Vec2::splat(2.0);
+        assert!(MaterialVariant::of(&bump, None).uv_transforms, "the height texture's transform is read");
+        let ignored = Material { surface_detail: SurfaceDetail::None, ..bump };
+        assert!(!MaterialVariant::of(&ignored, None).uv_transforms, "an unused height texture transforms nothing");
     }
 
     #[test]

@@ -35,16 +35,18 @@ fn fragment_frame(n_world: vec3<f32>, t_world: vec4<f32>, front: bool) -> Tangen
 
 @fragment
 fn fs_world(in: WorldVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = sample_material(in.uv, in.uv1, in.color);
+    let d = surface_derivatives(in.uv, in.uv1, in.position_world);
+    let f = fragment_frame(in.n_world, in.t_world, front);
+    let v = normalize(frame.camera_position.xyz - in.position_world);
+    let detail = parallax(in.uv, in.uv1, f.n, v, d);
+    let s = sample_material(in.uv, in.uv1, in.color, detail.shift, d);
     if alpha_rejected(s.albedo.a) {
         discard;
     }
-    let f = fragment_frame(in.n_world, in.t_world, front);
-    let n = mapped_normal_world(s.normal_texel, f);
-    let v = normalize(frame.camera_position.xyz - in.position_world);
+    let n = detail_normal_world(mapped_normal_world(s.normal_texel, f), f.n, detail, d);
     let identity = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
     let model = shading_model();
     let acc = light_all(in.clip.xy, in.position_world, identity, model, n, v, surface_of(s, model));
-    let color = view_color(VIEW, view_inputs(acc, s, n, f, in.uv));
+    let color = view_color(VIEW, view_inputs(acc, s, n, f, in.uv + detail.shift));
     return apply_custom(color, in.uv, in.position_world, n);
 }

@@ -1,8 +1,8 @@
 //! One GPU code per enum, shared by the frame and the material: the numbers the WGSL constants
-//! (`VIEW_*`, `MODEL_*`, `ALPHA_*`, `NORMAL_*`, `LIGHT_*` in `shader/types.wgsl`) must equal, which
+//! (`VIEW_*`, `MODEL_*`, `ALPHA_*`, `NORMAL_*`, `DETAIL_*`, `LIGHT_*` in `shader/types.wgsl`) must equal, which
 //! the naga test checks.
 
-use relief_core::{AlphaMode, LightKind, NormalMapMode, ShadingModel};
+use relief_core::{AlphaMode, LightKind, NormalMapMode, ShadingModel, SurfaceDetail};
 
 /// What the fragment shader writes (the `--view` option).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -80,6 +80,17 @@ pub fn normal_mode_code(mode: NormalMapMode) -> u32 {
         NormalMapMode::None => 0,
         NormalMapMode::TangentSpace => 1,
         NormalMapMode::ObjectSpace => 2,
+    }
+}
+
+/// The `DETAIL_*` code of a height method (the `SURFACE_DETAIL` variant constant holds one).
+pub fn surface_detail_code(detail: SurfaceDetail) -> u32 {
+    match detail {
+        SurfaceDetail::None => 0,
+        SurfaceDetail::Bump => 1,
+        SurfaceDetail::ParallaxOffset => 2,
+        SurfaceDetail::ParallaxOcclusion => 3,
+        SurfaceDetail::Relief => 4,
     }
 }
 

@@ -12,6 +12,7 @@ use relief_core::{Camera, Light, LightKind, Material, NormalMapMode, ShadingMode
 mod codes;
 pub use codes::{
     MODEL_FROM_MATERIAL, MODEL_UNLIT, ViewMode, alpha_mode_code, light_kind_code, normal_mode_code, shading_model_code,
+    surface_detail_code,
 };
 
 /// The per-frame uniform (group 0, binding 0), the WGSL `Frame`.
@@ -219,10 +220,10 @@ pub struct MaterialRaw {
     pub occlusion_strength: f32,
     /// 1 for an unlit material, 0 otherwise.
     pub unlit: f32,
-    /// Per texture (diffuse, normal, emissive, metallic-roughness, occlusion) two rows of its UV
+    /// Per texture (diffuse, normal, emissive, metallic-roughness, occlusion, height) two rows of its UV
     /// transform, `(a, b, tx, set)` and `(c, d, ty, 0)`: uv' = (a·u + b·v + tx, c·u + d·v + ty),
     /// read from UV set `set` (KHR_texture_transform and TEXCOORD_1).
-    pub uv: [[f32; 4]; 10],
+    pub uv: [[f32; 4]; 12],
     /// [`shininess_to_roughness`](relief_core::shading::shininess_to_roughness) of `shininess`:
     /// the roughness of a Blinn-Phong or Phong material lit as PBR, converted once here since no
     /// texel changes it.
@@ -231,8 +232,11 @@ pub struct MaterialRaw {
     /// the exponent of a PBR material without a metallic-roughness texture lit as Blinn-Phong or
     /// Phong.
     pub converted_shininess: f32,
+    /// `height_scale`: white above black in the mesh's local units (the object's scale applies
+    /// on top, `ObjectRaw::scale`).
+    pub height_scale: f32,
     /// Zero.
-    pub _pad0: [f32; 2],
+    pub _pad0: f32,
 }
 
 impl MaterialRaw {
@@ -257,17 +261,25 @@ impl MaterialRaw {
             roughness: m.roughness.clamp(0.0, 1.0),
             occlusion_strength: m.occlusion_strength.clamp(0.0, 1.0),
             unlit: f32::from(u8::from(m.unlit)),
-            uv: uv_rows([m.diffuse_uv, m.normal_uv, m.emissive_uv, m.metallic_roughness_uv, m.occlusion_uv]),
+            uv: uv_rows([
+                m.diffuse_uv,
+                m.normal_uv,
+                m.emissive_uv,
+                m.metallic_roughness_uv,
+                m.occlusion_uv,
+                m.height_uv,
+            ]),
             converted_roughness: relief_core::shading::shininess_to_roughness(m.shininess),
             converted_shininess: relief_core::shading::roughness_to_shininess(m.roughness.clamp(0.0, 1.0)),
-            _pad0: [0.0; 2],
+            height_scale: if m.height_scale.is_finite() { m.height_scale } else { 0.0 },
+            _pad0: 0.0,
         }
     }
 }
 
-/// The affine matrices of five UV transforms, two rows each (see [`MaterialRaw::uv`]).
-fn uv_rows(transforms: [relief_core::material::UvTransform; 5]) -> [[f32; 4]; 10] {
-    let mut rows = [[0.0; 4]; 10];
+/// The affine matrices of six UV transforms, two rows each (see [`MaterialRaw::uv`]).
+fn uv_rows(transforms: [relief_core::material::UvTransform; 6]) -> [[f32; 4]; 12] {
+    let mut rows = [[0.0; 4]; 12];
     for (i, t) in transforms.iter().enumerate() {
         let origin = t.apply(glam::Vec2::ZERO);
         let u = t.apply(glam::Vec2::X) - origin;
@@ -290,8 +302,9 @@ pub struct ObjectRaw {
     pub normal_from_local: [[f32; 4]; 3],
     /// −1 when `world_from_local` mirrors (flipping tangent handedness), else 1.
     pub mirror_sign: f32,
-    /// Padding to the WGSL layout; zero.
-    pub _pad0: f32,
+    /// `|det|^(1/3)` of `world_from_local`'s upper 3×3: how much the object scales lengths, which
+    /// turns a material's `height_scale` (local units) into world units.
+    pub scale: f32,
     /// Padding to the WGSL layout; zero.
     pub _pad1: f32,
     /// Padding to the WGSL layout; zero.
@@ -318,7 +331,7 @@ impl ObjectRaw {
             world_from_local: world_from_local.to_cols_array_2d(),
             normal_from_local: [c(normal_from_local.x_axis), c(normal_from_local.y_axis), c(normal_from_local.z_axis)],
             mirror_sign: if linear.determinant() < 0.0 { -1.0 } else { 1.0 },
-            _pad0: 0.0,
+            scale: linear.determinant().abs().cbrt(),
             _pad1: 0.0,
             _pad2: 0.0,
             user: slots,

@@ -43,7 +43,7 @@ pub struct TextureSlot {
 }
 
 /// Binding 0 of group 1 is the `MaterialRaw` uniform; these follow it.
-pub const MATERIAL_TEXTURES: [TextureSlot; 5] = [
+pub const MATERIAL_TEXTURES: [TextureSlot; 6] = [
     TextureSlot { name: "diffuse", binding: 1, default: DefaultTexture::White, texture_of: |m| m.diffuse_texture },
     TextureSlot { name: "normal", binding: 3, default: DefaultTexture::FlatNormal, texture_of: |m| m.normal_texture },
     TextureSlot { name: "emissive", binding: 5, default: DefaultTexture::White, texture_of: |m| m.emissive_texture },
@@ -59,6 +59,8 @@ pub const MATERIAL_TEXTURES: [TextureSlot; 5] = [
         default: DefaultTexture::WhiteLinear,
         texture_of: |m| m.occlusion_texture,
     },
+    // White is the top of the relief: no parallax depth and no slope.
+    TextureSlot { name: "height", binding: 11, default: DefaultTexture::WhiteLinear, texture_of: |m| m.height_texture },
 ];
 
 /// The 1×1 textures behind [`DefaultTexture`].

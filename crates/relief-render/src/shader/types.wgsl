@@ -82,14 +82,16 @@ struct Material {
     occlusion_strength: f32,
     // 1 for an unlit material.
     unlit: f32,
-    // Two rows per texture (diffuse, normal, emissive, metallic-roughness, occlusion) of its UV
-    // transform: (a, b, tx, set) and (c, d, ty, 0).
-    uv: array<vec4<f32>, 10>,
+    // Two rows per texture (diffuse, normal, emissive, metallic-roughness, occlusion, height) of its
+    // UV transform: (a, b, tx, set) and (c, d, ty, 0).
+    uv: array<vec4<f32>, 12>,
     // Conversions that depend on no texel, done once on the CPU (MaterialRaw): the roughness of a
     // Blinn-Phong/Phong material lit as PBR, the exponent of a PBR material lit as Blinn-Phong.
     converted_roughness: f32,
     converted_shininess: f32,
-    _pad0: vec2<f32>,
+    // White above black in the mesh's local units (Object::scale turns it into world units).
+    height_scale: f32,
+    _pad0: f32,
 };
 
 struct Object {
@@ -97,7 +99,8 @@ struct Object {
     normal_from_local: mat3x3<f32>,
     // -1 when world_from_local mirrors (flips tangent handedness), else 1.
     mirror_sign: f32,
-    _pad0: f32,
+    // |det|^(1/3) of world_from_local's upper 3x3: local lengths to world lengths.
+    scale: f32,
     _pad1: f32,
     _pad2: f32,
     // The object's forward-masked properties in name order (relief_core::scene::Object::user_uniforms).
@@ -116,6 +119,13 @@ const VIEW_LIGHT_COUNT: u32 = 7u;
 const NORMAL_NONE: u32 = 0u;
 const NORMAL_TANGENT: u32 = 1u;
 const NORMAL_OBJECT: u32 = 2u;
+
+// Height methods (relief_core::SurfaceDetail).
+const DETAIL_NONE: u32 = 0u;
+const DETAIL_BUMP: u32 = 1u;
+const DETAIL_PARALLAX_OFFSET: u32 = 2u;
+const DETAIL_PARALLAX_OCCLUSION: u32 = 3u;
+const DETAIL_RELIEF: u32 = 4u;
 
 const ALPHA_OPAQUE: u32 = 0u;
 const ALPHA_MASK: u32 = 1u;

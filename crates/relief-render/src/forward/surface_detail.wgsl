@@ -1,0 +1,245 @@
+// Height-map surface detail (issue 13): bump mapping in Mikkelsen's surface-gradient form and the
+// parallax family (offset mapping with offset limiting, parallax occlusion, relief mapping), for
+// every draw pass and both normal-mapping paths. SURFACE_DETAIL (a variant constant) is
+// DETAIL_NONE for materials without a height map, which then compute and sample nothing here.
+//
+// Everything works from screen-space derivatives of the UVs and the world position rather than
+// the vertex tangent frame: the derivatives give the exact UV-to-surface mapping of each triangle
+// (whatever its UV scale, rotation or mirroring), so the height's world-space slope and the
+// parallax ray's UV offset need no tangents and no assumption that one UV unit is one scene unit.
+// All derivatives are taken once, at the top of the fragment stage, in uniform control flow (WGSL
+// requires it); afterwards only textureSampleLevel and textureSampleGrad are used, which are
+// allowed anywhere, including inside the parallax march with its per-pixel trip count.
+
+const TEX_HEIGHT: u32 = 5u;
+
+// Parallax marches at most this many layers; the view angle lowers the cap, the texels the ray
+// crosses at the chosen mip level set what is needed below it.
+const PARALLAX_MAX_LAYERS: f32 = 64.0;
+const PARALLAX_MIN_LAYERS: f32 = 8.0;
+// Relief mapping's bisection steps after the linear search: each halves the error, 6 leave 1/64
+// of a layer.
+const RELIEF_REFINE_STEPS: i32 = 6;
+
+struct Derivatives {
+    // Screen-space derivatives (per pixel right, per pixel down) of the first and second UV sets
+    // and of the world position.
+    uv0_dx: vec2<f32>,
+    uv0_dy: vec2<f32>,
+    uv1_dx: vec2<f32>,
+    uv1_dy: vec2<f32>,
+    p_dx: vec3<f32>,
+    p_dy: vec3<f32>,
+};
+
+// What the height map decided for this pixel.
+struct Detail {
+    // Added to the first UV set before any texture is sampled (parallax; zero otherwise).
+    shift: vec2<f32>,
+    // The height texture's coordinate after the shift, and the mip level chosen for it.
+    height_uv: vec2<f32>,
+    lod: f32,
+};
+
+fn surface_derivatives(uv0: vec2<f32>, uv1: vec2<f32>, position_world: vec3<f32>) -> Derivatives {
+    var d: Derivatives;
+    if SURFACE_DETAIL != DETAIL_NONE {
+        d.uv0_dx = dpdx(uv0);
+        d.uv0_dy = dpdy(uv0);
+        d.uv1_dx = dpdx(uv1);
+        d.uv1_dy = dpdy(uv1);
+        d.p_dx = dpdx(position_world);
+        d.p_dy = dpdy(position_world);
+    }
+    return d;
+}
+
+// The change of texture `slot`'s coordinate for a change (d0, d1) of the UV sets: the linear part
+// of tex_uv.
+fn tex_duv(slot: u32, d0: vec2<f32>, d1: vec2<f32>) -> vec2<f32> {
+    if !UV_TRANSFORMS {
+        return d0;
+    }
+    let r0 = material.uv[slot * 2u];
+    let r1 = material.uv[slot * 2u + 1u];
+    let d = select(d0, d1, r0.w > 0.5);
+    return vec2<f32>(dot(r0.xy, d), dot(r1.xy, d));
+}
+
+// Samples texture `slot` at the (possibly parallax-shifted) UVs. Without parallax this is the plain
+// textureSample it always was; with it, the gradients are the unshifted UVs', because the shift
+// jumps at relief edges and its own derivatives would pick a far too coarse mip there.
+fn sample_slot(t: texture_2d<f32>, s: sampler, slot: u32, uv0: vec2<f32>, uv1: vec2<f32>, shift: vec2<f32>, d: Derivatives) -> vec4<f32> {
+    if SURFACE_DETAIL < DETAIL_PARALLAX_OFFSET {
+        return textureSample(t, s, tex_uv(slot, uv0, uv1));
+    }
+    let dx = tex_duv(slot, d.uv0_dx, d.uv1_dx);
+    let dy = tex_duv(slot, d.uv0_dy, d.uv1_dy);
+    return textureSampleGrad(t, s, tex_uv(slot, uv0 + shift, uv1), dx, dy);
+}
+
+// The height texture's mip level for this pixel, as the hardware would choose it from the same
+// gradients (the longer footprint axis, in texels of level 0), chosen once so that every tap of
+// the march reads the same level: no mip 0 at a distance (Bevy's shimmer), no level jumps inside
+// the loop.
+fn height_lod(d: Derivatives) -> f32 {
+    let size = vec2<f32>(textureDimensions(height_texture));
+    let dx = tex_duv(TEX_HEIGHT, d.uv0_dx, d.uv1_dx) * size;
+    let dy = tex_duv(TEX_HEIGHT, d.uv0_dy, d.uv1_dy) * size;
+    let rho2 = max(dot(dx, dx), dot(dy, dy));
+    let top = f32(textureNumLevels(height_texture) - 1u);
+    return clamp(0.5 * log2(max(rho2, 1e-8)), 0.0, top);
+}
+
+fn height_at(uv: vec2<f32>, lod: f32) -> f32 {
+    return textureSampleLevel(height_texture, height_sampler, uv, lod).r;
+}
+
+// World units per unit of height texel: the material's scale in local units, times the object's.
+fn height_world_scale() -> f32 {
+    return material.height_scale * object.scale;
+}
+
+// Mikkelsen's screen-space basis of the surface at this pixel: for a vector w in the tangent
+// plane, (dot(w, r1), dot(w, r2)) / det are its coordinates along (p_dx, p_dy), the pixel steps.
+struct ScreenBasis {
+    r1: vec3<f32>,
+    r2: vec3<f32>,
+    det: f32,
+};
+
+fn screen_basis(n: vec3<f32>, d: Derivatives) -> ScreenBasis {
+    var b: ScreenBasis;
+    b.r1 = cross(d.p_dy, n);
+    b.r2 = cross(n, d.p_dx);
+    b.det = dot(d.p_dx, b.r1);
+    return b;
+}
+
+// The surface gradient of the height field at `height_uv` (Mikkelsen 2020, eq. 2 with the
+// height's screen derivatives from the chain rule): the height's slope in texel space by central
+// differences one texel of the chosen level apart, times the height texture's UV derivatives.
+// Taking dpdx of the sampled height instead would be constant over each 2×2 pixel quad (blocky
+// when magnified); the texel-space difference is smooth and is exactly what
+// heightmap::height_to_normals computes for a normal map, so the two methods agree.
+fn height_surface_gradient(n: vec3<f32>, height_uv: vec2<f32>, lod: f32, d: Derivatives) -> vec3<f32> {
+    let b = screen_basis(n, d);
+    if abs(b.det) < 1e-30 {
+        return vec3<f32>(0.0);
+    }
+    let size = vec2<f32>(textureDimensions(height_texture));
+    let step = exp2(lod) / size;
+    let du = height_at(height_uv + vec2<f32>(step.x, 0.0), lod) - height_at(height_uv - vec2<f32>(step.x, 0.0), lod);
+    let dv = height_at(height_uv + vec2<f32>(0.0, step.y), lod) - height_at(height_uv - vec2<f32>(0.0, step.y), lod);
+    let dh_duv = vec2<f32>(du / (2.0 * step.x), dv / (2.0 * step.y)) * height_world_scale();
+    let dh_dx = dot(dh_duv, tex_duv(TEX_HEIGHT, d.uv0_dx, d.uv1_dx));
+    let dh_dy = dot(dh_duv, tex_duv(TEX_HEIGHT, d.uv0_dy, d.uv1_dy));
+    return (dh_dx * b.r1 + dh_dy * b.r2) / b.det;
+}
+
+// Where the view ray meets the height field. The surface is the relief's top (white); black lies
+// height_world_scale() below it. `n` is the interpolated surface normal, `v` the unit vector to
+// the camera, both world space.
+fn parallax(uv0: vec2<f32>, uv1: vec2<f32>, n: vec3<f32>, v: vec3<f32>, d: Derivatives) -> Detail {
+    var out: Detail;
+    out.height_uv = tex_uv(TEX_HEIGHT, uv0, uv1);
+    if SURFACE_DETAIL == DETAIL_NONE {
+        return out;
+    }
+    out.lod = height_lod(d);
+    if SURFACE_DETAIL == DETAIL_BUMP {
+        return out;
+    }
+    let b = screen_basis(n, d);
+    let n_dot_v = dot(n, v);
+    if abs(b.det) < 1e-30 || n_dot_v <= 1e-3 {
+        return out;
+    }
+    // The ray's sideways travel down to the full depth, world space, then in pixel steps, then
+    // in each UV: the exact mapping of this triangle, whatever its UV layout.
+    let w = -(v - n * n_dot_v) / n_dot_v * height_world_scale();
+    let s = vec2<f32>(dot(w, b.r1), dot(w, b.r2)) / b.det;
+    var to_bottom0 = d.uv0_dx * s.x + d.uv0_dy * s.y;
+    var to_bottom = tex_duv(TEX_HEIGHT, d.uv0_dx, d.uv1_dx) * s.x + tex_duv(TEX_HEIGHT, d.uv0_dy, d.uv1_dy) * s.y;
+    // Fade out with distance: once the whole relief is under about a pixel deep on screen, the
+    // parallax is invisible and only costs (and aliases); the depth in pixels is the scale over
+    // the pixel's footprint on the surface.
+    let footprint = sqrt(length(cross(d.p_dx, d.p_dy)));
+    let depth_px = height_world_scale() / max(footprint, 1e-12);
+    let fade = smoothstep(0.5, 1.5, depth_px);
+    to_bottom0 *= fade;
+    to_bottom *= fade;
+    if fade <= 0.0 {
+        return out;
+    }
+    var depth = 0.0;
+    if SURFACE_DETAIL == DETAIL_PARALLAX_OFFSET {
+        // Offset limiting (Welsh 2004): the 1/n·v is dropped, so the shift never passes the depth
+        // itself and grazing views do not tear.
+        depth = (1.0 - height_at(out.height_uv, out.lod)) * n_dot_v;
+    } else {
+        // Steps of at most one texel of the chosen level, capped by a budget that grows towards
+        // grazing views.
+        let size = vec2<f32>(textureDimensions(height_texture));
+        let texels = length(to_bottom * size) / exp2(out.lod);
+        let cap = mix(PARALLAX_MAX_LAYERS, PARALLAX_MIN_LAYERS, n_dot_v);
+        let layers = clamp(ceil(texels) + 1.0, 2.0, cap);
+        let step = 1.0 / layers;
+        // `gap` is how far the height field lies below the ray at depth k: positive above it.
+        var k = 0.0;
+        var gap = 1.0 - height_at(out.height_uv, out.lod);
+        var k_prev = 0.0;
+        var gap_prev = gap;
+        for (var i = 0; i < i32(layers) && gap > 0.0; i++) {
+            k_prev = k;
+            gap_prev = gap;
+            k += step;
+            gap = 1.0 - height_at(out.height_uv + to_bottom * k, out.lod) - k;
+        }
+        depth = k;
+        if gap < 0.0 {
+            if SURFACE_DETAIL == DETAIL_RELIEF {
+                var lo = k_prev;
+                var hi = k;
+                for (var j = 0; j < RELIEF_REFINE_STEPS; j++) {
+                    let mid = 0.5 * (lo + hi);
+                    let g = 1.0 - height_at(out.height_uv + to_bottom * mid, out.lod) - mid;
+                    if g > 0.0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                depth = 0.5 * (lo + hi);
+            } else {
+                // Parallax occlusion: where the straight line between the last two samples
+                // crosses the ray.
+                depth = mix(k_prev, k, gap_prev / (gap_prev - gap));
+            }
+        }
+    }
+    out.shift = to_bottom0 * depth;
+    out.height_uv += to_bottom * depth;
+    return out;
+}
+
+// The height field tilts the normal under bump mapping, and under parallax when no normal map
+// gives the normal at the marched UV.
+fn height_tilts_normal() -> bool {
+    return SURFACE_DETAIL == DETAIL_BUMP || (SURFACE_DETAIL != DETAIL_NONE && NORMAL_MODE == NORMAL_NONE);
+}
+
+// The shading normal with the height field's slope applied to `n_mapped` (the normal-mapped
+// normal; `n` the interpolated one). Gradients add in the surface-gradient framework, so a normal
+// map and a bump map combine: the mapped normal's own gradient is n − n_mapped / (n · n_mapped).
+fn detail_normal_world(n_mapped: vec3<f32>, n: vec3<f32>, detail: Detail, d: Derivatives) -> vec3<f32> {
+    if !height_tilts_normal() {
+        return n_mapped;
+    }
+    let sg = height_surface_gradient(n, detail.height_uv, detail.lod, d);
+    var base = n;
+    if NORMAL_MODE != NORMAL_NONE {
+        base = n_mapped / max(dot(n, n_mapped), 1e-3);
+    }
+    return normalize(base - sg);
+}
