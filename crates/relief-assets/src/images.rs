@@ -117,6 +117,14 @@ impl<'b> Encoded<'b> {
     /// Decodes to RGBA8, refusing anything larger than the header declared (the decoder's own
     /// limits are set to it), so what was counted is what is allocated.
     pub fn decode(&self) -> Result<Decoded, String> {
+        let rgba = self.decode_image()?.into_rgba8();
+        let (width, height) = rgba.dimensions();
+        Ok(Decoded { width, height, rgba8: rgba.into_raw() })
+    }
+
+    /// Decodes at the file's own depth and channels (16-bit heights stay 16-bit), under the same
+    /// limits as [`Encoded::decode`].
+    pub fn decode_image(&self) -> Result<image::DynamicImage, String> {
         let mut reader = image::ImageReader::new(Cursor::new(&self.bytes[..]))
             .with_guessed_format()
             .map_err(|e| format!("cannot read: {e}"))?;
@@ -126,12 +134,16 @@ impl<'b> Encoded<'b> {
         limits.max_alloc = Some(MAX_ALLOC);
         reader.limits(limits);
         let image = reader.decode().map_err(|e| e.to_string())?;
-        let rgba = image.into_rgba8();
-        let (width, height) = rgba.dimensions();
+        let (width, height) = (image.width(), image.height());
         if (width, height) != (self.width, self.height) {
             return Err(format!("decoded {width}×{height}, but the header says {}×{}", self.width, self.height));
         }
-        Ok(Decoded { width, height, rgba8: rgba.into_raw() })
+        Ok(image)
+    }
+
+    /// The bytes as read, for callers that look at the container itself (PNG colour-space chunks).
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
     }
 }
 

@@ -29,6 +29,7 @@ mod images;
 pub mod manager;
 pub mod obj;
 mod scene_build;
+pub mod texture_tools;
 mod uri;
 
 use std::path::Path;
