@@ -16,6 +16,7 @@ pub mod camera;
 pub mod clusters;
 pub mod colour;
 pub mod demo;
+pub mod displacement;
 pub mod heightmap;
 pub mod light;
 pub mod material;
