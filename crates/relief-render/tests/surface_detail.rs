@@ -7,11 +7,12 @@
 
 mod common;
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 use relief_core::heightmap::{self, HeightField, NormalFilter};
 use relief_core::scene::{Object, Scene};
+use relief_core::shading::sample_bilinear;
 use relief_core::texture::{ColorSpace, Filter, Texture};
-use relief_core::{Camera, Light, Material, NormalMapMode, Projection, SurfaceDetail, primitives};
+use relief_core::{Camera, Light, Material, Mesh, NormalMapMode, Projection, SurfaceDetail, normals, primitives};
 use relief_render::{FrameOptions, GpuContext, NormalPath, OffscreenTarget, Pipeline, RenderTarget, Renderer};
 
 const SIZE: u32 = 128;
@@ -202,6 +203,126 @@ fn bump_mapping_agrees_with_normal_mapping_by_a_map_of_the_same_heights() {
                 ok,
                 "{backend:?} {pipeline:?} {path:?}: mean {mean}, max {max}, flat {relief_mean}, half {half_mean}"
             );
+        }
+    }
+}
+
+/// The 2×2 quad cut into `cells`² cells with every vertex moved along the normal by (h − 1) ·
+/// `depth`, h read from `heights` as the GPU's bilinear sampler reads it: the relief that parallax
+/// shows (white on the surface, black `depth` below), as real geometry, with normals from the
+/// displaced triangles (relief_core::normals, no shader code).
+fn displaced_grid(heights: &Texture, depth: f32, cells: u32) -> Mesh {
+    let mut mesh = Mesh::default();
+    for j in 0..=cells {
+        for i in 0..=cells {
+            let uv = Vec2::new(i as f32, j as f32) / cells as f32;
+            let h = sample_bilinear(heights, uv).x;
+            mesh.positions.push(Vec3::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, (h - 1.0) * depth));
+            mesh.uvs.push(uv);
+            mesh.tangents.push(Vec4::new(1.0, 0.0, 0.0, 1.0));
+        }
+    }
+    let row = cells + 1;
+    for j in 0..cells {
+        for i in 0..cells {
+            let a = j * row + i;
+            mesh.indices.extend([a, a + row, a + 1, a + 1, a + row, a + row + 1]);
+        }
+    }
+    mesh.normals = normals::smooth_normals(&mesh.positions, &mesh.indices);
+    mesh
+}
+
+fn rgb(image: &image::RgbaImage) -> image::RgbImage {
+    image::DynamicImage::ImageRgba8(image.clone()).to_rgb8()
+}
+
+fn mean_flip(reference: &image::RgbaImage, test: &image::RgbaImage) -> f32 {
+    let img = |i: &image::RgbImage| nv_flip::FlipImageRgb8::with_data(i.width(), i.height(), i.as_raw());
+    let error = nv_flip::flip(img(&rgb(reference)), img(&rgb(test)), nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    nv_flip::FlipPool::from_image(&error).mean()
+}
+
+#[test]
+fn parallax_occlusion_matches_the_relief_as_displaced_geometry_at_a_front_view() {
+    let depth = 0.15;
+    let heights = height_texture(&relief());
+    // A perspective camera close enough that the quad's corners are seen 29° off the normal, and
+    // the quad larger than the view, so no silhouette edge is in the picture.
+    let camera = Camera {
+        position: Vec3::new(0.0, 0.0, 2.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y: 2.0 * 0.4f32.atan(), near: 0.1, far: 10.0 },
+    };
+    // A colour pattern on the relief: parallax is about where the texture appears, and the pattern
+    // makes a misplaced texel cost what a misplaced edge costs.
+    let tau = std::f32::consts::TAU;
+    let pattern: Vec<u8> = (0..TEXELS * TEXELS)
+        .flat_map(|i| {
+            let (u, v) = ((i % TEXELS) as f32 / TEXELS as f32, (i / TEXELS) as f32 / TEXELS as f32);
+            let a = 0.5 + 0.45 * (tau * 6.0 * u).sin() * (tau * 6.0 * v).sin();
+            let b = 0.5 + 0.45 * (tau * 4.0 * (u + v)).cos();
+            [(a * 255.0) as u8, (b * 255.0) as u8, 160, 255]
+        })
+        .collect();
+    let mut colour = Texture::new(TEXELS, TEXELS, pattern, ColorSpace::Srgb).unwrap();
+    colour.mipmaps = false;
+    let with = |detail| {
+        let m = Material {
+            diffuse_texture: Some(1),
+            height_texture: Some(0),
+            height_scale: depth,
+            surface_detail: detail,
+            ..Material::default()
+        };
+        quad_scene(m, vec![heights.clone(), colour.clone()], camera)
+    };
+    let mut reference = with(SurfaceDetail::None);
+    reference.meshes = vec![displaced_grid(&heights, depth, 384).into()];
+    // (method, depth it is given, largest mean difference in 8-bit levels, largest mean FLIP).
+    // The bounds: the marched methods within the FLIP 0.05; what is left is the 8-bit
+    // height quantisation, which shades the displaced triangles' normals and the texel-space
+    // slopes differently (measured: mean 1.36 levels, FLIP 0.041 on llvmpipe and lavapipe).
+    // Offset mapping, one step, is allowed more; bump mapping, which moves no texel, and a march
+    // told the wrong depth must both be far off, or the comparison would prove nothing.
+    let methods = [
+        (SurfaceDetail::Bump, depth, f32::INFINITY, f32::INFINITY),
+        (SurfaceDetail::ParallaxOcclusion, 2.0 * depth, f32::INFINITY, f32::INFINITY),
+        (SurfaceDetail::ParallaxOffset, depth, 2.5, 0.07),
+        (SurfaceDetail::ParallaxOcclusion, depth, 2.0, 0.05),
+        (SurfaceDetail::Relief, depth, 2.0, 0.05),
+    ];
+    let measuring = std::env::var_os("RELIEF_MEASURE").is_some();
+    for (backend, ctx) in common::contexts() {
+        for (pipeline, path) in FRAMES {
+            let truth = render(&ctx, &reference, pipeline, path);
+            let mut report = Vec::new();
+            let mut means = Vec::new();
+            let mut images = vec![truth.clone()];
+            for &(detail, given, max_mean, max_flip) in &methods {
+                let mut scene = with(detail);
+                scene.materials[0].height_scale = given;
+                let image = render(&ctx, &scene, pipeline, path);
+                let (mean, _) = difference(&truth, &image, 0);
+                let flip = mean_flip(&truth, &image);
+                report.push(format!("{} at depth {given}: mean {mean:.2} FLIP {flip:.4}", detail.name()));
+                means.push(mean);
+                images.push(image);
+                let bump = means[0];
+                let ok =
+                    measuring || mean <= max_mean && flip <= max_flip && (max_mean.is_infinite() || mean < 0.4 * bump);
+                if !ok {
+                    save_on_failure(
+                        &format!("parallax-{backend:?}-{pipeline:?}-{path:?}"),
+                        &images.iter().collect::<Vec<_>>(),
+                    );
+                }
+                assert!(ok, "{backend:?} {pipeline:?} {path:?}: {}", report.join("; "));
+            }
+            let (wrong_depth, pom) = (means[1], means[3]);
+            assert!(measuring || wrong_depth > 2.0 * pom, "{backend:?} {pipeline:?} {path:?}: {}", report.join("; "));
+            eprintln!("{backend:?} {pipeline:?} {path:?} against displaced geometry: {}", report.join("; "));
         }
     }
 }
