@@ -45,4 +45,7 @@ pub enum Suite {
     /// Load time to first frame of FlightHelmet, DamagedHelmet and the 100k dragon, and tangent
     /// generation alone.
     Models,
+    /// The thesis's Table 2: every surface-detail method against displaced geometry (frame time,
+    /// vertices, FLIP error at a front and a grazing view), and a picture of them side by side.
+    SurfaceDetail,
 }

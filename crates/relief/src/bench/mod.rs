@@ -6,6 +6,7 @@ mod lights;
 mod models;
 mod normal_mapping;
 mod stats;
+mod surface_detail;
 
 pub use args::BenchArgs;
 use args::Suite;
@@ -15,5 +16,6 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         Suite::NormalMapping => normal_mapping::run(args),
         Suite::Lights => lights::run(args),
         Suite::Models => models::run(args),
+        Suite::SurfaceDetail => surface_detail::run(args),
     }
 }
