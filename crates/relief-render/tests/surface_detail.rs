@@ -326,3 +326,37 @@ fn parallax_occlusion_matches_the_relief_as_displaced_geometry_at_a_front_view()
         }
     }
 }
+
+#[test]
+fn parallax_on_a_clamped_height_map_clips_the_silhouette_where_the_march_leaves_the_texture() {
+    // Seen from 45° above the far edge's side, rays into the relief travel towards the far edge;
+    // near it they leave the texture, and a clamped material has nothing there to show.
+    let camera = Camera {
+        position: Vec3::new(0.0, -1.8, 1.8),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y: 1.2, near: 0.1, far: 10.0 },
+    };
+    let scene = |detail, wrap| {
+        let mut heights = height_texture(&relief());
+        heights.wrap_u = wrap;
+        heights.wrap_v = wrap;
+        let m = Material { height_texture: Some(0), height_scale: 0.15, surface_detail: detail, ..Material::default() };
+        quad_scene(m, vec![heights], camera)
+    };
+    let background = |image: &image::RgbaImage| image.pixels().filter(|p| p[0] == 0 && p[1] == 0 && p[2] == 0).count();
+    use relief_core::texture::Wrap;
+    for (backend, ctx) in common::contexts() {
+        for (pipeline, path) in FRAMES {
+            let count = |detail, wrap| background(&render(&ctx, &scene(detail, wrap), pipeline, path));
+            let tiled = count(SurfaceDetail::ParallaxOcclusion, Wrap::Repeat);
+            let clipped = count(SurfaceDetail::ParallaxOcclusion, Wrap::ClampToEdge);
+            let bump = count(SurfaceDetail::Bump, Wrap::ClampToEdge);
+            eprintln!(
+                "{backend:?} {pipeline:?} {path:?}: background pixels tiled {tiled}, clipped {clipped}, bump {bump}"
+            );
+            assert_eq!(bump, tiled, "{backend:?} {pipeline:?} {path:?}: only a march clips");
+            assert!(clipped >= tiled + SIZE as usize / 2, "{backend:?} {pipeline:?} {path:?}: {clipped} vs {tiled}");
+        }
+    }
+}

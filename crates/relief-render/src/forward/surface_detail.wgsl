@@ -39,6 +39,8 @@ struct Detail {
     // The height texture's coordinate after the shift, and the mip level chosen for it.
     height_uv: vec2<f32>,
     lod: f32,
+    // The march left the texture on a clamped material (PARALLAX_CLIP): nothing is there.
+    clipped: bool,
 };
 
 fn surface_derivatives(uv0: vec2<f32>, uv1: vec2<f32>, position_world: vec3<f32>) -> Derivatives {
@@ -220,6 +222,9 @@ fn parallax(uv0: vec2<f32>, uv1: vec2<f32>, n: vec3<f32>, v: vec3<f32>, d: Deriv
     }
     out.shift = to_bottom0 * depth;
     out.height_uv += to_bottom * depth;
+    if PARALLAX_CLIP {
+        out.clipped = any(out.height_uv < vec2<f32>(0.0)) || any(out.height_uv > vec2<f32>(1.0));
+    }
     return out;
 }
 

@@ -83,7 +83,7 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
     }
     let detail = parallax(in.uv, in.uv1, f.n, normalize(frame.camera_position.xyz - in.position_world), d);
     let s = sample_material(in.uv, in.uv1, in.color, detail.shift, d);
-    if alpha_rejected(s.albedo.a) {
+    if alpha_rejected(s.albedo.a) || detail.clipped {
         discard;
     }
     // Seen from behind (double-sided only), the frame turns around N; in its tangent coordinates a

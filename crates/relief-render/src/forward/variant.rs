@@ -12,7 +12,7 @@ use crate::gpu_types::{light_kind_code, normal_mode_code, shading_model_code, su
 
 /// The names of the constants a variant writes (not codes themselves, though `NORMAL_MODE` holds
 /// one).
-pub const VARIANT_CONSTANTS: [&str; 17] = [
+pub const VARIANT_CONSTANTS: [&str; 18] = [
     "VIEW",
     "CULLED",
     "UNROLLED_LIGHTS",
@@ -21,6 +21,7 @@ pub const VARIANT_CONSTANTS: [&str; 17] = [
     "NORMAL_MODE",
     "TWO_CHANNEL_NORMALS",
     "SURFACE_DETAIL",
+    "PARALLAX_CLIP",
     "HAS_EMISSIVE_TEXTURE",
     "HAS_METALLIC_ROUGHNESS_TEXTURE",
     "HAS_OCCLUSION_TEXTURE",
@@ -61,6 +62,9 @@ pub struct MaterialVariant {
     /// [`surface_detail_code`] of the height method that applies
     /// ([`Material::effective_surface_detail`]): `DETAIL_NONE` samples no height texture.
     pub surface_detail: u32,
+    /// Parallax on a height texture clamped in both directions: fragments whose marched UV
+    /// leaves 0..1 are discarded, so quads and boxes show the relief's silhouette.
+    pub parallax_clip: bool,
     /// The material has an emissive texture.
     pub emissive_texture: bool,
     /// The material has a metallic-roughness texture.
@@ -101,6 +105,7 @@ impl MaterialVariant {
             normal_mode: normal_mode_code(normal_mode),
             two_channel_normals: normal_mode == NormalMapMode::TangentSpace && material.normal_two_channel,
             surface_detail: surface_detail_code(material.effective_surface_detail()),
+            parallax_clip: false,
             emissive_texture: material.emissive_texture.is_some(),
             metallic_roughness_texture: material.metallic_roughness_texture.is_some(),
             // Strength 0 makes the occlusion factor exactly 1 whatever the texel.
@@ -112,6 +117,13 @@ impl MaterialVariant {
             uv_transforms,
             vertex_colors: false,
         }
+    }
+
+    /// The same, with its height texture clamped to the edge in both directions when `clamped`
+    /// is true (only parallax materials clip).
+    pub fn with_height_clamped(self, clamped: bool) -> Self {
+        let parallax = self.surface_detail >= surface_detail_code(SurfaceDetail::ParallaxOffset);
+        Self { parallax_clip: clamped && parallax, ..self }
     }
 
     /// The same, on a mesh that has vertex colours when `colors` is true.
@@ -162,7 +174,7 @@ impl MaterialVariant {
     pub fn wgsl(&self) -> String {
         format!(
             "const HAS_DIFFUSE_TEXTURE: bool = {};\nconst NORMAL_MODE: u32 = {}u;\n\
-             const TWO_CHANNEL_NORMALS: bool = {};\nconst SURFACE_DETAIL: u32 = {}u;\nconst HAS_EMISSIVE_TEXTURE: bool = {};\nconst HAS_METALLIC_ROUGHNESS_TEXTURE: bool = {};\n\
+             const TWO_CHANNEL_NORMALS: bool = {};\nconst SURFACE_DETAIL: u32 = {}u;\nconst PARALLAX_CLIP: bool = {};\nconst HAS_EMISSIVE_TEXTURE: bool = {};\nconst HAS_METALLIC_ROUGHNESS_TEXTURE: bool = {};\n\
              const HAS_OCCLUSION_TEXTURE: bool = {};\nconst AUTHORED_MODEL: u32 = {}u;\n\
              const SHADING_MODEL: u32 = {}u;\nconst UNLIT: bool = {};\nconst ALPHA_TEST: bool = {};\n\
              const UV_TRANSFORMS: bool = {};\nconst VERTEX_COLORS: bool = {};\n",
@@ -170,6 +182,7 @@ impl MaterialVariant {
             self.normal_mode,
             self.two_channel_normals,
             self.surface_detail,
+            self.parallax_clip,
             self.emissive_texture,
             self.metallic_roughness_texture,
             self.occlusion_texture,
@@ -199,6 +212,7 @@ impl MaterialVariant {
                             normal_mode: normal_mode_code(*normal_mode),
                             two_channel_normals: n == 1 && textures % 2 == 1,
                             surface_detail: 0,
+                            parallax_clip: false,
                             emissive_texture: textures & 2 != 0,
                             metallic_roughness_texture: textures & 4 != 0,
                             occlusion_texture: textures & 8 != 0,
@@ -225,6 +239,7 @@ impl MaterialVariant {
                     alpha_test: n == 1,
                     uv_transforms: d % 2 == 1,
                     two_channel_normals: n == 1 && d > 2,
+                    parallax_clip: d > 1 && n == 0,
                     ..Self::default()
                 });
             }
@@ -289,6 +304,10 @@ mod tests {
         assert!(!MaterialVariant::of(&bump, None).uv_transforms);
         bump.height_uv.scale = glam::Vec2::splat(2.0);
         assert!(MaterialVariant::of(&bump, None).uv_transforms, "the height texture's transform is read");
+        assert!(!MaterialVariant::of(&bump, None).with_height_clamped(true).parallax_clip, "bump has no march to clip");
+        let relief = Material { surface_detail: SurfaceDetail::Relief, ..bump.clone() };
+        assert!(MaterialVariant::of(&relief, None).with_height_clamped(true).parallax_clip);
+        assert!(!MaterialVariant::of(&relief, None).with_height_clamped(false).parallax_clip);
         let ignored = Material { surface_detail: SurfaceDetail::None, ..bump };
         assert!(!MaterialVariant::of(&ignored, None).uv_transforms, "an unused height texture transforms nothing");
     }

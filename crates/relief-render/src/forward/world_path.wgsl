@@ -40,7 +40,7 @@ fn fs_world(in: WorldVarying, @builtin(front_facing) front: bool) -> @location(0
     let v = normalize(frame.camera_position.xyz - in.position_world);
     let detail = parallax(in.uv, in.uv1, f.n, v, d);
     let s = sample_material(in.uv, in.uv1, in.color, detail.shift, d);
-    if alpha_rejected(s.albedo.a) {
+    if alpha_rejected(s.albedo.a) || detail.clipped {
         discard;
     }
     let n = detail_normal_world(mapped_normal_world(s.normal_texel, f), f.n, detail, d);

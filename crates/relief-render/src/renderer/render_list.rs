@@ -72,6 +72,10 @@ impl RenderList {
         let material_of = |i: usize| &scene.materials[scene.objects[i].material];
         let frame = FrameVariant::new(options.view, options.culling, &scene.lights);
         let has_colors = |m: usize| scene.meshes.get(m).is_some_and(|m| m.optional.colors.is_some());
+        let height_clamped = |m: &relief_core::Material| {
+            let clamp = relief_core::texture::Wrap::ClampToEdge;
+            m.height_texture.and_then(|t| scene.textures.get(t)).is_some_and(|t| t.wrap_u == clamp && t.wrap_v == clamp)
+        };
         let shader_of = |i: usize| material_shaders.get(scene.objects[i].material).copied().unwrap_or(0);
         let keys = (0..scene.objects.len())
             .map(|i| PipelineKey {
@@ -83,7 +87,8 @@ impl RenderList {
                 variant: ShaderVariant {
                     frame,
                     material: MaterialVariant::of(material_of(i), options.shading_override)
-                        .with_vertex_colors(has_colors(scene.objects[i].mesh)),
+                        .with_vertex_colors(has_colors(scene.objects[i].mesh))
+                        .with_height_clamped(height_clamped(material_of(i))),
                 },
             })
             .collect::<Vec<_>>();
