@@ -21,6 +21,7 @@
 
 #[cfg(feature = "assimp")]
 mod assimp;
+pub mod bake;
 mod budget;
 mod error;
 mod geometry;

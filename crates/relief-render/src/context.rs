@@ -140,7 +140,10 @@ impl GpuContext {
         Err(ContextError::NoAdapter { tried, details: details.join("; ") })
     }
 
-    fn from_adapter(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<Self, ContextError> {
+    /// Opens the device on `adapter` (which came from `instance`) as [`new`](Self::new) does on the
+    /// adapter it picks: for hosts that choose their own, such as a window needing one that can
+    /// present to its surface.
+    pub fn from_adapter(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<Self, ContextError> {
         let info = adapter.get_info();
         let limits = adapter.limits();
         if limits.max_storage_buffers_per_shader_stage < 1 {

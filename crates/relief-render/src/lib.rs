@@ -21,7 +21,7 @@ pub mod texture;
 pub use context::{BackendChoice, ContextError, GpuContext, GpuError};
 pub use gpu_types::ViewMode;
 pub use renderer::{FrameOptions, GpuScene, NormalPath, Pipeline, RenderError, Renderer};
-pub use target::{OffscreenTarget, RenderTarget, TargetError};
+pub use target::{OffscreenTarget, RenderTarget, SurfaceFrame, SurfaceTarget, TargetError};
 
 /// The composed WGSL modules the renderer compiles, by name, so tests can validate each with naga
 /// without an adapter: every tangent-light variant, every material variant

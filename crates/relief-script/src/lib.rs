@@ -34,6 +34,7 @@
 //! - `outside`: memory held outside Lua on a script's behalf, counted against its limit. (error, state)
 //! - `pattern`: Lua's string patterns, charged to the budget. (convert, error, outside, sandbox, state)
 //! - `watchdog`: ends the process when one call cannot be interrupted. (error, state)
+//! - `input`: [`InputState`] and [`InputEvent`], `relief.input`, the `on_key`… globals. (none)
 //! - `script`: [`Script`], the main state. (api, class, convert, entity, error, math, pattern, sandbox,
 //!   state, watchdog)
 
@@ -46,6 +47,7 @@ mod convert;
 mod entity;
 mod error;
 mod handle;
+mod input;
 mod math;
 mod output;
 mod outside;
@@ -57,6 +59,7 @@ mod thread;
 mod watchdog;
 
 pub use error::{BudgetKind, Location, ScriptError};
+pub use input::{InputEvent, InputState};
 pub use output::PRINT_LIMIT_BYTES;
 pub use script::Script;
 pub use state::ScriptOptions;

@@ -23,6 +23,7 @@ fn new_lua(shared: Arc<Shared>, main: bool) -> mlua::Result<(Lua, Arc<Budget>)> 
     crate::math::install(&lua)?;
     crate::output::install(&lua)?;
     let (relief, entity_methods) = crate::api::install(&lua, new_lua)?;
+    crate::input::install(&lua, &relief)?;
     crate::class::install(&lua, &relief, &entity_methods)?;
     lua.globals().set("relief", relief)?;
     Ok((lua, budget))
@@ -178,6 +179,18 @@ impl Script {
             }
             _ => Ok(false),
         }
+    }
+
+    /// Sets what `relief.input` reads until the next call; a host sets it once a frame.
+    pub fn set_input(&self, state: &crate::input::InputState) {
+        crate::input::set_state(&self.lua, state);
+    }
+
+    /// Calls the global the event names (`on_key`, …) with its own budget; `Ok(false)` when the
+    /// script defines none.
+    pub fn input_event(&mut self, event: &crate::input::InputEvent) -> Result<bool, ScriptError> {
+        let _running = self.budget.start();
+        crate::input::deliver(&self.lua, event, |f, args| f.call::<()>(args)).map_err(|e| self.error(&e))
     }
 
     /// Waits until every spawned thread has finished or is inside `relief.sleep`, at most

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use relief_core::{ShadingModel, TangentMethod};
-use relief_render::{NormalPath, Pipeline, ViewMode};
+use relief_render::{FrameOptions, NormalPath, Pipeline, ViewMode};
 
 use crate::bench::BenchArgs;
 use crate::gpu::GpuArgs;
@@ -22,30 +22,18 @@ pub struct Cli {
 pub enum Command {
     /// Render the built-in demo (the thesis's Picture 13), or a Lua scene script, to a PNG.
     Render(RenderArgs),
+    /// Open a window on the built-in demo, a Lua scene script or a model: orbit, fly, play, edit.
+    View(ViewArgs),
     /// Measure frame times of the demo: diffuse only vs normal-mapped on both paths.
     Bench(BenchArgs),
 }
 
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
-    /// A Lua scene script (`.lua`) or a model (`.glb`, `.gltf`, `.obj`) to render instead of the
-    /// built-in demo.
-    pub scene: Option<PathBuf>,
-    /// Built-in scene when no SCENE is given.
-    #[arg(long, value_enum, default_value_t = Demo::Cubes)]
-    pub demo: Demo,
-    /// Number of point lights in `--demo lights`.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_048_576))]
-    pub lights: Option<u32>,
-    /// About how many lights reach each point in `--demo lights` (their ranges follow).
-    #[arg(long, default_value_t = 8.0, value_parser = parse_reach)]
-    pub reach: f32,
-    /// Rendering pipeline (default: forward, or what a script sets in `relief.root.pipeline`).
-    #[arg(long, value_enum)]
-    pub pipeline: Option<PipelineArg>,
-    /// Clustered light culling (default: on, or a script's `relief.root.culling`).
-    #[arg(long, value_enum)]
-    pub culling: Option<Culling>,
+    #[command(flatten)]
+    pub source: SourceArgs,
+    #[command(flatten)]
+    pub look: LookArgs,
     #[command(flatten)]
     pub gpu: GpuArgs,
     /// Output PNG path.
@@ -63,18 +51,45 @@ pub struct RenderArgs {
     /// Render only frame K (0-based) of the animation, after K + 1 updates, to OUT.
     #[arg(long, value_name = "K", conflicts_with = "frames", value_parser = clap::value_parser!(u32).range(0..=1_000_000))]
     pub frame: Option<u32>,
+}
+
+/// `relief view`: the same scene and look options as `render`, in a window.
+#[derive(clap::Args, Debug)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub source: SourceArgs,
+    #[command(flatten)]
+    pub look: LookArgs,
+    /// The backend, the window's first size (--width, --height) and MSAA.
+    #[command(flatten)]
+    pub gpu: GpuArgs,
+    /// Show frames as soon as they are drawn instead of waiting for the display (to measure).
+    #[arg(long)]
+    pub no_vsync: bool,
+    /// Folder the screenshot key (P) writes relief-view-NNNN.png files to.
+    #[arg(long, value_name = "DIR", default_value = ".")]
+    pub screenshot_dir: PathBuf,
+}
+
+/// What to draw: a built-in demo or a SCENE file, and how to stage it. Shared by `render` and
+/// `view`.
+#[derive(clap::Args, Debug)]
+pub struct SourceArgs {
+    /// A Lua scene script (`.lua`) or a model (`.glb`, `.gltf`, `.obj`) to render instead of the
+    /// built-in demo.
+    pub scene: Option<PathBuf>,
+    /// Built-in scene when no SCENE is given.
+    #[arg(long, value_enum, default_value_t = Demo::Cubes)]
+    pub demo: Demo,
+    /// Number of point lights in `--demo lights`.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_048_576))]
+    pub lights: Option<u32>,
+    /// About how many lights reach each point in `--demo lights` (their ranges follow).
+    #[arg(long, default_value_t = 8.0, value_parser = parse_reach)]
+    pub reach: f32,
     /// A folder (besides the script's own) the script may read textures from; repeatable.
     #[arg(long = "allow-path", value_name = "DIR")]
     pub allow_path: Vec<PathBuf>,
-    /// What to draw.
-    #[arg(long, value_enum, default_value_t = ViewArg::Shaded)]
-    pub view: ViewArg,
-    /// Normal-mapping path.
-    #[arg(long, value_enum, default_value_t = NormalPathArg::Tangent)]
-    pub normal_path: NormalPathArg,
-    /// Reflection model for every material (default: each material's own).
-    #[arg(long, value_enum)]
-    pub shading: Option<ShadingArg>,
     /// Tangent generation for the built-in demo.
     // Case is ignored, as the library's parser of the same names (used by scene files) ignores it.
     #[arg(long, value_enum, default_value_t = TangentsArg::Mikktspace, ignore_case = true)]
@@ -86,6 +101,41 @@ pub struct RenderArgs {
     /// with none gets them anyway).
     #[arg(long)]
     pub light_rig: bool,
+}
+
+/// How to draw it: pipeline, culling, view, normal path, reflection model. Shared by `render` and
+/// `view`.
+#[derive(clap::Args, Debug)]
+pub struct LookArgs {
+    /// Rendering pipeline (default: forward, or what a script sets in `relief.root.pipeline`).
+    #[arg(long, value_enum)]
+    pub pipeline: Option<PipelineArg>,
+    /// Clustered light culling (default: on, or a script's `relief.root.culling`).
+    #[arg(long, value_enum)]
+    pub culling: Option<Culling>,
+    /// What to draw.
+    #[arg(long, value_enum, default_value_t = ViewArg::Shaded)]
+    pub view: ViewArg,
+    /// Normal-mapping path.
+    #[arg(long, value_enum, default_value_t = NormalPathArg::Tangent)]
+    pub normal_path: NormalPathArg,
+    /// Reflection model for every material (default: each material's own).
+    #[arg(long, value_enum)]
+    pub shading: Option<ShadingArg>,
+}
+
+impl LookArgs {
+    /// The frame options these flags ask for, before a script's own choices.
+    pub fn frame_options(&self) -> FrameOptions {
+        FrameOptions {
+            pipeline: self.pipeline.map(Into::into).unwrap_or_default(),
+            culling: self.culling.is_none_or(Into::into),
+            normal_path: self.normal_path.into(),
+            view: self.view.into(),
+            shading_override: self.shading.map(Into::into),
+            ..FrameOptions::default()
+        }
+    }
 }
 
 /// `--demo`: the built-in scenes.

@@ -1,14 +1,15 @@
 //! `relief`: the command-line program. `render` draws a built-in demo, a model file or a Lua scene
-//! script to PNGs; `bench` measures frame and load times.
+//! script to PNGs; `view` shows one in a window, live; `bench` measures frame and load times.
 //!
 //! The modules depend one way: `gpu` (the options every command shares, and opening the device) at
 //! the bottom; `bench` on it (its options in `bench::args`); `cli` (the command line) on both;
-//! `render` on `cli` and `gpu`; this file on all.
+//! `render` on `cli` and `gpu`; `view` (the window) on `render`'s scene sources; this file on all.
 
 mod bench;
 mod cli;
 mod gpu;
 mod render;
+mod view;
 
 use std::process::ExitCode;
 
@@ -20,6 +21,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Render(args) => render::run(args),
+        Command::View(args) => view::run(args),
         Command::Bench(args) => bench::run(args),
     };
     match result {

@@ -1,20 +1,22 @@
 //! `relief render`: checks what was asked, picks the scene source (a built-in demo, a model file or
-//! a Lua script) and hands it to the one render loop in [`frames`].
+//! a Lua script) and hands it to the one render loop in [`frames`]. `relief view` opens its scenes
+//! through [`open_source`] too.
 
-mod demo;
-mod frames;
-mod model;
-mod script;
+pub mod demo;
+pub mod frames;
+pub mod model;
+pub mod script;
 
 use std::path::{Path, PathBuf};
 
 use anyhow::bail;
 use relief_render::FrameOptions;
 
-use crate::cli::{CameraChoice, Demo, RenderArgs};
-use frames::{Output, render_frames};
+use crate::cli::{CameraChoice, Demo, LookArgs, RenderArgs, SourceArgs};
+use frames::{Frame, Output, SceneSource, render_frames};
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    check_out(&args.out)?;
     let output = Output {
         gpu: &args.gpu,
         out: &args.out,
@@ -22,24 +24,14 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         fps: args.fps,
         frames: args.frames,
         frame: args.frame,
-        options: FrameOptions {
-            pipeline: args.pipeline.map(Into::into).unwrap_or_default(),
-            culling: args.culling.is_none_or(Into::into),
-            normal_path: args.normal_path.into(),
-            view: args.view.into(),
-            shading_override: args.shading.map(Into::into),
-            ..FrameOptions::default()
-        },
+        options: args.look.frame_options(),
     };
-    check_out(&args.out)?;
-    match &args.scene {
-        Some(_) if args.demo != Demo::Cubes || args.lights.is_some() => {
-            bail!("--demo and --lights choose a built-in scene; they cannot be combined with a SCENE file")
-        }
-        Some(path) => render_file(args, &output, path),
-        None if !args.allow_path.is_empty() => bail!("--allow-path only applies when rendering a SCENE script"),
-        None => render_demo(args, &output),
+    let mut source = open_source(&args.source, args.time, output.fps)?;
+    let output = Output { options: source.settings(output.options, &args.look)?, ..output };
+    if let Source::Lights(room) = &mut source {
+        room.pipeline = output.options.pipeline;
     }
+    render_frames(&output, &mut source)
 }
 
 fn check_out(out: &Path) -> anyhow::Result<()> {
@@ -54,20 +46,73 @@ fn check_out(out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn render_demo(args: &RenderArgs, output: &Output<'_>) -> anyhow::Result<()> {
-    match args.demo {
-        Demo::Lights => {
-            let lights = args.lights.unwrap_or(256);
-            let pipeline = output.options.pipeline;
-            render_frames(output, &mut demo::LightsRoom { lights, reach: args.reach, pipeline })
+/// The scene source a command line asks for.
+#[derive(Debug)]
+pub enum Source {
+    Cubes(demo::Cubes),
+    Lights(demo::LightsRoom),
+    Model(model::Model),
+    Script(script::ScriptScene),
+}
+
+impl Source {
+    /// The frame options after a script's own choices (`relief.root.pipeline`, `culling`), which
+    /// flags given on the command line override.
+    pub fn settings(&self, options: FrameOptions, look: &LookArgs) -> anyhow::Result<FrameOptions> {
+        match self {
+            Self::Script(scene) => {
+                let given = script::Given { pipeline: look.pipeline.is_some(), culling: look.culling.is_some() };
+                scene.settings(options, given)
+            }
+            _ => Ok(options),
         }
-        Demo::Cubes if args.lights.is_some() => bail!("--lights applies to --demo lights only"),
-        Demo::Cubes => render_frames(output, &mut demo::Cubes::new(args.time, args.tangents.into())),
+    }
+}
+
+impl SceneSource for Source {
+    fn advance(&mut self, index: u32, t: f32) -> anyhow::Result<()> {
+        match self {
+            Self::Cubes(s) => s.advance(index, t),
+            Self::Lights(s) => s.advance(index, t),
+            Self::Model(s) => s.advance(index, t),
+            Self::Script(s) => s.advance(index, t),
+        }
+    }
+
+    fn frame(&mut self, index: u32, t: f32) -> anyhow::Result<Frame<'_>> {
+        match self {
+            Self::Cubes(s) => s.frame(index, t),
+            Self::Lights(s) => s.frame(index, t),
+            Self::Model(s) => s.frame(index, t),
+            Self::Script(s) => s.frame(index, t),
+        }
+    }
+}
+
+/// Checks the scene options and opens the source: a built-in demo at `time` seconds, a model file,
+/// or a Lua script run at `fps` updates a second (its main chunk runs here, before any GPU opens).
+pub fn open_source(args: &SourceArgs, time: f32, fps: f32) -> anyhow::Result<Source> {
+    match &args.scene {
+        Some(_) if args.demo != Demo::Cubes || args.lights.is_some() => {
+            bail!("--demo and --lights choose a built-in scene; they cannot be combined with a SCENE file")
+        }
+        Some(path) => open_file(args, path, fps),
+        None if !args.allow_path.is_empty() => bail!("--allow-path only applies when rendering a SCENE script"),
+        None => match args.demo {
+            Demo::Lights => {
+                let lights = args.lights.unwrap_or(256);
+                // Named in the report only; `run` sets the one the frames use.
+                let pipeline = relief_render::Pipeline::default();
+                Ok(Source::Lights(demo::LightsRoom { lights, reach: args.reach, pipeline }))
+            }
+            Demo::Cubes if args.lights.is_some() => bail!("--lights applies to --demo lights only"),
+            Demo::Cubes => Ok(Source::Cubes(demo::Cubes::new(time, args.tangents.into()))),
+        },
     }
 }
 
 /// A SCENE: a model file by its extension, otherwise a Lua script.
-fn render_file(args: &RenderArgs, output: &Output<'_>, path: &Path) -> anyhow::Result<()> {
+fn open_file(args: &SourceArgs, path: &Path, fps: f32) -> anyhow::Result<Source> {
     let allow: &[PathBuf] = &args.allow_path;
     let extension = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     // Assimp formats go to the importer even when the feature is off: it answers with how to enable it.
@@ -78,7 +123,7 @@ fn render_file(args: &RenderArgs, output: &Output<'_>, path: &Path) -> anyhow::R
             bail!("--allow-path applies to Lua scripts only");
         }
         let staging = model::Staging { framed_camera: args.camera == CameraChoice::Framed, light_rig: args.light_rig };
-        return render_frames(output, &mut model::Model::load(path, staging)?);
+        return Ok(Source::Model(model::Model::load(path, staging)?));
     }
     if extension != "lua" {
         bail!(
@@ -92,8 +137,5 @@ fn render_file(args: &RenderArgs, output: &Output<'_>, path: &Path) -> anyhow::R
             bail!("--allow-path {}: no such folder", dir.display());
         }
     }
-    let mut scene = script::ScriptScene::load(path, allow, output.fps)?;
-    let given = script::Given { pipeline: args.pipeline.is_some(), culling: args.culling.is_some() };
-    let output = Output { options: scene.settings(output.options, given)?, ..*output };
-    render_frames(&output, &mut scene)
+    Ok(Source::Script(script::ScriptScene::load(path, allow, fps)?))
 }

@@ -74,6 +74,21 @@ impl ScriptScene {
     }
 }
 
+impl ScriptScene {
+    /// One displayed frame of a real-time host: `update(dt, t)` with the time that really passed.
+    /// Spawned threads are not waited for, so a frame never stalls on them.
+    pub fn step(&mut self, dt: f32, t: f32) -> anyhow::Result<()> {
+        self.script.update(dt, t)?;
+        self.script.check_threads()?;
+        Ok(())
+    }
+
+    /// The running script, for a host that feeds it input.
+    pub fn script_mut(&mut self) -> &mut Script {
+        &mut self.script
+    }
+}
+
 impl SceneSource for ScriptScene {
     fn advance(&mut self, _index: u32, t: f32) -> anyhow::Result<()> {
         self.script.update(self.dt, t)?;

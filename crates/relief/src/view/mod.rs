@@ -1,0 +1,37 @@
+//! `relief view`: a window drawn by the same renderer and scene sources as `relief render`, in real
+//! time. `app` is the winit application (events, the frame loop, screenshots, hot reload);
+//! `window` opens the GPU on the window's surface; `camera` holds the pure camera controllers,
+//! `keys` the names scripts see, `reload` the file watch.
+//!
+//! This module owns the window and its input; it must not hold rendering logic (that is
+//! `relief-render`'s) nor scene building (that is `render`'s sources').
+
+mod app;
+mod camera;
+mod keys;
+mod reload;
+mod window;
+
+use anyhow::{Context, bail};
+use relief_render::Pipeline;
+
+use crate::cli::ViewArgs;
+
+pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
+    if !args.screenshot_dir.is_dir() {
+        bail!("--screenshot-dir {}: no such folder", args.screenshot_dir.display());
+    }
+    // The source opens first, so a broken script fails before any window appears.
+    let source = crate::render::open_source(&args.source, 0.0, 60.0)?;
+    let options = source.settings(args.look.frame_options(), &args.look)?;
+    let samples = args.gpu.samples(options.pipeline);
+    if options.pipeline == Pipeline::Deferred && samples != 1 {
+        bail!("--msaa {samples}: the deferred pipeline renders without MSAA; use --msaa 1 or --pipeline forward");
+    }
+    let event_loop = winit::event_loop::EventLoop::new().context(
+        "cannot open a window: no display (set DISPLAY, or run under Xvfb; `relief render` needs no display)",
+    )?;
+    let mut app = app::App::new(args, source, options, samples);
+    event_loop.run_app(&mut app).context("the window's event loop failed")?;
+    app.finish()
+}
