@@ -26,6 +26,8 @@ pub enum Command {
     View(ViewArgs),
     /// Measure frame times of the demo: diffuse only vs normal-mapped on both paths.
     Bench(BenchArgs),
+    /// Texture tools: height-to-normal, flip-green, object-to-tangent, tangent-to-object, inspect.
+    Texture(crate::texture::TextureArgs),
 }
 
 #[derive(clap::Args, Debug)]

@@ -1,14 +1,16 @@
 //! `relief`: the command-line program. `render` draws a built-in demo, a model file or a Lua scene
-//! script to PNGs; `view` shows one in a window, live; `bench` measures frame and load times.
+//! script to PNGs; `view` shows one in a window, live; `bench` measures frame and load times; `texture` runs the texture tools.
 //!
 //! The modules depend one way: `gpu` (the options every command shares, and opening the device) at
-//! the bottom; `bench` on it (its options in `bench::args`); `cli` (the command line) on both;
+//! the bottom; `bench` on it (its options in `bench::args`) and `texture` (on nothing but the
+//! libraries); `cli` (the command line) on those;
 //! `render` on `cli` and `gpu`; `view` (the window) on `render`'s scene sources; this file on all.
 
 mod bench;
 mod cli;
 mod gpu;
 mod render;
+mod texture;
 mod view;
 
 use std::process::ExitCode;
@@ -23,6 +25,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render::run(args),
         Command::View(args) => view::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Texture(args) => texture::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

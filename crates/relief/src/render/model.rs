@@ -48,6 +48,10 @@ impl Model {
                 eprintln!("relief: warning: {prefix}: {warning}");
             }
         }
+        // Mistakes the importer cannot see, since the file says nothing about them.
+        for warning in relief_assets::texture_tools::normal_map_warnings(&imported.materials, &imported.textures) {
+            eprintln!("relief: warning: {prefix}: {warning}");
+        }
         let mut scene = imported.to_scene();
         if staging.framed_camera {
             scene.camera = imported.framing_camera();

@@ -64,14 +64,14 @@ impl CameraRig {
                 _ => DEFAULT_FOV_Y,
             };
             self.orbit = Some(Orbit::from_camera(scene));
-            return scene.clone();
+            return *scene;
         }
         let (radius, center) = (self.radius(), self.center());
         if let Some(fly) = &mut self.fly {
             fly.step(dt, keys);
             return fly.camera(self.fov_y, center, radius);
         }
-        self.orbit.map_or_else(|| scene.clone(), |o| o.camera(self.fov_y, radius))
+        self.orbit.map_or(*scene, |o| o.camera(self.fov_y, radius))
     }
 }
 
