@@ -1,5 +1,6 @@
 //! `relief`: the command-line program. `render` draws a built-in demo, a model file or a Lua scene
-//! script to PNGs; `view` shows one in a window, live; `bench` measures frame and load times; `texture` runs the texture tools.
+//! script to PNGs; `view` shows one in a window, live; `bench` measures frame and load times;
+//! `texture` runs the texture tools.
 //!
 //! The modules depend one way: `gpu` (the options every command shares, and opening the device) at
 //! the bottom; `bench` on it (its options in `bench::args`) and `texture` (on nothing but the
