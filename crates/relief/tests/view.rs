@@ -1,0 +1,259 @@
+//! `relief view` end to end under a virtual X display (Xvfb): the viewer opens on the demo and on
+//! a script, keys and a drag are sent with xdotool, and screenshots are taken through the viewer's
+//! own key (P). Checks: an orbit drag moves the view, and a script's `on_key` sees the keys sent.
+//! Without Xvfb or xdotool the tests say so loudly, and under CI that is a failure.
+#![allow(clippy::unwrap_used)]
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc::{Receiver, channel};
+use std::time::{Duration, Instant};
+
+use relief_core::test_support::{ci, skipped};
+
+/// Long enough for a debug build's first frame on llvmpipe with other builds sharing the cores.
+const WAIT: Duration = Duration::from_secs(120);
+
+fn have(tool: &str) -> bool {
+    Command::new("sh").args(["-c", &format!("command -v {tool}")]).output().is_ok_and(|o| o.status.success())
+}
+
+/// True when the tools are here; otherwise reports the skip (a failure under CI).
+fn tools(test: &str) -> bool {
+    let missing: Vec<_> = ["Xvfb", "xdotool"].into_iter().filter(|t| !have(t)).collect();
+    if missing.is_empty() {
+        return true;
+    }
+    let why = format!("{} not installed (apt-get install -y xvfb xdotool x11-apps)", missing.join(", "));
+    assert!(!ci(), "{test}: {why}");
+    skipped(test, &why);
+    false
+}
+
+/// A virtual display, ended on drop.
+struct Display {
+    server: Child,
+    name: String,
+}
+
+impl Display {
+    fn start(number: u32) -> Self {
+        let name = format!(":{number}");
+        let server = Command::new("Xvfb")
+            .args([&name, "-screen", "0", "640x480x24", "-nolisten", "tcp"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
+        let until = Instant::now() + Duration::from_secs(20);
+        while !socket.exists() {
+            assert!(Instant::now() < until, "Xvfb {name} did not start");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Self { server, name }
+    }
+}
+
+impl Drop for Display {
+    fn drop(&mut self) {
+        let _ = self.server.kill();
+        let _ = self.server.wait();
+    }
+}
+
+/// A running viewer and the lines it prints.
+struct Viewer {
+    child: Child,
+    lines: Receiver<String>,
+    display: String,
+    window: String,
+    shots: u32,
+}
+
+impl Viewer {
+    fn start(display: &Display, dir: &Path, args: &[&str]) -> Self {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_relief"))
+            .arg("view")
+            .args(args)
+            .args(["--width", "320", "--height", "240", "--screenshot-dir"])
+            .arg(dir)
+            .env("DISPLAY", &display.name)
+            .env_remove("WAYLAND_DISPLAY")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap();
+        let (tx, lines) = channel();
+        let stdout = child.stdout.take().unwrap();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                eprintln!("viewer: {line}");
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let mut v = Self { child, lines, display: display.name.clone(), window: String::new(), shots: 0 };
+        v.wait_for("relief view:");
+        let out = v.xdotool(&["search", "--sync", "--name", "relief view"]);
+        v.window = out.lines().next().unwrap().trim().to_string();
+        // With no window manager, focus is given by hand; xdotool then sends real (XTest) key
+        // events, which winit reads through XInput2, where synthetic ones are not seen.
+        v.xdotool(&["windowfocus", "--sync", &v.window]);
+        v
+    }
+
+    fn wait_for(&mut self, prefix: &str) -> String {
+        let until = Instant::now() + WAIT;
+        loop {
+            let left = until.saturating_duration_since(Instant::now());
+            match self.lines.recv_timeout(left) {
+                Ok(line) if line.starts_with(prefix) => return line,
+                Ok(_) => {}
+                Err(_) => {
+                    let status = self.child.try_wait().unwrap();
+                    panic!("the viewer never printed `{prefix}` (exit: {status:?})");
+                }
+            }
+        }
+    }
+
+    fn xdotool(&self, args: &[&str]) -> String {
+        let out = Command::new("xdotool").args(args).env("DISPLAY", &self.display).output().unwrap();
+        assert!(out.status.success(), "xdotool {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
+    fn key(&self, key: &str) {
+        self.xdotool(&["key", key]);
+    }
+
+    /// Presses P and reads the PNG the viewer writes.
+    fn screenshot(&mut self) -> image::RgbaImage {
+        self.key("p");
+        self.shots += 1;
+        let line = self.wait_for("wrote ");
+        let path = line.trim_start_matches("wrote ").split(" (").next().unwrap().to_string();
+        assert!(path.ends_with(&format!("relief-view-{:04}.png", self.shots)), "{line}");
+        let image = image::open(&path).unwrap().to_rgba8();
+        assert_eq!(image.dimensions(), (320, 240), "a screenshot is the window's size");
+        image
+    }
+
+    /// A left-button drag from (x0, y0) to (x1, y1) in window pixels, in steps so the viewer sees motion.
+    fn drag(&self, (x0, y0): (i32, i32), (x1, y1): (i32, i32)) {
+        let w = self.window.as_str();
+        self.xdotool(&["mousemove", "--window", w, &x0.to_string(), &y0.to_string()]);
+        self.xdotool(&["mousedown", "1"]);
+        for i in 1..=8 {
+            let (x, y) = (x0 + (x1 - x0) * i / 8, y0 + (y1 - y0) * i / 8);
+            self.xdotool(&["mousemove", "--window", w, &x.to_string(), &y.to_string()]);
+            std::thread::sleep(Duration::from_millis(60));
+        }
+        self.xdotool(&["mouseup", "1"]);
+    }
+}
+
+impl Drop for Viewer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("relief-view-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Which pixels are the scene rather than the clear colour: the silhouette, which the demo's
+/// moving light does not change but the camera does.
+fn coverage(image: &image::RgbaImage) -> Vec<bool> {
+    // The corner is background in the demo; a pixel within a level or two of it is too.
+    let clear = image.get_pixel(0, 0).0;
+    image.pixels().map(|p| p.0[..3].iter().zip(&clear).any(|(&c, &k)| c.abs_diff(k) > 2)).collect()
+}
+
+fn differing(a: &[bool], b: &[bool]) -> usize {
+    a.iter().zip(b).filter(|(x, y)| x != y).count()
+}
+
+/// Display numbers per test, away from a desktop's :0 and from each other.
+fn display_number(offset: u32) -> u32 {
+    200 + (std::process::id() % 200) * 4 + offset
+}
+
+fn orbit_drag_moves_the_view(backend: &str, offset: u32) {
+    let test = &format!("view::orbit_drag_moves_the_view ({backend})");
+    if !tools(test) {
+        return;
+    }
+    let display = Display::start(display_number(offset));
+    let dir = temp_dir(&format!("orbit-{backend}"));
+    let mut viewer = Viewer::start(&display, &dir, &["--backend", backend]);
+    let first = coverage(&viewer.screenshot());
+    let still = coverage(&viewer.screenshot());
+    viewer.drag((100, 120), (220, 150));
+    let moved = coverage(&viewer.screenshot());
+    let total = first.len();
+    let covered = first.iter().filter(|&&c| c).count();
+    assert!(covered > total / 10 && covered < total * 9 / 10, "the demo's cubes cover {covered} of {total} pixels");
+    // Without input the silhouette stays (the light moves, the camera does not).
+    assert!(differing(&first, &still) < total / 200, "{} pixels changed without input", differing(&first, &still));
+    let changed = differing(&still, &moved);
+    assert!(changed > total / 50, "the drag changed only {changed} of {total} pixels");
+}
+
+#[test]
+fn orbit_drag_moves_the_view_gl() {
+    orbit_drag_moves_the_view("gl", 0);
+}
+
+#[test]
+fn orbit_drag_moves_the_view_vulkan() {
+    orbit_drag_moves_the_view("vulkan", 1);
+}
+
+const KEY_SCRIPT: &str = r#"
+relief.model{ mesh = relief.mesh.quad(4, 4), material = relief.material{ diffuse = rgb(1, 1, 1) } }
+relief.camera{ position = vec3(0, 0, 3), target = vec3(0, 0, 0), fov = math.rad(60) }
+local sun = relief.directional_light{ direction = vec3(0, 0, -1), color = rgb(1, 0, 0) }
+keys = ""
+function on_key(key, pressed)
+  if pressed then keys = keys .. key end
+  if key == "g" and pressed then sun.color = rgb(0, 1, 0) end
+  if key == "b" and pressed and relief.input.key_down("b") then sun.color = rgb(0, 0, 1) end
+end
+"#;
+
+fn centre(image: &image::RgbaImage) -> [u8; 3] {
+    let p = image.get_pixel(160, 120).0;
+    [p[0], p[1], p[2]]
+}
+
+#[test]
+fn a_scripts_on_key_sees_the_keys_sent() {
+    let test = "view::a_scripts_on_key_sees_the_keys_sent";
+    if !tools(test) {
+        return;
+    }
+    let display = Display::start(display_number(2));
+    let dir = temp_dir("keys");
+    let script = dir.join("keys.lua");
+    std::fs::write(&script, KEY_SCRIPT).unwrap();
+    let mut viewer = Viewer::start(&display, &dir, &[script.to_str().unwrap(), "--backend", "gl"]);
+    let [r, g, b] = centre(&viewer.screenshot());
+    assert!(r > 100 && g < 30 && b < 30, "red light first: {:?}", [r, g, b]);
+    viewer.key("g");
+    let [r, g, b] = centre(&viewer.screenshot());
+    assert!(g > 100 && r < 30 && b < 30, "on_key(\"g\", true) made the light green: {:?}", [r, g, b]);
+    // The event comes with the polled state already down.
+    viewer.xdotool(&["keydown", "b"]);
+    let [r, g, b] = centre(&viewer.screenshot());
+    viewer.xdotool(&["keyup", "b"]);
+    assert!(b > 100 && r < 30 && g < 30, "relief.input.key_down(\"b\") inside on_key: {:?}", [r, g, b]);
+}
