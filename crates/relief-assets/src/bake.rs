@@ -252,7 +252,15 @@ pub fn bake(
                 // a viewer outside sees.
                 let origin = point + n * reach;
                 let dir = -n;
-                let ray = Ray::new(Point3::new(origin.x, origin.y, origin.z), Vector3::new(dir.x, dir.y, dir.z));
+                // The BVH's slab test multiplies by 1/direction: an exactly-zero component gives
+                // 0 · ∞ = NaN, and a miss, whenever the origin lies on a box's face (a texel
+                // centre on a grid line of the high mesh). A tiny component of the same sign
+                // keeps the test exact in every other case; the hit itself uses `dir` as it is.
+                let nudge = |c: f32| if c == 0.0 { 1e-30f32.copysign(c) } else { c };
+                let ray = Ray::new(
+                    Point3::new(origin.x, origin.y, origin.z),
+                    Vector3::new(nudge(dir.x), nudge(dir.y), nudge(dir.z)),
+                );
                 let mut best: Option<(f32, usize, Vec3)> = None;
                 for tri in bvh.traverse(&ray, &triangles) {
                     if let Some((d, bary)) = intersect(origin, dir, tri.corners)

@@ -155,6 +155,27 @@ fn a_quad_with_its_baked_map_renders_the_normals_of_the_surface_baked_into_it() 
     assert!(flat_mean > 8.0 * baked_mean.max(0.5), "without the map: {flat_mean}");
 }
 
+/// Texel centres that fall exactly on the high mesh's grid lines, with rays along an axis: the
+/// BVH's slab test must not lose them (0 · ∞ in its arithmetic once missed every ray here).
+#[test]
+fn rays_along_an_axis_through_grid_lines_still_hit() {
+    let low = primitives::quad(2.0, 2.0);
+    let high = relief_core::displacement::displace(
+        &relief_core::displacement::subdivide(&low, 6).unwrap(),
+        0.2,
+        |uv: Vec2| 1.0 - (std::f32::consts::PI * uv.x).sin(),
+    )
+    .unwrap();
+    // 16 texels across 2 units: centres at odd sixteenths, all on the 1/32 grid of level 6.
+    let options = BakeOptions { width: 16, height: 16, max_distance: Some(0.3), ..BakeOptions::default() };
+    let baked = bake(&high, &low, &options, &|_, _| {}).unwrap();
+    assert_eq!((baked.covered, baked.missed), (256, 0));
+    // The deepest and shallowest texel centres are at u = 7.5/16 and 0.5/16.
+    let pi = std::f32::consts::PI;
+    let expected = 0.2 * ((pi * 7.5 / 16.0).sin() - (pi * 0.5 / 16.0).sin());
+    assert!((baked.height_scale - expected).abs() < 0.005, "{} vs {expected}", baked.height_scale);
+}
+
 #[test]
 fn bad_inputs_are_refused_by_name() {
     let low = primitives::uv_sphere(1.0, 8, 4);

@@ -28,6 +28,9 @@ pub enum Command {
     Bench(BenchArgs),
     /// Texture tools: height-to-normal, flip-green, object-to-tangent, tangent-to-object, inspect.
     Texture(crate::texture::TextureArgs),
+    /// Bake HIGH's detail into maps for LOW: tangent-space and object-space normal maps (in the
+    /// renderer's own tangent basis for LOW) and a height map.
+    Bake(crate::bake::BakeArgs),
 }
 
 #[derive(clap::Args, Debug)]

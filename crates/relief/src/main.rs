@@ -1,12 +1,13 @@
 //! `relief`: the command-line program. `render` draws a built-in demo, a model file or a Lua scene
 //! script to PNGs; `view` shows one in a window, live; `bench` measures frame and load times;
-//! `texture` runs the texture tools.
+//! `texture` runs the texture tools; `bake` bakes a detailed mesh into maps for a simpler one.
 //!
 //! The modules depend one way: `gpu` (the options every command shares, and opening the device) at
-//! the bottom; `bench` on it (its options in `bench::args`) and `texture` (on nothing but the
-//! libraries); `cli` (the command line) on those;
+//! the bottom; `bench` on it (its options in `bench::args`), `texture` and `bake` (on nothing but
+//! the libraries); `cli` (the command line) on those;
 //! `render` on `cli` and `gpu`; `view` (the window) on `render`'s scene sources; this file on all.
 
+mod bake;
 mod bench;
 mod cli;
 mod gpu;
@@ -27,6 +28,7 @@ fn main() -> ExitCode {
         Command::View(args) => view::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Texture(args) => texture::run(args),
+        Command::Bake(args) => bake::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

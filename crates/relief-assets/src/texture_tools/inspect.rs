@@ -465,9 +465,7 @@ pub fn inspect_rgba8(width: u32, height: u32, rgba8: &[u8], tags: ColourTags) ->
             && lengths_srgb.off_share < lengths_linear.off_share;
         let encoding = if srgb_encoded { Encoding::Srgb } else { Encoding::Linear };
         let l = if srgb_encoded { lengths_srgb } else { lengths_linear };
-        if l.blue_dominant_share >= BLUE_DOMINANT_SHARE
-            && l.mean_error <= PLAUSIBLE_LENGTH_ERROR
-        {
+        if l.blue_dominant_share >= BLUE_DOMINANT_SHARE && l.mean_error <= PLAUSIBLE_LENGTH_ERROR {
             report.kind = TextureKind::TangentSpaceNormalMap;
         } else if 1.0 - l.off_share >= UNIT_SHARE {
             report.kind = TextureKind::ObjectSpaceNormalMap;
@@ -851,8 +849,10 @@ mod tests {
     #[test]
     fn short_vectors_are_not_normalised() {
         let options = NormalMapOptions { strength: 0.5, ..NormalMapOptions::default() };
-        let short: Vec<u8> =
-            height_to_normals_with(&bumps(), &options).into_iter().flat_map(|n| encode_normal_rgba8(n * 0.85)).collect();
+        let short: Vec<u8> = height_to_normals_with(&bumps(), &options)
+            .into_iter()
+            .flat_map(|n| encode_normal_rgba8(n * 0.85))
+            .collect();
         let r = inspect(&short);
         assert_eq!((r.kind, r.normalised), (TextureKind::TangentSpaceNormalMap, Some(false)));
         assert!((r.lengths_linear.mean - 0.85).abs() < 0.01, "{:?}", r.lengths_linear);

@@ -192,13 +192,20 @@ pub fn flip_green_file(input: &Path, out: &Path, budget: &ImportBudget) -> Resul
 }
 
 /// The first mesh of a model file, in its own local (object) space, with the tangents the renderer
-/// would draw it with (supplied by the file, or MikkTSpace as every import generates them).
+/// would draw it with once normal-mapped: the file's own, or MikkTSpace's. (An import leaves a
+/// mesh whose material has no normal map with placeholder tangents that follow no UV direction,
+/// so those are regenerated here.)
 pub fn first_mesh(model: &Path) -> Result<relief_core::Mesh, TextureToolError> {
     let imported = crate::import(model)?;
     let Some(first) = imported.meshes.into_iter().next() else {
         return Err(TextureToolError::Model { path: model.to_path_buf(), message: "the model has no mesh".into() });
     };
-    Ok(first.mesh)
+    let mut mesh = first.mesh;
+    if !first.tangents_supplied {
+        relief_core::tangents::generate_tangents(&mut mesh, relief_core::TangentMethod::MikkTSpace)
+            .map_err(|e| TextureToolError::Model { path: model.to_path_buf(), message: e.to_string() })?;
+    }
+    Ok(mesh)
 }
 
 /// `relief texture object-to-tangent` and `tangent-to-object`: `input` converted for the first
