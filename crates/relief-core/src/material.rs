@@ -37,16 +37,21 @@ pub enum SurfaceDetail {
     ParallaxOcclusion,
     /// The same march refined by bisection (relief mapping, Policarpo et al. 2005).
     Relief,
+    /// Real geometry: the mesh refined `displacement_levels` times and its vertices moved by
+    /// `(h − 1) · height_scale` along their normals ([`crate::displacement`]), once, when first
+    /// drawn; every pass draws the moved mesh, and no per-pixel work is done.
+    Displacement,
 }
 
 impl SurfaceDetail {
     /// Every method with the name the CLI, scripts and glTF extras use.
-    pub const ALL: [(&'static str, SurfaceDetail); 5] = [
+    pub const ALL: [(&'static str, SurfaceDetail); 6] = [
         ("none", Self::None),
         ("bump", Self::Bump),
         ("parallax-offset", Self::ParallaxOffset),
         ("parallax-occlusion", Self::ParallaxOcclusion),
         ("relief", Self::Relief),
+        ("displacement", Self::Displacement),
     ];
 
     /// The method named `s` in [`ALL`](Self::ALL); `None` for any other name.
@@ -62,6 +67,11 @@ impl SurfaceDetail {
     /// True for the methods that march the height field and move the UV.
     pub fn is_parallax(self) -> bool {
         matches!(self, Self::ParallaxOffset | Self::ParallaxOcclusion | Self::Relief)
+    }
+
+    /// The method the fragment stage runs: displacement moves the mesh instead, so none.
+    pub fn per_pixel(self) -> Self {
+        if self == Self::Displacement { Self::None } else { self }
     }
 }
 
@@ -183,6 +193,10 @@ pub struct Material {
     /// The height of a white texel above a black one, in the mesh's local units (so it scales
     /// with the object): bump slopes and parallax depth both follow from it.
     pub height_scale: f32,
+    /// How many times [`SurfaceDetail::Displacement`] splits every triangle into four before
+    /// moving its vertices (0 moves the mesh's own vertices only). The moved mesh is capped at
+    /// [`crate::displacement::MAX_TRIANGLES`].
+    pub displacement_levels: u32,
     /// The reflection model, unless the frame overrides it.
     pub shading: ShadingModel,
     /// WGSL defining `fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32>`, applied to the
@@ -243,6 +257,7 @@ impl Default for Material {
             height_texture: None,
             surface_detail: SurfaceDetail::None,
             height_scale: 0.05,
+            displacement_levels: 4,
             shading: ShadingModel::BlinnPhong,
             custom_shader: None,
             metallic: 0.0,

@@ -360,3 +360,104 @@ fn parallax_on_a_clamped_height_map_clips_the_silhouette_where_the_march_leaves_
         }
     }
 }
+
+/// A perspective camera above and to the side, so a move along the quad's normal shifts and
+/// rescales the picture.
+fn oblique_camera() -> Camera {
+    Camera {
+        position: Vec3::new(0.9, 0.6, 2.6),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y: 0.9, near: 0.1, far: 10.0 },
+    }
+}
+
+#[test]
+fn displacement_by_a_constant_height_map_is_a_pure_offset() {
+    let grey = linear_texture([128u8, 0, 0, 255].repeat((TEXELS * TEXELS) as usize));
+    let scale = 0.6;
+    let offset = (128.0 / 255.0 - 1.0) * scale;
+    let displaced = Material {
+        height_texture: Some(0),
+        height_scale: scale,
+        surface_detail: SurfaceDetail::Displacement,
+        displacement_levels: 2,
+        ..Material::default()
+    };
+    let scene = quad_scene(displaced, vec![grey.clone()], oblique_camera());
+    // The oracle: the plain quad moved by the offset, no height map at all.
+    let mut moved = quad_scene(Material::default(), vec![grey], oblique_camera());
+    moved.objects[0].world_from_local = Mat4::from_translation(Vec3::new(0.0, 0.0, offset));
+    let mut unmoved = moved.clone();
+    unmoved.objects[0].world_from_local = Mat4::IDENTITY;
+    for (backend, ctx) in common::contexts() {
+        for (pipeline, path) in FRAMES {
+            let a = render(&ctx, &scene, pipeline, path);
+            let b = render(&ctx, &moved, pipeline, path);
+            let (mean, max) = difference(&a, &b, 0);
+            let (off_mean, _) = difference(&a, &render(&ctx, &unmoved, pipeline, path), 0);
+            if mean > 0.2 || max > 3 || off_mean < 5.0 {
+                save_on_failure(&format!("displacement-offset-{backend:?}-{pipeline:?}"), &[&a, &b]);
+            }
+            assert!(mean <= 0.2 && max <= 3, "{backend:?} {pipeline:?} {path:?}: mean {mean}, max {max}");
+            assert!(off_mean >= 5.0, "{backend:?} {pipeline:?}: the offset shows too little ({off_mean})");
+        }
+    }
+}
+
+/// The material's displacement against the same relief built as a grid by the test itself
+/// (`displaced_grid`, which shares no code with `relief_core::displacement`), in every frame kind.
+#[test]
+fn displacement_as_a_material_matches_the_relief_built_as_geometry() {
+    let depth = 0.3;
+    let heights = height_texture(&relief());
+    let material = Material {
+        height_texture: Some(0),
+        height_scale: depth,
+        surface_detail: SurfaceDetail::Displacement,
+        // 2 · 4^6 triangles: 64 × 64 cells, one per two height texels.
+        displacement_levels: 6,
+        ..Material::default()
+    };
+    let scene = quad_scene(material, vec![heights.clone()], oblique_camera());
+    let mut reference = quad_scene(Material::default(), vec![heights.clone()], oblique_camera());
+    reference.meshes = vec![displaced_grid(&heights, depth, 64).into()];
+    let flat = quad_scene(Material::default(), vec![heights], oblique_camera());
+    for (backend, ctx) in common::contexts() {
+        for (pipeline, path) in FRAMES {
+            let truth = render(&ctx, &reference, pipeline, path);
+            let image = render(&ctx, &scene, pipeline, path);
+            let (mean, _) = difference(&truth, &image, 0);
+            let flip = mean_flip(&truth, &image);
+            let (flat_mean, _) = difference(&truth, &render(&ctx, &flat, pipeline, path), 0);
+            eprintln!(
+                "{backend:?} {pipeline:?} {path:?}: displaced material against the grid: mean {mean:.2} FLIP {flip:.4}; flat {flat_mean:.2}"
+            );
+            if mean > 1.5 || flip > 0.05 {
+                save_on_failure(&format!("displacement-grid-{backend:?}-{pipeline:?}"), &[&truth, &image]);
+            }
+            assert!(mean <= 1.5 && flip <= 0.05, "{backend:?} {pipeline:?} {path:?}: mean {mean}, FLIP {flip}");
+            assert!(flat_mean > 4.0 * mean.max(0.5), "{backend:?} {pipeline:?}: flat is only {flat_mean} off");
+        }
+    }
+}
+
+#[test]
+fn a_displacement_too_fine_to_make_is_an_error_naming_the_material() {
+    let heights = height_texture(&relief());
+    let material = Material {
+        height_texture: Some(0),
+        height_scale: 0.1,
+        surface_detail: SurfaceDetail::Displacement,
+        displacement_levels: 13,
+        ..Material::default()
+    };
+    let scene = quad_scene(material, vec![heights], front_camera());
+    let (_, ctx) = common::contexts().swap_remove(0);
+    let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
+    let mut renderer = Renderer::new(&ctx, target.format(), 1);
+    let mut gpu = renderer.upload(&ctx, &scene).unwrap();
+    let err = renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("material 0") && text.contains("lower the refinement level"), "{text}");
+}

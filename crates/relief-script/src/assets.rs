@@ -34,6 +34,7 @@ pub(crate) const MATERIAL_FIELDS: &[&str] = &[
     "normal_two_channel",
     "height_texture",
     "height_scale",
+    "displacement_levels",
     "surface_detail",
     "shading",
     "shader",
@@ -125,6 +126,13 @@ pub(crate) fn set_material_field(
             m.shading = ShadingModel::parse(s).unwrap_or_default();
         }
         "height_scale" => m.height_scale = number(value, field)?,
+        "displacement_levels" => {
+            let levels = number(value, field)?;
+            if !((0.0..=8.0).contains(&levels) && levels.fract() == 0.0) {
+                return Err(format!("`displacement_levels` is a whole number from 0 to 8, not {levels}"));
+            }
+            m.displacement_levels = levels as u32;
+        }
         "surface_detail" => {
             let names = SurfaceDetail::ALL.map(|(name, _)| name);
             m.surface_detail = SurfaceDetail::parse(word(value, field, &names)?).unwrap_or_default();
@@ -180,6 +188,7 @@ fn get_material_field(lua: &Lua, m: &Material, field: &str) -> mlua::Result<LuaV
         "normal_green_down" => Ok(LuaValue::Boolean(m.normal_green_down)),
         "normal_two_channel" => Ok(LuaValue::Boolean(m.normal_two_channel)),
         "height_scale" => Ok(LuaValue::Number(m.height_scale as f64)),
+        "displacement_levels" => Ok(LuaValue::Number(f64::from(m.displacement_levels))),
         "surface_detail" => s(m.surface_detail.name()),
         "unlit" => Ok(LuaValue::Boolean(m.unlit)),
         "shader" => match &m.custom_shader {

@@ -28,9 +28,31 @@ fn height_fields_are_set_and_read_and_bad_values_name_the_choices() {
     assert!((m.height_scale - 0.02).abs() < 1e-6 && m.normal_two_channel && m.height_texture.is_some());
     let (_, text) = failure("bad-detail", "local m = relief.material{}\nm.surface_detail = 'pom'\n");
     assert!(
-        text.contains("scene.lua:2:") && text.contains("none, bump, parallax-offset, parallax-occlusion, relief"),
+        text.contains("scene.lua:2:") && text.contains("none, bump, parallax-offset, parallax-occlusion, relief, displacement"),
         "{text}"
     );
     let (_, text) = failure("bad-scale", "relief.material{ height_scale = 0/0 }\n");
     assert!(text.contains("scene.lua:1:") && text.contains("`height_scale` must be finite"), "{text}");
+}
+
+#[test]
+fn displacement_and_its_level_are_set_and_read_and_bad_levels_refused() {
+    let (world, script) = run(
+        "material-displacement",
+        r#"
+        local m = relief.material{ height_texture = relief.texture.brick_normal(), surface_detail = "displacement" }
+        assert(m.displacement_levels == 4, "the default level")
+        m.displacement_levels = 2
+        assert(m.surface_detail == "displacement" and m.displacement_levels == 2)
+        relief.model{ mesh = relief.mesh.quad(1, 1), material = m }
+        "#,
+    );
+    let _script = script.unwrap();
+    let scene = world.snapshot();
+    let m = &scene.materials[scene.objects[0].material];
+    assert_eq!((m.surface_detail, m.displacement_levels), (SurfaceDetail::Displacement, 2));
+    for bad in ["2.5", "9", "-1"] {
+        let (_, text) = failure("bad-level", &format!("relief.material{{ displacement_levels = {bad} }}\n"));
+        assert!(text.contains("scene.lua:1:") && text.contains("whole number from 0 to 8"), "{bad}: {text}");
+    }
 }

@@ -97,14 +97,17 @@ impl MaterialVariant {
             (m.emissive_texture, m.emissive_uv),
             (m.metallic_roughness_texture, m.metallic_roughness_uv),
             (m.occlusion_texture, m.occlusion_uv),
-            (m.height_texture.filter(|_| material.effective_surface_detail() != SurfaceDetail::None), m.height_uv),
+            (
+                m.height_texture.filter(|_| material.effective_surface_detail().per_pixel() != SurfaceDetail::None),
+                m.height_uv,
+            ),
         ];
         let uv_transforms = slots.iter().any(|(t, uv)| t.is_some() && (uv.set != 0 || !uv.is_identity()));
         Self {
             diffuse_texture: material.diffuse_texture.is_some(),
             normal_mode: normal_mode_code(normal_mode),
             two_channel_normals: normal_mode == NormalMapMode::TangentSpace && material.normal_two_channel,
-            surface_detail: surface_detail_code(material.effective_surface_detail()),
+            surface_detail: surface_detail_code(material.effective_surface_detail().per_pixel()),
             parallax_clip: false,
             emissive_texture: material.emissive_texture.is_some(),
             metallic_roughness_texture: material.metallic_roughness_texture.is_some(),

@@ -91,6 +91,8 @@ pub fn surface_detail_code(detail: SurfaceDetail) -> u32 {
         SurfaceDetail::ParallaxOffset => 2,
         SurfaceDetail::ParallaxOcclusion => 3,
         SurfaceDetail::Relief => 4,
+        // The mesh is moved before it is drawn; the fragment stage does nothing for it.
+        SurfaceDetail::Displacement => 0,
     }
 }
 

@@ -79,6 +79,15 @@ pub enum RenderError {
     /// A deferred frame was asked of a multisampled target.
     #[error("the deferred pipeline renders without MSAA: use a target with one sample (--msaa 1)")]
     DeferredMsaa,
+    /// A material's displacement could not be made (the refinement would be too large, or the
+    /// mesh is malformed).
+    #[error("material {material}: its displacement cannot be made: {message}")]
+    Displacement {
+        /// The material's index.
+        material: usize,
+        /// What was wrong.
+        message: String,
+    },
     /// A material's custom shader failed to parse or validate.
     #[error("material {material}: its custom shader does not compile: {message}")]
     Shader {

@@ -3,6 +3,7 @@
 //! blended (`passes`). What is drawn is decided without the GPU (`render_list`); the scene's GPU
 //! copies live in `sync`, compiled pipelines in `pipelines`.
 
+mod displace;
 mod error;
 mod lights;
 mod passes;
@@ -147,6 +148,7 @@ pub struct Renderer {
     /// The draw lists and plan of the last frame, for callers that want to know what ran (a
     /// deferred frame's fallback to forward, say).
     last_frame: Option<(RenderList, FramePlan)>,
+    displaced: displace::DisplacedMeshes,
 }
 
 fn storage_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
@@ -214,6 +216,7 @@ impl Renderer {
             cluster_aabbs: None,
             defaults: sync::Defaults::new(ctx),
             last_frame: None,
+            displaced: displace::DisplacedMeshes::default(),
         }
     }
 
@@ -233,6 +236,9 @@ impl Renderer {
         if RenderList::pipeline_for(options).0 == Pipeline::Deferred && target.sample_count() != 1 {
             return Err(RenderError::DeferredMsaa);
         }
+        // Objects whose material displaces are drawn with their moved meshes, in every pass.
+        let scene = self.displaced.apply(scene)?;
+        let scene = scene.as_ref();
         // Anything wgpu refuses while the frame is built is this frame's error, not a panic.
         let submitted = ctx.scoped("the frame", || self.draw(ctx, gpu, scene, target, options))??;
         match ctx.take_uncaptured_error() {
