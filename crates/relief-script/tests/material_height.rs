@@ -28,7 +28,8 @@ fn height_fields_are_set_and_read_and_bad_values_name_the_choices() {
     assert!((m.height_scale - 0.02).abs() < 1e-6 && m.normal_two_channel && m.height_texture.is_some());
     let (_, text) = failure("bad-detail", "local m = relief.material{}\nm.surface_detail = 'pom'\n");
     assert!(
-        text.contains("scene.lua:2:") && text.contains("none, bump, parallax-offset, parallax-occlusion, relief, displacement"),
+        text.contains("scene.lua:2:")
+            && text.contains("none, bump, parallax-offset, parallax-occlusion, relief, displacement"),
         "{text}"
     );
     let (_, text) = failure("bad-scale", "relief.material{ height_scale = 0/0 }\n");
