@@ -126,6 +126,8 @@ const DETAIL_BUMP: u32 = 1u;
 const DETAIL_PARALLAX_OFFSET: u32 = 2u;
 const DETAIL_PARALLAX_OCCLUSION: u32 = 3u;
 const DETAIL_RELIEF: u32 = 4u;
+// Displacement moves the mesh before it is drawn, so the fragment stage runs nothing for it.
+const DETAIL_DISPLACEMENT: u32 = 0u;
 
 const ALPHA_OPAQUE: u32 = 0u;
 const ALPHA_MASK: u32 = 1u;
