@@ -52,7 +52,7 @@ const CONVENTION_RATIO: f64 = 2.0;
 /// Fewer texels than this with usable slopes leave the convention undetermined.
 const MIN_CURL_TEXELS: u64 = 64;
 /// A coarser scale is judged only when it leaves at least this many blocks, so that the ratio of
-/// two noise energies cannot stray past [`CONVENTION_RATIO`] by chance.
+/// two noise energies cannot stray past `CONVENTION_RATIO` by chance.
 const MIN_SCALED_TEXELS: u64 = 4096;
 
 /// What kind of texture the texels say this is.
@@ -349,7 +349,7 @@ pub fn curl_energies(rgba8: &[u8], width: u32, height: u32, encoding: Encoding, 
 }
 
 /// The convention one scale's energies decide, or undetermined when they are within
-/// [`CONVENTION_RATIO`] of each other (or there is nothing to judge by).
+/// `CONVENTION_RATIO` of each other (or there is nothing to judge by).
 pub fn decide_convention(curl: &Curl) -> Convention {
     if curl.texels < MIN_CURL_TEXELS {
         return Convention::Undetermined;
@@ -369,7 +369,7 @@ pub fn decide_convention(curl: &Curl) -> Convention {
 }
 
 /// The convention of a tangent-space map, judged at block sizes 1, 2, 4, 8 and 16 (those that
-/// leave at least [`MIN_SCALED_TEXELS`] blocks, or full resolution alone): at fine scales texel
+/// leave at least `MIN_SCALED_TEXELS` blocks, or full resolution alone): at fine scales texel
 /// noise adds the same energy to both signs and hides a real difference, at coarse ones the
 /// relief itself averages away. The answer is the sign every decisive scale agrees on, reported
 /// with the scale that decides it most clearly; no decisive scale, or two that disagree, is
