@@ -58,7 +58,7 @@ fn every_example_renders() {
         .filter(|n| n.ends_with(".lua"))
         .collect();
     names.sort();
-    for required in ["demo.lua", "orbit_light.lua", "fifty_lights.lua", "hierarchy.lua"] {
+    for required in ["demo.lua", "orbit_light.lua", "fifty_lights.lua", "hierarchy.lua", "walk_room.lua"] {
         assert!(names.iter().any(|n| n == required), "examples/{required} is missing");
     }
     for name in &names {
@@ -103,4 +103,51 @@ fn the_demo_script_matches_the_built_in_demo() {
         .filter(|(a, b)| a.0.iter().zip(b.0).any(|(&x, y)| x.abs_diff(y) > 3))
         .count();
     assert!(differing < 160 * 90 / 100, "{differing} pixels differ between demo.lua and the built-in demo");
+}
+
+/// `walk_room.lua` is playable: held keys walk and turn the camera with the lamp in hand, walls
+/// stop the player, and a key press switches the lamp, all through the input a viewer delivers.
+#[test]
+fn the_walk_room_example_walks_turns_and_switches_its_lamp_on_input() {
+    use relief_core::world::props;
+    use relief_script::{InputEvent, InputState};
+    let world = World::new();
+    let path = examples_dir().join("walk_room.lua");
+    let mut script = Script::load(&path, world.clone(), ScriptOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let find = |name: &str| world.depth_first().into_iter().find(|&id| world.name(id).unwrap() == name).unwrap();
+    let (eye, lamp) = (find("eye"), find("carried lamp"));
+    let position = |id| world.get_as::<glam::Vec3>(id, props::POSITION).unwrap();
+    let start = position(eye);
+
+    let mut input = InputState::default();
+    let frames = |input: &InputState, script: &mut Script, n: usize| {
+        script.set_input(input);
+        for _ in 0..n {
+            script.update(0.1, 0.0).unwrap_or_else(|e| panic!("{e}"));
+        }
+    };
+    // Nothing pressed (as under `relief render`): nobody moves.
+    frames(&input, &mut script, 5);
+    assert_eq!(position(eye), start);
+    // W for one second at 2.2 units a second: 2.2 further down −Z, the lamp ahead of the eye.
+    input.apply(&InputEvent::Key { key: "w".into(), pressed: true });
+    frames(&input, &mut script, 10);
+    let walked = position(eye) - start;
+    assert!((walked.z + 2.2).abs() < 1e-3 && walked.x.abs() < 1e-4, "{walked}");
+    assert!(position(lamp).z < position(eye).z, "the lamp is carried ahead");
+    // Far longer than the room: the far wall stops the player at its margin.
+    frames(&input, &mut script, 100);
+    assert!((position(eye).z - (-8.0 + 0.35)).abs() < 1e-3, "{}", position(eye));
+    input.apply(&InputEvent::Key { key: "w".into(), pressed: false });
+    // Turning left a quarter turn: the camera then looks towards −X.
+    input.apply(&InputEvent::Key { key: "left".into(), pressed: true });
+    frames(&input, &mut script, 1);
+    let turned = world.get_as::<glam::Quat>(eye, props::ROTATION).unwrap() * glam::Vec3::NEG_Z;
+    assert!(turned.x < -0.1, "turning left looks left: {turned}");
+    // L switches the lamp from warm to cool.
+    let colour = || world.with_properties(lamp, |p| p.get_color(props::COLOR)).unwrap().unwrap();
+    let warm = colour();
+    assert!(script.input_event(&InputEvent::Key { key: "l".into(), pressed: true }).unwrap());
+    let cool = colour();
+    assert!(warm.x > warm.z && cool.z > cool.x, "{warm} then {cool}");
 }
