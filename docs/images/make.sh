@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Remakes the README's pictures with Relief's own commands, so anyone can: run it from anywhere,
+# with the asset corpus at ../shared/assets (or RELIEF_ASSETS) and Mesa's GL (no GPU needed).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+assets=${RELIEF_ASSETS:-../shared/assets}
+out=docs/images
+cargo build --release -q
+relief=target/release/relief
+size=(--backend gl --width 960 --height 540)
+
+"$relief" render "${size[@]}" --out "$out/demo.png"
+"$relief" render "$assets/gltf/DamagedHelmet/glTF/DamagedHelmet.gltf" "${size[@]}" --out "$out/helmet.png"
+"$relief" render --demo lights --lights 1024 --view light-count "${size[@]}" --msaa 1 --out "$out/light-count.png"
+"$relief" render examples/walk_room.lua "${size[@]}" --out "$out/walk_room.png"
+# Table 2's picture is the benchmark's own output (1920×1080 frames, quarter-size tiles).
+(cd "$out" && "../../$relief" bench --suite surface-detail --backend gl --frames 3 >/dev/null)
+echo "remade the pictures in $out"
