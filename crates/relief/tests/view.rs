@@ -82,15 +82,27 @@ impl Viewer {
             .env("DISPLAY", &display.name)
             .env_remove("WAYLAND_DISPLAY")
             .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
+            .stderr(Stdio::piped())
             .spawn()
             .unwrap();
         let (tx, lines) = channel();
+        // Both streams feed one channel: results are printed to stdout, warnings and reload
+        // errors to stderr.
         let stdout = child.stdout.take().unwrap();
+        let stderr = child.stderr.take().unwrap();
+        let tx_err = tx.clone();
         std::thread::spawn(move || {
             for line in BufReader::new(stdout).lines().map_while(Result::ok) {
                 eprintln!("viewer: {line}");
                 if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                eprintln!("viewer (stderr): {line}");
+                if tx_err.send(line).is_err() {
                     break;
                 }
             }
@@ -256,4 +268,42 @@ fn a_scripts_on_key_sees_the_keys_sent() {
     let [r, g, b] = centre(&viewer.screenshot());
     viewer.xdotool(&["keyup", "b"]);
     assert!(b > 100 && r < 30 && g < 30, "relief.input.key_down(\"b\") inside on_key: {:?}", [r, g, b]);
+}
+
+fn lit_quad(colour: &str) -> String {
+    format!(
+        "relief.model{{ mesh = relief.mesh.quad(4, 4), material = relief.material{{ diffuse = rgb(1, 1, 1) }} }}\n\
+         relief.camera{{ position = vec3(0, 0, 3), target = vec3(0, 0, 0), fov = math.rad(60) }}\n\
+         relief.directional_light{{ direction = vec3(0, 0, -1), color = {colour} }}\n"
+    )
+}
+
+/// Saving the script re-runs it and the next screenshot shows the edit; saving a broken script
+/// prints its error with the file and line, and the last good version keeps being drawn.
+#[test]
+fn saving_the_script_reloads_it_and_a_broken_edit_keeps_the_last_good_one() {
+    let test = "view::saving_the_script_reloads_it_and_a_broken_edit_keeps_the_last_good_one";
+    if !tools(test) {
+        return;
+    }
+    let display = Display::start(display_number(3));
+    let dir = temp_dir("reload");
+    let script = dir.join("scene.lua");
+    std::fs::write(&script, lit_quad("rgb(1, 0, 0)")).unwrap();
+    let mut viewer = Viewer::start(&display, &dir, &[script.to_str().unwrap(), "--backend", "gl"]);
+    let [r, g, b] = centre(&viewer.screenshot());
+    assert!(r > 100 && g < 30 && b < 30, "red first: {:?}", [r, g, b]);
+
+    std::fs::write(&script, lit_quad("rgb(0, 1, 0)")).unwrap();
+    viewer.wait_for("relief view: reloaded");
+    let [r, g, b] = centre(&viewer.screenshot());
+    assert!(g > 100 && r < 30 && b < 30, "the saved edit is drawn: {:?}", [r, g, b]);
+
+    // Line 3 is broken: the error names it, and the green scene stays.
+    let broken = lit_quad("rgb(0, 1, 0)").replace("relief.directional_light{", "relief.directional_light{{ oops");
+    std::fs::write(&script, broken).unwrap();
+    let error = viewer.wait_for("relief: reload of");
+    assert!(error.contains("scene.lua:3") && error.contains("last good version keeps running"), "{error}");
+    let [r, g, b] = centre(&viewer.screenshot());
+    assert!(g > 100 && r < 30 && b < 30, "the last good scene keeps being drawn: {:?}", [r, g, b]);
 }
