@@ -74,6 +74,10 @@ pub struct ViewArgs {
     /// Folder the screenshot key (P) writes relief-view-NNNN.png files to.
     #[arg(long, value_name = "DIR", default_value = ".")]
     pub screenshot_dir: PathBuf,
+    /// Time N frames in the window (each waited for, after 5 unmeasured ones), then the same frame
+    /// N times offscreen at the window's size, print both medians and their ratio, and quit.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(3..=100_000))]
+    pub time_frames: Option<u32>,
 }
 
 /// What to draw: a built-in demo or a SCENE file, and how to stage it. Shared by `render` and

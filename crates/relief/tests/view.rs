@@ -307,3 +307,40 @@ fn saving_the_script_reloads_it_and_a_broken_edit_keeps_the_last_good_one() {
     let [r, g, b] = centre(&viewer.screenshot());
     assert!(g > 100 && r < 30 && b < 30, "the last good scene keeps being drawn: {:?}", [r, g, b]);
 }
+
+/// `--time-frames` times the window against offscreen frames of the same scene and size, prints
+/// both and their ratio, and quits by itself.
+#[test]
+fn time_frames_compares_the_window_with_offscreen_and_quits() {
+    let test = "view::time_frames_compares_the_window_with_offscreen_and_quits";
+    if !tools(test) {
+        return;
+    }
+    let display = Display::start(display_number(4));
+    let dir = temp_dir("timing");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(["view", "--backend", "gl", "--no-vsync", "--time-frames", "3", "--width", "160", "--height", "120"])
+        .arg("--screenshot-dir")
+        .arg(&dir)
+        .env("DISPLAY", &display.name)
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let until = Instant::now() + WAIT;
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        assert!(Instant::now() < until, "the viewer did not quit after timing its frames");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let mut stdout = String::new();
+    std::io::Read::read_to_string(&mut child.stdout.take().unwrap(), &mut stdout).unwrap();
+    assert!(status.success(), "{status:?}: {stdout}");
+    let line = stdout.lines().find(|l| l.contains("window / offscreen")).unwrap_or_else(|| panic!("{stdout}"));
+    assert!(line.contains("at 160×120 over 3 frames"), "{line}");
+    let ratio: f64 = line.rsplit(' ').next().unwrap().parse().unwrap();
+    assert!(ratio.is_finite() && ratio > 0.0, "{line}");
+}

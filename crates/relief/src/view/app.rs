@@ -122,6 +122,10 @@ pub struct App<'a> {
     /// A script whose update failed stops updating (its world keeps being drawn) until it is
     /// reloaded.
     script_failed: bool,
+    /// `--time-frames`: the frames still to skip and the window's frame times so far (ms).
+    timing: Option<(u32, Vec<f64>)>,
+    /// Set once the timing is printed: the loop ends after this frame.
+    done: bool,
 }
 
 impl<'a> App<'a> {
@@ -151,6 +155,8 @@ impl<'a> App<'a> {
             screenshots: 0,
             watch,
             script_failed: false,
+            timing: args.time_frames.map(|_| (WARM_UP_FRAMES, Vec::new())),
+            done: false,
         }
     }
 
@@ -255,10 +261,33 @@ impl<'a> App<'a> {
             Some(g) => g,
             None => r.gpu.insert(r.renderer.upload(&r.ctx, &scene)?),
         };
+        let started = Instant::now();
         if let Some(frame) = r.target.acquire(&r.ctx)? {
             r.renderer.render(&r.ctx, gpu, &scene, &frame, &options)?;
             r.window.pre_present_notify();
             frame.present(&r.ctx);
+            if self.timing.is_some() {
+                // Waited for, as the offscreen frames below are, so the two compare like with like.
+                r.ctx.wait_idle();
+            }
+        }
+        if let (Some((skip, times)), Some(wanted)) = (&mut self.timing, self.args.time_frames) {
+            if *skip > 0 {
+                *skip -= 1;
+            } else {
+                times.push(started.elapsed().as_secs_f64() * 1000.0);
+            }
+            if times.len() >= wanted as usize && !self.done {
+                let window = median(times);
+                let offscreen = time_offscreen(r, &scene, &options, wanted)?;
+                let (w, h) = r.target.size();
+                println!(
+                    "relief view: median frame at {w}×{h} over {wanted} frames: {window:.2} ms in the window, \
+                     {offscreen:.2} ms offscreen; window / offscreen {:.3}",
+                    window / offscreen
+                );
+                self.done = true;
+            }
         }
         if std::mem::take(&mut self.screenshot) {
             self.screenshots += 1;
@@ -363,6 +392,34 @@ impl<'a> App<'a> {
     }
 }
 
+/// Frames of `--time-frames` left unmeasured first (pipelines compile, caches fill).
+const WARM_UP_FRAMES: u32 = 5;
+
+fn median(times: &[f64]) -> f64 {
+    let mut sorted = times.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted.get(sorted.len() / 2).copied().unwrap_or(0.0)
+}
+
+/// The median of `n` renders of `scene` into an offscreen target of the window's size and sample
+/// count, each waited for, after as many unmeasured ones as the window had.
+fn time_offscreen(r: &mut Running, scene: &Scene, options: &FrameOptions, n: u32) -> anyhow::Result<f64> {
+    let (w, h) = r.target.size();
+    let target = OffscreenTarget::new(&r.ctx, w, h, r.target.sample_count())?;
+    let mut renderer = Renderer::new(&r.ctx, COLOR_FORMAT, r.target.sample_count());
+    let mut gpu = renderer.upload(&r.ctx, scene)?;
+    let mut times = Vec::new();
+    for i in 0..n + WARM_UP_FRAMES {
+        let started = Instant::now();
+        renderer.render(&r.ctx, &mut gpu, scene, &target, options)?;
+        r.ctx.wait_idle();
+        if i >= WARM_UP_FRAMES {
+            times.push(started.elapsed().as_secs_f64() * 1000.0);
+        }
+    }
+    Ok(median(&times))
+}
+
 /// Draws `scene` again into an offscreen target of the window's size and writes it as a PNG.
 fn screenshot(r: &mut Running, scene: &Scene, options: &FrameOptions, path: &PathBuf) -> anyhow::Result<(u32, u32)> {
     let (w, h) = r.target.size();
@@ -441,6 +498,8 @@ impl ApplicationHandler for App<'_> {
             WindowEvent::RedrawRequested => {
                 if let Err(e) = self.redraw() {
                     self.fail(event_loop, e);
+                } else if self.done {
+                    event_loop.exit();
                 }
             }
             _ => {}
