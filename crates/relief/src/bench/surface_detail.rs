@@ -1,6 +1,7 @@
 //! `relief bench --suite surface-detail`: the thesis's Table 2, measured. One scene — a wall and a
 //! sphere with a bevelled-brick relief made from a height field, so the ground truth is exact — is
-//! drawn with each surface-detail method and compared with the same relief as real, displaced
+//! drawn with each surface-detail method (the normal map both from `height-to-normal` and from
+//! `bake`) and compared with the same relief as real, displaced
 //! geometry: vertices, triangles, the median frame time under moving lights, and the FLIP error
 //! against the displaced reference at a front and a grazing view. One picture shows every method
 //! with its FLIP error map.
@@ -12,6 +13,7 @@ use std::time::Instant;
 use anyhow::Context as _;
 use glam::{Mat4, Vec3};
 use image::{RgbImage, RgbaImage};
+use relief_assets::bake::{BakeOptions, bake};
 use relief_core::displacement::displaced_mesh;
 use relief_core::heightmap::{HeightField, NormalFilter, normal_map_rgba8};
 use relief_core::scene::{Object, Scene};
@@ -44,6 +46,7 @@ const VISIBLE: f32 = 0.1;
 enum Method {
     Displaced,
     NormalMap,
+    BakedNormalMap,
     Bump,
     ParallaxOffset,
     ParallaxOcclusion,
@@ -51,9 +54,10 @@ enum Method {
     Flat,
 }
 
-const METHODS: [(Method, &str); 7] = [
+const METHODS: [(Method, &str); 8] = [
     (Method::Displaced, "displaced geometry (reference)"),
     (Method::NormalMap, "normal map (height-to-normal)"),
+    (Method::BakedNormalMap, "normal map (bake of the displaced mesh)"),
     (Method::Bump, "bump (surface gradient)"),
     (Method::ParallaxOffset, "parallax offset"),
     (Method::ParallaxOcclusion, "parallax occlusion"),
@@ -119,7 +123,7 @@ fn material_for(method: Method, height: usize, normal: usize) -> Material {
         |detail| Material { height_texture: Some(height), height_scale: DEPTH, surface_detail: detail, ..base.clone() };
     match method {
         Method::Displaced | Method::Flat => base,
-        Method::NormalMap => {
+        Method::NormalMap | Method::BakedNormalMap => {
             Material { normal_texture: Some(normal), normal_mode: NormalMapMode::TangentSpace, ..base }
         }
         Method::Bump => with_height(SurfaceDetail::Bump),
@@ -140,15 +144,35 @@ fn prepare(method: Method, wall: &Maps, sphere: &Maps) -> anyhow::Result<Prepare
     } else {
         (wall_mesh, sphere_mesh)
     };
+    // The baked row's maps come from `relief bake`'s library: rays from the low meshes into the
+    // displaced ones, in the renderer's own tangent frames, at the height maps' sizes.
+    let baked = if method == Method::BakedNormalMap {
+        let bake_onto = |low: &Mesh, maps: &Maps, levels: u32| -> anyhow::Result<Texture> {
+            let high = displaced_mesh(low, &maps.height, |uv| uv, DEPTH, levels)?;
+            let options = BakeOptions {
+                width: maps.height.width,
+                height: maps.height.height,
+                max_distance: Some(DEPTH * 1.5),
+                ..BakeOptions::default()
+            };
+            let mut map = bake(&high, low, &options, &|_, _| {})?.tangent_normals;
+            map.wrap_u = Wrap::Repeat;
+            map.wrap_v = Wrap::Repeat;
+            Ok(map)
+        };
+        Some((bake_onto(&wall_mesh, wall, WALL_LEVELS)?, bake_onto(&sphere_mesh, sphere, SPHERE_LEVELS)?))
+    } else {
+        None
+    };
     let vertices = wall_mesh.positions.len() + sphere_mesh.positions.len();
     let triangles = (wall_mesh.indices.len() + sphere_mesh.indices.len()) / 3;
     let mut scene = Scene {
         meshes: vec![Arc::new(wall_mesh), Arc::new(sphere_mesh)],
         textures: vec![
             Arc::new(wall.height.clone()),
-            Arc::new(wall.normal.clone()),
+            Arc::new(baked.as_ref().map_or_else(|| wall.normal.clone(), |b| b.0.clone())),
             Arc::new(sphere.height.clone()),
-            Arc::new(sphere.normal.clone()),
+            Arc::new(baked.as_ref().map_or_else(|| sphere.normal.clone(), |b| b.1.clone())),
         ],
         ..Scene::default()
     };
