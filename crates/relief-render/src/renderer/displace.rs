@@ -29,10 +29,18 @@ fn key(mesh: &Arc<Mesh>, texture: &Arc<relief_core::texture::Texture>, m: &Mater
     )
 }
 
+/// A displaced mesh with the assets it was made from: holding them keeps their addresses, the
+/// key, from being reused by other assets while the entry lives.
+#[derive(Debug)]
+struct Entry {
+    displaced: Arc<Mesh>,
+    _sources: (Arc<Mesh>, Arc<relief_core::texture::Texture>),
+}
+
 /// The displaced meshes of the frames so far.
 #[derive(Debug, Default)]
 pub(super) struct DisplacedMeshes {
-    cache: HashMap<Key, Arc<Mesh>>,
+    cache: HashMap<Key, Entry>,
 }
 
 impl DisplacedMeshes {
@@ -67,7 +75,7 @@ impl DisplacedMeshes {
                 continue;
             }
             let moved = match self.cache.get(&key) {
-                Some(moved) => moved.clone(),
+                Some(entry) => entry.displaced.clone(),
                 None => {
                     let uv = m.height_uv;
                     let moved =
@@ -75,7 +83,8 @@ impl DisplacedMeshes {
                             |e| RenderError::Displacement { material: object.material, message: e.to_string() },
                         )?;
                     let moved = Arc::new(moved);
-                    self.cache.insert(key, moved.clone());
+                    let entry = Entry { displaced: moved.clone(), _sources: (mesh.clone(), texture.clone()) };
+                    self.cache.insert(key, entry);
                     moved
                 }
             };
@@ -85,5 +94,56 @@ impl DisplacedMeshes {
         }
         self.cache.retain(|k, _| used.contains(k));
         Ok(Cow::Owned(out))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Mat4;
+    use relief_core::primitives;
+    use relief_core::scene::Object;
+    use relief_core::texture::{ColorSpace, Texture};
+
+    use super::*;
+
+    fn scene(surface_detail: SurfaceDetail) -> Scene {
+        let grey =
+            Texture::new(2, 2, [128u8, 0, 0, 255].repeat(4), ColorSpace::Linear).unwrap_or_else(|e| panic!("{e}"));
+        let material = Material {
+            height_texture: Some(0),
+            height_scale: 0.5,
+            surface_detail,
+            displacement_levels: 1,
+            ..Material::default()
+        };
+        Scene {
+            meshes: vec![Arc::new(primitives::quad(1.0, 1.0))],
+            textures: vec![Arc::new(grey)],
+            materials: vec![material],
+            objects: vec![Object::new(0, 0, Mat4::IDENTITY), Object::new(0, 0, Mat4::from_translation(glam::Vec3::X))],
+            ..Scene::default()
+        }
+    }
+
+    #[test]
+    fn displaced_meshes_are_made_once_shared_and_remade_when_their_source_changes() {
+        let mut displaced = DisplacedMeshes::default();
+        assert!(matches!(displaced.apply(&scene(SurfaceDetail::Bump)), Ok(Cow::Borrowed(_))), "nothing displaces");
+
+        let original = scene(SurfaceDetail::Displacement);
+        let first = displaced.apply(&original).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        // Both objects share one appended mesh: 2 triangles split once into 8.
+        assert_eq!(first.meshes.len(), 2);
+        assert_eq!((first.objects[0].mesh, first.objects[1].mesh), (1, 1));
+        assert_eq!(first.meshes[1].indices.len() / 3, 8);
+        let again = displaced.apply(&original).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert!(Arc::ptr_eq(&first.meshes[1], &again.meshes[1]), "the next frame reuses it");
+
+        // A replaced source (a reload makes a new Arc) makes a new displaced mesh.
+        let mut reloaded = original.clone();
+        reloaded.meshes[0] = Arc::new(primitives::quad(2.0, 2.0));
+        let remade = displaced.apply(&reloaded).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert!(!Arc::ptr_eq(&first.meshes[1], &remade.meshes[1]));
+        assert_eq!(displaced.cache.len(), 1, "entries no object draws are dropped");
     }
 }
