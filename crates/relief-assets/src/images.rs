@@ -161,6 +161,7 @@ pub fn decode_file(path: &Path) -> Result<Decoded, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use relief_core::test_support::png_header_only as png_header;
 
     #[test]
     fn fallback_is_a_valid_checker() {
@@ -168,34 +169,6 @@ mod tests {
         assert!(Texture::new(t.width, t.height, t.rgba8.clone(), t.color_space).is_ok());
         assert_eq!(t.texel(0, 0), [255, 0, 255, 255]);
         assert_eq!(t.texel(1, 0), [0, 0, 0, 255]);
-    }
-
-    /// A PNG signature and IHDR chunk declaring `width × height` RGBA8, with no texel data.
-    fn png_header(width: u32, height: u32) -> Vec<u8> {
-        let mut ihdr = b"IHDR".to_vec();
-        ihdr.extend(width.to_be_bytes());
-        ihdr.extend(height.to_be_bytes());
-        ihdr.extend([8, 6, 0, 0, 0]);
-        let mut png = vec![0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
-        png.extend(13u32.to_be_bytes());
-        png.extend(&ihdr);
-        png.extend(crc32(&ihdr).to_be_bytes());
-        // An empty IDAT: the PNG reader reads chunks up to the first one before it reports a size.
-        png.extend(0u32.to_be_bytes());
-        png.extend(b"IDAT");
-        png.extend(crc32(b"IDAT").to_be_bytes());
-        png
-    }
-
-    fn crc32(bytes: &[u8]) -> u32 {
-        let mut crc = !0u32;
-        for &b in bytes {
-            crc ^= u32::from(b);
-            for _ in 0..8 {
-                crc = if crc & 1 == 1 { (crc >> 1) ^ 0xedb8_8320 } else { crc >> 1 };
-            }
-        }
-        !crc
     }
 
     #[test]

@@ -5,6 +5,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+use relief_core::test_support::png_header_only;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -46,37 +47,6 @@ fn png(width: u32, height: u32) -> Vec<u8> {
     let mut bytes = Vec::new();
     image.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png).unwrap();
     bytes
-}
-
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xedb8_8320 } else { crc >> 1 };
-        }
-    }
-    !crc
-}
-
-/// A PNG that is a header only: IHDR declaring `width × height` RGBA8 and an empty IDAT, about 50
-/// bytes that a decoder would need `width × height × 4` bytes for.
-fn png_header_only(width: u32, height: u32) -> Vec<u8> {
-    let chunk = |kind: &[u8], data: &[u8]| {
-        let mut typed = kind.to_vec();
-        typed.extend_from_slice(data);
-        let mut out = (data.len() as u32).to_be_bytes().to_vec();
-        out.extend_from_slice(&typed);
-        out.extend(crc32(&typed).to_be_bytes());
-        out
-    };
-    let mut ihdr = width.to_be_bytes().to_vec();
-    ihdr.extend(height.to_be_bytes());
-    ihdr.extend([8, 6, 0, 0, 0]);
-    let mut out = vec![0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
-    out.extend(chunk(b"IHDR", &ihdr));
-    out.extend(chunk(b"IDAT", &[]));
-    out
 }
 
 fn with_budget(budget: ImportBudget) -> ImportOptions {

@@ -29,6 +29,39 @@ fn record(path: &std::path::Path, what: &str, why: &str) {
     }
 }
 
+/// A PNG that is a header only: the signature, an IHDR chunk declaring `width × height` RGBA8 and
+/// an empty IDAT (a PNG reader reads chunks up to the first IDAT before it reports a size). About
+/// 50 bytes that a decoder would need `width × height × 4` bytes for, for tests of size limits.
+pub fn png_header_only(width: u32, height: u32) -> Vec<u8> {
+    let chunk = |kind: &[u8], data: &[u8]| {
+        let mut typed = kind.to_vec();
+        typed.extend_from_slice(data);
+        let mut out = (data.len() as u32).to_be_bytes().to_vec();
+        out.extend_from_slice(&typed);
+        out.extend(crc32(&typed).to_be_bytes());
+        out
+    };
+    let mut ihdr = width.to_be_bytes().to_vec();
+    ihdr.extend(height.to_be_bytes());
+    ihdr.extend([8, 6, 0, 0, 0]);
+    let mut png = vec![0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
+    png.extend(chunk(b"IHDR", &ihdr));
+    png.extend(chunk(b"IDAT", &[]));
+    png
+}
+
+/// PNG's CRC-32 (ISO 3309), bit by bit: tests make a handful of small chunks.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xedb8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

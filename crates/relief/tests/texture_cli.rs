@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+use relief_core::test_support::png_header_only as png_header;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -62,33 +63,6 @@ fn write_heights(path: &Path) {
         image::Luma([(128.0 + 50.0 * (2.0 * x).sin() * (3.0 * y).sin() + 30.0 * (x + 3.0 * y).cos()) as u8])
     });
     image.save(path).unwrap();
-}
-
-/// A PNG signature and IHDR declaring `width × height` RGBA8, with no texel data.
-fn png_header(width: u32, height: u32) -> Vec<u8> {
-    let mut png = vec![0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
-    let mut ihdr = b"IHDR".to_vec();
-    ihdr.extend(width.to_be_bytes());
-    ihdr.extend(height.to_be_bytes());
-    ihdr.extend([8, 6, 0, 0, 0]);
-    png.extend(13u32.to_be_bytes());
-    png.extend(&ihdr);
-    png.extend(crc32(&ihdr).to_be_bytes());
-    png.extend(0u32.to_be_bytes());
-    png.extend(b"IDAT");
-    png.extend(crc32(b"IDAT").to_be_bytes());
-    png
-}
-
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xedb8_8320 } else { crc >> 1 };
-        }
-    }
-    !crc
 }
 
 /// A unit quad facing +Z with UVs over the whole image, and an MTL naming `norm` for it.
