@@ -312,6 +312,7 @@ pub(crate) fn install(lua: &Lua, new_lua: NewState) -> mlua::Result<(Table, Tabl
     relief.set("spot_light", builder(lua, SPOT)?)?;
     relief.set("mesh", assets::mesh_table(lua)?)?;
     relief.set("texture", assets::texture_table(lua)?)?;
+    relief.set("shader", assets::shader_table(lua)?)?;
     relief.set("material", lua.create_function(|lua, args: Option<Table>| assets::create_material(lua, args))?)?;
     relief.set(
         "atomic",

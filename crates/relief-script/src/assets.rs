@@ -416,6 +416,7 @@ fn load_texture(lua: &Lua, path: &str, options: Option<&Table>) -> mlua::Result<
         }
     }
     let resolved = resolve_readable(&shared.script_dir, &shared.allowed, path).map_err(fail)?;
+    shared.read(&resolved);
     // The importers' bounded read: regular files only (a FIFO, device or folder is refused before
     // it is opened, so nothing blocks) and at most `MAX_FILE_BYTES`.
     let bytes = relief_assets::read_bounded(&resolved).map_err(|e| {
@@ -471,8 +472,10 @@ pub(crate) fn load_model(
         }
     });
     let options = relief_assets::ImportOptions { read_policy: Some(policy), ..Default::default() };
+    shared.read(&resolved);
     let (imported, _) = relief_assets::import_with(&resolved, &options).map_err(|e| fail(e.to_string()))?;
     for dependency in imported.dependencies.iter().filter(|d| d.is_file()) {
+        shared.read(dependency);
         let inside = dependency
             .canonicalize()
             .is_ok_and(|canonical| shared.allowed.iter().any(|root| canonical.starts_with(root)));
@@ -511,6 +514,40 @@ fn builtin_texture(lua: &Lua, name: &'static str, make: fn() -> Texture) -> mlua
     let id = shared.world.add_texture(make());
     cache.insert(name, id);
     Ok(TextureHandle(id))
+}
+
+/// The most WGSL `relief.shader.load` reads, bytes.
+const MAX_SHADER_BYTES: usize = 1 << 20;
+
+/// `relief.shader.load(path)`: a WGSL file below the script's folder (or an `--allow-path` one),
+/// as a string for a material's `shader`; a host that watches files reloads when it changes.
+fn load_shader(lua: &Lua, path: &str) -> mlua::Result<String> {
+    let shared = shared(lua)?;
+    let fail = |m: String| where_error(lua, format!("relief.shader.load(\"{path}\"): {m}"));
+    let resolved = resolve_readable(&shared.script_dir, &shared.allowed, path).map_err(fail)?;
+    shared.read(&resolved);
+    let bytes = relief_assets::read_bounded(&resolved).map_err(|e| fail(format!("cannot read it: {e}")))?;
+    if bytes.len() > MAX_SHADER_BYTES {
+        return Err(fail(format!("{} bytes is more than a shader may have ({MAX_SHADER_BYTES})", bytes.len())));
+    }
+    // Returned into Lua, whose own memory limit counts it.
+    String::from_utf8(bytes).map_err(|e| fail(format!("not UTF-8 text: {e}")))
+}
+
+/// `relief.shader`.
+pub(crate) fn shader_table(lua: &Lua) -> mlua::Result<Table> {
+    let t = lua.create_table()?;
+    t.set(
+        "load",
+        lua.create_function(|lua, path: LuaValue| match path {
+            LuaValue::String(p) => load_shader(lua, &p.to_string_lossy()),
+            other => Err(where_error(
+                lua,
+                format!("relief.shader.load needs a path (a string), not a {}", type_name(&other)),
+            )),
+        })?,
+    )?;
+    Ok(t)
 }
 
 /// `relief.texture`.

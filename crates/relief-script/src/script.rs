@@ -110,6 +110,13 @@ impl Script {
         &self.shared.world
     }
 
+    /// Every file the script's loaders have read so far besides the script itself (textures,
+    /// models and the buffers, images and material libraries they name, shaders), canonical: a
+    /// host reloads the script when one changes.
+    pub fn files_read(&self) -> Vec<std::path::PathBuf> {
+        self.shared.reads.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
     /// Whether the script defines a global `update` or any class instances (so frames differ).
     pub fn is_animated(&self) -> bool {
         matches!(self.lua.globals().get::<LuaValue>("update"), Ok(LuaValue::Function(_)))

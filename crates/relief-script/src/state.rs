@@ -77,6 +77,9 @@ pub(crate) struct Shared {
     pub ended: AtomicBool,
     /// Bytes held outside Lua on the script's behalf (see `outside`).
     pub outside: Mutex<crate::outside::Outside>,
+    /// Every file the script's loaders have read (textures, models and the files they name,
+    /// shaders), canonical, in first-read order: what a host watches to reload on a change.
+    pub reads: Mutex<Vec<PathBuf>>,
 }
 
 impl Shared {
@@ -104,6 +107,16 @@ impl Shared {
             budgets: Mutex::new(Vec::new()),
             ended: AtomicBool::new(false),
             outside: Mutex::new(crate::outside::Outside::default()),
+            reads: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// Records that a loader read `file`.
+    pub fn read(&self, file: &std::path::Path) {
+        let file = file.canonicalize().unwrap_or_else(|_| file.to_path_buf());
+        let mut reads = self.reads.lock().unwrap_or_else(|e| e.into_inner());
+        if !reads.contains(&file) {
+            reads.push(file);
         }
     }
 }

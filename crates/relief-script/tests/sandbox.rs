@@ -204,3 +204,43 @@ fn texture_paths_outside_the_folder_are_refused() {
     assert!(e.contains("cannot open `missing.png`"), "{e}");
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// `relief.shader.load` reads WGSL from the script's folder only, and every file a loader read is
+/// listed for a host to watch.
+#[test]
+fn shaders_load_from_the_folder_and_every_file_read_is_listed() {
+    let base = scratch("shader-load");
+    let inner = base.join("scene");
+    std::fs::create_dir_all(&inner).unwrap();
+    let wgsl = "fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32> { return color * 0.5; }\n";
+    std::fs::write(inner.join("half.wgsl"), wgsl).unwrap();
+    std::fs::write(base.join("outside.wgsl"), wgsl).unwrap();
+    image::RgbaImage::from_pixel(2, 2, image::Rgba([9, 9, 9, 255])).save(inner.join("grey.png")).unwrap();
+    std::fs::write(inner.join("not-text.wgsl"), [0xff, 0xfe, 0x00]).unwrap();
+    let script = |source: &str| {
+        let path = inner.join("scene.lua");
+        std::fs::write(&path, source).unwrap();
+        Script::load(&path, World::new(), ScriptOptions::default())
+    };
+    let ok = script(
+        "local s = relief.shader.load('half.wgsl')\n\
+         assert(s:find('custom_shade'), s)\n\
+         local m = relief.material{ shader = s, diffuse_texture = relief.texture.load('grey.png') }\n\
+         assert(m.shader == s)\n",
+    )
+    .unwrap();
+    let read: Vec<String> =
+        ok.files_read().iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(read, ["half.wgsl", "grey.png"]);
+    assert!(ok.files_read().iter().all(|p| p.is_absolute()), "{:?}", ok.files_read());
+
+    let e = script("\nrelief.shader.load('../outside.wgsl')\n").unwrap_err().to_string();
+    assert!(e.contains("scene.lua:2:") && e.contains("outside the folders this script may read"), "{e}");
+    let e = script("relief.shader.load('missing.wgsl')\n").unwrap_err().to_string();
+    assert!(e.contains("relief.shader.load(\"missing.wgsl\")") && e.contains("cannot open"), "{e}");
+    let e = script("relief.shader.load('not-text.wgsl')\n").unwrap_err().to_string();
+    assert!(e.contains("not UTF-8"), "{e}");
+    let e = script("relief.shader.load(3)\n").unwrap_err().to_string();
+    assert!(e.contains("needs a path (a string), not a number"), "{e}");
+    let _ = std::fs::remove_dir_all(&base);
+}
