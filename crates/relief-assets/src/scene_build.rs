@@ -110,10 +110,7 @@ impl Imported {
                 });
             }
             if let (None, Some(c)) = (&camera, &node.camera) {
-                let position = m.transform_point3(Vec3::ZERO);
-                let forward = m.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Z);
-                let up = m.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
-                camera = Some(Camera { position, target: position + forward, up, projection: c.projection });
+                camera = Some(node_camera(m, c.projection));
             }
         }
         if scene.lights.is_empty() {
@@ -121,6 +118,17 @@ impl Imported {
         }
         scene.camera = camera.unwrap_or_else(|| self.framing_camera_with(&world_from_nodes));
         scene
+    }
+
+    /// Every camera of the file with its node's name, in node order (the first is the one
+    /// [`to_scene`](Self::to_scene) looks through).
+    pub fn cameras(&self) -> Vec<(String, Camera)> {
+        let world_from_nodes = self.world_from_nodes();
+        self.nodes
+            .iter()
+            .zip(&world_from_nodes)
+            .filter_map(|(node, &m)| node.camera.as_ref().map(|c| (node.name.clone(), node_camera(m, c.projection))))
+            .collect()
     }
 
     /// A camera framing the whole model ([`framing_camera`] around its world bounds), whatever
@@ -208,4 +216,12 @@ impl Imported {
         }
         Ok(entities)
     }
+}
+
+/// A camera at a node's origin looking down its −Z with its +Y up.
+fn node_camera(world_from_node: Mat4, projection: Projection) -> Camera {
+    let position = world_from_node.transform_point3(Vec3::ZERO);
+    let forward = world_from_node.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Z);
+    let up = world_from_node.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
+    Camera { position, target: position + forward, up, projection }
 }

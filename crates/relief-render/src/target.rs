@@ -151,6 +151,12 @@ impl OffscreenTarget {
         Ok(Self { texture, view, buffers, width, height })
     }
 
+    /// The single-sample colour texture a frame ends in (after any resolve), for drawing over the
+    /// rendered frame (an overlay) before it is read back.
+    pub fn output_view(&self) -> &wgpu::TextureView {
+        &self.view
+    }
+
     /// Copies the frame to the CPU, waiting for all GPU work before it. Rows are copied at wgpu's
     /// 256-byte alignment and repacked tightly.
     pub fn read_rgba8(&self, ctx: &GpuContext) -> Result<image::RgbaImage, TargetError> {
@@ -310,6 +316,17 @@ impl SurfaceTarget {
         (self.config.width, self.config.height)
     }
 
+    /// Changes the samples per pixel (the deferred pipeline draws with 1); the renderer must be
+    /// rebuilt for the new count.
+    pub fn set_sample_count(&mut self, ctx: &GpuContext, sample_count: u32) -> Result<(), TargetError> {
+        check_samples(sample_count)?;
+        if sample_count != self.buffers.sample_count {
+            let (width, height) = self.size();
+            self.buffers = FrameBuffers::new(ctx, width, height, self.config.format, sample_count);
+        }
+        Ok(())
+    }
+
     /// The surface's colour format (see [`surface_format`]); build the renderer for it.
     pub fn format(&self) -> wgpu::TextureFormat {
         self.config.format
@@ -353,6 +370,12 @@ fn clamp_size(ctx: &GpuContext, width: u32, height: u32) -> (u32, u32) {
 }
 
 impl SurfaceFrame<'_> {
+    /// The surface texture itself (single-sampled, after any resolve), for drawing an overlay over
+    /// the rendered frame before it is shown.
+    pub fn output_view(&self) -> &wgpu::TextureView {
+        &self.view
+    }
+
     /// Shows the frame; call after the renderer submitted its work.
     pub fn present(self, ctx: &GpuContext) {
         ctx.queue.present(self.texture);

@@ -74,6 +74,17 @@ pub struct ViewArgs {
     /// Folder the screenshot key (P) writes relief-view-NNNN.png files to.
     #[arg(long, value_name = "DIR", default_value = ".")]
     pub screenshot_dir: PathBuf,
+    /// Start with the panel hidden (Tab shows it).
+    #[arg(long)]
+    pub no_panel: bool,
+    /// Screenshots (P) rendered offscreen at this size, e.g. 3840x2160, instead of the window's
+    /// (the panel is left out of them).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub screenshot_size: Option<(u32, u32)>,
+    /// Write a screenshot of frame N (as P does, panel included when shown), then quit: for
+    /// scripted pictures of the viewer.
+    #[arg(long, value_name = "N")]
+    pub screenshot_frame: Option<u32>,
     /// Time N frames in the window (each waited for, after 5 unmeasured ones), then the same frame
     /// N times offscreen at the window's size, print both medians and their ratio, and quit.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(3..=100_000))]
@@ -82,7 +93,7 @@ pub struct ViewArgs {
 
 /// What to draw: a built-in demo or a SCENE file, and how to stage it. Shared by `render` and
 /// `view`.
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Clone, Debug)]
 pub struct SourceArgs {
     /// A Lua scene script (`.lua`) or a model (`.glb`, `.gltf`, `.obj`) to render instead of the
     /// built-in demo.
@@ -319,6 +330,18 @@ fn parse_fps(s: &str) -> Result<f32, String> {
     Ok(v)
 }
 
+/// `WIDTHxHEIGHT`, each 1 to 16384.
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X', '×']).ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT (e.g. 3840x2160)"))?;
+    let side = |v: &str, what: &str| -> Result<u32, String> {
+        match v.trim().parse::<u32>() {
+            Ok(n) if (1..=16384).contains(&n) => Ok(n),
+            _ => Err(format!("the {what} `{v}` in `{s}` is not a whole number from 1 to 16384")),
+        }
+    };
+    Ok((side(w, "width")?, side(h, "height")?))
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
@@ -355,5 +378,14 @@ mod tests {
         agree::<TangentsArg, TangentMethod>("tangents", TangentMethod::parse);
         // A view mode the library adds must be offered here too.
         assert_eq!(ViewArg::value_variants().len(), ViewMode::ALL.len());
+    }
+
+    #[test]
+    fn screenshot_sizes_are_read_and_bad_ones_named() {
+        assert_eq!(parse_size("3840x2160"), Ok((3840, 2160)));
+        assert_eq!(parse_size("640×480"), Ok((640, 480)));
+        assert!(parse_size("3840").unwrap_err().contains("WIDTHxHEIGHT"));
+        assert!(parse_size("0x10").unwrap_err().contains("width `0`"));
+        assert!(parse_size("10x99999").unwrap_err().contains("height `99999`"));
     }
 }

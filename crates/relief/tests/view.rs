@@ -1,7 +1,11 @@
 //! `relief view` end to end under a virtual X display (Xvfb): the viewer opens on the demo and on
 //! a script, keys and a drag are sent with xdotool, and screenshots are taken through the viewer's
-//! own key (P). Checks: an orbit drag moves the view, and a script's `on_key` sees the keys sent.
-//! Without Xvfb or xdotool the tests say so loudly, and under CI that is a failure.
+//! own key (P) and through the X server (`xwd`, what the window really shows). Checks: an orbit
+//! drag moves the view; normal maps off changes the right cube and leaves the left one; the
+//! window shows the frame P writes; the panel draws and hides; a script's `on_key` sees the keys
+//! sent; a saved edit is drawn, and a broken one shows its error in the window while the last good
+//! scene keeps being drawn. Without Xvfb, xdotool or xwd the tests say so loudly, and under CI
+//! that is a failure.
 #![allow(clippy::unwrap_used)]
 
 use std::io::{BufRead, BufReader};
@@ -21,7 +25,7 @@ fn have(tool: &str) -> bool {
 
 /// True when the tools are here; otherwise reports the skip (a failure under CI).
 fn tools(test: &str) -> bool {
-    let missing: Vec<_> = ["Xvfb", "xdotool"].into_iter().filter(|t| !have(t)).collect();
+    let missing: Vec<_> = ["Xvfb", "xdotool", "xwd"].into_iter().filter(|t| !have(t)).collect();
     if missing.is_empty() {
         return true;
     }
@@ -41,7 +45,7 @@ impl Display {
     fn start(number: u32) -> Self {
         let name = format!(":{number}");
         let server = Command::new("Xvfb")
-            .args([&name, "-screen", "0", "640x480x24", "-nolisten", "tcp"])
+            .args([&name, "-screen", "0", "800x600x24", "-nolisten", "tcp"])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -70,14 +74,22 @@ struct Viewer {
     display: String,
     window: String,
     shots: u32,
+    /// What P's screenshots measure.
+    shot_size: (u32, u32),
 }
 
 impl Viewer {
+    /// A 320×240 viewer without its panel (so pictures are the scene alone).
     fn start(display: &Display, dir: &Path, args: &[&str]) -> Self {
+        Self::start_sized(display, dir, args, (320, 240), false)
+    }
+
+    fn start_sized(display: &Display, dir: &Path, args: &[&str], (w, h): (u32, u32), panel: bool) -> Self {
         let mut child = Command::new(env!("CARGO_BIN_EXE_relief"))
             .arg("view")
             .args(args)
-            .args(["--width", "320", "--height", "240", "--screenshot-dir"])
+            .args(if panel { &[][..] } else { &["--no-panel"][..] })
+            .args(["--width", &w.to_string(), "--height", &h.to_string(), "--screenshot-dir"])
             .arg(dir)
             .env("DISPLAY", &display.name)
             .env_remove("WAYLAND_DISPLAY")
@@ -107,7 +119,8 @@ impl Viewer {
                 }
             }
         });
-        let mut v = Self { child, lines, display: display.name.clone(), window: String::new(), shots: 0 };
+        let mut v =
+            Self { child, lines, display: display.name.clone(), window: String::new(), shots: 0, shot_size: (w, h) };
         v.wait_for("relief view:");
         let out = v.xdotool(&["search", "--sync", "--name", "relief view"]);
         v.window = out.lines().next().unwrap().trim().to_string();
@@ -150,8 +163,31 @@ impl Viewer {
         let path = line.trim_start_matches("wrote ").split(" (").next().unwrap().to_string();
         assert!(path.ends_with(&format!("relief-view-{:04}.png", self.shots)), "{line}");
         let image = image::open(&path).unwrap().to_rgba8();
-        assert_eq!(image.dimensions(), (320, 240), "a screenshot is the window's size");
+        assert_eq!(image.dimensions(), self.shot_size, "a screenshot is the window's size or --screenshot-size");
         image
+    }
+
+    /// What the X server shows in the window, through `xwd`, once a P screenshot has been taken
+    /// (P is handled after the frame that saw every earlier event, and the window showed that
+    /// frame before it, so a key just sent has reached the picture).
+    fn window_image(&mut self) -> image::RgbaImage {
+        self.window_and_shot().0
+    }
+
+    /// [`window_image`](Self::window_image), and the P screenshot taken just before it.
+    fn window_and_shot(&mut self) -> (image::RgbaImage, image::RgbaImage) {
+        let shot = self.screenshot();
+        let out =
+            Command::new("xwd").args(["-id", &self.window, "-silent"]).env("DISPLAY", &self.display).output().unwrap();
+        assert!(out.status.success(), "xwd: {}", String::from_utf8_lossy(&out.stderr));
+        (from_xwd(&out.stdout), shot)
+    }
+
+    /// Stops the scene's clock (F8), so pictures taken apart in time differ only by what the test
+    /// changes.
+    fn pause(&mut self) {
+        self.key("F8");
+        self.wait_for("relief view: paused");
     }
 
     /// A left-button drag from (x0, y0) to (x1, y1) in window pixels, in steps so the viewer sees motion.
@@ -175,6 +211,41 @@ impl Drop for Viewer {
     }
 }
 
+/// An `xwd` dump (ZPixmap, 24 or 32 bits per pixel, either byte order) as an image.
+fn from_xwd(bytes: &[u8]) -> image::RgbaImage {
+    let field = |i: usize| u32::from_be_bytes(bytes[i * 4..i * 4 + 4].try_into().unwrap());
+    let (header_size, format, width, height) = (field(0) as usize, field(2), field(4), field(5));
+    let (byte_order, bits_per_pixel, bytes_per_line) = (field(7), field(11), field(12) as usize);
+    let masks = [field(14), field(15), field(16)];
+    let colours = field(19) as usize;
+    assert_eq!(format, 2, "xwd wrote a ZPixmap");
+    assert!(bits_per_pixel == 32 || bits_per_pixel == 24, "{bits_per_pixel} bits per pixel");
+    let data = &bytes[header_size + colours * 12..];
+    let step = bits_per_pixel as usize / 8;
+    image::RgbaImage::from_fn(width, height, |x, y| {
+        let at = y as usize * bytes_per_line + x as usize * step;
+        let mut px = [0u8; 4];
+        px[..step].copy_from_slice(&data[at..at + step]);
+        let value =
+            if byte_order == 0 { u32::from_le_bytes(px) } else { u32::from_be_bytes(px) >> (32 - bits_per_pixel) };
+        let channel = |mask: u32| ((value & mask) >> mask.trailing_zeros()) as u8;
+        image::Rgba([channel(masks[0]), channel(masks[1]), channel(masks[2]), 255])
+    })
+}
+
+/// Mean absolute difference per channel over `x0..x1` of two images of one size.
+fn mean_difference(a: &image::RgbaImage, b: &image::RgbaImage, x0: u32, x1: u32) -> f64 {
+    let (mut sum, mut n) = (0u64, 0u64);
+    for y in 0..a.height() {
+        for x in x0..x1 {
+            let (p, q) = (a.get_pixel(x, y).0, b.get_pixel(x, y).0);
+            sum += (0..3).map(|c| u64::from(p[c].abs_diff(q[c]))).sum::<u64>();
+            n += 3;
+        }
+    }
+    sum as f64 / n as f64
+}
+
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("relief-view-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -196,7 +267,7 @@ fn differing(a: &[bool], b: &[bool]) -> usize {
 
 /// Display numbers per test, away from a desktop's :0 and from each other.
 fn display_number(offset: u32) -> u32 {
-    200 + (std::process::id() % 200) * 4 + offset
+    200 + (std::process::id() % 200) * 16 + offset
 }
 
 fn orbit_drag_moves_the_view(backend: &str, offset: u32) {
@@ -301,11 +372,106 @@ fn saving_the_script_reloads_it_and_a_broken_edit_keeps_the_last_good_one() {
 
     // Line 3 is broken: the error names it, and the green scene stays.
     let broken = lit_quad("rgb(0, 1, 0)").replace("relief.directional_light{", "relief.directional_light{{ oops");
+    let before = viewer.window_image();
     std::fs::write(&script, broken).unwrap();
     let error = viewer.wait_for("relief: reload of");
     assert!(error.contains("scene.lua:3") && error.contains("last good version keeps running"), "{error}");
     let [r, g, b] = centre(&viewer.screenshot());
     assert!(g > 100 && r < 30 && b < 30, "the last good scene keeps being drawn: {:?}", [r, g, b]);
+    // The window shows the error: its dark red banner along the bottom, and the scene above it.
+    let banner = |image: &image::RgbaImage| {
+        image.pixels().filter(|p| p.0[0] > 60 && p.0[0] < 130 && p.0[1] < 30 && p.0[2] < 30).count()
+    };
+    // egui lays a new area out in the frame it first appears and shows it from the next one.
+    let mut after = viewer.window_image();
+    for _ in 0..20 {
+        if banner(&after) > 800 {
+            break;
+        }
+        after = viewer.window_image();
+    }
+    assert!(banner(&before) < 50, "no banner before the broken edit: {}", banner(&before));
+    assert!(banner(&after) > 800, "the error banner is shown: {} dark red pixels", banner(&after));
+    let [r, g, b] = after.get_pixel(160, 60).0[..3].try_into().unwrap();
+    assert!(g > 100 && r < 30 && b < 30, "the window keeps drawing the scene: {:?}", [r, g, b]);
+}
+
+/// F2 turns normal maps off: in what the X server shows, the right (normal-mapped) cube changes
+/// and the left (diffuse-only) one does not; and the window shows what P writes.
+fn normal_maps_key_changes_the_right_cube_only(backend: &str, offset: u32) {
+    let test = &format!("view::normal_maps_key_changes_the_right_cube_only ({backend})");
+    if !tools(test) {
+        return;
+    }
+    let display = Display::start(display_number(offset));
+    let dir = temp_dir(&format!("normals-{backend}"));
+    let mut viewer = Viewer::start(&display, &dir, &["--backend", backend]);
+    viewer.pause();
+    let (on, shot) = viewer.window_and_shot();
+    assert_eq!(on.dimensions(), (320, 240));
+    let window_vs_shot = mean_difference(&on, &shot, 0, 320);
+    assert!(window_vs_shot < 1.0, "the window shows the frame P writes: mean difference {window_vs_shot:.3}");
+    viewer.key("F2");
+    viewer.wait_for("relief view: normal maps off");
+    let off = viewer.window_image();
+    let (left, right) = (mean_difference(&on, &off, 0, 150), mean_difference(&on, &off, 170, 320));
+    assert!(left < 0.05, "the left cube has no normal map and must not change: {left:.3}");
+    assert!(right > 1.0 && right > left * 10.0, "the right cube's normal map is off: {right:.3} (left {left:.3})");
+    viewer.key("F2");
+    viewer.wait_for("relief view: normal maps on");
+    let back = viewer.window_image();
+    let again = mean_difference(&on, &back, 0, 320);
+    assert!(again < 0.05, "on again is as before: {again:.3}");
+}
+
+#[test]
+fn normal_maps_key_changes_the_right_cube_only_gl() {
+    normal_maps_key_changes_the_right_cube_only("gl", 5);
+}
+
+#[test]
+fn normal_maps_key_changes_the_right_cube_only_vulkan() {
+    normal_maps_key_changes_the_right_cube_only("vulkan", 6);
+}
+
+/// The panel is drawn over the scene in the window and in P's screenshot, and Tab hides it; a
+/// `--screenshot-size` screenshot is rendered at that size, without the panel.
+#[test]
+fn the_panel_draws_over_the_scene_and_tab_hides_it() {
+    let test = "view::the_panel_draws_over_the_scene_and_tab_hides_it";
+    if !tools(test) {
+        return;
+    }
+    let display = Display::start(display_number(7));
+    let dir = temp_dir("panel");
+    let mut viewer = Viewer::start_sized(&display, &dir, &["--backend", "gl"], (640, 480), true);
+    viewer.pause();
+    let (with_panel, shot) = viewer.window_and_shot();
+    viewer.key("Tab");
+    let (without, shot_without) = viewer.window_and_shot();
+    let (panel_w, width) = (200, 640);
+    // The panel covers the top left in the window and in P's screenshot alike, and nothing else
+    // changes; its frame-time text changes every frame, so the two are not compared inside it.
+    for (what, a, b) in [("the window", &with_panel, &without), ("P's screenshot", &shot, &shot_without)] {
+        let under_panel = mean_difference(a, b, 0, panel_w);
+        let beside = mean_difference(a, b, 560, width);
+        assert!(under_panel > 5.0, "hiding the panel changes the top left of {what}: {under_panel:.3}");
+        assert!(beside < 0.05, "and not the far right: {beside:.3}");
+    }
+    let beside = mean_difference(&with_panel, &shot, 400, width);
+    assert!(beside < 1.0, "beside the panel, the window shows what P writes: {beside:.3}");
+    drop(viewer);
+
+    let mut viewer =
+        Viewer::start_sized(&display, &dir, &["--backend", "gl", "--screenshot-size", "800x600"], (320, 240), true);
+    viewer.shot_size = (800, 600);
+    let big = viewer.screenshot();
+    let covered = coverage(&big).iter().filter(|&&c| c).count();
+    assert!(covered > 800 * 600 / 10, "the large screenshot shows the scene: {covered} pixels");
+    // Without the panel: its corner is the clear colour, as in the window without the panel.
+    let corner = big.get_pixel(40, 40).0;
+    let clear = big.get_pixel(0, 0).0;
+    assert!(corner[..3].iter().zip(&clear).all(|(&a, &b)| a.abs_diff(b) <= 2), "{corner:?} vs {clear:?}");
 }
 
 /// `--time-frames` times the window against offscreen frames of the same scene and size, prints

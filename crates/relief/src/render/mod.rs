@@ -69,6 +69,55 @@ impl Source {
     }
 }
 
+impl Source {
+    /// The scene's own cameras by name, for a viewer to look through: a model's (and one framing
+    /// it), a script's camera entities; none for the demos.
+    pub fn camera_names(&self) -> Vec<String> {
+        match self {
+            Self::Model(m) => m.camera_names(),
+            Self::Script(s) => script_cameras(s.world()).into_iter().map(|(_, name)| name).collect(),
+            Self::Cubes(_) | Self::Lights(_) => Vec::new(),
+        }
+    }
+
+    /// Which of [`camera_names`](Self::camera_names) the frames look through.
+    pub fn camera(&self) -> Option<usize> {
+        match self {
+            Self::Model(m) => m.camera(),
+            Self::Script(s) => {
+                let active = s.world().active_camera()?;
+                script_cameras(s.world()).iter().position(|(id, _)| *id == active)
+            }
+            Self::Cubes(_) | Self::Lights(_) => None,
+        }
+    }
+
+    /// Looks through camera `i` of [`camera_names`](Self::camera_names) from the next frame on (a
+    /// script's camera becomes the active one, which the script may change again).
+    pub fn use_camera(&mut self, i: usize) -> anyhow::Result<()> {
+        match self {
+            Self::Model(m) => m.use_camera(i),
+            Self::Script(s) => {
+                if let Some((id, _)) = script_cameras(s.world()).get(i) {
+                    s.world().set_active_camera(*id)?;
+                }
+            }
+            Self::Cubes(_) | Self::Lights(_) => {}
+        }
+        Ok(())
+    }
+}
+
+/// A world's camera entities in hierarchy order, with names made unique by their id.
+fn script_cameras(world: &relief_core::world::World) -> Vec<(relief_core::world::EntityId, String)> {
+    world
+        .depth_first()
+        .into_iter()
+        .filter(|&id| world.kind(id).is_ok_and(|k| k == relief_core::world::EntityKind::Camera))
+        .map(|id| (id, format!("{} (#{})", world.name(id).unwrap_or_default(), id.0)))
+        .collect()
+}
+
 impl SceneSource for Source {
     fn advance(&mut self, index: u32, t: f32) -> anyhow::Result<()> {
         match self {

@@ -6,6 +6,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use anyhow::{Context, bail};
+use relief_core::Camera;
 use relief_core::scene::Scene;
 
 use super::frames::{Frame, SceneSource};
@@ -24,6 +25,9 @@ pub struct Model {
     /// As given, for the report.
     path: String,
     scene: Scene,
+    /// The file's cameras by node name, and the framing camera, for a viewer to choose from.
+    cameras: Vec<(String, Camera)>,
+    camera: Option<usize>,
 }
 
 impl Model {
@@ -60,7 +64,28 @@ impl Model {
         if staging.light_rig && imported.nodes.iter().any(|n| n.light.is_some()) {
             scene.lights.extend(relief_assets::default_light_rig());
         }
-        Ok(Self { path: prefix, scene })
+        let mut cameras = imported.cameras();
+        cameras.push(("framing the model".into(), imported.framing_camera()));
+        let camera = if staging.framed_camera || cameras.len() == 1 { cameras.len() - 1 } else { 0 };
+        Ok(Self { path: prefix, scene, cameras, camera: Some(camera) })
+    }
+
+    /// The names of the cameras [`use_camera`](Self::use_camera) chooses from.
+    pub fn camera_names(&self) -> Vec<String> {
+        self.cameras.iter().map(|(n, _)| n.clone()).collect()
+    }
+
+    /// Which of [`camera_names`](Self::camera_names) the frames look through.
+    pub fn camera(&self) -> Option<usize> {
+        self.camera
+    }
+
+    /// Looks through camera `i` of [`camera_names`](Self::camera_names) from the next frame on.
+    pub fn use_camera(&mut self, i: usize) {
+        if let Some((_, c)) = self.cameras.get(i) {
+            self.scene.camera = *c;
+            self.camera = Some(i);
+        }
     }
 }
 

@@ -83,6 +83,16 @@ impl ScriptScene {
         Ok(())
     }
 
+    /// The script's world, for a host that chooses among its cameras.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The files the script read (textures, models, shaders), for a host that reloads on a save.
+    pub fn files_read(&self) -> Vec<PathBuf> {
+        self.script.files_read()
+    }
+
     /// The running script, for a host that feeds it input.
     pub fn script_mut(&mut self) -> &mut Script {
         &mut self.script

@@ -1,5 +1,7 @@
 //! The winit application: one window, a frame per redraw (script update with the real `dt`, the
-//! camera, the renderer, present), input delivered to the script, the screenshot key, hot reload.
+//! camera, the panel's edits, the renderer, the panel, present), input delivered to the panel
+//! first and then to the camera and the script, the viewer's keys, screenshots, dropped files and
+//! hot reload.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -8,9 +10,13 @@ use std::time::Instant;
 use anyhow::Context;
 use glam::Vec3;
 use relief_core::camera::{Camera, Projection};
+use relief_core::material::SurfaceDetail;
 use relief_core::scene::Scene;
+use relief_render::renderer::render_list::DeferredFallback;
 use relief_render::target::COLOR_FORMAT;
-use relief_render::{FrameOptions, GpuContext, GpuScene, OffscreenTarget, Renderer, SurfaceTarget};
+use relief_render::{
+    FrameOptions, GpuContext, GpuScene, OffscreenTarget, Pipeline, RenderTarget, Renderer, SurfaceTarget, ViewMode,
+};
 use relief_script::{InputEvent, InputState};
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
@@ -19,9 +25,12 @@ use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
 use super::camera::{Fly, FlyKeys, Orbit};
+use super::gui::{Gui, Painted};
 use super::keys::{button_name, key_name};
 use super::reload::Watch;
-use crate::cli::ViewArgs;
+use super::tweaks::Tweaks;
+use super::ui::{self, PanelState, Request, Stats};
+use crate::cli::{Demo, ViewArgs};
 use crate::render::Source;
 use crate::render::frames::SceneSource;
 
@@ -46,6 +55,21 @@ impl CameraRig {
     fn grab(&mut self) -> Option<&mut Orbit> {
         self.user = true;
         self.orbit.as_mut()
+    }
+
+    /// Gives the camera back to the scene.
+    fn release(&mut self) {
+        self.user = false;
+        self.fly = None;
+    }
+
+    /// Frames the whole scene from where the user's orbit looks.
+    fn frame_scene(&mut self) {
+        let (bounds, fov) = (self.bounds, self.fov_y);
+        self.fly = None;
+        if let (Some(o), Some((lo, hi))) = (self.grab(), bounds) {
+            o.frame(lo, hi, fov);
+        }
     }
 
     fn radius(&self) -> f32 {
@@ -97,6 +121,7 @@ struct Running {
     gpu: Option<GpuScene>,
     /// For screenshots when the surface's format is not the PNG path's.
     shot: Option<(Renderer, Option<GpuScene>)>,
+    gui: Gui,
 }
 
 pub struct App<'a> {
@@ -110,7 +135,10 @@ pub struct App<'a> {
     input: InputState,
     events: Vec<InputEvent>,
     rig: CameraRig,
-    start: Instant,
+    /// Seconds of scene time: the real time since the source opened, less the time paused.
+    clock: f32,
+    /// F8: the clock stops and the script is not updated (input to it is dropped meanwhile).
+    paused: bool,
     last: Instant,
     frame: u32,
     cursor: (f32, f32),
@@ -126,14 +154,23 @@ pub struct App<'a> {
     timing: Option<(u32, Vec<f64>)>,
     /// Set once the timing is printed: the loop ends after this frame.
     done: bool,
+    /// What the window's title and messages call the scene.
+    scene_name: String,
+    panel: PanelState,
+    tweaks: Tweaks,
+    requests: Vec<Request>,
+    stats: Stats,
+    /// The last error of a reload, a script, or a dropped file, shown in the window until the
+    /// next good reload.
+    error: Option<String>,
+    /// The source a reload replaced, kept until the new one has drawn a frame: a reload whose
+    /// first frame fails (a custom shader that does not compile) goes back to it.
+    previous: Option<(Source, FrameOptions)>,
 }
 
 impl<'a> App<'a> {
     pub fn new(args: &'a ViewArgs, source: Source, options: FrameOptions, samples: u32) -> Self {
-        let watch = match (&source, &args.source.scene) {
-            (Source::Script(_), Some(path)) => Some(Watch::new(path)),
-            _ => None,
-        };
+        let watch = args.source.scene.as_ref().and_then(|path| watch_for(&source, path));
         let now = Instant::now();
         Self {
             args,
@@ -145,7 +182,8 @@ impl<'a> App<'a> {
             input: InputState::default(),
             events: Vec::new(),
             rig: CameraRig { user: false, orbit: None, fly: None, fov_y: DEFAULT_FOV_Y, bounds: None },
-            start: now,
+            clock: 0.0,
+            paused: false,
             last: now,
             frame: 0,
             cursor: (0.0, 0.0),
@@ -157,6 +195,13 @@ impl<'a> App<'a> {
             script_failed: false,
             timing: args.time_frames.map(|_| (WARM_UP_FRAMES, Vec::new())),
             done: false,
+            scene_name: args.source.scene.as_ref().map_or_else(|| "demo".into(), |p| p.display().to_string()),
+            panel: PanelState::new(!args.no_panel),
+            tweaks: Tweaks::default(),
+            requests: Vec::new(),
+            stats: Stats::default(),
+            error: None,
+            previous: None,
         }
     }
 
@@ -182,52 +227,116 @@ impl<'a> App<'a> {
         }
         let renderer = Renderer::new(&ctx, target.format(), target.sample_count());
         println!("relief view: {} ({:?}, {:?})", ctx.describe(), target.format(), target.present_mode());
-        Ok(Running { window, ctx, target, renderer, gpu: None, shot: None })
+        let gui = Gui::new(&window, &ctx, target.format());
+        self.stats.adapter = ctx.describe();
+        Ok(Running { window, ctx, target, renderer, gpu: None, shot: None, gui })
     }
 
     fn title(&self) -> String {
-        match &self.args.source.scene {
-            Some(p) => format!("relief view — {}", p.display()),
-            None => "relief view — demo".into(),
+        format!("relief view — {}", self.scene_name)
+    }
+
+    /// Makes `source` the one drawn, keeping the user's camera and edits; the old one is kept
+    /// until the new one has drawn a frame.
+    fn replace_source(&mut self, source: Source, options: FrameOptions) {
+        let old = std::mem::replace(&mut self.source, source);
+        let old_options = self.options;
+        if options.pipeline != self.options.pipeline {
+            self.set_pipeline(options.pipeline);
+        }
+        self.options = FrameOptions { pipeline: self.options.pipeline, ..options };
+        self.previous = Some((old, old_options));
+        self.script_failed = false;
+        self.clock = 0.0;
+        if let Some(r) = &mut self.running {
+            // The new world's meshes and materials are new: upload them afresh.
+            r.gpu = None;
+            if let Some((_, gpu)) = &mut r.shot {
+                *gpu = None;
+            }
         }
     }
 
-    /// Re-runs a saved script; a broken one is reported and the running one kept.
+    /// Draws with `pipeline` from the next frame, rebuilding the renderer when the sample count
+    /// changes (deferred draws without MSAA; forward gets `--msaa` back).
+    fn set_pipeline(&mut self, pipeline: Pipeline) {
+        let samples = match pipeline {
+            Pipeline::Deferred => 1,
+            Pipeline::Forward => self.args.gpu.samples(Pipeline::Forward),
+        };
+        if let Some(r) = &mut self.running
+            && samples != r.target.sample_count()
+        {
+            if let Err(e) = r.target.set_sample_count(&r.ctx, samples) {
+                self.error = Some(format!("cannot switch to {pipeline:?}: {e}"));
+                return;
+            }
+            r.renderer = Renderer::new(&r.ctx, r.target.format(), samples);
+            r.gpu = None;
+            r.shot = None;
+        }
+        self.samples = samples;
+        self.options.pipeline = pipeline;
+        println!("relief view: pipeline {}", pipeline_name(pipeline));
+    }
+
+    /// Opens a file dropped on the window (a model or a script) in place of the scene.
+    fn open_dropped(&mut self, path: PathBuf) {
+        let mut args = self.args.source.clone();
+        let is_script = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("lua"));
+        args.scene = Some(path.clone());
+        args.demo = Demo::Cubes;
+        args.lights = None;
+        if !is_script {
+            args.allow_path.clear();
+        }
+        let opened = crate::render::open_source(&args, 0.0, 60.0)
+            .and_then(|source| source.settings(self.args.look.frame_options(), &self.args.look).map(|o| (source, o)));
+        match opened {
+            Ok((source, options)) => {
+                self.replace_source(source, options);
+                // A different scene: its own camera and bounds, not the last one's.
+                self.previous = None;
+                self.rig.release();
+                self.rig.bounds = None;
+                self.watch = watch_for(&self.source, &path);
+                self.scene_name = path.display().to_string();
+                self.error = None;
+                if let Some(r) = &self.running {
+                    r.window.set_title(&self.title());
+                }
+                println!("relief view: opened {}", path.display());
+            }
+            Err(e) => {
+                let message = format!("cannot open {}: {e:#}", path.display());
+                eprintln!("relief: {message}");
+                self.error = Some(message);
+            }
+        }
+    }
+
+    /// Re-runs a saved script; a broken one is reported (in the window too) and the running one
+    /// kept.
     fn reload(&mut self) {
         let Some(path) = self.watch.as_ref().map(|w| w.path().to_path_buf()) else { return };
-        match crate::render::script::ScriptScene::load(&path, &self.args.source.allow_path, 60.0) {
-            Ok(scene) => {
-                let source = Source::Script(scene);
-                match source.settings(self.args.look.frame_options(), &self.args.look) {
-                    Ok(options) if options.pipeline == self.options.pipeline || self.samples == 1 => {
-                        self.options = options;
-                    }
-                    Ok(_) => eprintln!(
-                        "relief: the reloaded script's pipeline needs --msaa 1; keeping {:?}",
-                        self.options.pipeline
-                    ),
-                    Err(e) => {
-                        eprintln!(
-                            "relief: reload of {} failed, the last good version keeps running: {e:#}",
-                            path.display()
-                        );
-                        return;
-                    }
+        let loaded = crate::render::script::ScriptScene::load(&path, &self.args.source.allow_path, 60.0)
+            .map(Source::Script)
+            .and_then(|source| source.settings(self.args.look.frame_options(), &self.args.look).map(|o| (source, o)));
+        match loaded {
+            Ok((source, options)) => {
+                // The panel's choices outlive the script's own.
+                let kept = FrameOptions { pipeline: options.pipeline, ..self.options };
+                if let (Some(w), Source::Script(script)) = (&mut self.watch, &source) {
+                    w.also(script.files_read());
                 }
-                self.source = source;
-                self.script_failed = false;
-                self.start = Instant::now();
-                if let Some(r) = &mut self.running {
-                    // The new world's meshes and materials are new: upload them afresh.
-                    r.gpu = None;
-                    if let Some((_, gpu)) = &mut r.shot {
-                        *gpu = None;
-                    }
-                }
+                self.replace_source(source, kept);
+                self.error = None;
                 println!("relief view: reloaded {}", path.display());
             }
             Err(e) => {
-                eprintln!("relief: reload of {} failed, the last good version keeps running: {e:#}", path.display())
+                let message = format!("reload of {} failed: {e:#}", path.display());
+                eprintln!("relief: {message}, the last good version keeps running");
+                self.error = Some(message);
             }
         }
     }
@@ -240,13 +349,20 @@ impl<'a> App<'a> {
     /// One displayed frame.
     fn redraw(&mut self) -> anyhow::Result<()> {
         let now = Instant::now();
-        let dt = (now - self.last).as_secs_f32().min(MAX_DT);
+        let real_dt = (now - self.last).as_secs_f32();
+        let dt = real_dt.min(MAX_DT);
         self.last = now;
-        let t = (now - self.start).as_secs_f32();
+        self.panel.frame_time(real_dt * 1000.0);
         if self.watch.as_mut().is_some_and(|w| w.changed(now)) {
             self.reload();
         }
-        self.step_source(dt, t)?;
+        if self.paused {
+            self.events.clear();
+        } else {
+            self.clock += dt;
+            self.step_source(dt, self.clock)?;
+        }
+        let t = self.clock;
         let index = self.frame;
         self.frame = self.frame.wrapping_add(1);
         let mut scene = self.source.frame(index, t)?.scene.into_owned();
@@ -255,15 +371,51 @@ impl<'a> App<'a> {
         }
         let keys = if self.rig.fly.is_some() { self.fly_keys() } else { FlyKeys::default() };
         scene.camera = self.rig.resolve(&scene.camera, dt, keys);
+        let slots = self.tweaks.apply(&mut scene);
         let options = FrameOptions { time: t, ..self.options };
+        let cameras = self.source.camera_names();
+        let active_camera = self.source.camera();
         let Some(r) = &mut self.running else { return Ok(()) };
-        let gpu = match &mut r.gpu {
-            Some(g) => g,
-            None => r.gpu.insert(r.renderer.upload(&r.ctx, &scene)?),
-        };
         let started = Instant::now();
-        if let Some(frame) = r.target.acquire(&r.ctx)? {
-            r.renderer.render(&r.ctx, gpu, &scene, &frame, &options)?;
+        let drawn = draw(&r.ctx, &r.target, &mut r.renderer, &mut r.gpu, &scene, &options);
+        let frame = match drawn {
+            Ok(frame) => {
+                // The reloaded source drew: the one it replaced is no longer needed.
+                self.previous = None;
+                frame
+            }
+            Err(e) => match self.previous.take() {
+                Some((previous, previous_options)) => {
+                    let message = format!("{}: {e:#}", self.scene_name);
+                    eprintln!("relief: error: {message}; the last good version keeps running");
+                    self.error = Some(message);
+                    self.source = previous;
+                    self.options = previous_options;
+                    r.gpu = None;
+                    return Ok(());
+                }
+                None => return Err(e),
+            },
+        };
+        self.stats.size = r.target.size();
+        self.stats.samples = r.target.sample_count();
+        count(&mut self.stats, &scene, &r.renderer);
+        let painted = r.gui.run(&r.window, &r.ctx, |ctx| {
+            let controls =
+                ui::Controls { options: &mut self.options, tweaks: &mut self.tweaks, requests: &mut self.requests };
+            let shown = ui::Shown {
+                stats: &self.stats,
+                scene: &scene,
+                slots: &slots,
+                cameras: &cameras,
+                camera: active_camera,
+                user_camera: self.rig.user,
+                error: self.error.as_deref(),
+            };
+            ui::show(ctx, &mut self.panel, controls, &shown);
+        });
+        if let Some(frame) = frame {
+            r.gui.paint(&r.ctx, frame.format(), frame.output_view(), frame.size(), &painted)?;
             r.window.pre_present_notify();
             frame.present(&r.ctx);
             if self.timing.is_some() {
@@ -289,15 +441,36 @@ impl<'a> App<'a> {
                 self.done = true;
             }
         }
-        if std::mem::take(&mut self.screenshot) {
+        let last_frame = self.args.screenshot_frame == Some(index);
+        if std::mem::take(&mut self.screenshot) || last_frame {
             self.screenshots += 1;
             let path = self.args.screenshot_dir.join(format!("relief-view-{:04}.png", self.screenshots));
-            match screenshot(r, &scene, &options, &path) {
+            let panel = self.panel.shown.then_some(&painted);
+            match screenshot(r, &scene, &options, &path, self.args.screenshot_size, panel) {
                 Ok((w, h)) => println!("wrote {} ({w}×{h})", path.display()),
+                Err(e) if last_frame => return Err(e.context("the --screenshot-frame screenshot")),
                 Err(e) => eprintln!("relief: screenshot failed: {e:#}"),
             }
+            self.done |= last_frame;
+        }
+        for request in std::mem::take(&mut self.requests) {
+            self.request(request);
         }
         Ok(())
+    }
+
+    fn request(&mut self, request: Request) {
+        match request {
+            Request::Pipeline(p) => self.set_pipeline(p),
+            Request::Camera(i) => {
+                self.rig.release();
+                if let Err(e) = self.source.use_camera(i) {
+                    self.error = Some(format!("cannot use camera {i}: {e:#}"));
+                }
+            }
+            Request::ReleaseCamera => self.rig.release(),
+            Request::FrameScene => self.rig.frame_scene(),
+        }
     }
 
     /// Input events, then the source's update for this frame.
@@ -320,6 +493,7 @@ impl<'a> App<'a> {
                 if let Err(e) = result.and_then(|()| scene.step(dt, t)) {
                     eprintln!("relief: error: {e:#}");
                     eprintln!("relief: the script stops updating until it is saved again");
+                    self.error = Some(format!("{e:#}"));
                     self.script_failed = true;
                 }
                 Ok(())
@@ -332,20 +506,19 @@ impl<'a> App<'a> {
         if pressed && !repeat {
             match key {
                 Key::Named(NamedKey::Escape) => event_loop.exit(),
-                Key::Character(c) if c.eq_ignore_ascii_case("p") => self.screenshot = true,
-                Key::Character(c) if c.eq_ignore_ascii_case("f") => {
-                    let (bounds, fov) = (self.rig.bounds, self.rig.fov_y);
-                    self.rig.fly = None;
-                    if let (Some(o), Some((lo, hi))) = (self.rig.grab(), bounds) {
-                        o.frame(lo, hi, fov);
-                    }
+                Key::Named(NamedKey::Tab) => self.panel.shown = !self.panel.shown,
+                Key::Named(NamedKey::F1) => self.viewer_key("h"),
+                Key::Named(NamedKey::F2) => self.viewer_key("f2"),
+                Key::Named(NamedKey::F3) => self.viewer_key("f3"),
+                Key::Named(NamedKey::F4) => self.viewer_key("f4"),
+                Key::Named(NamedKey::F5) => self.viewer_key("f5"),
+                Key::Named(NamedKey::F6) => self.viewer_key("f6"),
+                Key::Named(NamedKey::F7) => self.viewer_key("f7"),
+                Key::Named(NamedKey::F8) => {
+                    self.paused = !self.paused;
+                    println!("relief view: {}", if self.paused { "paused" } else { "running" });
                 }
-                Key::Character(c) if c.eq_ignore_ascii_case("c") => {
-                    self.rig.fly = match self.rig.fly.take() {
-                        Some(_) => None,
-                        None => self.rig.grab().map(|o| Fly::from_orbit(o)),
-                    };
-                }
+                Key::Character(c) => self.viewer_key(&c.to_lowercase()),
                 _ => {}
             }
         }
@@ -356,6 +529,62 @@ impl<'a> App<'a> {
             let event = InputEvent::Key { key: name, pressed };
             self.input.apply(&event);
             self.events.push(event);
+        }
+    }
+
+    /// The viewer's own keys (see [`ui::KEYS`]), by their script name; they reach the script too.
+    /// The few letters are camera keys and P; what changes the picture is on F1–F7, which games
+    /// rarely use.
+    fn viewer_key(&mut self, key: &str) {
+        match key {
+            "p" => self.screenshot = true,
+            "f" => self.rig.frame_scene(),
+            "c" => {
+                self.rig.fly = match self.rig.fly.take() {
+                    Some(_) => None,
+                    None => self.rig.grab().map(|o| Fly::from_orbit(o)),
+                };
+            }
+            "r" => self.rig.release(),
+            "h" => self.panel.help = !self.panel.help,
+            "f2" => {
+                self.tweaks.normal_maps = !self.tweaks.normal_maps;
+                println!("relief view: normal maps {}", if self.tweaks.normal_maps { "on" } else { "off" });
+            }
+            "f3" => {
+                let all = SurfaceDetail::ALL;
+                let next = match self.tweaks.surface_detail {
+                    None => Some(all[0].1),
+                    Some(d) => all.iter().position(|(_, m)| *m == d).and_then(|i| all.get(i + 1)).map(|(_, m)| *m),
+                };
+                self.tweaks.surface_detail = next;
+                println!("relief view: height maps: {}", next.map_or("each material's own", SurfaceDetail::name));
+            }
+            "f4" => {
+                let all = ViewMode::ALL;
+                let i = all.iter().position(|(_, v)| *v == self.options.view).unwrap_or(0);
+                let (name, view) = all[(i + 1) % all.len()];
+                self.options.view = view;
+                println!("relief view: view {name}");
+            }
+            "f5" => {
+                let all = ui::SHADING;
+                let i = all.iter().position(|s| *s == self.options.shading_override).unwrap_or(0);
+                self.options.shading_override = all[(i + 1) % all.len()];
+                println!("relief view: shading {:?}", self.options.shading_override);
+            }
+            "f6" => self.requests.push(Request::Pipeline(match self.options.pipeline {
+                Pipeline::Forward => Pipeline::Deferred,
+                Pipeline::Deferred => Pipeline::Forward,
+            })),
+            "f7" => {
+                let n = self.source.camera_names().len();
+                if n > 0 {
+                    let next = self.source.camera().map_or(0, |i| (i + 1) % n);
+                    self.requests.push(Request::Camera(next));
+                }
+            }
+            _ => {}
         }
     }
 
@@ -392,6 +621,14 @@ impl<'a> App<'a> {
     }
 }
 
+/// A watch on a script and the files it read; `None` for other sources.
+fn watch_for(source: &Source, path: &std::path::Path) -> Option<Watch> {
+    let Source::Script(script) = source else { return None };
+    let mut watch = Watch::new(path);
+    watch.also(script.files_read());
+    Some(watch)
+}
+
 /// Frames of `--time-frames` left unmeasured first (pipelines compile, caches fill).
 const WARM_UP_FRAMES: u32 = 5;
 
@@ -420,9 +657,65 @@ fn time_offscreen(r: &mut Running, scene: &Scene, options: &FrameOptions, n: u32
     Ok(median(&times))
 }
 
-/// Draws `scene` again into an offscreen target of the window's size and writes it as a PNG.
-fn screenshot(r: &mut Running, scene: &Scene, options: &FrameOptions, path: &PathBuf) -> anyhow::Result<(u32, u32)> {
-    let (w, h) = r.target.size();
+/// Acquires the window's next texture and renders `scene` into it (uploading the scene first
+/// when it is new); `None` when the surface has no texture this frame.
+fn draw<'t>(
+    ctx: &GpuContext,
+    target: &'t SurfaceTarget,
+    renderer: &mut Renderer,
+    gpu: &mut Option<GpuScene>,
+    scene: &Scene,
+    options: &FrameOptions,
+) -> anyhow::Result<Option<relief_render::SurfaceFrame<'t>>> {
+    let gpu = match gpu {
+        Some(g) => g,
+        None => gpu.insert(renderer.upload(ctx, scene)?),
+    };
+    let Some(frame) = target.acquire(ctx)? else { return Ok(None) };
+    renderer.render(ctx, gpu, scene, &frame, options)?;
+    Ok(Some(frame))
+}
+
+/// The panel's counts for the frame just drawn: triangles as the scene's meshes have them (a
+/// displaced mesh counts before refinement), draw calls from the renderer's lists.
+fn count(stats: &mut Stats, scene: &Scene, renderer: &Renderer) {
+    stats.objects = scene.objects.len();
+    stats.lights = scene.lights.len();
+    stats.triangles =
+        scene.objects.iter().filter_map(|o| scene.meshes.get(o.mesh)).map(|m| (m.indices.len() / 3) as u64).sum();
+    if let Some((list, _)) = renderer.last_frame() {
+        let opaque = match list.pipeline {
+            // The G-buffer pass, the custom-shaded objects drawn forward, and one full-screen
+            // lighting draw.
+            Pipeline::Deferred => list.gbuffer.len() + list.custom_opaque.len() + 1,
+            Pipeline::Forward => list.opaque.len(),
+        };
+        stats.draw_calls = opaque + list.blended.len();
+        let why = list.fallback.map(|f| match f {
+            DeferredFallback::ViewNeedsForward(v) => format!("the {} view needs the forward pass", ui::view_name(v)),
+        });
+        stats.ran = Some((list.pipeline, why));
+    }
+}
+
+fn pipeline_name(p: Pipeline) -> &'static str {
+    match p {
+        Pipeline::Forward => "forward",
+        Pipeline::Deferred => "deferred",
+    }
+}
+
+/// Draws `scene` again offscreen and writes it as a PNG: at `size`, or at the window's size with
+/// the panel painted over it as the window shows it.
+fn screenshot(
+    r: &mut Running,
+    scene: &Scene,
+    options: &FrameOptions,
+    path: &PathBuf,
+    size: Option<(u32, u32)>,
+    panel: Option<&Painted>,
+) -> anyhow::Result<(u32, u32)> {
+    let (w, h) = size.unwrap_or_else(|| r.target.size());
     let target = OffscreenTarget::new(&r.ctx, w, h, r.target.sample_count())?;
     let (renderer, gpu) = if r.target.format() == COLOR_FORMAT {
         (&mut r.renderer, &mut r.gpu)
@@ -436,6 +729,9 @@ fn screenshot(r: &mut Running, scene: &Scene, options: &FrameOptions, path: &Pat
         None => gpu.insert(renderer.upload(&r.ctx, scene)?),
     };
     renderer.render(&r.ctx, gpu, scene, &target, options)?;
+    if let (Some(painted), None) = (panel, size) {
+        r.gui.paint(&r.ctx, COLOR_FORMAT, target.output_view(), (w, h), painted)?;
+    }
     let image = target.read_rgba8(&r.ctx)?;
     image.save(path).with_context(|| format!("writing {}", path.display()))?;
     Ok((w, h))
@@ -457,6 +753,12 @@ impl ApplicationHandler for App<'_> {
     }
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        // The panel sees every event first; what it uses (a click on it, typing in a field) goes
+        // no further, except releases, which must always end a drag and a held key.
+        let (panel_took, typing) = match &mut self.running {
+            Some(r) => (r.gui.on_event(&r.window, &event), r.gui.wants_keyboard()),
+            None => (false, false),
+        };
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(size) => {
@@ -470,11 +772,34 @@ impl ApplicationHandler for App<'_> {
             WindowEvent::Focused(false) => self.input.release_all(),
             WindowEvent::ModifiersChanged(m) => self.shift = m.state().shift_key(),
             WindowEvent::KeyboardInput { event, .. } => {
-                self.key(event_loop, &event.logical_key, event.state == ElementState::Pressed, event.repeat);
+                let pressed = event.state == ElementState::Pressed;
+                // egui takes Tab and the function keys for its focus moves; they stay the
+                // viewer's unless a text field is being typed in.
+                let ours = matches!(
+                    event.logical_key,
+                    Key::Named(
+                        NamedKey::Tab
+                            | NamedKey::F1
+                            | NamedKey::F2
+                            | NamedKey::F3
+                            | NamedKey::F4
+                            | NamedKey::F5
+                            | NamedKey::F6
+                            | NamedKey::F7
+                            | NamedKey::F8
+                    )
+                );
+                if !(pressed && (typing || (panel_took && !ours))) {
+                    self.key(event_loop, &event.logical_key, pressed, event.repeat);
+                }
             }
+            WindowEvent::DroppedFile(path) => self.open_dropped(path),
             WindowEvent::CursorMoved { position, .. } => self.mouse_moved(position.x as f32, position.y as f32),
             WindowEvent::MouseInput { state, button, .. } => {
                 let pressed = state == ElementState::Pressed;
+                if pressed && panel_took {
+                    return;
+                }
                 if pressed {
                     self.drag.get_or_insert(button);
                 } else if self.drag == Some(button) {
@@ -489,7 +814,8 @@ impl ApplicationHandler for App<'_> {
                     MouseScrollDelta::LineDelta(_, y) => y,
                     MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
                 };
-                if self.rig.fly.is_none()
+                if !panel_took
+                    && self.rig.fly.is_none()
                     && let Some(o) = self.rig.grab()
                 {
                     o.zoom(steps);

@@ -1,15 +1,20 @@
 //! `relief view`: a window drawn by the same renderer and scene sources as `relief render`, in real
-//! time. `app` is the winit application (events, the frame loop, screenshots, hot reload);
-//! `window` opens the GPU on the window's surface; `camera` holds the pure camera controllers,
-//! `keys` the names scripts see, `reload` the file watch.
+//! time. `app` is the winit application (events, the frame loop, screenshots, hot reload, dropped
+//! files); `window` opens the GPU on the window's surface; `camera` holds the pure camera
+//! controllers, `keys` the names scripts see, `reload` the file watch; `tweaks` is what the panel
+//! and keys change on top of each frame's scene, `ui` the panel (egui) over that data, and `gui`
+//! the egui glue (events in, triangles painted over the frame).
 //!
 //! This module owns the window and its input; it must not hold rendering logic (that is
 //! `relief-render`'s) nor scene building (that is `render`'s sources').
 
 mod app;
 mod camera;
+mod gui;
 mod keys;
 mod reload;
+mod tweaks;
+mod ui;
 mod window;
 
 use anyhow::{Context, bail};

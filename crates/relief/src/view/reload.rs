@@ -1,4 +1,5 @@
-//! Hot reload by polling a file's modification time: no watcher thread or dependency, and a save
+//! Hot reload by polling modification times: of the script, and of every file it read (textures,
+//! models, shaders), so saving any of them re-runs it. No watcher thread or dependency, and a save
 //! is seen within one poll interval.
 
 use std::path::{Path, PathBuf};
@@ -11,6 +12,8 @@ const POLL: Duration = Duration::from_millis(250);
 pub struct Watch {
     path: PathBuf,
     seen: Option<SystemTime>,
+    /// The files the script read, with the time each was last seen changed.
+    others: Vec<(PathBuf, Option<SystemTime>)>,
     next_poll: Instant,
 }
 
@@ -20,7 +23,13 @@ fn modified(path: &Path) -> Option<SystemTime> {
 
 impl Watch {
     pub fn new(path: &Path) -> Self {
-        Self { path: path.to_path_buf(), seen: modified(path), next_poll: Instant::now() + POLL }
+        Self { path: path.to_path_buf(), seen: modified(path), others: Vec::new(), next_poll: Instant::now() + POLL }
+    }
+
+    /// Also watches `files` (replacing the last list), as they are now.
+    pub fn also(&mut self, files: Vec<PathBuf>) {
+        self.others =
+            files.into_iter().filter(|f| *f != self.path).map(|f| (modified(&f), f)).map(|(t, f)| (f, t)).collect();
     }
 
     pub fn path(&self) -> &Path {
@@ -34,13 +43,23 @@ impl Watch {
             return false;
         }
         self.next_poll = now + POLL;
-        match modified(&self.path) {
-            Some(t) if Some(t) != self.seen => {
-                self.seen = Some(t);
-                true
-            }
-            _ => false,
+        let mut changed = see(&self.path, &mut self.seen);
+        for (path, seen) in &mut self.others {
+            // Every file is looked at, so one save is not reported again at the next poll.
+            changed |= see(path, seen);
         }
+        changed
+    }
+}
+
+/// Whether `path` has a modification time other than `seen`, which it then becomes.
+fn see(path: &Path, seen: &mut Option<SystemTime>) -> bool {
+    match modified(path) {
+        Some(t) if Some(t) != *seen => {
+            *seen = Some(t);
+            true
+        }
+        _ => false,
     }
 }
 
@@ -64,6 +83,31 @@ mod tests {
         assert!(!w.changed(Instant::now()), "before the poll interval");
         assert!(w.changed(later + POLL * 2));
         assert!(!w.changed(later + POLL * 4));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_save_of_a_file_the_script_read_is_seen_once() {
+        let dir = std::env::temp_dir().join(format!("relief-watch-also-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (script, shader) = (dir.join("scene.lua"), dir.join("water.wgsl"));
+        std::fs::write(&script, "a").unwrap();
+        std::fs::write(&shader, "b").unwrap();
+        let mut w = Watch::new(&script);
+        w.also(vec![shader.clone(), script.clone()]);
+        let mut at = Instant::now() + POLL * 2;
+        assert!(!w.changed(at));
+        let f = std::fs::File::options().write(true).open(&shader).unwrap();
+        f.set_modified(SystemTime::now() + Duration::from_secs(5)).unwrap();
+        at += POLL * 2;
+        assert!(w.changed(at), "the shader's save is seen");
+        at += POLL * 2;
+        assert!(!w.changed(at), "once");
+        w.also(Vec::new());
+        let f = std::fs::File::options().write(true).open(&shader).unwrap();
+        f.set_modified(SystemTime::now() + Duration::from_secs(10)).unwrap();
+        at += POLL * 2;
+        assert!(!w.changed(at), "a file no longer read is not watched");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
