@@ -193,6 +193,16 @@ pub struct Material {
     /// The height of a white texel above a black one, in the mesh's local units (so it scales
     /// with the object): bump slopes and parallax depth both follow from it.
     pub height_scale: f32,
+    /// Parallax self-shadowing: each light's contribution is attenuated where the height field
+    /// blocks the way from the marched point to the light (a march toward the light at the view
+    /// march's level of detail, with a narrow penumbra). Only the parallax methods have a point
+    /// to march from; bump and displacement ignore it. In deferred frames such a material is drawn
+    /// by the forward pass after the lighting pass (the lighting pass has no height texture).
+    pub parallax_shadows: bool,
+    /// Parallax depth offset: the fragment's depth is that of the point the parallax march found
+    /// (`frag_depth`), so the relief meets other geometry where its heights say. Costs early depth
+    /// testing for the objects that use it; only the parallax methods have a point to write.
+    pub parallax_depth_offset: bool,
     /// How many times [`SurfaceDetail::Displacement`] splits every triangle into four before
     /// moving its vertices (0 moves the mesh's own vertices only). The moved mesh is capped at
     /// [`crate::displacement::MAX_TRIANGLES`].
@@ -257,6 +267,8 @@ impl Default for Material {
             height_texture: None,
             surface_detail: SurfaceDetail::None,
             height_scale: 0.05,
+            parallax_shadows: false,
+            parallax_depth_offset: false,
             displacement_levels: 4,
             shading: ShadingModel::BlinnPhong,
             custom_shader: None,

@@ -149,7 +149,16 @@ fn every_module_parses_and_validates() {
             .unwrap_or_else(|e| panic!("WGSL module `{name}` fails validation:\n{}", e.emit_to_string(source)));
         // The renderer asks for these entry points by name; a rename would only fail at pipeline creation.
         let entries: &[&str] = if name.starts_with("forward") {
-            &["vs_tangent", "fs_tangent", "vs_world", "fs_world", "fs_gbuffer"]
+            &[
+                "vs_tangent",
+                "fs_tangent",
+                "vs_world",
+                "fs_world",
+                "fs_gbuffer",
+                "fs_tangent_depth",
+                "fs_world_depth",
+                "fs_gbuffer_depth",
+            ]
         } else if name.starts_with("deferred") {
             &["vs_fullscreen", "fs_deferred"]
         } else {

@@ -8,6 +8,12 @@
 @group(1) @binding(3) var gbuffer_unlit: texture_2d<f32>;
 @group(1) @binding(4) var gbuffer_depth: texture_2d<u32>;
 
+// The light loop's surface-detail hook: parallax self-shadowing needs the material's height
+// texture, so materials with it are drawn forward in deferred frames and nothing here is shadowed.
+fn detail_shadow(to_light_world: vec3<f32>) -> f32 {
+    return 1.0;
+}
+
 @vertex
 fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
     // One triangle that covers the screen: (-1,-1), (3,-1), (-1,3).

@@ -179,12 +179,14 @@ pub fn mesh_pipeline(
     })
 }
 
-/// The pipeline that fills the G-buffer from the forward module's world-space vertex stage.
+/// The pipeline that fills the G-buffer from the forward module's world-space vertex stage;
+/// with `depth_offset` (a parallax depth-offset variant), its fragments write their marched depth.
 pub fn gbuffer_pipeline(
     ctx: &GpuContext,
     layout: &wgpu::PipelineLayout,
     module: &wgpu::ShaderModule,
     double_sided: bool,
+    depth_offset: bool,
 ) -> wgpu::RenderPipeline {
     let targets: Vec<Option<wgpu::ColorTargetState>> = GBUFFER_FORMATS
         .iter()
@@ -197,7 +199,7 @@ pub fn gbuffer_pipeline(
         &MeshPipeline {
             label: "relief g-buffer",
             vertex_entry: "vs_world",
-            fragment_entry: "fs_gbuffer",
+            fragment_entry: if depth_offset { "fs_gbuffer_depth" } else { "fs_gbuffer" },
             targets: &targets,
             depth_write: true,
             sample_count: 1,

@@ -15,8 +15,34 @@ struct GBuffer {
     @location(4) depth: u32,
 };
 
+// fs_gbuffer's targets and the depth the PARALLAX_DEPTH variants write.
+struct GBufferWithDepth {
+    @location(0) albedo: vec4<f32>,
+    @location(1) normal: vec4<f32>,
+    @location(2) specular: vec4<f32>,
+    @location(3) unlit: vec4<f32>,
+    // The fragment's own depth still: the lighting pass lights the surface point the forward
+    // pass lights, and only the depth test sees the marched one.
+    @location(4) depth: u32,
+    @builtin(frag_depth) frag_depth: f32,
+};
+
 @fragment
 fn fs_gbuffer(in: WorldVarying, @builtin(front_facing) front: bool) -> GBuffer {
+    return gbuffer_surface(in, front);
+}
+
+@fragment
+fn fs_gbuffer_depth(in: WorldVarying, @builtin(front_facing) front: bool) -> GBufferWithDepth {
+    let g = gbuffer_surface(in, front);
+    return GBufferWithDepth(g.albedo, g.normal, g.specular, g.unlit, g.depth, gbuffer_frag_depth);
+}
+
+// The depth the last gbuffer_surface call found for its fragment (a private variable: GBuffer is
+// entry-point output and cannot carry a member without a location).
+var<private> gbuffer_frag_depth: f32;
+
+fn gbuffer_surface(in: WorldVarying, front: bool) -> GBuffer {
     let d = surface_derivatives(in.uv, in.uv1, in.position_world);
     let f = fragment_frame(in.n_world, in.t_world, front);
     let v = normalize(frame.camera_position.xyz - in.position_world);
@@ -40,5 +66,6 @@ fn fs_gbuffer(in: WorldVarying, @builtin(front_facing) front: bool) -> GBuffer {
         out.unlit = vec4<f32>(s.albedo.rgb, 1.0);
     }
     out.depth = bitcast<u32>(in.clip.z);
+    gbuffer_frag_depth = detail_frag_depth(in.position_world, v, detail, in.clip.z);
     return out;
 }

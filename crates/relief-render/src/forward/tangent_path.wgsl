@@ -43,7 +43,8 @@ fn interpolated_light_terms(
     }
     let light = frame.first_lights[i];
     let l = safe_normalize(interpolated * facing);
-    let factor = light_factor(light, light_vector_world(light, position_world));
+    let to_light = light_vector_world(light, position_world);
+    let factor = light_factor(light, to_light) * detail_shadow(to_light);
     return light_terms(light, shading_model(), n, l, v, factor, p);
 }
 
@@ -64,8 +65,7 @@ fn vs_tangent(v: VertexIn) -> TangentVarying {
     return out;
 }
 
-@fragment
-fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+fn shade_tangent(in: TangentVarying, front: bool) -> Shaded {
     let d = surface_derivatives(in.uv, in.uv1, in.position_world);
     // The thesis's fast case needs no per-fragment frame at all: a tangent-space map is used as read
     // and the light vectors arrive in tangent space. The frame is rebuilt only for object-space
@@ -81,7 +81,8 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
     if needs_frame {
         f = fragment_frame(in.n_world, in.t_world, front);
     }
-    let detail = parallax(in.uv, in.uv1, f.n, normalize(frame.camera_position.xyz - in.position_world), d);
+    let v_world = normalize(frame.camera_position.xyz - in.position_world);
+    let detail = parallax(in.uv, in.uv1, f.n, v_world, d);
     let s = sample_material(in.uv, in.uv1, in.color, detail.shift, d);
     if alpha_rejected(s.albedo.a) || detail.clipped {
         discard;
@@ -115,12 +116,27 @@ fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @locati
             let light = lights[i];
             let to_light = light_vector_world(light, in.position_world);
             let l = to_tangent * safe_normalize(to_light);
-            let terms = light_terms(light, model, n_tangent, l, v, light_factor(light, to_light), p);
+            let factor = light_factor(light, to_light) * detail_shadow(to_light);
+            let terms = light_terms(light, model, n_tangent, l, v, factor, p);
             acc.diffuse += terms.diffuse;
             acc.specular += terms.specular;
         }
     }
     let n_world = f.t * n_tangent.x + f.b * n_tangent.y + f.n * n_tangent.z;
     let color = view_color(VIEW, view_inputs(acc, s, n_world, f, in.uv + detail.shift));
-    return apply_custom(color, in.uv, in.position_world, normalize(n_world));
+    var out: Shaded;
+    out.color = apply_custom(color, in.uv, in.position_world, normalize(n_world));
+    out.depth = detail_frag_depth(in.position_world, v_world, detail, in.clip.z);
+    return out;
+}
+
+@fragment
+fn fs_tangent(in: TangentVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return shade_tangent(in, front).color;
+}
+
+@fragment
+fn fs_tangent_depth(in: TangentVarying, @builtin(front_facing) front: bool) -> ShadedWithDepth {
+    let shaded = shade_tangent(in, front);
+    return ShadedWithDepth(shaded.color, shaded.depth);
 }

@@ -12,7 +12,7 @@ use crate::gpu_types::{light_kind_code, normal_mode_code, shading_model_code, su
 
 /// The names of the constants a variant writes (not codes themselves, though `NORMAL_MODE` holds
 /// one).
-pub const VARIANT_CONSTANTS: [&str; 18] = [
+pub const VARIANT_CONSTANTS: [&str; 20] = [
     "VIEW",
     "CULLED",
     "UNROLLED_LIGHTS",
@@ -22,6 +22,8 @@ pub const VARIANT_CONSTANTS: [&str; 18] = [
     "TWO_CHANNEL_NORMALS",
     "SURFACE_DETAIL",
     "PARALLAX_CLIP",
+    "PARALLAX_SHADOWS",
+    "PARALLAX_DEPTH",
     "HAS_EMISSIVE_TEXTURE",
     "HAS_METALLIC_ROUGHNESS_TEXTURE",
     "HAS_OCCLUSION_TEXTURE",
@@ -65,6 +67,12 @@ pub struct MaterialVariant {
     /// Parallax on a height texture clamped in both directions: fragments whose marched UV
     /// leaves 0..1 are discarded, so quads and boxes show the relief's silhouette.
     pub parallax_clip: bool,
+    /// Parallax self-shadowing ([`Material::parallax_shadows`] on a parallax method): each light
+    /// is attenuated by a march toward it through the height field.
+    pub parallax_shadows: bool,
+    /// Parallax depth offset ([`Material::parallax_depth_offset`] on a parallax method): the
+    /// pipeline uses the `*_depth` fragment entry points, which write `frag_depth`.
+    pub parallax_depth: bool,
     /// The material has an emissive texture.
     pub emissive_texture: bool,
     /// The material has a metallic-roughness texture.
@@ -103,12 +111,16 @@ impl MaterialVariant {
             ),
         ];
         let uv_transforms = slots.iter().any(|(t, uv)| t.is_some() && (uv.set != 0 || !uv.is_identity()));
+        // Shadows and depth need the point a march found: bump has none.
+        let parallax = material.effective_surface_detail().per_pixel().is_parallax();
         Self {
             diffuse_texture: material.diffuse_texture.is_some(),
             normal_mode: normal_mode_code(normal_mode),
             two_channel_normals: normal_mode == NormalMapMode::TangentSpace && material.normal_two_channel,
             surface_detail: surface_detail_code(material.effective_surface_detail().per_pixel()),
             parallax_clip: false,
+            parallax_shadows: parallax && material.parallax_shadows,
+            parallax_depth: parallax && material.parallax_depth_offset,
             emissive_texture: material.emissive_texture.is_some(),
             metallic_roughness_texture: material.metallic_roughness_texture.is_some(),
             // Strength 0 makes the occlusion factor exactly 1 whatever the texel.
@@ -177,7 +189,8 @@ impl MaterialVariant {
     pub fn wgsl(&self) -> String {
         format!(
             "const HAS_DIFFUSE_TEXTURE: bool = {};\nconst NORMAL_MODE: u32 = {}u;\n\
-             const TWO_CHANNEL_NORMALS: bool = {};\nconst SURFACE_DETAIL: u32 = {}u;\nconst PARALLAX_CLIP: bool = {};\nconst HAS_EMISSIVE_TEXTURE: bool = {};\nconst HAS_METALLIC_ROUGHNESS_TEXTURE: bool = {};\n\
+             const TWO_CHANNEL_NORMALS: bool = {};\nconst SURFACE_DETAIL: u32 = {}u;\nconst PARALLAX_CLIP: bool = {};\n\
+             const PARALLAX_SHADOWS: bool = {};\nconst PARALLAX_DEPTH: bool = {};\nconst HAS_EMISSIVE_TEXTURE: bool = {};\nconst HAS_METALLIC_ROUGHNESS_TEXTURE: bool = {};\n\
              const HAS_OCCLUSION_TEXTURE: bool = {};\nconst AUTHORED_MODEL: u32 = {}u;\n\
              const SHADING_MODEL: u32 = {}u;\nconst UNLIT: bool = {};\nconst ALPHA_TEST: bool = {};\n\
              const UV_TRANSFORMS: bool = {};\nconst VERTEX_COLORS: bool = {};\n",
@@ -186,6 +199,8 @@ impl MaterialVariant {
             self.two_channel_normals,
             self.surface_detail,
             self.parallax_clip,
+            self.parallax_shadows,
+            self.parallax_depth,
             self.emissive_texture,
             self.metallic_roughness_texture,
             self.occlusion_texture,
@@ -216,6 +231,8 @@ impl MaterialVariant {
                             two_channel_normals: n == 1 && textures % 2 == 1,
                             surface_detail: 0,
                             parallax_clip: false,
+                            parallax_shadows: false,
+                            parallax_depth: false,
                             emissive_texture: textures & 2 != 0,
                             metallic_roughness_texture: textures & 4 != 0,
                             occlusion_texture: textures & 8 != 0,
@@ -243,6 +260,9 @@ impl MaterialVariant {
                     uv_transforms: d % 2 == 1,
                     two_channel_normals: n == 1 && d > 2,
                     parallax_clip: d > 1 && n == 0,
+                    // Shadows and depth offset on every parallax method, one normal mode each.
+                    parallax_shadows: d > 1 && n != 1,
+                    parallax_depth: d > 1 && n != 0,
                     ..Self::default()
                 });
             }

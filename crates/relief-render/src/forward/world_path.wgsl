@@ -33,8 +33,20 @@ fn fragment_frame(n_world: vec3<f32>, t_world: vec4<f32>, front: bool) -> Tangen
     return tangent_frame(n_geo, t_world.xyz, t_world.w);
 }
 
-@fragment
-fn fs_world(in: WorldVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+// A shaded fragment and the depth it is to have (detail_frag_depth).
+struct Shaded {
+    color: vec4<f32>,
+    depth: f32,
+};
+
+// A fragment that writes its depth: the PARALLAX_DEPTH variants' entry points (frag_depth turns
+// early depth testing off, so only they have it).
+struct ShadedWithDepth {
+    @location(0) color: vec4<f32>,
+    @builtin(frag_depth) depth: f32,
+};
+
+fn shade_world(in: WorldVarying, front: bool) -> Shaded {
     let d = surface_derivatives(in.uv, in.uv1, in.position_world);
     let f = fragment_frame(in.n_world, in.t_world, front);
     let v = normalize(frame.camera_position.xyz - in.position_world);
@@ -48,5 +60,19 @@ fn fs_world(in: WorldVarying, @builtin(front_facing) front: bool) -> @location(0
     let model = shading_model();
     let acc = light_all(in.clip.xy, in.position_world, identity, model, n, v, surface_of(s, model));
     let color = view_color(VIEW, view_inputs(acc, s, n, f, in.uv + detail.shift));
-    return apply_custom(color, in.uv, in.position_world, n);
+    var out: Shaded;
+    out.color = apply_custom(color, in.uv, in.position_world, n);
+    out.depth = detail_frag_depth(in.position_world, v, detail, in.clip.z);
+    return out;
+}
+
+@fragment
+fn fs_world(in: WorldVarying, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return shade_world(in, front).color;
+}
+
+@fragment
+fn fs_world_depth(in: WorldVarying, @builtin(front_facing) front: bool) -> ShadedWithDepth {
+    let shaded = shade_world(in, front);
+    return ShadedWithDepth(shaded.color, shaded.depth);
 }

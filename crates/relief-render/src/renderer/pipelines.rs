@@ -137,9 +137,12 @@ impl Renderer {
         }
         let module =
             Self::module(&mut self.modules, &self.custom_shaders, ctx, key.tangent_lights, key.shader, key.variant);
-        let (vs, fs) = match key.path {
-            NormalPath::TangentSpace => ("vs_tangent", "fs_tangent"),
-            NormalPath::WorldSpace => ("vs_world", "fs_world"),
+        // Only the depth-offset variants write frag_depth, which costs early depth testing.
+        let (vs, fs) = match (key.path, key.variant.material.parallax_depth) {
+            (NormalPath::TangentSpace, false) => ("vs_tangent", "fs_tangent"),
+            (NormalPath::TangentSpace, true) => ("vs_tangent", "fs_tangent_depth"),
+            (NormalPath::WorldSpace, false) => ("vs_world", "fs_world"),
+            (NormalPath::WorldSpace, true) => ("vs_world", "fs_world_depth"),
         };
         let blended = key.blended;
         let targets = [Some(wgpu::ColorTargetState {
@@ -195,7 +198,14 @@ impl Renderer {
                 // The G-buffer stage does not depend on the view or culling: one module per material.
                 let variant = ShaderVariant { frame: FrameVariant::default(), material: key.variant.material };
                 let module = Self::module(&mut self.modules, &self.custom_shaders, ctx, 1, 0, variant);
-                slot.insert(deferred::gbuffer_pipeline(ctx, &self.pipeline_layout, module, key.double_sided));
+                let depth_offset = key.variant.material.parallax_depth;
+                slot.insert(deferred::gbuffer_pipeline(
+                    ctx,
+                    &self.pipeline_layout,
+                    module,
+                    key.double_sided,
+                    depth_offset,
+                ));
             }
         }
         state

@@ -45,10 +45,13 @@ pub struct RenderList {
     pub fallback: Option<DeferredFallback>,
     /// Opaque objects in scene order (forward draws all of them in its opaque pass).
     pub opaque: Vec<usize>,
-    /// The opaque objects the G-buffer pass draws: those with the built-in shading.
+    /// The opaque objects the G-buffer pass draws: those with the built-in shading and no parallax
+    /// self-shadowing.
     pub gbuffer: Vec<usize>,
-    /// Opaque objects with a custom shader: in deferred frames they are drawn forward after the
-    /// lighting pass, depth-tested against the G-buffer's depth.
+    /// Opaque objects the G-buffer cannot hold: those with a custom shader, and those whose
+    /// material shadows itself by parallax (the lighting pass has no height texture to march). In
+    /// deferred frames they are drawn forward after the lighting pass, depth-tested against the
+    /// G-buffer's depth.
     pub custom_opaque: Vec<usize>,
     /// Blended objects, far to near (by their bounding-box centre's view depth).
     pub blended: Vec<usize>,
@@ -101,7 +104,8 @@ impl RenderList {
         let (mut blended, opaque): (Vec<usize>, Vec<usize>) = (0..scene.objects.len()).partition(|&i| keys[i].blended);
         // View space looks down −Z: the most negative z is the farthest, drawn first.
         blended.sort_by(|&a, &b| depth_of(a).total_cmp(&depth_of(b)));
-        let (custom_opaque, gbuffer): (Vec<usize>, Vec<usize>) = opaque.iter().partition(|&&i| keys[i].shader != 0);
+        let (custom_opaque, gbuffer): (Vec<usize>, Vec<usize>) =
+            opaque.iter().partition(|&&i| keys[i].shader != 0 || keys[i].variant.material.parallax_shadows);
         Self { pipeline, fallback, opaque, gbuffer, custom_opaque, blended, keys, frame }
     }
 }
@@ -167,6 +171,29 @@ mod tests {
         assert!(list.keys[2].blended && !list.keys[0].blended);
         assert_eq!(list.keys[5].shader, 7);
         assert_eq!(list.fallback, None);
+    }
+
+    #[test]
+    fn self_shadowing_parallax_leaves_the_gbuffer_and_depth_offset_stays() {
+        let mut scene = scene();
+        let parallax = Material {
+            height_texture: Some(0),
+            surface_detail: relief_core::SurfaceDetail::ParallaxOcclusion,
+            ..Material::default()
+        };
+        let shadowed = Material { parallax_shadows: true, ..parallax.clone() };
+        let offset = Material { parallax_depth_offset: true, ..parallax };
+        for m in [shadowed, offset] {
+            scene.materials.push(m);
+            scene.objects.push(Object::new(0, scene.materials.len() - 1, Mat4::IDENTITY));
+        }
+        let shaders = vec![0; scene.materials.len()];
+        let options = FrameOptions { pipeline: Pipeline::Deferred, ..FrameOptions::default() };
+        let list = RenderList::build(&scene, &options, &centers(&scene), &shaders);
+        assert_eq!(list.custom_opaque, vec![6], "the lighting pass cannot march a height texture");
+        assert_eq!(list.gbuffer, vec![0, 1, 5, 7], "a depth offset is the G-buffer pass's to write");
+        assert!(list.keys[6].variant.material.parallax_shadows && !list.keys[6].variant.material.parallax_depth);
+        assert!(list.keys[7].variant.material.parallax_depth && !list.keys[7].variant.material.parallax_shadows);
     }
 
     #[test]

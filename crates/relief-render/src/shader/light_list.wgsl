@@ -1,5 +1,9 @@
 // The frame's bindings (group 0, shared by every drawing pass) and the light loop: every light, or
 // with culling on, the list of the cluster a pixel falls in.
+//
+// The one thing the loop asks of the pass that includes it: `fn detail_shadow(to_light_world:
+// vec3<f32>) -> f32`, how much of a light reaches the pixel past its own surface detail (the
+// draw passes' parallax self-shadowing, forward/surface_detail.wgsl; 1 in deferred lighting).
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -63,7 +67,7 @@ fn add_light(
         return;
     }
     let l = space_from_world * safe_normalize(to_light);
-    let t = light_terms(light, model, n, l, v, factor, p);
+    let t = light_terms(light, model, n, l, v, factor * detail_shadow(to_light), p);
     (*acc).diffuse += t.diffuse;
     (*acc).specular += t.specular;
 }

@@ -11,7 +11,8 @@ pub const COLOUR: &str = include_str!("colour.wgsl");
 pub const NORMALS: &str = include_str!("normals.wgsl");
 /// One light at one point: reflection models, attenuation, the light vector.
 pub const LIGHTING: &str = include_str!("lighting.wgsl");
-/// The frame's bindings (group 0) and the loop over a pixel's lights.
+/// The frame's bindings (group 0) and the loop over a pixel's lights; the pass supplies
+/// `detail_shadow`, the one function the loop calls that the library does not define.
 pub const LIGHT_LIST: &str = include_str!("light_list.wgsl");
 /// The debug-view switch.
 pub const DEBUG_VIEW: &str = include_str!("debug_view.wgsl");
