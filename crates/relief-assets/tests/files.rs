@@ -882,11 +882,12 @@ fn a_height_map_comes_from_the_material_extras_and_anything_malformed_is_a_warni
         )],
         ..Quad::default()
     };
-    let quad = with(r#"{"relief_height":{"index":0,"scale":0.02,"method":"relief"}}"#);
+    let quad = with(r#"{"relief_height":{"index":0,"scale":0.02,"method":"relief","shadows":true}}"#);
     let imported = import(quad.write_gltf(&dir, "height.gltf")).unwrap();
     assert!(imported.warnings.is_empty(), "{:?}", imported.warnings);
     let m = &imported.materials[0];
     assert_eq!((m.height_scale, m.surface_detail), (0.02, SurfaceDetail::Relief));
+    assert!(m.parallax_shadows && !m.parallax_depth_offset, "shadows as written, depth offset by default off");
     let height = &imported.textures[m.height_texture.unwrap()];
     assert_eq!(height.color_space, ColorSpace::Linear, "heights are data, not colour");
     assert_eq!(m.height_texture, m.normal_texture, "one linear texture for both uses of image 0");

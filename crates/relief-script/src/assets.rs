@@ -36,6 +36,8 @@ pub(crate) const MATERIAL_FIELDS: &[&str] = &[
     "height_scale",
     "displacement_levels",
     "surface_detail",
+    "parallax_shadows",
+    "parallax_depth_offset",
     "shading",
     "shader",
     "metallic",
@@ -137,12 +139,16 @@ pub(crate) fn set_material_field(
             let names = SurfaceDetail::ALL.map(|(name, _)| name);
             m.surface_detail = SurfaceDetail::parse(word(value, field, &names)?).unwrap_or_default();
         }
-        "normal_green_down" | "unlit" | "normal_two_channel" => match value {
-            LuaValue::Boolean(b) if field == "unlit" => m.unlit = *b,
-            LuaValue::Boolean(b) if field == "normal_two_channel" => m.normal_two_channel = *b,
-            LuaValue::Boolean(b) => m.normal_green_down = *b,
-            other => return Err(format!("material `{field}` must be true or false, not a {}", type_name(other))),
-        },
+        "normal_green_down" | "unlit" | "normal_two_channel" | "parallax_shadows" | "parallax_depth_offset" => {
+            match value {
+                LuaValue::Boolean(b) if field == "unlit" => m.unlit = *b,
+                LuaValue::Boolean(b) if field == "normal_two_channel" => m.normal_two_channel = *b,
+                LuaValue::Boolean(b) if field == "parallax_shadows" => m.parallax_shadows = *b,
+                LuaValue::Boolean(b) if field == "parallax_depth_offset" => m.parallax_depth_offset = *b,
+                LuaValue::Boolean(b) => m.normal_green_down = *b,
+                other => return Err(format!("material `{field}` must be true or false, not a {}", type_name(other))),
+            }
+        }
         "shader" => {
             m.custom_shader = match value {
                 LuaValue::Nil => None,
@@ -190,6 +196,8 @@ fn get_material_field(lua: &Lua, m: &Material, field: &str) -> mlua::Result<LuaV
         "height_scale" => Ok(LuaValue::Number(m.height_scale as f64)),
         "displacement_levels" => Ok(LuaValue::Number(f64::from(m.displacement_levels))),
         "surface_detail" => s(m.surface_detail.name()),
+        "parallax_shadows" => Ok(LuaValue::Boolean(m.parallax_shadows)),
+        "parallax_depth_offset" => Ok(LuaValue::Boolean(m.parallax_depth_offset)),
         "unlit" => Ok(LuaValue::Boolean(m.unlit)),
         "shader" => match &m.custom_shader {
             Some(source) => s(source),

@@ -16,9 +16,14 @@ fn height_fields_are_set_and_read_and_bad_values_name_the_choices() {
         local m = relief.material{ height_texture = h, height_scale = 0.02, surface_detail = "relief" }
         assert(m.surface_detail == "relief" and math.abs(m.height_scale - 0.02) < 1e-6)
         assert(m.height_texture ~= nil and m.normal_two_channel == false)
+        assert(m.parallax_shadows == false and m.parallax_depth_offset == false, "both off by default")
+        local both = relief.material{ height_texture = h, surface_detail = "relief", parallax_shadows = true }
+        both.parallax_depth_offset = true
+        assert(both.parallax_shadows and both.parallax_depth_offset)
         m.surface_detail = "bump"
         m.normal_two_channel = true
         relief.model{ mesh = relief.mesh.cube(1), material = m }
+        relief.model{ mesh = relief.mesh.cube(1), material = both }
         "#,
     );
     let _script = script.unwrap();
@@ -26,6 +31,11 @@ fn height_fields_are_set_and_read_and_bad_values_name_the_choices() {
     let m = &scene.materials[scene.objects[0].material];
     assert_eq!(m.surface_detail, SurfaceDetail::Bump);
     assert!((m.height_scale - 0.02).abs() < 1e-6 && m.normal_two_channel && m.height_texture.is_some());
+    assert!(!m.parallax_shadows && !m.parallax_depth_offset);
+    let both = &scene.materials[scene.objects[1].material];
+    assert!(both.parallax_shadows && both.parallax_depth_offset && both.surface_detail == SurfaceDetail::Relief);
+    let (_, text) = failure("bad-shadows", "relief.material{ parallax_shadows = 1 }\n");
+    assert!(text.contains("scene.lua:1:") && text.contains("`parallax_shadows` must be true or false"), "{text}");
     let (_, text) = failure("bad-detail", "local m = relief.material{}\nm.surface_detail = 'pom'\n");
     assert!(
         text.contains("scene.lua:2:")

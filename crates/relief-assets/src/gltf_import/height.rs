@@ -2,12 +2,15 @@
 //! `KHR_parallax_mapping` was closed), so Relief reads one written as
 //!
 //! ```json
-//! "extras": { "relief_height": { "index": 3, "scale": 0.02, "method": "parallax-occlusion" } }
+//! "extras": { "relief_height": { "index": 3, "scale": 0.02, "method": "parallax-occlusion",
+//!                                 "shadows": true, "depth_offset": true } }
 //! ```
 //!
 //! `index` is a texture of the file (read linear, red channel, white high); `scale` is the height of
 //! white above black in the mesh's units (default 0.05); `method` is a
-//! [`SurfaceDetail`] name (default `"parallax-occlusion"`). Anything malformed is a warning and the
+//! [`SurfaceDetail`] name (default `"parallax-occlusion"`); `shadows` and `depth_offset` (booleans,
+//! default false) are [`relief_core::Material::parallax_shadows`] and
+//! [`relief_core::Material::parallax_depth_offset`]. Anything malformed is a warning and the
 //! height map (or the malformed member alone, where the rest is usable) is ignored: a model always
 //! imports, as it would without the extra.
 
@@ -24,7 +27,14 @@ pub(super) struct HeightExtra {
     pub texture: usize,
     pub scale: f32,
     pub method: SurfaceDetail,
+    /// Parallax self-shadowing.
+    pub shadows: bool,
+    /// Parallax depth offset.
+    pub depth_offset: bool,
 }
+
+/// The members of `relief_height`.
+const MEMBERS: [&str; 5] = ["index", "scale", "method", "shadows", "depth_offset"];
 
 /// The material's `relief_height`, if it has a usable one, and a warning for each thing wrong with
 /// it (`what` names the material in them). `texture_count` is the file's number of textures.
@@ -42,9 +52,9 @@ pub(super) fn parse(extras: Option<&str>, texture_count: usize, what: &str) -> (
         warnings.push(format!("{what}: extras.{KEY} must be an object {{\"index\": N, \"scale\": S}}; ignored"));
         return (None, warnings);
     };
-    for key in entry.keys().filter(|k| !["index", "scale", "method"].contains(&k.as_str())) {
+    for key in entry.keys().filter(|k| !MEMBERS.contains(&k.as_str())) {
         warnings
-            .push(format!("{what}: extras.{KEY}.{key} is not a member Relief reads (index, scale, method); ignored"));
+            .push(format!("{what}: extras.{KEY}.{key} is not a member Relief reads ({}); ignored", MEMBERS.join(", ")));
     }
     let texture = match entry.get("index").map(|i| (i, i.as_u64())) {
         Some((_, Some(i))) if (i as usize) < texture_count => i as usize,
@@ -91,12 +101,25 @@ pub(super) fn parse(extras: Option<&str>, texture_count: usize, what: &str) -> (
             }
         },
     };
-    (Some(HeightExtra { texture, scale, method }), warnings)
+    let mut flag = |name: &str| match entry.get(name) {
+        None => false,
+        Some(Value::Bool(b)) => *b,
+        Some(other) => {
+            warnings.push(format!("{what}: extras.{KEY}.{name} must be true or false, not {other}; false is used"));
+            false
+        }
+    };
+    let (shadows, depth_offset) = (flag("shadows"), flag("depth_offset"));
+    (Some(HeightExtra { texture, scale, method, shadows, depth_offset }), warnings)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn extra(texture: usize, scale: f32, method: SurfaceDetail) -> HeightExtra {
+        HeightExtra { texture, scale, method, shadows: false, depth_offset: false }
+    }
 
     fn p(json: &str) -> (Option<HeightExtra>, Vec<String>) {
         parse(Some(json), 4, "m.gltf: material `wall`")
@@ -105,10 +128,15 @@ mod tests {
     #[test]
     fn a_well_formed_extra_gives_its_texture_scale_and_method() {
         let (h, w) = p(r#"{"relief_height": {"index": 2, "scale": 0.125, "method": "relief"}}"#);
-        assert_eq!(h, Some(HeightExtra { texture: 2, scale: 0.125, method: SurfaceDetail::Relief }));
+        assert_eq!(h, Some(extra(2, 0.125, SurfaceDetail::Relief)));
         assert!(w.is_empty(), "{w:?}");
         let (h, w) = p(r#"{"relief_height": {"index": 0}, "other_tool": 7}"#);
-        assert_eq!(h, Some(HeightExtra { texture: 0, scale: 0.05, method: SurfaceDetail::ParallaxOcclusion }));
+        assert_eq!(h, Some(extra(0, 0.05, SurfaceDetail::ParallaxOcclusion)));
+        assert!(w.is_empty(), "{w:?}");
+        let (h, w) = p(r#"{"relief_height": {"index": 1, "shadows": true, "depth_offset": true}}"#);
+        let both =
+            HeightExtra { shadows: true, depth_offset: true, ..extra(1, 0.05, SurfaceDetail::ParallaxOcclusion) };
+        assert_eq!(h, Some(both));
         assert!(w.is_empty(), "{w:?}");
     }
 
@@ -121,7 +149,7 @@ mod tests {
 
     #[test]
     fn malformed_extras_warn_and_keep_what_is_usable() {
-        let cases: [(&str, Option<HeightExtra>, &str); 7] = [
+        let cases: [(&str, Option<HeightExtra>, &str); 9] = [
             (r#"{"relief_height": 3}"#, None, "must be an object"),
             (r#"{"relief_height": {"scale": 1}}"#, None, "has no index"),
             (r#"{"relief_height": {"index": 4}}"#, None, "index 4 names no texture (the file has 4)"),
@@ -129,13 +157,23 @@ mod tests {
             (r#"{"relief_height": {"index": 1.5}}"#, None, "index must be a texture index"),
             (
                 r#"{"relief_height": {"index": 1, "scale": "big"}}"#,
-                Some(HeightExtra { texture: 1, scale: 0.05, method: SurfaceDetail::ParallaxOcclusion }),
+                Some(extra(1, 0.05, SurfaceDetail::ParallaxOcclusion)),
                 "scale must be a finite number",
             ),
             (
                 r#"{"relief_height": {"index": 1, "method": "pom", "size": 2}}"#,
-                Some(HeightExtra { texture: 1, scale: 0.05, method: SurfaceDetail::ParallaxOcclusion }),
+                Some(extra(1, 0.05, SurfaceDetail::ParallaxOcclusion)),
                 "method \"pom\" is not one of none, bump",
+            ),
+            (
+                r#"{"relief_height": {"index": 1, "shadows": "yes", "depth_offset": true}}"#,
+                Some(HeightExtra { depth_offset: true, ..extra(1, 0.05, SurfaceDetail::ParallaxOcclusion) }),
+                "shadows must be true or false, not \"yes\"; false is used",
+            ),
+            (
+                r#"{"relief_height": {"index": 1, "depth_offset": 1}}"#,
+                Some(extra(1, 0.05, SurfaceDetail::ParallaxOcclusion)),
+                "depth_offset must be true or false, not 1",
             ),
         ];
         for (json, expected, needle) in cases {

@@ -270,6 +270,8 @@ impl Importer {
             out.height_texture = Some(self.texture(document, &texture, ColorSpace::Linear, "height", &name));
             out.height_scale = h.scale;
             out.surface_detail = h.method;
+            out.parallax_shadows = h.shadows;
+            out.parallax_depth_offset = h.depth_offset;
         }
         out.alpha_mode = match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
