@@ -50,17 +50,21 @@ enum Method {
     Bump,
     ParallaxOffset,
     ParallaxOcclusion,
+    ParallaxOcclusionShadows,
     Relief,
     Flat,
 }
 
-const METHODS: [(Method, &str); 8] = [
+const METHODS: [(Method, &str); 9] = [
     (Method::Displaced, "displaced geometry (reference)"),
     (Method::NormalMap, "normal map (height-to-normal)"),
     (Method::BakedNormalMap, "normal map (bake of the displaced mesh)"),
     (Method::Bump, "bump (surface gradient)"),
     (Method::ParallaxOffset, "parallax offset"),
     (Method::ParallaxOcclusion, "parallax occlusion"),
+    // What self-shadowing costs: the reference casts no shadows, so its FLIP column also shows
+    // what the shadows change.
+    (Method::ParallaxOcclusionShadows, "parallax occlusion + self-shadowing"),
     (Method::Relief, "relief mapping"),
     (Method::Flat, "flat (no detail)"),
 ];
@@ -129,6 +133,9 @@ fn material_for(method: Method, height: usize, normal: usize) -> Material {
         Method::Bump => with_height(SurfaceDetail::Bump),
         Method::ParallaxOffset => with_height(SurfaceDetail::ParallaxOffset),
         Method::ParallaxOcclusion => with_height(SurfaceDetail::ParallaxOcclusion),
+        Method::ParallaxOcclusionShadows => {
+            Material { parallax_shadows: true, ..with_height(SurfaceDetail::ParallaxOcclusion) }
+        }
         Method::Relief => with_height(SurfaceDetail::Relief),
     }
 }
