@@ -396,6 +396,51 @@ fn saving_the_script_reloads_it_and_a_broken_edit_keeps_the_last_good_one() {
     assert!(g > 100 && r < 30 && b < 30, "the window keeps drawing the scene: {:?}", [r, g, b]);
 }
 
+fn tint(channel: &str) -> String {
+    format!("fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32> {{ return vec4<f32>({channel}, 1.0); }}\n")
+}
+
+/// Saving a WGSL file the script loaded (`relief.shader.load`) rebuilds the material's pipeline;
+/// a shader that does not compile shows its error in the window and the last good one keeps
+/// being drawn; fixing it again takes.
+#[test]
+fn saving_a_loaded_shader_rebuilds_it_and_a_broken_one_keeps_the_last_good_one() {
+    let test = "view::saving_a_loaded_shader_rebuilds_it_and_a_broken_one_keeps_the_last_good_one";
+    if !tools(test) {
+        return;
+    }
+    let display = Display::start(display_number(8));
+    let dir = temp_dir("shader");
+    let (script, shader) = (dir.join("scene.lua"), dir.join("tint.wgsl"));
+    std::fs::write(&shader, tint("color.r, 0.0, 0.0")).unwrap();
+    let scene = lit_quad("rgb(1, 1, 1)").replace(
+        "material = relief.material{ diffuse = rgb(1, 1, 1) }",
+        "material = relief.material{ diffuse = rgb(1, 1, 1), shader = relief.shader.load('tint.wgsl') }",
+    );
+    assert!(scene.contains("shader.load"), "{scene}");
+    std::fs::write(&script, scene).unwrap();
+    let mut viewer = Viewer::start(&display, &dir, &[script.to_str().unwrap(), "--backend", "gl"]);
+    let [r, g, b] = centre(&viewer.screenshot());
+    assert!(r > 100 && g < 30 && b < 30, "the red tint first: {:?}", [r, g, b]);
+
+    std::fs::write(&shader, tint("0.0, color.g, 0.0")).unwrap();
+    viewer.wait_for("relief view: reloaded");
+    let [r, g, b] = centre(&viewer.screenshot());
+    assert!(g > 100 && r < 30 && b < 30, "the saved shader is drawn: {:?}", [r, g, b]);
+
+    std::fs::write(&shader, "fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32> { return oops; }\n")
+        .unwrap();
+    let error = viewer.wait_for("relief: error (the last good version keeps running):");
+    assert!(error.contains("`oops`") && error.contains("line 1, column 73 of the shader"), "{error}");
+    let [r, g, b] = centre(&viewer.screenshot());
+    assert!(g > 100 && r < 30 && b < 30, "the last good shader keeps being drawn: {:?}", [r, g, b]);
+
+    std::fs::write(&shader, tint("0.0, 0.0, color.b")).unwrap();
+    viewer.wait_for("relief view: reloaded");
+    let [r, g, b] = centre(&viewer.screenshot());
+    assert!(b > 100 && r < 30 && g < 30, "the fixed shader is drawn: {:?}", [r, g, b]);
+}
+
 /// F2 turns normal maps off: in what the X server shows, the right (normal-mapped) cube changes
 /// and the left (diffuse-only) one does not; and the window shows what P writes.
 fn normal_maps_key_changes_the_right_cube_only(backend: &str, offset: u32) {

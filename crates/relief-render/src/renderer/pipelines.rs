@@ -25,6 +25,21 @@ fn shader_id(source: &str) -> u64 {
 /// A custom shader may use only what the engine passes it (`CustomInput`, the frame and material
 /// it can read): a resource of its own would pass naga but not match the engine's pipeline layout,
 /// which wgpu reports by panicking, and an entry point of its own would never run. Both are refused
+
+/// "line L, column C of the shader: " for a naga error at `location` in `full` when it falls in
+/// the material's own source (which `full` holds verbatim), so the author finds it in their file;
+/// empty otherwise.
+fn custom_line(full: &str, custom: &str, location: Option<wgpu::naga::SourceLocation>) -> String {
+    let (Some(location), Some(start)) = (location, full.find(custom)) else { return String::new() };
+    let end = start + custom.len();
+    let offset = location.offset as usize;
+    if offset < start || offset >= end {
+        return String::new();
+    }
+    let line = custom[..offset - start].matches('\n').count() + 1;
+    format!("line {line}, column {} of the shader: ", location.line_position)
+}
+
 /// here, naming the material and the declaration.
 fn refuse_own_resources(material: usize, module: &wgpu::naga::Module) -> Result<(), RenderError> {
     use std::sync::OnceLock;
@@ -117,14 +132,20 @@ impl Renderer {
         // Checked once, in the default variant: the variant constants do not change what the
         // custom function may use.
         let full = forward::forward_source_with(8, source, &ShaderVariant::default());
-        let module = wgpu::naga::front::wgsl::parse_str(&full)
-            .map_err(|e| RenderError::Shader { material, message: e.emit_to_string(&full) })?;
+        let at = |location: Option<wgpu::naga::SourceLocation>| custom_line(&full, source, location);
+        let module = wgpu::naga::front::wgsl::parse_str(&full).map_err(|e| RenderError::Shader {
+            material,
+            message: format!("{}{}", at(e.location(&full)), e.emit_to_string(&full)),
+        })?;
         wgpu::naga::valid::Validator::new(
             wgpu::naga::valid::ValidationFlags::all(),
             wgpu::naga::valid::Capabilities::default(),
         )
         .validate(&module)
-        .map_err(|e| RenderError::Shader { material, message: e.emit_to_string(&full) })?;
+        .map_err(|e| RenderError::Shader {
+            material,
+            message: format!("{}{}", at(e.location(&full)), e.emit_to_string(&full)),
+        })?;
         refuse_own_resources(material, &module)?;
         self.custom_shaders.insert(id, source.clone());
         Ok(id)

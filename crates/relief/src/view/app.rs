@@ -387,7 +387,7 @@ impl<'a> App<'a> {
             Err(e) => match self.previous.take() {
                 Some((previous, previous_options)) => {
                     let message = format!("{}: {e:#}", self.scene_name);
-                    eprintln!("relief: error: {message}; the last good version keeps running");
+                    eprintln!("relief: error (the last good version keeps running): {message}");
                     self.error = Some(message);
                     self.source = previous;
                     self.options = previous_options;
