@@ -200,7 +200,9 @@ fn a_broken_custom_shader_is_an_error_naming_the_material() {
         materials: vec![
             Material::default(),
             Material {
-                custom_shader: Some("fn custom_shade(color: vec4<f32>) -> f32 { return oops; }".into()),
+                custom_shader: Some(
+                    "// a comment\nfn custom_shade(color: vec4<f32>) -> f32 {\n    return oops;\n}".into(),
+                ),
                 ..Material::default()
             },
         ],
@@ -214,6 +216,7 @@ fn a_broken_custom_shader_is_an_error_naming_the_material() {
     let err = renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap_err().to_string();
     assert!(err.contains("material 1") && err.contains("custom shader"), "{err}");
     assert!(err.contains("oops"), "naga's message points at the problem: {err}");
+    assert!(err.contains("line 3, column 12 of the shader"), "and where in the material's own source: {err}");
 }
 
 /// One quad with `source` as its material's custom shader, rendered once: the frame's result.
