@@ -74,6 +74,11 @@ pub struct ViewArgs {
     /// Folder the screenshot key (P) writes relief-view-NNNN.png files to.
     #[arg(long, value_name = "DIR", default_value = ".")]
     pub screenshot_dir: PathBuf,
+    /// Read the engine's own WGSL from relief-render's source tree (the one this binary was built
+    /// from, or DIR, a copy of its `src` folder) and rebuild the pipelines when a file is saved; a
+    /// file that does not compile shows its error and the last good shaders keep drawing.
+    #[arg(long, value_name = "DIR", num_args = 0..=1, default_missing_value = "")]
+    pub dev: Option<PathBuf>,
     /// Start with the panel hidden (Tab shows it).
     #[arg(long)]
     pub no_panel: bool,

@@ -441,6 +441,57 @@ fn saving_a_loaded_shader_rebuilds_it_and_a_broken_one_keeps_the_last_good_one()
     assert!(b > 100 && r < 30 && g < 30, "the fixed shader is drawn: {:?}", [r, g, b]);
 }
 
+/// `--dev DIR` reads the engine's WGSL from DIR (here a copy of relief-render's `src`): a saved
+/// edit rebuilds the pipelines, a broken one shows its error and the last good shaders keep
+/// drawing.
+#[test]
+fn dev_mode_rebuilds_the_engine_shaders_on_save_and_keeps_the_last_good_ones() {
+    let test = "view::dev_mode_rebuilds_the_engine_shaders_on_save_and_keeps_the_last_good_ones";
+    if !tools(test) {
+        return;
+    }
+    let display = Display::start(display_number(9));
+    let dir = temp_dir("dev");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../relief-render/src");
+    let copy = dir.join("src");
+    for folder in ["shader", "forward", "deferred", "cull"] {
+        std::fs::create_dir_all(copy.join(folder)).unwrap();
+        for entry in std::fs::read_dir(src.join(folder)).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "wgsl") {
+                std::fs::copy(&path, copy.join(folder).join(path.file_name().unwrap())).unwrap();
+            }
+        }
+    }
+    let custom = copy.join("forward/custom.wgsl");
+    let original = std::fs::read_to_string(&custom).unwrap();
+    let shade = "return custom_shade(color, c);";
+    assert!(original.contains(shade), "forward/custom.wgsl still ends in custom_shade");
+    let mut viewer = Viewer::start(&display, &dir, &["--backend", "gl", "--dev", copy.to_str().unwrap()]);
+    viewer.pause();
+    let before = viewer.screenshot();
+    let covered: Vec<_> = coverage(&before).into_iter().enumerate().filter(|(_, c)| *c).map(|(i, _)| i).collect();
+    let redder = covered.iter().filter(|&&i| before.as_raw()[i * 4] > before.as_raw()[i * 4 + 2]).count();
+    assert!(redder > covered.len() / 2, "the demo's bricks are red first: {redder} of {}", covered.len());
+
+    std::fs::write(&custom, original.replace(shade, "return vec4<f32>(0.0, 0.0, 1.0, 1.0);")).unwrap();
+    viewer.wait_for("relief view: engine shaders rebuilt");
+    let blue = viewer.screenshot();
+    let all_blue = covered.iter().filter(|&&i| blue.as_raw()[i * 4..i * 4 + 3] == [0, 0, 255]).count();
+    assert!(
+        all_blue > covered.len() * 9 / 10,
+        "the saved shader paints the cubes blue: {all_blue} of {}",
+        covered.len()
+    );
+
+    std::fs::write(&custom, original.replace(shade, "return oops;")).unwrap();
+    let error = viewer.wait_for("relief: error (the last good version keeps running):");
+    assert!(error.contains("engine's shaders"), "{error}");
+    let kept = viewer.screenshot();
+    let same = covered.iter().filter(|&&i| kept.as_raw()[i * 4..i * 4 + 3] == [0, 0, 255]).count();
+    assert_eq!(same, all_blue, "the last good shaders keep drawing");
+}
+
 /// F2 turns normal maps off: in what the X server shows, the right (normal-mapped) cube changes
 /// and the left (diffuse-only) one does not; and the window shows what P writes.
 fn normal_maps_key_changes_the_right_cube_only(backend: &str, offset: u32) {

@@ -132,7 +132,10 @@ fn entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntr
 
 /// The composed compute module (the shared types for `Light`, then the culling passes).
 pub fn cull_source() -> String {
-    crate::shader::compose(&[crate::shader::TYPES], &[include_str!("cluster_cull.wgsl")])
+    crate::shader::compose(
+        &[&crate::shader::file("shader/types.wgsl")],
+        &[&crate::shader::file("cull/cluster_cull.wgsl")],
+    )
 }
 
 impl GpuCuller {

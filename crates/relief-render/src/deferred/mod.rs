@@ -248,6 +248,6 @@ pub fn lighting_pipeline(
 pub fn deferred_source(frame: &crate::forward::FrameVariant) -> String {
     crate::shader::compose(
         &[&frame.wgsl()],
-        &[&crate::shader::LIT_PASS_LIBRARY.join("\n"), include_str!("lighting.wgsl")],
+        &[&crate::shader::lit_pass_library(), &crate::shader::file("deferred/lighting.wgsl")],
     )
 }

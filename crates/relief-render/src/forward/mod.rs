@@ -11,14 +11,6 @@ pub use variant::{FrameVariant, MaterialVariant, ShaderVariant, VARIANT_CONSTANT
 
 use crate::shader;
 
-const VERTEX: &str = include_str!("vertex.wgsl");
-const MATERIAL: &str = include_str!("material.wgsl");
-const CUSTOM: &str = include_str!("custom.wgsl");
-const WORLD_PATH: &str = include_str!("world_path.wgsl");
-const TANGENT_PATH: &str = include_str!("tangent_path.wgsl");
-const GBUFFER: &str = include_str!("gbuffer.wgsl");
-const SURFACE_DETAIL: &str = include_str!("surface_detail.wgsl");
-
 /// How many lights the tangent-space path moves into tangent space per vertex. A scene uses the
 /// smallest variant that covers its lights (up to 8; the rest are moved per fragment), so the
 /// thesis's one-light case interpolates one vector, and 8 keeps the varyings within WebGPU's 16.
@@ -54,23 +46,23 @@ pub fn forward_source_with(tangent_lights: u32, custom_shade: &str, variant: &Sh
             )
         })
         .collect();
-    let tangent_path = TANGENT_PATH
+    let tangent_path = shader::file("forward/tangent_path.wgsl")
         .replace("    // @tangent-lights-varyings\n", &varyings)
         .replace("    // @tangent-lights-vertex\n", &vertex)
         .replace("        // @tangent-lights-fragment\n", &fragment);
-    let custom = CUSTOM.replace("// @custom-shade\n", custom_shade);
+    let custom = shader::file("forward/custom.wgsl").replace("// @custom-shade\n", custom_shade);
     let constants =
         format!("const TANGENT_LIGHTS: u32 = {tangent_lights}u;\n{}{}", variant.frame.wgsl(), variant.material.wgsl());
     shader::compose(
         &[&constants],
         &[
-            &shader::LIT_PASS_LIBRARY.join("\n"),
-            MATERIAL,
-            SURFACE_DETAIL,
+            &shader::lit_pass_library(),
+            &shader::file("forward/material.wgsl"),
+            &shader::file("forward/surface_detail.wgsl"),
             &custom,
-            VERTEX,
-            WORLD_PATH,
-            GBUFFER,
+            &shader::file("forward/vertex.wgsl"),
+            &shader::file("forward/world_path.wgsl"),
+            &shader::file("forward/gbuffer.wgsl"),
             &tangent_path,
         ],
     )

@@ -122,6 +122,8 @@ struct Running {
     /// For screenshots when the surface's format is not the PNG path's.
     shot: Option<(Renderer, Option<GpuScene>)>,
     gui: Gui,
+    /// `--dev`: a renderer built from the saved engine shaders, used once it has drawn a frame.
+    rebuilt: Option<Renderer>,
 }
 
 pub struct App<'a> {
@@ -166,6 +168,8 @@ pub struct App<'a> {
     /// The source a reload replaced, kept until the new one has drawn a frame: a reload whose
     /// first frame fails (a custom shader that does not compile) goes back to it.
     previous: Option<(Source, FrameOptions)>,
+    /// `--dev`: the engine's WGSL files, watched.
+    engine_shaders: Option<Watch>,
 }
 
 impl<'a> App<'a> {
@@ -202,6 +206,12 @@ impl<'a> App<'a> {
             stats: Stats::default(),
             error: None,
             previous: None,
+            engine_shaders: relief_render::shader::source_dir().map(|dir| {
+                let files = relief_render::shader::files_in(&dir);
+                let mut watch = Watch::new(&files[0]);
+                watch.also(files);
+                watch
+            }),
         }
     }
 
@@ -229,7 +239,7 @@ impl<'a> App<'a> {
         println!("relief view: {} ({:?}, {:?})", ctx.describe(), target.format(), target.present_mode());
         let gui = Gui::new(&window, &ctx, target.format());
         self.stats.adapter = ctx.describe();
-        Ok(Running { window, ctx, target, renderer, gpu: None, shot: None, gui })
+        Ok(Running { window, ctx, target, renderer, gpu: None, shot: None, gui, rebuilt: None })
     }
 
     fn title(&self) -> String {
@@ -356,6 +366,12 @@ impl<'a> App<'a> {
         if self.watch.as_mut().is_some_and(|w| w.changed(now)) {
             self.reload();
         }
+        if self.engine_shaders.as_mut().is_some_and(|w| w.changed(now))
+            && let Some(r) = &mut self.running
+        {
+            println!("relief view: engine shaders changed; rebuilding the pipelines");
+            r.rebuilt = Some(Renderer::new(&r.ctx, r.target.format(), r.target.sample_count()));
+        }
         if self.paused {
             self.events.clear();
         } else {
@@ -377,7 +393,26 @@ impl<'a> App<'a> {
         let active_camera = self.source.camera();
         let Some(r) = &mut self.running else { return Ok(()) };
         let started = Instant::now();
-        let drawn = draw(&r.ctx, &r.target, &mut r.renderer, &mut r.gpu, &scene, &options);
+        let mut drawn = None;
+        if let Some(mut rebuilt) = r.rebuilt.take() {
+            let mut gpu = None;
+            match draw(&r.ctx, &r.target, &mut rebuilt, &mut gpu, &scene, &options) {
+                Ok(frame) => {
+                    r.renderer = rebuilt;
+                    r.gpu = gpu;
+                    r.shot = None;
+                    self.error = None;
+                    println!("relief view: engine shaders rebuilt");
+                    drawn = Some(Ok(frame));
+                }
+                Err(e) => {
+                    let message = format!("the engine's shaders: {e:#}");
+                    eprintln!("relief: error (the last good version keeps running): {message}");
+                    self.error = Some(message);
+                }
+            }
+        }
+        let drawn = drawn.unwrap_or_else(|| draw(&r.ctx, &r.target, &mut r.renderer, &mut r.gpu, &scene, &options));
         let frame = match drawn {
             Ok(frame) => {
                 // The reloaded source drew: the one it replaced is no longer needed.

@@ -26,6 +26,23 @@ pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
     if !args.screenshot_dir.is_dir() {
         bail!("--screenshot-dir {}: no such folder", args.screenshot_dir.display());
     }
+    if let Some(dir) = &args.dev {
+        let dir = if dir.as_os_str().is_empty() {
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../relief-render/src")
+        } else {
+            dir.clone()
+        };
+        if !dir.join("shader/types.wgsl").is_file() {
+            bail!(
+                "--dev {}: not relief-render's `src` folder (there is no shader/types.wgsl in it); --dev without a \
+                 folder uses the source tree this binary was built from",
+                dir.display()
+            );
+        }
+        let dir = dir.canonicalize().with_context(|| format!("--dev {}", dir.display()))?;
+        println!("relief view: engine shaders from {}", dir.display());
+        relief_render::shader::set_source_dir(Some(dir));
+    }
     // The source opens first, so a broken script fails before any window appears.
     let source = crate::render::open_source(&args.source, 0.0, 60.0)?;
     let options = source.settings(args.look.frame_options(), &args.look)?;
