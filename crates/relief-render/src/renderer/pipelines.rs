@@ -14,18 +14,6 @@ use crate::{GpuContext, forward};
 /// Shader modules by tangent-light variant, custom shader id and feature variant.
 pub(super) type ModuleCache = HashMap<(u32, u64, ShaderVariant), wgpu::ShaderModule>;
 
-/// The pipeline-key hash of a custom shader source.
-fn shader_id(source: &str) -> u64 {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    source.hash(&mut h);
-    h.finish().max(1)
-}
-
-/// A custom shader may use only what the engine passes it (`CustomInput`, the frame and material
-/// it can read): a resource of its own would pass naga but not match the engine's pipeline layout,
-/// which wgpu reports by panicking, and an entry point of its own would never run. Both are refused
-
 /// "line L, column C of the shader: " for a naga error at `location` in `full` when it falls in
 /// the material's own source (which `full` holds verbatim), so the author finds it in their file;
 /// empty otherwise.
@@ -40,6 +28,17 @@ fn custom_line(full: &str, custom: &str, location: Option<wgpu::naga::SourceLoca
     format!("line {line}, column {} of the shader: ", location.line_position)
 }
 
+/// The pipeline-key hash of a custom shader source.
+fn shader_id(source: &str) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    source.hash(&mut h);
+    h.finish().max(1)
+}
+
+/// A custom shader may use only what the engine passes it (`CustomInput`, the frame and material
+/// it can read): a resource of its own would pass naga but not match the engine's pipeline layout,
+/// which wgpu reports by panicking, and an entry point of its own would never run. Both are refused
 /// here, naming the material and the declaration.
 fn refuse_own_resources(material: usize, module: &wgpu::naga::Module) -> Result<(), RenderError> {
     use std::sync::OnceLock;
