@@ -200,7 +200,9 @@ impl<'a> App<'a> {
             timing: args.time_frames.map(|_| (WARM_UP_FRAMES, Vec::new())),
             done: false,
             scene_name: args.source.scene.as_ref().map_or_else(|| "demo".into(), |p| p.display().to_string()),
-            panel: PanelState::new(!args.no_panel),
+            // Timing compares the renderer's frame in the window with the same frame offscreen,
+            // which has no panel.
+            panel: PanelState::new(!args.no_panel && args.time_frames.is_none()),
             tweaks: Tweaks::default(),
             requests: Vec::new(),
             stats: Stats::default(),
@@ -304,9 +306,10 @@ impl<'a> App<'a> {
             .and_then(|source| source.settings(self.args.look.frame_options(), &self.args.look).map(|o| (source, o)));
         match opened {
             Ok((source, options)) => {
+                // Kept as the last good source too: a dropped file whose first frame fails goes
+                // back to the scene it replaced instead of ending the viewer.
                 self.replace_source(source, options);
                 // A different scene: its own camera and bounds, not the last one's.
-                self.previous = None;
                 self.rig.release();
                 self.rig.bounds = None;
                 self.watch = watch_for(&self.source, &path);

@@ -103,6 +103,11 @@ impl Gui {
         size: (u32, u32),
         painted: &Painted,
     ) -> anyhow::Result<()> {
+        if painted.primitives.is_empty() {
+            // Nothing shown (panel hidden, no error): no pass at all, so the window's frame costs
+            // what the renderer's does.
+            return Ok(());
+        }
         let Some((_, renderer)) = self.renderers.iter_mut().find(|(f, _)| *f == format) else {
             anyhow::bail!("the panel has no renderer for {format:?}");
         };
