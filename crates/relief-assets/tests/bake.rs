@@ -192,3 +192,133 @@ fn bad_inputs_are_refused_by_name() {
     assert!(matches!(err, BakeError::Mesh { which: "high", .. }), "{err:?}");
     assert!(err.to_string().starts_with("high mesh:"), "{err}");
 }
+
+/// The issue's second half on the sphere itself: the fine sphere lit with its own normals, and the
+/// coarse sphere lit through its baked tangent-space map, under one perspective camera and one set
+/// of lights, must look the same wherever both cover the pixel and its neighbours (the coarse
+/// sphere's silhouette is a polygon inside the fine one's circle).
+///
+/// The coarse sphere is faceted (hard edges, one normal per face), so the map has the whole curve
+/// to restore: on a smooth UV sphere the interpolated vertex normals already are the radial
+/// direction at every point of a face, and its baked map is flat. That smooth coarse sphere is
+/// kept as the floor no normal map can go under: a pixel sees the coarse face, up to 1.7 % of the
+/// radius inside the fine sphere, so it shows the normal of a slightly different point (parallax,
+/// growing towards the silhouette). Without the map the facets show, and the same comparison must
+/// come out at least 3 times worse and past twice the thresholds, so the thresholds can fail.
+#[test]
+fn a_coarse_sphere_with_its_baked_map_renders_like_the_fine_sphere() {
+    use relief_core::light::{Attenuation, Light, LightKind};
+    use relief_core::{Camera, Projection};
+
+    let high = primitives::uv_sphere(1.0, 192, 96);
+    let smooth = primitives::uv_sphere(1.0, 24, 12);
+    let faceted = relief_core::normals::flat_normals(&smooth);
+    let options = BakeOptions { width: 512, height: 256, ..BakeOptions::default() };
+    let baked = bake(&high, &faceted, &options, &|_, _| {}).unwrap();
+    assert_eq!(baked.missed, 0);
+
+    let lights = vec![
+        Light {
+            kind: LightKind::Directional { direction: Vec3::new(-0.5, -0.6, -0.7).normalize() },
+            color: Vec3::new(0.9, 0.85, 0.8),
+            ambient: 0.05,
+            range: None,
+        },
+        Light {
+            kind: LightKind::Point {
+                position: Vec3::new(1.8, -0.6, 2.2),
+                attenuation: Attenuation { constant: 1.0, linear: 0.1, quadratic: 0.05 },
+            },
+            color: Vec3::new(0.3, 0.4, 0.7),
+            ambient: 0.0,
+            range: None,
+        },
+    ];
+    let camera = Camera {
+        position: Vec3::new(0.4, 0.5, 3.2),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Perspective { fov_y: 40f32.to_radians(), near: 0.5, far: 10.0 },
+    };
+    let surface = Material {
+        diffuse: Vec3::new(0.8, 0.75, 0.7),
+        ambient: Vec3::ONE,
+        specular: Vec3::splat(0.5),
+        shininess: 32.0,
+        ..Material::default()
+    };
+    let scene = |mesh: &Mesh, material: Material, textures: Vec<_>| Scene {
+        meshes: vec![std::sync::Arc::new(mesh.clone())],
+        textures,
+        materials: vec![material],
+        objects: vec![Object::new(0, 0, glam::Mat4::IDENTITY)],
+        lights: lights.clone(),
+        camera,
+    };
+    let mapped = Material { normal_texture: Some(0), normal_mode: NormalMapMode::TangentSpace, ..surface.clone() };
+    let fine = scene(&high, surface.clone(), vec![]);
+    let cases = [
+        ("baked", scene(&faceted, mapped, vec![std::sync::Arc::new(baked.tangent_normals)])),
+        ("no map", scene(&faceted, surface.clone(), vec![])),
+        ("smooth floor", scene(&smooth, surface, vec![])),
+    ];
+
+    let size = 256i64;
+    for (backend, ctx) in common::contexts() {
+        let render = |s: &Scene, view| common::render(&ctx, s, view, size as u32, size as u32);
+        // Coverage from the normal view: n · 0.5 + 0.5 is never black, the clear colour is.
+        let covered =
+            |s: &Scene| render(s, ViewMode::Normals).pixels().map(|p| p[0] | p[1] | p[2] != 0).collect::<Vec<_>>();
+        let (fine_cover, coarse_cover) = (covered(&fine), covered(&cases[1].1));
+        let inside = |x: i64, y: i64| {
+            x >= 0 && y >= 0 && x < size && y < size && {
+                let i = (y * size + x) as usize;
+                fine_cover[i] && coarse_cover[i]
+            }
+        };
+        let mask: Vec<bool> = (0..size * size)
+            .map(|i| (-1..=1).all(|dy| (-1..=1).all(|dx| inside(i % size + dx, i / size + dy))))
+            .collect();
+        let compared = mask.iter().filter(|&&m| m).count();
+        assert!(compared > (size * size) as usize / 2, "{backend}: only {compared} pixels covered by both");
+
+        let truth = render(&fine, ViewMode::Shaded);
+        let rgb = |i: &image::RgbaImage| image::DynamicImage::ImageRgba8(i.clone()).into_rgb8();
+        let flip_image = |i: &image::RgbImage| nv_flip::FlipImageRgb8::with_data(i.width(), i.height(), i.as_raw());
+        let truth_rgb = rgb(&truth);
+        // (mean FLIP, mean |difference| per channel out of 255), both over the masked pixels.
+        let compare = |test: &image::RgbaImage| {
+            let map = nv_flip::flip(flip_image(&truth_rgb), flip_image(&rgb(test)), nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+            let flip =
+                map.to_vec().iter().zip(&mask).filter(|(_, m)| **m).map(|(v, _)| v).sum::<f32>() / compared as f32;
+            let abs: u64 = (truth.pixels().zip(test.pixels()).zip(&mask))
+                .filter(|(_, m)| **m)
+                .map(|((a, b), _)| (0..3).map(|c| u64::from(a[c].abs_diff(b[c]))).sum::<u64>())
+                .sum();
+            (flip, abs as f32 / (3 * compared) as f32)
+        };
+        let images = cases.each_ref().map(|(_, s)| render(s, ViewMode::Shaded));
+        let [baked_err, none_err, floor_err] = images.each_ref().map(compare);
+        eprintln!(
+            "{backend}: against the fine sphere over {compared} pixels, mean FLIP / mean |diff| (of 255): \
+             baked map {:.4} / {:.2}, no map {:.4} / {:.2}, smooth coarse sphere (floor) {:.4} / {:.2}",
+            baked_err.0, baked_err.1, none_err.0, none_err.1, floor_err.0, floor_err.1
+        );
+        let close = baked_err.0 <= 0.06 && baked_err.1 <= 2.5;
+        let near_floor = baked_err.0 <= floor_err.0 + 0.02 && baked_err.1 <= floor_err.1 + 1.0;
+        // Without the map: at least 3 times the baked error on both measures, past twice the
+        // thresholds, and at least 5 times as far above the floor.
+        let worse = none_err.0 >= (3.0 * baked_err.0).max(0.12)
+            && none_err.1 >= (3.0 * baked_err.1).max(5.0)
+            && none_err.0 - floor_err.0 >= 5.0 * (baked_err.0 - floor_err.0).max(0.002);
+        if !(close && near_floor && worse) {
+            let names = ["baked", "none", "floor"];
+            for (name, image) in std::iter::once(("fine", &truth)).chain(names.into_iter().zip(&images)) {
+                image.save(common::artifact_dir().join(format!("bake-sphere-{backend}-{name}.png"))).unwrap();
+            }
+        }
+        assert!(close, "{backend}: baked map {baked_err:?}");
+        assert!(near_floor, "{backend}: baked map {baked_err:?} against the floor {floor_err:?}");
+        assert!(worse, "{backend}: without the map {none_err:?}, baked {baked_err:?}");
+    }
+}

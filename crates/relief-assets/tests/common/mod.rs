@@ -61,3 +61,26 @@ pub fn artifact_dir() -> PathBuf {
     let _ = std::fs::create_dir_all(&dir);
     dir
 }
+
+/// Contexts for GL and Vulkan, whichever exist here; a missing backend that
+/// `RELIEF_REQUIRE_BACKENDS` (comma-separated: `gl,vulkan`) names fails the test.
+pub fn contexts() -> Vec<(&'static str, GpuContext)> {
+    let required = std::env::var("RELIEF_REQUIRE_BACKENDS").unwrap_or_default().to_ascii_lowercase();
+    let mut out = Vec::new();
+    for (name, choice) in [("gl", BackendChoice::Gl), ("vulkan", BackendChoice::Vulkan)] {
+        match GpuContext::new(choice) {
+            Ok(ctx) => out.push((name, ctx)),
+            Err(e) => {
+                assert!(
+                    !required.split(',').any(|r| r.trim() == name),
+                    "backend {name} is required by RELIEF_REQUIRE_BACKENDS but unavailable: {e}"
+                );
+                relief_core::test_support::skipped(
+                    &format!("relief-assets {name} image tests"),
+                    &format!("backend unavailable: {e}"),
+                );
+            }
+        }
+    }
+    out
+}
