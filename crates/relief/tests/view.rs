@@ -23,16 +23,20 @@ fn have(tool: &str) -> bool {
     Command::new("sh").args(["-c", &format!("command -v {tool}")]).output().is_ok_and(|o| o.status.success())
 }
 
-/// True when the tools are here; otherwise reports the skip (a failure under CI).
-fn tools(test: &str) -> bool {
+/// One viewer at a time: each runs llvmpipe or lavapipe on every core, and several at once on a
+/// busy 2-core machine slow the X server and the swap chains past what the tests wait for.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// The turn to run, when the tools are here; otherwise reports the skip (a failure under CI).
+fn tools(test: &str) -> Option<std::sync::MutexGuard<'static, ()>> {
     let missing: Vec<_> = ["Xvfb", "xdotool", "xwd"].into_iter().filter(|t| !have(t)).collect();
     if missing.is_empty() {
-        return true;
+        return Some(SERIAL.lock().unwrap_or_else(|e| e.into_inner()));
     }
     let why = format!("{} not installed (apt-get install -y xvfb xdotool x11-apps)", missing.join(", "));
     assert!(!ci(), "{test}: {why}");
     skipped(test, &why);
-    false
+    None
 }
 
 /// A virtual display, ended on drop.
@@ -188,6 +192,38 @@ impl Viewer {
     fn pause(&mut self) {
         self.key("F8");
         self.wait_for("relief view: paused");
+        // Presentation may lag a frame or two behind (a swap chain of several images): frames
+        // drawn after the pause push out those drawn before it.
+        for _ in 0..3 {
+            let _ = self.screenshot();
+        }
+    }
+
+    /// [`window_image`](Self::window_image) once two captures in a row agree, so what the X
+    /// server shows has settled.
+    fn settled_window_image(&mut self) -> image::RgbaImage {
+        let mut last = self.window_image();
+        for _ in 0..10 {
+            let next = self.window_image();
+            if mean_difference(&last, &next, 0, last.width()) < 0.01 {
+                return next;
+            }
+            last = next;
+        }
+        last
+    }
+
+    /// [`window_image`](Self::window_image) once `shows` accepts it, for a change a lagging swap
+    /// chain may take a frame or two to show; the last try is returned either way.
+    fn window_image_showing(&mut self, shows: impl Fn(&image::RgbaImage) -> bool) -> image::RgbaImage {
+        let mut image = self.window_image();
+        for _ in 0..10 {
+            if shows(&image) {
+                break;
+            }
+            image = self.window_image();
+        }
+        image
     }
 
     /// A left-button drag from (x0, y0) to (x1, y1) in window pixels, in steps so the viewer sees motion.
@@ -272,9 +308,7 @@ fn display_number(offset: u32) -> u32 {
 
 fn orbit_drag_moves_the_view(backend: &str, offset: u32) {
     let test = &format!("view::orbit_drag_moves_the_view ({backend})");
-    if !tools(test) {
-        return;
-    }
+    let Some(_turn) = tools(test) else { return };
     let display = Display::start(display_number(offset));
     let dir = temp_dir(&format!("orbit-{backend}"));
     let mut viewer = Viewer::start(&display, &dir, &["--backend", backend]);
@@ -321,9 +355,7 @@ fn centre(image: &image::RgbaImage) -> [u8; 3] {
 #[test]
 fn a_scripts_on_key_sees_the_keys_sent() {
     let test = "view::a_scripts_on_key_sees_the_keys_sent";
-    if !tools(test) {
-        return;
-    }
+    let Some(_turn) = tools(test) else { return };
     let display = Display::start(display_number(2));
     let dir = temp_dir("keys");
     let script = dir.join("keys.lua");
@@ -354,9 +386,7 @@ fn lit_quad(colour: &str) -> String {
 #[test]
 fn saving_the_script_reloads_it_and_a_broken_edit_keeps_the_last_good_one() {
     let test = "view::saving_the_script_reloads_it_and_a_broken_edit_keeps_the_last_good_one";
-    if !tools(test) {
-        return;
-    }
+    let Some(_turn) = tools(test) else { return };
     let display = Display::start(display_number(3));
     let dir = temp_dir("reload");
     let script = dir.join("scene.lua");
@@ -383,13 +413,7 @@ fn saving_the_script_reloads_it_and_a_broken_edit_keeps_the_last_good_one() {
         image.pixels().filter(|p| p.0[0] > 60 && p.0[0] < 130 && p.0[1] < 30 && p.0[2] < 30).count()
     };
     // egui lays a new area out in the frame it first appears and shows it from the next one.
-    let mut after = viewer.window_image();
-    for _ in 0..20 {
-        if banner(&after) > 800 {
-            break;
-        }
-        after = viewer.window_image();
-    }
+    let after = viewer.window_image_showing(|image| banner(image) > 800);
     assert!(banner(&before) < 50, "no banner before the broken edit: {}", banner(&before));
     assert!(banner(&after) > 800, "the error banner is shown: {} dark red pixels", banner(&after));
     let [r, g, b] = after.get_pixel(160, 60).0[..3].try_into().unwrap();
@@ -406,9 +430,7 @@ fn tint(channel: &str) -> String {
 #[test]
 fn saving_a_loaded_shader_rebuilds_it_and_a_broken_one_keeps_the_last_good_one() {
     let test = "view::saving_a_loaded_shader_rebuilds_it_and_a_broken_one_keeps_the_last_good_one";
-    if !tools(test) {
-        return;
-    }
+    let Some(_turn) = tools(test) else { return };
     let display = Display::start(display_number(8));
     let dir = temp_dir("shader");
     let (script, shader) = (dir.join("scene.lua"), dir.join("tint.wgsl"));
@@ -447,9 +469,7 @@ fn saving_a_loaded_shader_rebuilds_it_and_a_broken_one_keeps_the_last_good_one()
 #[test]
 fn dev_mode_rebuilds_the_engine_shaders_on_save_and_keeps_the_last_good_ones() {
     let test = "view::dev_mode_rebuilds_the_engine_shaders_on_save_and_keeps_the_last_good_ones";
-    if !tools(test) {
-        return;
-    }
+    let Some(_turn) = tools(test) else { return };
     let display = Display::start(display_number(9));
     let dir = temp_dir("dev");
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../relief-render/src");
@@ -496,26 +516,25 @@ fn dev_mode_rebuilds_the_engine_shaders_on_save_and_keeps_the_last_good_ones() {
 /// and the left (diffuse-only) one does not; and the window shows what P writes.
 fn normal_maps_key_changes_the_right_cube_only(backend: &str, offset: u32) {
     let test = &format!("view::normal_maps_key_changes_the_right_cube_only ({backend})");
-    if !tools(test) {
-        return;
-    }
+    let Some(_turn) = tools(test) else { return };
     let display = Display::start(display_number(offset));
     let dir = temp_dir(&format!("normals-{backend}"));
     let mut viewer = Viewer::start(&display, &dir, &["--backend", backend]);
     viewer.pause();
+    let _ = viewer.settled_window_image();
     let (on, shot) = viewer.window_and_shot();
     assert_eq!(on.dimensions(), (320, 240));
     let window_vs_shot = mean_difference(&on, &shot, 0, 320);
     assert!(window_vs_shot < 1.0, "the window shows the frame P writes: mean difference {window_vs_shot:.3}");
     viewer.key("F2");
     viewer.wait_for("relief view: normal maps off");
-    let off = viewer.window_image();
+    let off = viewer.window_image_showing(|off| mean_difference(&on, off, 170, 320) > 1.0);
     let (left, right) = (mean_difference(&on, &off, 0, 150), mean_difference(&on, &off, 170, 320));
     assert!(left < 0.05, "the left cube has no normal map and must not change: {left:.3}");
     assert!(right > 1.0 && right > left * 10.0, "the right cube's normal map is off: {right:.3} (left {left:.3})");
     viewer.key("F2");
     viewer.wait_for("relief view: normal maps on");
-    let back = viewer.window_image();
+    let back = viewer.window_image_showing(|back| mean_difference(&on, back, 0, 320) < 0.05);
     let again = mean_difference(&on, &back, 0, 320);
     assert!(again < 0.05, "on again is as before: {again:.3}");
 }
@@ -535,15 +554,14 @@ fn normal_maps_key_changes_the_right_cube_only_vulkan() {
 #[test]
 fn the_panel_draws_over_the_scene_and_tab_hides_it() {
     let test = "view::the_panel_draws_over_the_scene_and_tab_hides_it";
-    if !tools(test) {
-        return;
-    }
+    let Some(_turn) = tools(test) else { return };
     let display = Display::start(display_number(7));
     let dir = temp_dir("panel");
     let mut viewer = Viewer::start_sized(&display, &dir, &["--backend", "gl"], (640, 480), true);
     viewer.pause();
     let (with_panel, shot) = viewer.window_and_shot();
     viewer.key("Tab");
+    let _ = viewer.window_image_showing(|image| mean_difference(&with_panel, image, 0, 200) > 5.0);
     let (without, shot_without) = viewer.window_and_shot();
     let (panel_w, width) = (200, 640);
     // The panel covers the top left in the window and in P's screenshot alike, and nothing else
@@ -575,9 +593,7 @@ fn the_panel_draws_over_the_scene_and_tab_hides_it() {
 #[test]
 fn time_frames_compares_the_window_with_offscreen_and_quits() {
     let test = "view::time_frames_compares_the_window_with_offscreen_and_quits";
-    if !tools(test) {
-        return;
-    }
+    let Some(_turn) = tools(test) else { return };
     let display = Display::start(display_number(4));
     let dir = temp_dir("timing");
     let mut child = Command::new(env!("CARGO_BIN_EXE_relief"))
