@@ -37,7 +37,8 @@ fn flipped(rgba8: &[u8]) -> Vec<u8> {
 /// are tangent-space normal maps, OpenGL; everything else is colour, height or mask data), as it
 /// is, with its green flipped and sRGB-encoded, is classified as what it is. None of the corpus
 /// maps leaves the convention undetermined: each has bricks or stones with corners, whose heights
-/// curve in both directions at once.
+/// curve in both directions at once, and every tile of the convention vote that decides at all
+/// decides for the map's own sign.
 #[test]
 fn inspect_classifies_the_corpus_textures_and_their_broken_copies() {
     let Some(corpus) = common::corpus() else { return };
@@ -69,6 +70,10 @@ fn inspect_classifies_the_corpus_textures_and_their_broken_copies() {
                 r.kind == TextureKind::TangentSpaceNormalMap
                     && !r.two_channel
                     && r.convention == Some(expected_convention)
+                    && r.tiles.is_some_and(|v| {
+                        // Unanimous: no decisive tile reads the other sign.
+                        if expected_convention == Convention::OpenGl { v.directx == 0 } else { v.opengl == 0 }
+                    })
                     && r.encoding == Some(expected_encoding)
             } else if what == "green flipped" {
                 // Flipping green makes a grey or colour image no normal map either; nothing to say.
@@ -76,7 +81,7 @@ fn inspect_classifies_the_corpus_textures_and_their_broken_copies() {
             } else {
                 !r.is_normal_map()
             };
-            println!("{name} ({what}): {:?} {:?} {:?} {:?}", r.kind, r.encoding, r.convention, r.curl);
+            println!("{name} ({what}): {:?} {:?} {:?} {:?} {:?}", r.kind, r.encoding, r.convention, r.curl, r.tiles);
             if !ok {
                 failures.push(format!("{name} ({what}):\n{}", r.to_text(&name)));
             }
@@ -91,6 +96,26 @@ fn inspect_classifies_the_corpus_textures_and_their_broken_copies() {
     // The corpus as MANIFEST.md lists it: 4 Poly Haven normal maps, Bevy's and Khronos's.
     assert_eq!(normal_maps, 6, "{files:?}");
     assert!(others >= 20, "{others} other textures");
+}
+
+/// DamagedHelmet's map was made in both conventions: its rivet rings read OpenGL, its triangle
+/// decals DirectX (MANIFEST.md's crops, confirmed by eye on the rivets). The whole map sums to a
+/// green-down/green-up ratio of about 0.43, which would read DirectX; the tile vote finds both
+/// signs and says undetermined, and `relief render` does not warn about it.
+#[test]
+fn inspect_calls_damaged_helmets_mixed_map_undetermined() {
+    let Some(corpus) = common::corpus() else { return };
+    let file = "gltf/DamagedHelmet/glTF/Default_normal.jpg";
+    let r = texture_tools::inspect_file(&corpus.join(file), &ImportBudget::default()).unwrap();
+    let text = r.to_text(file);
+    println!("{text}{:?}", r.tiles);
+    assert_eq!(r.kind, TextureKind::TangentSpaceNormalMap, "{text}");
+    assert_eq!(r.convention, Some(Convention::Undetermined), "{text}");
+    let vote = r.tiles.unwrap();
+    assert!(vote.opengl > 0 && vote.directx > 0, "{vote:?}");
+    assert_eq!(vote.whole_map, Convention::DirectX, "{vote:?}");
+    assert!(text.contains("undetermined (mixed:"), "{text}");
+    assert!(!r.problems.iter().any(|p| p.contains("DirectX")), "{:?}", r.problems);
 }
 
 /// The lossless maps are normalised; Poly Haven's JPEG maps are measurably short (mean length

@@ -185,10 +185,13 @@ fn made_maps_inspect_as_what_they_are_and_flip_green_twice_is_the_identity() {
         json.contains("\"kind\":\"tangent-space-normal-map\"") && json.contains("\"convention\":\"opengl\""),
         "{json}"
     );
+    // 64×64: a vote of four 32×32 tiles, every one reading OpenGL.
+    assert!(json.contains("\"tiles\":{\"side\":32,\"tiles\":4,") && json.contains("\"directx\":0,"), "{json}");
     assert!(inspect_json(&dx).contains("\"convention\":\"directx\""));
     let report = relief(&["texture", "inspect", s(&dx)]);
     assert_ok(&report);
     assert!(report.stdout.contains("DirectX (green down the image)"), "{}", report.stdout);
+    assert!(report.stdout.contains("  tiles:       4 tiles of 32×32: 0 read OpenGL, 4 DirectX"), "{}", report.stdout);
     assert!(report.stdout.contains("flip-green"), "{}", report.stdout);
 
     let (once, twice) = (dir.join("once.png"), dir.join("twice.png"));

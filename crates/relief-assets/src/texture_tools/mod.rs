@@ -20,7 +20,8 @@ use crate::ImportBudget;
 use crate::images::Encoded;
 
 pub use inspect::{
-    ColourTags, Convention, Encoding, Inspection, TextureKind, inspect_file, inspect_rgba8, normal_map_warnings,
+    ColourTags, Convention, Encoding, Inspection, TextureKind, TileVote, inspect_file, inspect_rgba8,
+    normal_map_warnings,
 };
 pub use space::{SpaceDirection, SpaceOptions, convert_space_rgba8};
 
