@@ -99,9 +99,9 @@ fn inspect_classifies_the_corpus_textures_and_their_broken_copies() {
 }
 
 /// DamagedHelmet's map was made in both conventions: its rivet rings read OpenGL, its triangle
-/// decals DirectX (MANIFEST.md's crops, confirmed by eye on the rivets). The whole map sums to a
-/// green-down/green-up ratio of about 0.43, which would read DirectX; the tile vote finds both
-/// signs and says undetermined, and `relief render` does not warn about it.
+/// decals DirectX (crops at (40, 680) and (960, 280); the rivets confirmed by eye). The whole map
+/// sums to a green-down/green-up ratio of about 0.43, which would read DirectX; the tile vote finds
+/// both signs and says undetermined, and `relief render` does not warn about it.
 #[test]
 fn inspect_calls_damaged_helmets_mixed_map_undetermined() {
     let Some(corpus) = common::corpus() else { return };
