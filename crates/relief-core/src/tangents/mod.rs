@@ -6,10 +6,17 @@ use glam::{Vec2, Vec3, Vec4};
 
 use crate::{Mesh, MeshError};
 
+mod mikk;
+#[cfg(any(test, feature = "bevy-reference"))]
+pub mod reference;
+
+use mikk::mikk_uv;
+
 /// How [`generate_tangents`] derives tangents from positions, normals and UVs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum TangentMethod {
-    /// Mikkelsen's MikkTSpace via `bevy_mikktspace`; matches what baking tools assume.
+    /// Mikkelsen's MikkTSpace (Relief's own implementation, equal to `bevy_mikktspace`'s within
+    /// 1e-6 with the same vertex splits); matches what baking tools assume.
     #[default]
     MikkTSpace,
     /// Accumulates each triangle's UV gradient (the thesis's equation 23) at its vertices.
@@ -154,91 +161,35 @@ fn per_triangle(mesh: &Mesh) -> Vec<Vec4> {
         .collect()
 }
 
-/// Feeds MikkTSpace one entry per triangle corner (of every triangle, or of the listed ones) and
-/// records what it returns per corner.
-struct Corners<'a> {
-    mesh: &'a Mesh,
-    triangles: Option<&'a [u32]>,
-    tangents: Vec<Option<Vec4>>,
-}
-
-impl Corners<'_> {
-    fn vertex(&self, face: usize, vert: usize) -> usize {
-        let triangle = self.triangles.map_or(face, |t| t[face] as usize);
-        self.mesh.indices[triangle * 3 + vert] as usize
-    }
-}
-
-impl bevy_mikktspace::Geometry for Corners<'_> {
-    fn num_faces(&self) -> usize {
-        self.triangles.map_or(self.mesh.indices.len() / 3, <[u32]>::len)
-    }
-
-    fn num_vertices_of_face(&self, _face: usize) -> usize {
-        3
-    }
-
-    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.mesh.positions[self.vertex(face, vert)].to_array()
-    }
-
-    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.mesh.normals[self.vertex(face, vert)].to_array()
-    }
-
-    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        mikk_uv(self.mesh.uvs[self.vertex(face, vert)])
-    }
-
-    fn set_tangent(&mut self, tangent_space: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
-        let normal = self.mesh.normals[self.vertex(face, vert)];
-        self.tangents[face * 3 + vert] = tangent_space.map(|ts| {
-            let [x, y, z, w] = ts.tangent_encoded();
-            orthogonalise(normal, Vec3::new(x, y, z), w)
-        });
-    }
-}
-
 /// Two corner tangents this close are the same tangent (MikkTSpace gives bitwise-equal results
 /// within one vertex group, so only genuinely different groups exceed it).
 fn same_tangent(a: Vec4, b: Vec4) -> bool {
     a.w == b.w && a.truncate().abs_diff_eq(b.truncate(), 1e-5)
 }
 
-/// MikkTSpace's bitangent follows +v of what it sees; flipping v makes that "up the image".
-fn mikk_uv(uv: Vec2) -> [f32; 2] {
-    [uv.x, 1.0 - uv.y]
-}
-
-/// MikkTSpace's tangent for every corner, or `None` when it gives up.
-fn corner_tangents(mesh: &Mesh, threads: usize) -> Option<Vec<Option<Vec4>>> {
+/// MikkTSpace's tangent for every corner, as [`mikk::corner_tangents`] gives it.
+fn corner_tangents(mesh: &Mesh, threads: usize) -> Vec<Option<Vec4>> {
     let triangles = mesh.indices.len() / 3;
+    let weld = mikk::weld(mesh);
     if threads <= 1 || triangles < PARALLEL_MIN_TRIANGLES {
-        let mut corners = Corners { mesh, triangles: None, tangents: vec![None; mesh.indices.len()] };
-        return bevy_mikktspace::generate_tangents(&mut corners).is_ok().then_some(corners.tangents);
+        return mikk::corner_tangents(mesh, None, &weld);
     }
-    let (welded, welded_count) = welded_vertices(mesh);
-    let fans = Fans::new(mesh, &welded, welded_count);
+    let fans = Fans::new(mesh, &weld);
     let chunks = threads.min(triangles.div_ceil(PARALLEL_MIN_TRIANGLES / 4)).max(1);
     let per_chunk = triangles.div_ceil(chunks);
     let parts = crate::parallel::run_chunks(chunks, |c| {
         let own = c * per_chunk..((c + 1) * per_chunk).min(triangles);
-        let listed = chunk_triangles(mesh, &welded, &fans, own.clone());
-        let mut corners = Corners { mesh, triangles: Some(&listed), tangents: vec![None; listed.len() * 3] };
-        bevy_mikktspace::generate_tangents(&mut corners).ok()?;
+        let listed = chunk_triangles(mesh, &weld.class, &fans, own.clone());
+        let corners = mikk::corner_tangents(mesh, Some(&listed), &weld);
         let mut out = Vec::with_capacity(own.len() * 3);
         for (local, &t) in listed.iter().enumerate() {
             if own.contains(&(t as usize)) {
-                out.extend_from_slice(&corners.tangents[local * 3..local * 3 + 3]);
+                out.extend_from_slice(&corners[local * 3..local * 3 + 3]);
             }
         }
-        Some(out)
+        out
     });
-    let mut all = Vec::with_capacity(mesh.indices.len());
-    for part in parts {
-        all.extend(part?);
-    }
-    Some(all)
+    parts.concat()
 }
 
 /// The triangles MikkTSpace must see to give the `own` run's corners their whole-mesh tangents, in
@@ -288,7 +239,8 @@ struct Fans {
 }
 
 impl Fans {
-    fn new(mesh: &Mesh, welded: &[u32], welded_count: usize) -> Self {
+    fn new(mesh: &Mesh, weld: &mikk::Weld) -> Self {
+        let (welded, welded_count) = (&weld.class, weld.count);
         let mut start = vec![0u32; welded_count + 1];
         for &v in &mesh.indices {
             start[welded[v as usize] as usize + 1] += 1;
@@ -330,49 +282,56 @@ fn may_group_with_any(mesh: &Mesh, t: usize) -> bool {
         || vanishes(t_dir.length(), d1.x.abs() * e0.length() + d0.x.abs() * e1.length())
 }
 
-/// For each vertex, an id shared by every vertex MikkTSpace would weld with it (equal position,
-/// normal and UV as it sees them), and the number of ids.
-fn welded_vertices(mesh: &Mesh) -> (Vec<u32>, usize) {
-    // +0.0 turns −0.0 into 0.0, which MikkTSpace's comparisons treat as equal.
-    let bits = |x: f32| (x + 0.0).to_bits();
-    let mut ids = std::collections::HashMap::with_capacity(mesh.positions.len());
-    let welded = (0..mesh.positions.len())
-        .map(|i| {
-            let (p, n, [u, v]) = (mesh.positions[i], mesh.normals[i], mikk_uv(mesh.uvs[i]));
-            let key = [p.x, p.y, p.z, n.x, n.y, n.z, u, v].map(bits);
-            let next = ids.len() as u32;
-            *ids.entry(key).or_insert(next)
-        })
-        .collect();
-    (welded, ids.len())
+fn mikktspace(mesh: &mut Mesh, threads: usize) {
+    let corners = corner_tangents(mesh, threads);
+    split_vertices(mesh, &corners);
 }
 
-fn mikktspace(mesh: &mut Mesh, threads: usize) {
-    let Some(corner_tangents) = corner_tangents(mesh, threads) else {
-        mesh.tangents = per_triangle(mesh);
-        return;
-    };
-
+/// Gives each vertex the tangent of its corners, after [`orthogonalise`] against its normal, and
+/// splits it where its corners disagree; `corners` holds MikkTSpace's tangent for each corner.
+fn split_vertices(mesh: &mut Mesh, corners: &[Option<Vec4>]) {
+    const NONE: u32 = u32::MAX;
     let original = mesh.positions.len();
-    // Tangent variants already claimed at each original vertex: (tangent, vertex index holding it).
-    let mut variants: Vec<Vec<(Vec4, u32)>> = vec![Vec::new(); original];
-    let mut tangents: Vec<Vec4> = mesh.normals.iter().map(|&n| orthonormal_fallback(n)).collect();
+    let mut tangents = vec![Vec4::ZERO; original];
+    let mut claimed = vec![false; original];
+    // The copies made of each original vertex, oldest first, as lists threaded through
+    // `next_copy` (one entry per copy): no allocation per vertex.
+    let mut first_copy = vec![NONE; original];
+    let mut last_copy = vec![NONE; original];
+    let mut next_copy: Vec<u32> = Vec::new();
     let mut split_from: Vec<usize> = Vec::new();
-    for (corner, tangent) in corner_tangents.iter().enumerate() {
+    for (corner, raw) in corners.iter().enumerate() {
         // A corner MikkTSpace left without a value takes whatever its vertex gets from the others.
-        let Some(tangent) = *tangent else { continue };
+        let Some(raw) = *raw else { continue };
         let v = mesh.indices[corner] as usize;
-        if let Some(&(_, index)) = variants[v].iter().find(|(t, _)| same_tangent(*t, tangent)) {
-            mesh.indices[corner] = index;
-        } else if variants[v].is_empty() {
-            variants[v].push((tangent, v as u32));
+        let tangent = orthogonalise(mesh.normals[v], raw.truncate(), raw.w);
+        if !std::mem::replace(&mut claimed[v], true) {
             tangents[v] = tangent;
-        } else {
-            let index = (original + split_from.len()) as u32;
-            split_from.push(v);
-            variants[v].push((tangent, index));
+            continue;
+        }
+        if same_tangent(tangents[v], tangent) {
+            continue;
+        }
+        let mut copy = first_copy[v];
+        while copy != NONE && !same_tangent(tangents[copy as usize], tangent) {
+            copy = next_copy[copy as usize - original];
+        }
+        if copy == NONE {
+            copy = tangents.len() as u32;
             tangents.push(tangent);
-            mesh.indices[corner] = index;
+            split_from.push(v);
+            next_copy.push(NONE);
+            match last_copy[v] {
+                NONE => first_copy[v] = copy,
+                last => next_copy[last as usize - original] = copy,
+            }
+            last_copy[v] = copy;
+        }
+        mesh.indices[corner] = copy;
+    }
+    for (v, tangent) in tangents.iter_mut().enumerate().take(original) {
+        if !claimed[v] {
+            *tangent = orthonormal_fallback(mesh.normals[v]);
         }
     }
     for &v in &split_from {
@@ -599,13 +558,11 @@ mod tests {
         // run one chunk's triangles alone, without the neighbours it borrows, and check that its
         // boundary corners then differ from the whole-mesh run.
         let mesh = awkward_big_mesh();
-        let whole = corner_tangents(&mesh, 1).unwrap();
+        let whole = corner_tangents(&mesh, 1);
         let half = mesh.indices.len() / 6;
         let listed: Vec<u32> = (0..half as u32).collect();
-        let mut corners = Corners { mesh: &mesh, triangles: Some(&listed), tangents: vec![None; half * 3] };
-        bevy_mikktspace::generate_tangents(&mut corners).unwrap();
+        let corners = mikk::corner_tangents(&mesh, Some(&listed), &mikk::weld(&mesh));
         let differing = corners
-            .tangents
             .iter()
             .zip(&whole)
             .filter(|(a, b)| match (a, b) {
@@ -762,11 +719,11 @@ mod tests {
     #[test]
     fn borrowed_neighbours_are_exactly_the_brute_force_fan_set() {
         for (name, mesh) in small_meshes() {
-            let (welded, count) = welded_vertices(&mesh);
-            let fans = Fans::new(&mesh, &welded, count);
+            let weld = mikk::weld(&mesh);
+            let fans = Fans::new(&mesh, &weld);
             let mut grew = false;
             for own in own_runs(mesh.indices.len() / 3) {
-                let listed = chunk_triangles(&mesh, &welded, &fans, own.clone());
+                let listed = chunk_triangles(&mesh, &weld.class, &fans, own.clone());
                 assert_eq!(listed, brute_force_fan_set(&mesh, own.clone()), "{name}, own {own:?}");
                 grew |= listed.len() > own.len();
             }
@@ -780,20 +737,18 @@ mod tests {
     #[test]
     fn a_run_with_its_borrowed_neighbours_gives_its_corners_the_whole_mesh_tangents() {
         for (name, mesh) in small_meshes() {
-            let whole = corner_tangents(&mesh, 1).unwrap();
-            let (welded, count) = welded_vertices(&mesh);
-            let fans = Fans::new(&mesh, &welded, count);
+            let whole = corner_tangents(&mesh, 1);
+            let weld = mikk::weld(&mesh);
+            let fans = Fans::new(&mesh, &weld);
             for own in own_runs(mesh.indices.len() / 3) {
-                let listed = chunk_triangles(&mesh, &welded, &fans, own.clone());
-                let mut corners =
-                    Corners { mesh: &mesh, triangles: Some(&listed), tangents: vec![None; listed.len() * 3] };
-                bevy_mikktspace::generate_tangents(&mut corners).unwrap();
+                let listed = chunk_triangles(&mesh, &weld.class, &fans, own.clone());
+                let corners = mikk::corner_tangents(&mesh, Some(&listed), &weld);
                 for (local, &t) in listed.iter().enumerate() {
                     let t = t as usize;
                     if own.contains(&t) {
                         for k in 0..3 {
                             assert_eq!(
-                                corners.tangents[local * 3 + k],
+                                corners[local * 3 + k],
                                 whole[t * 3 + k],
                                 "{name}, own {own:?}: triangle {t} corner {k}"
                             );

@@ -1,0 +1,722 @@
+//! Relief's own implementation of Mikkelsen's MikkTSpace, written from the algorithm's
+//! description (his thesis and the behaviour of the reference implementation) to give the same
+//! per-corner tangents as `bevy_mikktspace` at several times its speed.
+//!
+//! The steps are the reference's: weld corners with equal position, normal and UV; give every
+//! non-degenerate triangle its first-order tangent and bitangent; join triangles across shared
+//! edges; grow, around each welded vertex, groups of triangles of one handedness; average each
+//! group's tangents, weighted by the corner angle; let triangles whose positions coincide borrow
+//! from a neighbour. What differs is the structure: welding by hashing instead of spatial
+//! partitioning, adjacency in flat compressed rows instead of a sorted edge list, no per-corner
+//! callbacks and no allocation per group, and a group's average computed once when (as almost
+//! always) every member shares it.
+//!
+//! Every floating-point expression that reaches a result is evaluated in the reference's order,
+//! with `f32` throughout and the angle taken with `f64::acos`, so results are bitwise equal where
+//! the two see the same representative values (welded values differ at most in the sign of a
+//! zero). The module owns only the per-corner computation; splitting vertices and the engine's
+//! conventions (the flipped v, the orthogonalisation) stay in the parent module.
+
+use glam::Vec4;
+
+use crate::Mesh;
+
+mod legacy;
+
+const NONE: u32 = u32::MAX;
+
+/// Marks an edge entry whose edge runs from the lower welded id to the higher one.
+const RISING: u32 = 1 << 31;
+
+type V3 = [f32; 3];
+
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn dot(a: V3, b: V3) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn scale(k: f32, a: V3) -> V3 {
+    [k * a[0], k * a[1], k * a[2]]
+}
+
+/// The reference's test for "not zero": subnormals count as zero.
+fn not_zero(x: f32) -> bool {
+    x.abs() > f32::MIN_POSITIVE
+}
+
+/// Scales by the reciprocal of the length (not a division per component, which rounds
+/// differently) unless every component is zero or subnormal.
+fn normalized_or_zero(a: V3) -> V3 {
+    if not_zero(a[0]) || not_zero(a[1]) || not_zero(a[2]) { scale(dot(a, a).sqrt().recip(), a) } else { a }
+}
+
+/// `a` without its component along the unit normal `n`.
+fn project(n: V3, a: V3) -> V3 {
+    sub(a, scale(dot(n, a), n))
+}
+
+/// The UV as MikkTSpace must see it: v flipped, so its bitangent (+v) points up the image.
+pub(crate) fn mikk_uv(uv: glam::Vec2) -> [f32; 2] {
+    [uv.x, 1.0 - uv.y]
+}
+
+/// For each vertex, the id shared by every vertex MikkTSpace welds with it: equal position,
+/// normal and UV as it sees them, by IEEE equality (so −0 welds with +0 and NaN with nothing).
+#[derive(Debug)]
+pub(crate) struct Weld {
+    pub(crate) class: Vec<u32>,
+    pub(crate) count: usize,
+    /// Vertices holding a NaN (empty when there are none): each of their corners stands alone,
+    /// even beside another corner of the same vertex.
+    alone: Vec<bool>,
+}
+
+fn weld_key(mesh: &Mesh, v: usize) -> [f32; 8] {
+    let (p, n, [u, w]) = (mesh.positions[v], mesh.normals[v], mikk_uv(mesh.uvs[v]));
+    [p.x, p.y, p.z, n.x, n.y, n.z, u, w]
+}
+
+/// Hash-based welding: one open-addressing table of ids, probed linearly; the reference gets the
+/// same classes by cutting space into slabs and sorting within them.
+pub(crate) fn weld(mesh: &Mesh) -> Weld {
+    let vertices = mesh.positions.len();
+    let bits = (vertices.max(1) * 2).next_power_of_two().trailing_zeros();
+    let mask = (1usize << bits) - 1;
+    let mut table = vec![NONE; mask + 1];
+    // The first vertex of each id, whose values the others are compared with.
+    let mut first: Vec<u32> = Vec::with_capacity(vertices);
+    let mut class = Vec::with_capacity(vertices);
+    let mut alone = Vec::new();
+    for v in 0..vertices {
+        let key = weld_key(mesh, v);
+        if key.iter().any(|x| x.is_nan()) {
+            // NaN equals nothing, not even itself.
+            alone.resize(vertices, false);
+            alone[v] = true;
+            class.push(first.len() as u32);
+            first.push(v as u32);
+            continue;
+        }
+        let mut h: u64 = 0;
+        for x in key {
+            // Adding +0 turns −0 into +0, so values that compare equal hash equal.
+            h = (h.rotate_left(26) ^ u64::from((x + 0.0).to_bits())).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        }
+        let mut slot = ((h ^ (h >> 32)) as usize) & mask;
+        let id = loop {
+            let id = table[slot];
+            if id == NONE {
+                let id = first.len() as u32;
+                table[slot] = id;
+                first.push(v as u32);
+                break id;
+            }
+            if weld_key(mesh, first[id as usize] as usize) == key {
+                break id;
+            }
+            slot = (slot + 1) & mask;
+        };
+        class.push(id);
+    }
+    Weld { class, count: first.len(), alone }
+}
+
+/// A triangle whose positions are pairwise distinct.
+#[derive(Clone, Copy)]
+struct Triangle {
+    /// Mesh vertex of each corner.
+    vertex: [u32; 3],
+    /// Welded id of each corner (pairwise distinct, since positions are).
+    welded: [u32; 3],
+    /// Unit first-order tangent (along +u) and bitangent (along +v), both negated on a triangle
+    /// whose UVs are mirrored.
+    s: V3,
+    t: V3,
+    /// Position among the triangles given, whose three output slots start at 3 × `local`.
+    local: u32,
+    /// The UVs wind counter-clockwise; for a triangle that groups with any, the first group
+    /// to reach it decides.
+    preserving: bool,
+    /// No tangent direction of its own (no UV area or a vanishing gradient): it joins whatever
+    /// group reaches it and contributes nothing to the average.
+    group_with_any: bool,
+}
+
+impl Triangle {
+    fn corner_of(&self, welded: u32) -> usize {
+        let k = self.welded.iter().position(|&w| w == welded);
+        debug_assert!(k.is_some(), "a fan reached a triangle without its vertex");
+        k.unwrap_or(0)
+    }
+}
+
+/// The first-order tangent space of the triangle with corners `vertex`, or `None` where two of
+/// its positions coincide.
+fn triangle(mesh: &Mesh, vertex: [u32; 3], welded: [u32; 3], local: u32) -> Option<Triangle> {
+    let p = vertex.map(|v| mesh.positions[v as usize]);
+    if p[0] == p[1] || p[1] == p[2] || p[2] == p[0] {
+        return None;
+    }
+    let p = p.map(|p| p.to_array());
+    let uv = vertex.map(|v| mikk_uv(mesh.uvs[v as usize]));
+    let d_uv = [1, 2].map(|k| [uv[k][0] - uv[0][0], uv[k][1] - uv[0][1]]);
+    let d_p = [sub(p[1], p[0]), sub(p[2], p[0])];
+    let signed_area = d_uv[0][0] * d_uv[1][1] - d_uv[0][1] * d_uv[1][0];
+    let area = signed_area.abs();
+    let s = sub(scale(d_uv[1][1], d_p[0]), scale(d_uv[0][1], d_p[1]));
+    let t = add(scale(-d_uv[1][0], d_p[0]), scale(d_uv[0][0], d_p[1]));
+    let preserving = signed_area > 0.0;
+    let mut tri = Triangle { vertex, welded, s: [0.0; 3], t: [0.0; 3], local, preserving, group_with_any: true };
+    if not_zero(area) {
+        // A multiplication by ±1 rather than a negation, so a NaN keeps the reference's bits.
+        let sign = if preserving { 1.0 } else { -1.0 };
+        tri.s = scale(sign, normalized_or_zero(s));
+        tri.t = scale(sign, normalized_or_zero(t));
+        let s_magnitude = dot(s, s).sqrt() / area;
+        let t_magnitude = dot(t, t).sqrt() / area;
+        tri.group_with_any = !(not_zero(s_magnitude) && not_zero(t_magnitude));
+    }
+    Some(tri)
+}
+
+/// For each triangle edge (three per triangle, edge k from corner k to k + 1), the triangle across
+/// it.
+///
+/// Edges are matched per unordered pair of welded ids, in triangle order: each edge not yet
+/// matched takes the first later edge of the pair that runs the other way and is free too. That
+/// is the reference's rule, so non-manifold edges and flipped triangles pair up as they do there.
+fn neighbours(triangles: &[Triangle], welded_count: usize) -> Vec<[u32; 3]> {
+    let mut start = vec![0u32; welded_count + 1];
+    for tri in triangles {
+        for k in 0..3 {
+            start[tri.welded[k].min(tri.welded[(k + 1) % 3]) as usize + 1] += 1;
+        }
+    }
+    for i in 0..welded_count {
+        start[i + 1] += start[i];
+    }
+    // Per lower id: (higher id, edge number | RISING), in triangle order.
+    let mut entries = vec![(0u32, 0u32); triangles.len() * 3];
+    let mut next = start.clone();
+    for (t, tri) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri.welded[k], tri.welded[(k + 1) % 3]);
+            let (low, high, rising) = if a < b { (a, b, RISING) } else { (b, a, 0) };
+            let at = &mut next[low as usize];
+            entries[*at as usize] = (high, (t * 3 + k) as u32 | rising);
+            *at += 1;
+        }
+    }
+    let mut across = vec![[NONE; 3]; triangles.len()];
+    for row in start.windows(2) {
+        let row = &entries[row[0] as usize..row[1] as usize];
+        for (i, &(high, edge)) in row.iter().enumerate() {
+            let (t, k) = (((edge & !RISING) / 3) as usize, ((edge & !RISING) % 3) as usize);
+            if across[t][k] != NONE {
+                continue;
+            }
+            for &(other_high, other) in &row[i + 1..] {
+                if other_high != high || (other & RISING) == (edge & RISING) {
+                    continue;
+                }
+                let (u, l) = (((other & !RISING) / 3) as usize, ((other & !RISING) % 3) as usize);
+                if across[u][l] == NONE {
+                    across[t][k] = u as u32;
+                    across[u][l] = t as u32;
+                    break;
+                }
+            }
+        }
+    }
+    across
+}
+
+/// One member of a group as its average needs it.
+#[derive(Clone, Copy)]
+struct Member {
+    triangle: u32,
+    corner: u8,
+    group_with_any: bool,
+    /// The triangle's tangent and bitangent projected into the vertex's tangent plane.
+    s: V3,
+    t: V3,
+    /// `s` weighted by the corner's angle (zero for a triangle that groups with any).
+    weighted: V3,
+}
+
+/// Scratch buffers reused by every group.
+#[derive(Default)]
+struct Scratch {
+    stack: Vec<u32>,
+    members: Vec<u32>,
+    sorted: Vec<Member>,
+}
+
+/// Per corner of the given triangles (all of `mesh`'s, or the `listed` ones in that order), the
+/// MikkTSpace tangent as xyz and w = +1 where the UVs are not mirrored, −1 where they are; `None`
+/// where MikkTSpace finds none (a degenerate triangle with no healthy neighbour, or a corner
+/// nothing reached). Indices must be in range; `weld` must be [`weld`] of `mesh`.
+pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld) -> Vec<Option<Vec4>> {
+    let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
+    debug_assert!(count * 3 < RISING as usize, "edge numbers need their top bit free");
+    // Ids past the weld's, one per corner, for corners that stand alone.
+    let welded_count = if weld.alone.is_empty() { weld.count } else { weld.count + count * 3 };
+    let mut triangles = Vec::with_capacity(count);
+    let mut degenerate = Vec::new();
+    for local in 0..count {
+        let t = listed.map_or(local, |l| l[local] as usize);
+        let vertex = [0, 1, 2].map(|k| mesh.indices[t * 3 + k]);
+        let mut welded = vertex.map(|v| weld.class[v as usize]);
+        if !weld.alone.is_empty() {
+            for k in 0..3 {
+                if weld.alone[vertex[k] as usize] {
+                    welded[k] = (weld.count + local * 3 + k) as u32;
+                }
+            }
+        }
+        match triangle(mesh, vertex, welded, local as u32) {
+            Some(tri) => triangles.push(tri),
+            None => degenerate.push(legacy::Degenerate { local: local as u32, vertex, welded }),
+        }
+    }
+    let mut across = neighbours(&triangles, welded_count);
+    legacy::reproduce_edge_order(mesh, &triangles, &degenerate, welded_count, &mut across);
+
+    let mut out = vec![None; count * 3];
+    // Bit k: corner k already belongs to a group.
+    let mut assigned = vec![0u8; triangles.len()];
+    let mut scratch = Scratch::default();
+    for first in 0..triangles.len() {
+        for corner in 0..3 {
+            if triangles[first].group_with_any || assigned[first] & (1 << corner) != 0 {
+                continue;
+            }
+            let welded = triangles[first].welded[corner];
+            let preserving = triangles[first].preserving;
+            assigned[first] |= 1 << corner;
+            scratch.members.clear();
+            scratch.members.push(first as u32);
+            // Depth first around the vertex, through the two edges that meet at it, in the
+            // reference's order: the first to reach a triangle that groups with any sets its
+            // handedness, so the order is part of the result. A triangle is judged when taken
+            // off the stack, as a recursive call would judge it.
+            let push = |stack: &mut Vec<u32>, t: usize, k: usize| {
+                for edge in [k, (k + 2) % 3] {
+                    if across[t][edge] != NONE {
+                        stack.push(across[t][edge]);
+                    }
+                }
+            };
+            scratch.stack.clear();
+            push(&mut scratch.stack, first, corner);
+            while let Some(t) = scratch.stack.pop() {
+                let t = t as usize;
+                let k = triangles[t].corner_of(welded);
+                if assigned[t] & (1 << k) != 0 {
+                    continue;
+                }
+                if triangles[t].group_with_any && assigned[t] == 0 {
+                    triangles[t].preserving = preserving;
+                }
+                if triangles[t].preserving != preserving {
+                    continue;
+                }
+                assigned[t] |= 1 << k;
+                scratch.members.push(t as u32);
+                push(&mut scratch.stack, t, k);
+            }
+            let n = mesh.normals[triangles[first].vertex[corner] as usize].to_array();
+            average_group(mesh, &triangles, n, welded, preserving, &mut scratch, &mut out);
+        }
+    }
+
+    if !degenerate.is_empty() {
+        // A corner of a degenerate triangle copies the first healthy corner, in triangle order,
+        // of its welded vertex.
+        let mut source = vec![NONE; welded_count];
+        for tri in &triangles {
+            for k in 0..3 {
+                let s = &mut source[tri.welded[k] as usize];
+                if *s == NONE {
+                    *s = tri.local * 3 + k as u32;
+                }
+            }
+        }
+        for tri in degenerate {
+            for k in 0..3 {
+                let s = source[tri.welded[k] as usize];
+                if s != NONE {
+                    out[tri.local as usize * 3 + k] = out[s as usize];
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The tangent of each member's corner of one group around welded vertex `welded` with normal
+/// `n`, written to `out`.
+///
+/// A member's tangent averages (weighted by corner angle, in triangle order) the members whose
+/// projected tangent and bitangent both lie within the threshold of its own, which with the
+/// threshold MikkTSpace uses (cosines above −1) is all of them except exact opposites; members
+/// that group with any take everyone and are taken by everyone.
+fn average_group(
+    mesh: &Mesh,
+    triangles: &[Triangle],
+    n: V3,
+    welded: u32,
+    preserving: bool,
+    scratch: &mut Scratch,
+    out: &mut [Option<Vec4>],
+) {
+    let Scratch { members, sorted, .. } = scratch;
+    sorted.clear();
+    members.sort_unstable();
+    for &t in members.iter() {
+        let tri = &triangles[t as usize];
+        let corner = tri.corner_of(welded);
+        let s = normalized_or_zero(project(n, tri.s));
+        let tb = normalized_or_zero(project(n, tri.t));
+        let mut weighted = [0.0; 3];
+        if !tri.group_with_any {
+            let p = [1, 0, 2].map(|j| mesh.positions[tri.vertex[(corner + j) % 3] as usize].to_array());
+            let e = [sub(p[0], p[1]), sub(p[2], p[1])].map(|e| normalized_or_zero(project(n, e)));
+            let cos = dot(e[0], e[1]).clamp(-1.0, 1.0);
+            let angle = f64::from(cos).acos() as f32;
+            weighted = scale(angle, s);
+        }
+        sorted.push(Member {
+            triangle: t,
+            corner: corner as u8,
+            group_with_any: tri.group_with_any,
+            s,
+            t: tb,
+            weighted,
+        });
+    }
+    let joins = |a: &Member, b: &Member| {
+        a.group_with_any
+            || b.group_with_any
+            || a.triangle == b.triangle
+            || (dot(a.s, b.s) > -1.0 && dot(a.t, b.t) > -1.0)
+    };
+    let sum = |of: &mut dyn Iterator<Item = &Member>| {
+        // Members that group with any add nothing, not even the sign of a zero.
+        let total = of.filter(|m| !m.group_with_any).fold([0.0; 3], |total, m| add(total, m.weighted));
+        let [x, y, z] = normalized_or_zero(total);
+        Vec4::new(x, y, z, if preserving { 1.0 } else { -1.0 })
+    };
+    let everyone = sorted.iter().all(|a| sorted.iter().all(|b| joins(a, b)));
+    let shared = everyone.then(|| sum(&mut sorted.iter()));
+    for a in sorted.iter() {
+        let tangent = shared.unwrap_or_else(|| sum(&mut sorted.iter().filter(|b| joins(a, b))));
+        out[triangles[a.triangle as usize].local as usize * 3 + a.corner as usize] = Some(tangent);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{Vec2, Vec3};
+
+    use super::*;
+    use crate::primitives;
+    use crate::tangents::{TangentMethod, generate_tangents_with_threads, reference};
+
+    /// The largest per-component difference between two corner tangents lists, after checking that
+    /// both have a tangent at the same corners and the same handedness everywhere.
+    fn corner_difference(name: &str, mesh: &Mesh) -> f32 {
+        let ours = corner_tangents(mesh, None, &weld(mesh));
+        let theirs = reference::corner_tangents(mesh, None);
+        assert_eq!(ours.len(), theirs.len(), "{name}");
+        let mut worst = 0.0f32;
+        for (corner, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+            match (a, b) {
+                (Some(a), Some(b)) => {
+                    assert_eq!(a.w, b.w, "{name}: corner {corner} handedness ({a} vs {b})");
+                    let d = (*a - *b).abs().max_element();
+                    assert!(d <= 1e-6, "{name}: corner {corner}: {a} vs {b}");
+                    worst = worst.max(d);
+                }
+                (None, None) => {}
+                _ => panic!("{name}: corner {corner}: {a:?} vs {b:?}"),
+            }
+        }
+        worst
+    }
+
+    /// Relief's whole MikkTSpace path against the same path with `bevy_mikktspace` inside: same
+    /// index buffer, same vertex count, tangents within 1e-6. Returns the largest difference.
+    pub(super) fn assert_matches_bevy(name: &str, mesh: &Mesh) -> f32 {
+        let corner_worst = corner_difference(name, mesh);
+        let mut ours = mesh.clone();
+        generate_tangents_with_threads(&mut ours, TangentMethod::MikkTSpace, 1).expect("valid mesh");
+        let mut theirs = mesh.clone();
+        reference::generate_tangents_bevy(&mut theirs).expect("valid mesh");
+        assert_eq!(ours.vertex_count(), theirs.vertex_count(), "{name}: vertex count");
+        assert_eq!(ours.indices, theirs.indices, "{name}: vertex splits");
+        assert_eq!(ours.positions, theirs.positions, "{name}");
+        let mut worst = corner_worst;
+        for (i, (a, b)) in ours.tangents.iter().zip(&theirs.tangents).enumerate() {
+            assert_eq!(a.w, b.w, "{name}: vertex {i}");
+            let d = (*a - *b).abs().max_element();
+            assert!(d <= 1e-6, "{name}: vertex {i}: {a} vs {b}");
+            worst = worst.max(d);
+        }
+        worst
+    }
+
+    /// A small deterministic generator (SplitMix64), so a failing seed can be rerun.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        }
+        fn below(&mut self, n: usize) -> usize {
+            (self.next() % n as u64) as usize
+        }
+        fn unit(&mut self) -> f32 {
+            (self.next() >> 40) as f32 / (1u64 << 24) as f32
+        }
+        fn chance(&mut self, p: f32) -> bool {
+            self.unit() < p
+        }
+        fn signed(&mut self) -> f32 {
+            self.unit() * 2.0 - 1.0
+        }
+    }
+
+    fn mesh_of(positions: Vec<Vec3>, normals: Vec<Vec3>, uvs: Vec<Vec2>, indices: Vec<u32>) -> Mesh {
+        Mesh { positions, normals, uvs, tangents: Vec::new(), indices, optional: Default::default() }
+    }
+
+    /// Appends a copy of vertex `v` under a new index, with −0 for any zero coordinate when
+    /// `negative_zero`, and returns its index: MikkTSpace must weld it with the original.
+    fn copy_vertex(mesh: &mut Mesh, v: usize, negative_zero: bool) -> u32 {
+        let flip = |x: f32| if negative_zero && x == 0.0 { -x } else { x };
+        let (p, n, uv) = (mesh.positions[v], mesh.normals[v], mesh.uvs[v]);
+        mesh.positions.push(Vec3::new(flip(p.x), flip(p.y), flip(p.z)));
+        mesh.normals.push(Vec3::new(flip(n.x), flip(n.y), flip(n.z)));
+        mesh.uvs.push(Vec2::new(flip(uv.x), flip(uv.y)));
+        (mesh.positions.len() - 1) as u32
+    }
+
+    /// A bumpy, jittered grid with everything that changes MikkTSpace's grouping thrown in at
+    /// random: mirror folds in u, seams (vertices duplicated with other UVs), welded duplicates
+    /// (some with −0), triangles with repeated corners or positions, zero and collinear UV area,
+    /// flipped and duplicated triangles (non-manifold edges) and a shuffled triangle order.
+    pub(super) fn random_grid(seed: u64) -> Mesh {
+        let mut rng = Rng(seed);
+        let (w, h) = (2 + rng.below(12), 2 + rng.below(10));
+        let at = |x: usize, y: usize| (y * (w + 1) + x) as u32;
+        let mut mesh = mesh_of(Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let fold = rng.chance(0.5);
+        let quantise = rng.chance(0.3);
+        for y in 0..=h {
+            for x in 0..=w {
+                let (fx, fy) = (x as f32 + 0.3 * rng.signed(), y as f32 + 0.3 * rng.signed());
+                let z = if rng.chance(0.2) { 0.0 } else { 0.4 * (fx * 0.9).sin() * (fy * 0.7).cos() };
+                mesh.positions.push(Vec3::new(fx, fy, z));
+                let n = Vec3::new(0.3 * rng.signed(), 0.3 * rng.signed(), 1.0).normalize();
+                mesh.normals.push(if rng.chance(0.1) { Vec3::Z } else { n });
+                let mut u = x as f32 / w as f32 + 0.02 * rng.signed();
+                if fold {
+                    u = 0.5 - (u - 0.5).abs();
+                }
+                let mut v = y as f32 / h as f32 + 0.02 * rng.signed();
+                if quantise {
+                    // Coarse UVs: many equal values, so zero and collinear UV triangles.
+                    (u, v) = ((u * 4.0).round() / 4.0, (v * 3.0).round() / 3.0);
+                }
+                mesh.uvs.push(Vec2::new(u, v));
+            }
+        }
+        let mut triangles: Vec<[u32; 3]> = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                let (a, b, c, d) = (at(x, y), at(x + 1, y), at(x + 1, y + 1), at(x, y + 1));
+                if rng.chance(0.5) {
+                    triangles.extend([[a, b, c], [a, c, d]]);
+                } else {
+                    triangles.extend([[a, b, d], [b, c, d]]);
+                }
+            }
+        }
+        let vertices = mesh.positions.len();
+        for _ in 0..rng.below(6) {
+            // A UV seam: a vertex's copy with other UVs, used by some of its triangles.
+            let v = rng.below(vertices);
+            let copy = copy_vertex(&mut mesh, v, false);
+            mesh.uvs[copy as usize] += Vec2::new(0.5, 0.25);
+            for t in triangles.iter_mut().filter(|t| t.contains(&(v as u32))) {
+                if rng.chance(0.5) {
+                    t.iter_mut().filter(|i| **i == v as u32).for_each(|i| *i = copy);
+                }
+            }
+        }
+        for _ in 0..rng.below(8) {
+            let t = rng.below(triangles.len());
+            let k = rng.below(3);
+            let copy = copy_vertex(&mut mesh, triangles[t][k] as usize, rng.chance(0.5));
+            triangles[t][k] = copy;
+        }
+        for _ in 0..rng.below(4) {
+            let t = triangles[rng.below(triangles.len())];
+            match rng.below(5) {
+                0 => triangles.push([t[0], t[0], t[1]]),
+                1 => {
+                    let copy = copy_vertex(&mut mesh, t[1] as usize, true);
+                    triangles.push([t[0], t[1], copy]);
+                }
+                2 => triangles.push([t[0], t[2], t[1]]),
+                3 => triangles.push(t),
+                _ => {
+                    // Collinear UVs on a triangle with area.
+                    for (k, &i) in t.iter().enumerate() {
+                        mesh.uvs[i as usize] = Vec2::new(0.1 + 0.2 * k as f32, 0.3 + 0.1 * k as f32);
+                    }
+                }
+            }
+        }
+        for i in (1..triangles.len()).rev() {
+            if rng.chance(0.3) {
+                triangles.swap(i, rng.below(i + 1));
+            }
+        }
+        mesh.indices = triangles.concat();
+        mesh
+    }
+
+    /// Triangles drawn at random from a small pool of vertices: edges shared by many triangles,
+    /// both windings, repeated corners, a pool holding duplicates by value.
+    pub(super) fn random_soup(seed: u64) -> Mesh {
+        let mut rng = Rng(seed);
+        let pool = 4 + rng.below(12);
+        let mut mesh = mesh_of(Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..pool {
+            mesh.positions.push(Vec3::new(rng.signed(), rng.signed(), rng.signed()));
+            mesh.normals.push(Vec3::new(rng.signed(), rng.signed(), 1.5).normalize());
+            mesh.uvs.push(Vec2::new(rng.unit(), rng.unit()));
+        }
+        for _ in 0..rng.below(4) {
+            copy_vertex(&mut mesh, rng.below(pool), rng.chance(0.5));
+        }
+        let vertices = mesh.positions.len();
+        for _ in 0..3 * (1 + rng.below(30)) {
+            mesh.indices.push(rng.below(vertices) as u32);
+        }
+        mesh
+    }
+
+    #[test]
+    fn primitives_match_bevy_mikktspace() {
+        let mut mirrored = primitives::uv_sphere(1.0, 24, 12);
+        for uv in &mut mirrored.uvs {
+            uv.x = 0.5 - (uv.x - 0.5).abs();
+        }
+        for (name, mesh) in [
+            ("cube", primitives::cube(2.0)),
+            ("quad", primitives::quad(2.0, 1.0)),
+            ("plane", primitives::plane(3.0, 2.0)),
+            ("sphere", primitives::uv_sphere(1.0, 32, 16)),
+            ("coarse sphere", primitives::uv_sphere(0.5, 3, 2)),
+            ("torus", primitives::torus(2.0, 0.5, 48, 24)),
+            ("mirrored sphere", mirrored),
+        ] {
+            assert_matches_bevy(name, &mesh);
+        }
+    }
+
+    #[test]
+    fn mirror_seams_and_degenerate_triangles_match_bevy_mikktspace() {
+        let p = |x: f32, y: f32| Vec3::new(x, y, 0.0);
+        let seam = mesh_of(
+            vec![p(0.0, 1.0), p(0.0, -1.0), p(-1.0, 0.0), p(1.0, 0.0)],
+            vec![Vec3::Z; 4],
+            vec![Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 0.5), Vec2::new(0.0, 0.5)],
+            vec![2, 1, 0, 3, 0, 1],
+        );
+        let mut degenerate = seam.clone();
+        // Zero area (a repeated vertex, then a repeated position), equal UVs, collinear UVs.
+        degenerate.indices.extend([0, 0, 3, 0, 1, 1]);
+        degenerate.positions.push(p(-1.0, 0.0));
+        degenerate.normals.push(Vec3::Z);
+        degenerate.uvs.push(Vec2::new(0.3, 0.3));
+        degenerate.indices.extend([2, 4, 1]);
+        degenerate.positions.push(p(-0.5, 1.5));
+        degenerate.normals.push(Vec3::Z);
+        degenerate.uvs.push(Vec2::new(1.0, 0.0));
+        degenerate.indices.extend([2, 0, 5]);
+        degenerate.positions.push(p(-1.5, -0.5));
+        degenerate.normals.push(Vec3::Z);
+        degenerate.uvs.push(Vec2::new(-1.0, 1.5));
+        degenerate.indices.extend([6, 1, 2]);
+        let only_degenerate =
+            mesh_of(vec![Vec3::ONE; 3], vec![Vec3::Y; 3], vec![Vec2::ZERO, Vec2::X, Vec2::Y], vec![0, 1, 2]);
+        let equal_uvs =
+            mesh_of(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![Vec3::Z; 3], vec![Vec2::splat(0.5); 3], vec![0, 1, 2]);
+        let empty = mesh_of(Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (name, mesh) in [
+            ("mirror seam", seam),
+            ("seam with degenerate triangles", degenerate),
+            ("only a degenerate triangle", only_degenerate),
+            ("equal UVs", equal_uvs),
+            ("empty", empty),
+        ] {
+            assert_matches_bevy(name, &mesh);
+        }
+    }
+
+    #[test]
+    fn random_meshes_match_bevy_mikktspace() {
+        let mut worst = 0.0f32;
+        let mut split = 0;
+        for seed in 0..400 {
+            for (kind, mesh) in [("grid", random_grid(seed)), ("soup", random_soup(seed))] {
+                worst = worst.max(assert_matches_bevy(&format!("{kind} seed {seed}"), &mesh));
+                let mut generated = mesh.clone();
+                generate_tangents_with_threads(&mut generated, TangentMethod::MikkTSpace, 1).expect("valid mesh");
+                split += usize::from(generated.vertex_count() > mesh.vertex_count());
+            }
+        }
+        // The meshes are only a test of the splits if many of them split.
+        assert!(split > 200, "only {split} meshes split vertices");
+        eprintln!("random meshes: worst difference {worst:e}");
+    }
+
+    #[test]
+    fn welding_joins_equal_values_including_signed_zeros_and_never_nan() {
+        let mut mesh = mesh_of(vec![Vec3::ZERO, Vec3::X], vec![Vec3::Z; 2], vec![Vec2::ZERO, Vec2::X], Vec::new());
+        let zero_copy = copy_vertex(&mut mesh, 0, true);
+        assert_eq!(mesh.positions[zero_copy as usize].x.to_bits(), (-0.0f32).to_bits());
+        let other_copy = copy_vertex(&mut mesh, 1, false);
+        mesh.positions.push(Vec3::NAN);
+        mesh.normals.push(Vec3::Z);
+        mesh.uvs.push(Vec2::ZERO);
+        copy_vertex(&mut mesh, 4, false);
+        // Differs only in the UV's v, by less than 1 − v can hold: welds as MikkTSpace sees it.
+        mesh.positions.push(Vec3::X);
+        mesh.normals.push(Vec3::Z);
+        mesh.uvs.push(Vec2::new(1.0, 1e-9));
+        let weld = weld(&mesh);
+        let c = &weld.class;
+        assert_eq!(c[zero_copy as usize], c[0]);
+        assert_eq!(c[other_copy as usize], c[1]);
+        assert_ne!(c[0], c[1]);
+        assert_ne!(c[4], c[5], "NaN welds with nothing");
+        assert_eq!(c[6], c[1]);
+        assert_eq!(weld.count, 4);
+    }
+}

@@ -1,0 +1,362 @@
+//! The one place where the reference's result depends on an accident of its implementation, made
+//! to happen here too.
+//!
+//! The reference pairs edges by sorting them on (lower corner, higher corner, triangle) and
+//! walking runs of equal keys, where a corner is named by the first member of its welded vertex
+//! in an order its spatial welding leaves behind. Its sort leaves the edges with the largest lower
+//! corner out of order (known upstream as mikktspace issue 5; `bevy_mikktspace` keeps it unless
+//! built with `corrected-edge-sorting`): they stay as the first, unstable pass left them, so two
+//! halves of one edge can end up apart and stay unpaired, or pair in another order. Everywhere
+//! else the sort is correct and [`super::neighbours`] gives its pairing without sorting.
+//!
+//! That last run is found here cheaply in the common case: bounds on each corner's name (the
+//! lowest and highest member of its welded vertex) narrow the candidates to a few edges, and
+//! when they cannot be paired differently nothing more is done. Otherwise the reference's naming
+//! is reproduced (its slabs and splits, for the welded vertices that matter, or for all when the
+//! sort must be replayed), then its first sorting pass, followed only into the parts that hold
+//! the last run, and the run's edges are paired again as the reference pairs them.
+
+use super::{NONE, Triangle};
+use crate::Mesh;
+
+/// A triangle with two coinciding positions: no edges, but its corners take part in welding.
+pub(super) struct Degenerate {
+    pub(super) local: u32,
+    pub(super) vertex: [u32; 3],
+    pub(super) welded: [u32; 3],
+}
+
+/// One corner as the reference's welding lists it: healthy triangles first, in order.
+struct Corner {
+    /// The reference's name for this corner before welding: triangle × 4 + corner.
+    name: usize,
+    position: [f32; 3],
+    welded: u32,
+}
+
+fn corners(mesh: &Mesh, triangles: &[Triangle], degenerate: &[Degenerate]) -> Vec<Corner> {
+    let healthy = triangles.iter().map(|t| (t.local, t.vertex, t.welded));
+    let degenerate = degenerate.iter().map(|t| (t.local, t.vertex, t.welded));
+    healthy
+        .chain(degenerate)
+        .flat_map(|(local, vertex, welded)| {
+            (0..3).map(move |k| Corner {
+                name: local as usize * 4 + k,
+                position: mesh.positions[vertex[k] as usize].to_array(),
+                welded: welded[k],
+            })
+        })
+        .collect()
+}
+
+/// The welded ids of edge `e` (edge k of triangle e / 3 runs from corner k to k + 1).
+fn ends(triangles: &[Triangle], e: usize) -> (u32, u32) {
+    let w = triangles[e / 3].welded;
+    (w[e % 3], w[(e % 3 + 1) % 3])
+}
+
+fn key(triangles: &[Triangle], e: usize) -> (u32, u32) {
+    let (a, b) = ends(triangles, e);
+    (a.min(b), a.max(b))
+}
+
+/// Whether no order of `edges` (all the edges of one lower corner, or a superset closed under
+/// sharing a key) can pair them differently from a correct sort: no two share a key, or there
+/// are two that share one and nothing else.
+fn order_cannot_matter(triangles: &[Triangle], edges: &[u32]) -> bool {
+    let mut keys: Vec<(u32, u32)> = edges.iter().map(|&e| key(triangles, e as usize)).collect();
+    keys.sort_unstable();
+    let distinct = keys.windows(2).all(|w| w[0] != w[1]);
+    distinct || (keys.len() <= 2 && keys.first() == keys.last())
+}
+
+/// Pairs the edges of the reference's last, unsorted run as it pairs them, replacing
+/// [`super::neighbours`]'s pairing of those edges.
+pub(super) fn reproduce_edge_order(
+    mesh: &Mesh,
+    triangles: &[Triangle],
+    degenerate: &[Degenerate],
+    welded_count: usize,
+    across: &mut [[u32; 3]],
+) {
+    let edges = triangles.len() * 3;
+    if edges == 0 {
+        return;
+    }
+    // Bounds on each welded vertex's name, and the candidates for the largest lower name.
+    let mut low = vec![usize::MAX; welded_count];
+    let mut high = vec![0usize; welded_count];
+    let all_corners = || {
+        let healthy = triangles.iter().map(|t| (t.local, t.welded));
+        healthy.chain(degenerate.iter().map(|t| (t.local, t.welded)))
+    };
+    for (local, welded) in all_corners() {
+        for (k, &w) in welded.iter().enumerate() {
+            let name = local as usize * 4 + k;
+            low[w as usize] = low[w as usize].min(name);
+            high[w as usize] = high[w as usize].max(name);
+        }
+    }
+    let lower = |e: usize, bound: &[usize]| {
+        let (a, b) = ends(triangles, e);
+        bound[a as usize].min(bound[b as usize])
+    };
+    let floor = (0..edges).map(|e| lower(e, &low)).max().unwrap_or(0);
+    let candidates: Vec<u32> = (0..edges).filter(|&e| lower(e, &high) >= floor).map(|e| e as u32).collect();
+    if order_cannot_matter(triangles, &candidates) {
+        return;
+    }
+
+    // Name the candidates' welded vertices as the reference does, and find the last run.
+    let corners = corners(mesh, triangles, degenerate);
+    let mut needed = vec![false; welded_count];
+    for &e in &candidates {
+        let (a, b) = ends(triangles, e as usize);
+        needed[a as usize] = true;
+        needed[b as usize] = true;
+    }
+    let names = reference_names(&corners, welded_count, Some(&needed));
+    let lower_name = |e: usize, names: &[usize]| {
+        let (a, b) = ends(triangles, e);
+        names[a as usize].min(names[b as usize])
+    };
+    let largest = candidates.iter().map(|&e| lower_name(e as usize, &names)).max().unwrap_or(0);
+    let last_run: Vec<u32> =
+        candidates.iter().copied().filter(|&e| lower_name(e as usize, &names) == largest).collect();
+    if order_cannot_matter(triangles, &last_run) {
+        return;
+    }
+
+    // Replay the first sorting pass over every edge to learn the order the run is left in.
+    let names = reference_names(&corners, welded_count, None);
+    let mut keys: Vec<usize> = (0..edges).map(|e| lower_name(e, &names)).collect();
+    let mut ids: Vec<u32> = (0..edges as u32).collect();
+    follow_sort(&mut keys, &mut ids, largest, SORT_SEED);
+    let run: Vec<u32> = keys.iter().zip(&ids).filter(|&(&k, _)| k == largest).map(|(_, &e)| e).collect();
+    let higher_name = |e: u32| {
+        let (a, b) = ends(triangles, e as usize);
+        names[a as usize].max(names[b as usize])
+    };
+    // The second pass sorts each stretch of equal higher names by triangle, but for the last.
+    let mut stretches: Vec<Vec<u32>> = Vec::new();
+    for &e in &run {
+        match stretches.last_mut() {
+            Some(s) if higher_name(s[0]) == higher_name(e) => s.push(e),
+            _ => stretches.push(vec![e]),
+        }
+    }
+    let sorted = stretches.len().saturating_sub(1);
+    for s in &mut stretches[..sorted] {
+        s.sort_unstable();
+    }
+    for &e in &run {
+        across[e as usize / 3][e as usize % 3] = NONE;
+    }
+    for s in &stretches {
+        for (i, &e) in s.iter().enumerate() {
+            let (t, k) = (e as usize / 3, e as usize % 3);
+            if across[t][k] != NONE {
+                continue;
+            }
+            let (a, b) = ends(triangles, e as usize);
+            for &o in &s[i + 1..] {
+                let (u, l) = (o as usize / 3, o as usize % 3);
+                if ends(triangles, o as usize) == (b, a) && across[u][l] == NONE {
+                    across[t][k] = u as u32;
+                    across[u][l] = t as u32;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// The reference's quicksort's seed.
+const SORT_SEED: u32 = 39_871_946;
+
+/// The reference's first sorting pass (a quicksort on the lower name with a pivot drawn from a
+/// rolling seed) over `keys`, with `ids` moved alongside, carried out only in the parts that hold
+/// keys equal to `largest`: elsewhere the order is never looked at.
+fn follow_sort(keys: &mut [usize], ids: &mut [u32], largest: usize, seed: u32) {
+    let len = keys.len();
+    if len <= 2 {
+        // An insertion sort, which leaves equal keys in place.
+        if len == 2 && keys[1] < keys[0] {
+            keys.swap(0, 1);
+            ids.swap(0, 1);
+        }
+        return;
+    }
+    let seed = {
+        let t = seed & 31;
+        let t = seed.wrapping_shl(t) | seed.wrapping_shr(32u32.wrapping_sub(t));
+        seed.wrapping_add(t).wrapping_add(3)
+    };
+    let pivot = keys[seed.wrapping_rem(len as u32) as usize];
+    let (mut a, mut b) = (0usize, len - 1);
+    while a <= b {
+        let (Some(left), Some(right)) =
+            ((a..len).find(|&i| keys[i] >= pivot), (0..=b).rev().find(|&i| keys[i] <= pivot))
+        else {
+            debug_assert!(false, "the pivot bounds both scans");
+            return;
+        };
+        (a, b) = (left, right);
+        if a <= b {
+            keys.swap(a, b);
+            ids.swap(a, b);
+            a = a.saturating_add(1);
+            b = b.saturating_sub(1);
+        }
+    }
+    let (lesser_keys, rest_keys) = keys.split_at_mut(b + 1);
+    let (lesser_ids, rest_ids) = ids.split_at_mut(b + 1);
+    let middle = a - lesser_keys.len();
+    if pivot == largest {
+        follow_sort(lesser_keys, lesser_ids, largest, seed);
+    }
+    // Keys above the pivot all go right, so the largest are always there (or in the middle,
+    // which is final).
+    follow_sort(&mut rest_keys[middle..], &mut rest_ids[middle..], largest, seed);
+}
+
+/// The reference's name for each welded vertex: the first of its corners in the order its
+/// spatial welding leaves them. Only the vertices marked in `needed` when it is given (the others
+/// get `usize::MAX`).
+///
+/// That welding cuts the bounding box into 2048 slabs across its longest side, then halves each
+/// slab's box across its longest side, again and again, swapping corners from both ends towards
+/// the middle, until a box is flat; within it, equal corners take the first one's name.
+fn reference_names(corners: &[Corner], welded_count: usize, needed: Option<&[bool]>) -> Vec<usize> {
+    const SLABS: u16 = 2048;
+    let mut names = vec![usize::MAX; welded_count];
+    let Some((min, max)) = bounds(corners.iter().map(|c| c.position)) else {
+        return names;
+    };
+    let d = sub3(max, min);
+    let axis = longest_axis(d);
+    let slab = |c: &Corner| {
+        let t = (c.position[axis] - min[axis]) / d[axis];
+        ((f32::from(SLABS) * t.clamp(0.0, 1.0)) as u16).clamp(0, SLABS - 1)
+    };
+    let mut wanted = vec![needed.is_none(); usize::from(SLABS)];
+    if let Some(needed) = needed {
+        for c in corners {
+            if needed[c.welded as usize] {
+                wanted[usize::from(slab(c))] = true;
+            }
+        }
+    }
+    // The corners of each wanted slab, in list order (the reference sorts by slab stably).
+    let mut start = vec![0usize; usize::from(SLABS) + 1];
+    let slabs: Vec<u16> = corners.iter().map(slab).collect();
+    for &s in &slabs {
+        if wanted[usize::from(s)] {
+            start[usize::from(s) + 1] += 1;
+        }
+    }
+    for i in 0..usize::from(SLABS) {
+        start[i + 1] += start[i];
+    }
+    let mut order = vec![0u32; start[usize::from(SLABS)]];
+    let mut next = start.clone();
+    for (i, &s) in slabs.iter().enumerate() {
+        if wanted[usize::from(s)] {
+            order[next[usize::from(s)]] = i as u32;
+            next[usize::from(s)] += 1;
+        }
+    }
+    for s in 0..usize::from(SLABS) {
+        split(corners, &mut order[start[s]..start[s + 1]], &mut names);
+    }
+    names
+}
+
+fn sub3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn longest_axis(d: [f32; 3]) -> usize {
+    if d[1] > d[0] && d[1] > d[2] {
+        1
+    } else if d[2] > d[0] {
+        2
+    } else {
+        0
+    }
+}
+
+fn bounds(mut positions: impl Iterator<Item = [f32; 3]>) -> Option<([f32; 3], [f32; 3])> {
+    let first = positions.next()?;
+    Some(positions.fold((first, first), |(mut min, mut max), p| {
+        for c in 0..3 {
+            min[c] = min[c].min(p[c]);
+            max[c] = max[c].max(p[c]);
+        }
+        (min, max)
+    }))
+}
+
+/// One step of the reference's welding on the corners `order` lists.
+fn split(corners: &[Corner], order: &mut [u32], names: &mut [usize]) {
+    let at = |i: u32| &corners[i as usize];
+    if order.len() < 2 {
+        for &i in order.iter() {
+            let w = at(i).welded as usize;
+            names[w] = names[w].min(at(i).name);
+        }
+        return;
+    }
+    let Some((min, max)) = bounds(order.iter().map(|&i| at(i).position)) else { return };
+    let axis = longest_axis(sub3(max, min));
+    let middle = 0.5 * (max[axis] + min[axis]);
+    if !middle.is_finite() {
+        // The reference stops welding here; its names are then its corners' own, which only
+        // coordinates past ±1.7e38 can bring about.
+        for &i in order.iter() {
+            let w = at(i).welded as usize;
+            names[w] = names[w].min(at(i).name);
+        }
+        return;
+    }
+    if !(min[axis] < middle && middle < max[axis]) {
+        // A flat box: the first corner of each welded vertex names it.
+        for &i in order.iter().rev() {
+            names[at(i).welded as usize] = at(i).name;
+        }
+        return;
+    }
+    let coordinate = |i: u32| at(i).position[axis];
+    let (mut start, mut end) = (0usize, order.len());
+    while end - start >= 2 {
+        let mut left = None;
+        while start < end {
+            start += 1;
+            if coordinate(order[start - 1]) >= middle {
+                left = Some(start - 1);
+                break;
+            }
+        }
+        let mut right = None;
+        while start < end {
+            end -= 1;
+            if coordinate(order[end]) < middle {
+                right = Some(end);
+                break;
+            }
+        }
+        match (left, right) {
+            (Some(l), Some(r)) => {
+                order.swap(l, r);
+                (start, end) = (l + 1, r);
+            }
+            (None, Some(r)) => end = r + 1,
+            (Some(l), None) => (start, end) = (l, l + 1),
+            (None, None) => {}
+        }
+    }
+    let partition = if start < end && coordinate(order[start]) < middle { start + 1 } else { start };
+    let (lesser, greater) = order.split_at_mut(partition);
+    split(corners, lesser, names);
+    split(corners, greater, names);
+}
