@@ -238,13 +238,31 @@ fn neighbours(triangles: &[Triangle], welded_count: usize) -> Vec<[u32; 3]> {
     across
 }
 
+/// Whether the projected bitangents `a` and `b`, once normalised, have a cosine above −1.
+///
+/// Normalising scales each by a positive factor and rounds, which moves a cosine by a few ulps:
+/// bitangents whose dot product is not negative (nor NaN) are far from opposite, and only the
+/// others pay for the two square roots.
+fn bitangents_join(a: V3, b: V3) -> bool {
+    dot(a, b) >= 0.0 || dot(normalized_or_zero(a), normalized_or_zero(b)) > -1.0
+}
+
+/// The angle-weighted sum of `members`' tangents, normalised, with the group's handedness.
+fn average<'a>(members: impl Iterator<Item = &'a Member>, preserving: bool) -> Vec4 {
+    // Members that group with any add nothing, not even the sign of a zero.
+    let total = members.filter(|m| !m.group_with_any).fold([0.0; 3], |total, m| add(total, m.weighted));
+    let [x, y, z] = normalized_or_zero(total);
+    Vec4::new(x, y, z, if preserving { 1.0 } else { -1.0 })
+}
+
 /// One member of a group as its average needs it.
 #[derive(Clone, Copy)]
 struct Member {
     triangle: u32,
     corner: u8,
     group_with_any: bool,
-    /// The triangle's tangent and bitangent projected into the vertex's tangent plane.
+    /// The triangle's tangent projected into the vertex's tangent plane and normalised, and its
+    /// bitangent projected but not normalised.
     s: V3,
     t: V3,
     /// `s` weighted by the corner's angle (zero for a triangle that groups with any).
@@ -384,7 +402,8 @@ fn average_group(
         let tri = &triangles[t as usize];
         let corner = tri.corner_of(welded);
         let s = normalized_or_zero(project(n, tri.s));
-        let tb = normalized_or_zero(project(n, tri.t));
+        // Left unnormalised: only `joins` reads it, and only its sign in all but rare cases.
+        let tb = project(n, tri.t);
         let mut weighted = [0.0; 3];
         if !tri.group_with_any {
             let p = [1, 0, 2].map(|j| mesh.positions[tri.vertex[(corner + j) % 3] as usize].to_array());
@@ -406,18 +425,13 @@ fn average_group(
         a.group_with_any
             || b.group_with_any
             || a.triangle == b.triangle
-            || (dot(a.s, b.s) > -1.0 && dot(a.t, b.t) > -1.0)
+            || (dot(a.s, b.s) > -1.0 && bitangents_join(a.t, b.t))
     };
-    let sum = |of: &mut dyn Iterator<Item = &Member>| {
-        // Members that group with any add nothing, not even the sign of a zero.
-        let total = of.filter(|m| !m.group_with_any).fold([0.0; 3], |total, m| add(total, m.weighted));
-        let [x, y, z] = normalized_or_zero(total);
-        Vec4::new(x, y, z, if preserving { 1.0 } else { -1.0 })
-    };
-    let everyone = sorted.iter().all(|a| sorted.iter().all(|b| joins(a, b)));
-    let shared = everyone.then(|| sum(&mut sorted.iter()));
+    // `joins` is symmetric, so each pair is looked at once.
+    let everyone = sorted.iter().enumerate().all(|(i, a)| sorted[i + 1..].iter().all(|b| joins(a, b)));
+    let shared = everyone.then(|| average(sorted.iter(), preserving));
     for a in sorted.iter() {
-        let tangent = shared.unwrap_or_else(|| sum(&mut sorted.iter().filter(|b| joins(a, b))));
+        let tangent = shared.unwrap_or_else(|| average(sorted.iter().filter(|b| joins(a, b)), preserving));
         out[triangles[a.triangle as usize].local as usize * 3 + a.corner as usize] = Some(tangent);
     }
 }

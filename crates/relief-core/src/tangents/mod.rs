@@ -293,6 +293,9 @@ fn split_vertices(mesh: &mut Mesh, corners: &[Option<Vec4>]) {
     const NONE: u32 = u32::MAX;
     let original = mesh.positions.len();
     let mut tangents = vec![Vec4::ZERO; original];
+    // What MikkTSpace gave each vertex and copy before orthogonalising: the corners of one group
+    // get bitwise the same value, so most corners are settled by one comparison.
+    let mut raws = vec![Vec4::ZERO; original];
     let mut claimed = vec![false; original];
     // The copies made of each original vertex, oldest first, as lists threaded through
     // `next_copy` (one entry per copy): no allocation per vertex.
@@ -304,21 +307,26 @@ fn split_vertices(mesh: &mut Mesh, corners: &[Option<Vec4>]) {
         // A corner MikkTSpace left without a value takes whatever its vertex gets from the others.
         let Some(raw) = *raw else { continue };
         let v = mesh.indices[corner] as usize;
+        if claimed[v] && raws[v] == raw {
+            continue;
+        }
         let tangent = orthogonalise(mesh.normals[v], raw.truncate(), raw.w);
         if !std::mem::replace(&mut claimed[v], true) {
             tangents[v] = tangent;
+            raws[v] = raw;
             continue;
         }
         if same_tangent(tangents[v], tangent) {
             continue;
         }
         let mut copy = first_copy[v];
-        while copy != NONE && !same_tangent(tangents[copy as usize], tangent) {
+        while copy != NONE && raws[copy as usize] != raw && !same_tangent(tangents[copy as usize], tangent) {
             copy = next_copy[copy as usize - original];
         }
         if copy == NONE {
             copy = tangents.len() as u32;
             tangents.push(tangent);
+            raws.push(raw);
             split_from.push(v);
             next_copy.push(NONE);
             match last_copy[v] {

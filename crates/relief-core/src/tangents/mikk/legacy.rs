@@ -26,27 +26,44 @@ pub(super) struct Degenerate {
     pub(super) welded: [u32; 3],
 }
 
-/// One corner as the reference's welding lists it: healthy triangles first, in order.
-struct Corner {
-    /// The reference's name for this corner before welding: triangle × 4 + corner.
-    name: usize,
-    position: [f32; 3],
-    welded: u32,
+/// The corners in the order the reference's welding lists them (healthy triangles first, in
+/// order), read where they lie rather than copied: there are three per triangle.
+struct Corners<'a> {
+    mesh: &'a Mesh,
+    triangles: &'a [Triangle],
+    degenerate: &'a [Degenerate],
 }
 
-fn corners(mesh: &Mesh, triangles: &[Triangle], degenerate: &[Degenerate]) -> Vec<Corner> {
-    let healthy = triangles.iter().map(|t| (t.local, t.vertex, t.welded));
-    let degenerate = degenerate.iter().map(|t| (t.local, t.vertex, t.welded));
-    healthy
-        .chain(degenerate)
-        .flat_map(|(local, vertex, welded)| {
-            (0..3).map(move |k| Corner {
-                name: local as usize * 4 + k,
-                position: mesh.positions[vertex[k] as usize].to_array(),
-                welded: welded[k],
-            })
-        })
-        .collect()
+impl Corners<'_> {
+    fn len(&self) -> usize {
+        (self.triangles.len() + self.degenerate.len()) * 3
+    }
+
+    /// The triangle's place among those given (its corners' names are 4 × that + corner), its
+    /// corner's mesh vertex and welded id.
+    fn corner(&self, i: usize) -> (u32, u32, u32) {
+        let (t, k) = (i / 3, i % 3);
+        match self.triangles.get(t) {
+            Some(tri) => (tri.local, tri.vertex[k], tri.welded[k]),
+            None => {
+                let tri = &self.degenerate[t - self.triangles.len()];
+                (tri.local, tri.vertex[k], tri.welded[k])
+            }
+        }
+    }
+
+    /// The reference's name for corner `i` before welding: triangle × 4 + corner.
+    fn name(&self, i: usize) -> usize {
+        self.corner(i).0 as usize * 4 + i % 3
+    }
+
+    fn position(&self, i: usize) -> [f32; 3] {
+        self.mesh.positions[self.corner(i).1 as usize].to_array()
+    }
+
+    fn welded(&self, i: usize) -> u32 {
+        self.corner(i).2
+    }
 }
 
 /// The welded ids of edge `e` (edge k of triangle e / 3 runs from corner k to k + 1).
@@ -97,18 +114,30 @@ pub(super) fn reproduce_edge_order(
             high[w as usize] = high[w as usize].max(name);
         }
     }
-    let lower = |e: usize, bound: &[usize]| {
-        let (a, b) = ends(triangles, e);
-        bound[a as usize].min(bound[b as usize])
+    // Per triangle rather than per edge number: these passes run on every mesh.
+    let lowest_end = |tri: &Triangle, k: usize, bound: &[usize]| {
+        bound[tri.welded[k] as usize].min(bound[tri.welded[(k + 1) % 3] as usize])
     };
-    let floor = (0..edges).map(|e| lower(e, &low)).max().unwrap_or(0);
-    let candidates: Vec<u32> = (0..edges).filter(|&e| lower(e, &high) >= floor).map(|e| e as u32).collect();
+    let mut floor = 0;
+    for tri in triangles {
+        for k in 0..3 {
+            floor = floor.max(lowest_end(tri, k, &low));
+        }
+    }
+    let mut candidates = Vec::new();
+    for (t, tri) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            if lowest_end(tri, k, &high) >= floor {
+                candidates.push((t * 3 + k) as u32);
+            }
+        }
+    }
     if order_cannot_matter(triangles, &candidates) {
         return;
     }
 
     // Name the candidates' welded vertices as the reference does, and find the last run.
-    let corners = corners(mesh, triangles, degenerate);
+    let corners = Corners { mesh, triangles, degenerate };
     let mut needed = vec![false; welded_count];
     for &e in &candidates {
         let (a, b) = ends(triangles, e as usize);
@@ -227,29 +256,29 @@ fn follow_sort(keys: &mut [usize], ids: &mut [u32], largest: usize, seed: u32) {
 /// That welding cuts the bounding box into 2048 slabs across its longest side, then halves each
 /// slab's box across its longest side, again and again, swapping corners from both ends towards
 /// the middle, until a box is flat; within it, equal corners take the first one's name.
-fn reference_names(corners: &[Corner], welded_count: usize, needed: Option<&[bool]>) -> Vec<usize> {
+fn reference_names(corners: &Corners, welded_count: usize, needed: Option<&[bool]>) -> Vec<usize> {
     const SLABS: u16 = 2048;
     let mut names = vec![usize::MAX; welded_count];
-    let Some((min, max)) = bounds(corners.iter().map(|c| c.position)) else {
+    let Some((min, max)) = bounds((0..corners.len()).map(|i| corners.position(i))) else {
         return names;
     };
     let d = sub3(max, min);
     let axis = longest_axis(d);
-    let slab = |c: &Corner| {
-        let t = (c.position[axis] - min[axis]) / d[axis];
+    let slab = |i: usize| {
+        let t = (corners.position(i)[axis] - min[axis]) / d[axis];
         ((f32::from(SLABS) * t.clamp(0.0, 1.0)) as u16).clamp(0, SLABS - 1)
     };
     let mut wanted = vec![needed.is_none(); usize::from(SLABS)];
     if let Some(needed) = needed {
-        for c in corners {
-            if needed[c.welded as usize] {
-                wanted[usize::from(slab(c))] = true;
+        for i in 0..corners.len() {
+            if needed[corners.welded(i) as usize] {
+                wanted[usize::from(slab(i))] = true;
             }
         }
     }
     // The corners of each wanted slab, in list order (the reference sorts by slab stably).
     let mut start = vec![0usize; usize::from(SLABS) + 1];
-    let slabs: Vec<u16> = corners.iter().map(slab).collect();
+    let slabs: Vec<u16> = (0..corners.len()).map(slab).collect();
     for &s in &slabs {
         if wanted[usize::from(s)] {
             start[usize::from(s) + 1] += 1;
@@ -267,7 +296,7 @@ fn reference_names(corners: &[Corner], welded_count: usize, needed: Option<&[boo
         }
     }
     for s in 0..usize::from(SLABS) {
-        split(corners, &mut order[start[s]..start[s + 1]], &mut names);
+        split(corners, &mut order[start[s]..start[s + 1]], &mut names, needed);
     }
     names
 }
@@ -298,35 +327,42 @@ fn bounds(mut positions: impl Iterator<Item = [f32; 3]>) -> Option<([f32; 3], [f
 }
 
 /// One step of the reference's welding on the corners `order` lists.
-fn split(corners: &[Corner], order: &mut [u32], names: &mut [usize]) {
-    let at = |i: u32| &corners[i as usize];
+fn split(corners: &Corners, order: &mut [u32], names: &mut [usize], needed: Option<&[bool]>) {
+    // Only the parts holding a wanted vertex are split further: the others' order is never read.
+    if let Some(needed) = needed
+        && !order.iter().any(|&i| needed[corners.welded(i as usize) as usize])
+    {
+        return;
+    }
+    let name_alone = |names: &mut [usize], i: u32| {
+        let w = corners.welded(i as usize) as usize;
+        names[w] = names[w].min(corners.name(i as usize));
+    };
     if order.len() < 2 {
         for &i in order.iter() {
-            let w = at(i).welded as usize;
-            names[w] = names[w].min(at(i).name);
+            name_alone(names, i);
         }
         return;
     }
-    let Some((min, max)) = bounds(order.iter().map(|&i| at(i).position)) else { return };
+    let Some((min, max)) = bounds(order.iter().map(|&i| corners.position(i as usize))) else { return };
     let axis = longest_axis(sub3(max, min));
     let middle = 0.5 * (max[axis] + min[axis]);
     if !middle.is_finite() {
         // The reference stops welding here; its names are then its corners' own, which only
         // coordinates past ±1.7e38 can bring about.
         for &i in order.iter() {
-            let w = at(i).welded as usize;
-            names[w] = names[w].min(at(i).name);
+            name_alone(names, i);
         }
         return;
     }
     if !(min[axis] < middle && middle < max[axis]) {
         // A flat box: the first corner of each welded vertex names it.
         for &i in order.iter().rev() {
-            names[at(i).welded as usize] = at(i).name;
+            names[corners.welded(i as usize) as usize] = corners.name(i as usize);
         }
         return;
     }
-    let coordinate = |i: u32| at(i).position[axis];
+    let coordinate = |i: u32| corners.position(i as usize)[axis];
     let (mut start, mut end) = (0usize, order.len());
     while end - start >= 2 {
         let mut left = None;
@@ -357,6 +393,6 @@ fn split(corners: &[Corner], order: &mut [u32], names: &mut [usize]) {
     }
     let partition = if start < end && coordinate(order[start]) < middle { start + 1 } else { start };
     let (lesser, greater) = order.split_at_mut(partition);
-    split(corners, lesser, names);
-    split(corners, greater, names);
+    split(corners, lesser, names, needed);
+    split(corners, greater, names, needed);
 }
