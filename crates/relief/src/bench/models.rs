@@ -1,6 +1,8 @@
 //! `relief bench --suite models`: load time to first frame of real assets, split into its phases,
-//! and tangent generation alone: MikkTSpace on one thread against the engine's path (parallel
-//! across primitives, and within primitives large enough to split).
+//! and tangent generation alone: `bevy_mikktspace` against Relief's own MikkTSpace on one thread,
+//! the engine's path (parallel across primitives, and within primitives large enough to split)
+//! and, built with `--features meshopt`, meshoptimizer's `generateTangents`, on the corpus models
+//! and a synthetic 2M-triangle sphere.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -93,43 +95,111 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         tangent_inputs.push((name, tangent_input(&imported)));
     }
 
-    println!("\nTangent generation alone (million triangles per second, medians; ratios from the same runs):");
+    tangent_inputs.push((SPHERE, (vec![relief_core::primitives::uv_sphere(1.0, 1000, 1001)], false)));
+
     println!(
-        "| model | primitives | triangles | MikkTSpace, 1 thread | engine path, {threads} threads | engine / 1 thread | per-triangle (eq. 23), 1 thread | same result |"
+        "\nTangent generation alone (ms, medians of {} runs; speed-ups are medians of the per-run ratios):",
+        args.runs.max(3)
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---|");
+    println!(
+        "| model | primitives | triangles | bevy_mikktspace, 1 thread | Relief MikkTSpace, 1 thread | Relief vs bevy | Relief, engine path, {threads} threads | meshoptimizer generateTangents, 1 thread | per-triangle (eq. 23), 1 thread | Relief = bevy_mikktspace | threads = 1 thread |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|");
     for (name, (meshes, planar)) in tangent_inputs {
         let triangles: usize = meshes.iter().map(|m| m.indices.len() / 3).sum();
-        let (mut single, mut engine, mut eq23, mut ratios) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let mut same = true;
+        let meshopt = MeshoptInput::new(&meshes);
+        let (mut bevy, mut single, mut engine, mut optimizer, mut eq23, mut speedups) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut same_as_bevy, mut same_threaded) = (true, true);
         for _ in 0..args.runs.max(3) {
-            // Interleaved, so a noisy moment on a shared machine hits all three alike.
-            let (a, single_out) = timed(meshes.clone(), |mut m, _| {
+            // Interleaved, so a noisy moment on a shared machine hits all of them alike.
+            let (reference, reference_out) = timed(meshes.clone(), |mut m, _| {
+                relief_core::tangents::reference::generate_tangents_bevy(&mut m).map(|()| m)
+            })?;
+            let (ours, single_out) = timed(meshes.clone(), |mut m, _| {
                 generate_tangents_with_threads(&mut m, TangentMethod::MikkTSpace, 1).map(|()| m)
             })?;
-            let (b, engine_out) = timed_parallel(meshes.clone(), threads)?;
-            let (c, _) = timed(meshes.clone(), |mut m, _| {
+            let (threaded, engine_out) = timed_parallel(meshes.clone(), threads)?;
+            let (per_triangle, _) = timed(meshes.clone(), |mut m, _| {
                 generate_tangents_with_threads(&mut m, TangentMethod::PerTriangle, 1).map(|()| m)
             })?;
-            same &= agree(&single_out, &engine_out);
-            let rate = |d: Duration| triangles as f64 / d.as_secs_f64() / 1e6;
-            single.push(rate(a));
-            engine.push(rate(b));
-            eq23.push(rate(c));
-            ratios.push(a.as_secs_f64() / b.as_secs_f64());
+            if let Some(d) = meshopt.time() {
+                optimizer.push(ms(d));
+            }
+            same_as_bevy &= agree(&single_out, &reference_out);
+            same_threaded &= agree(&single_out, &engine_out);
+            bevy.push(ms(reference));
+            single.push(ms(ours));
+            engine.push(ms(threaded));
+            eq23.push(ms(per_triangle));
+            speedups.push(reference.as_secs_f64() / ours.as_secs_f64());
         }
+        let optimizer = if optimizer.is_empty() {
+            "— (build with `--features meshopt`)".into()
+        } else {
+            format!("{:.1}", median(optimizer))
+        };
+        let verdict = |same: bool| if same { "identical" } else { "DIFFERENT" };
         println!(
-            "| {name}{} | {} | {triangles} | {:.2} | {:.2} | {:.2}× | {:.2} | {} |",
+            "| {name}{} | {} | {triangles} | {:.1} | {:.1} | {:.2}× | {:.1} | {optimizer} | {:.1} | {} | {} |",
             if planar { " (planar UVs added)" } else { "" },
             meshes.len(),
+            median(bevy),
             median(single),
+            median(speedups),
             median(engine),
-            median(ratios),
             median(eq23),
-            if same { "identical" } else { "DIFFERENT" },
+            verdict(same_as_bevy),
+            verdict(same_threaded),
         );
     }
     Ok(())
+}
+
+/// The synthetic row: the 2M triangles the figures are quoted for.
+const SPHERE: &str = "UV sphere 1000×1001 (synthetic)";
+
+/// meshoptimizer's inputs, laid out before the clock starts as its C interface wants them (v
+/// flipped as for MikkTSpace), so only `meshopt_generateTangents` itself is timed.
+struct MeshoptInput {
+    #[cfg(feature = "meshopt")]
+    meshes: Vec<(Vec<u32>, Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>)>,
+}
+
+impl MeshoptInput {
+    #[cfg_attr(not(feature = "meshopt"), expect(unused_variables, reason = "only meshopt reads them"))]
+    fn new(meshes: &[Mesh]) -> Self {
+        Self {
+            #[cfg(feature = "meshopt")]
+            meshes: meshes
+                .iter()
+                .map(|m| {
+                    (
+                        m.indices.clone(),
+                        m.positions.iter().map(|p| p.to_array()).collect(),
+                        m.normals.iter().map(|n| n.to_array()).collect(),
+                        m.uvs.iter().map(|uv| [uv.x, 1.0 - uv.y]).collect(),
+                    )
+                })
+                .collect(),
+        }
+    }
+
+    /// One run over every mesh on this thread, or `None` when meshoptimizer is not built in.
+    fn time(&self) -> Option<Duration> {
+        #[cfg(feature = "meshopt")]
+        {
+            let start = Instant::now();
+            for (indices, positions, normals, uvs) in &self.meshes {
+                let out =
+                    meshopt::generate_tangents(Some(indices), positions, normals, uvs, meshopt::TangentOptions::None);
+                std::hint::black_box(out);
+            }
+            Some(start.elapsed())
+        }
+        #[cfg(not(feature = "meshopt"))]
+        None
+    }
 }
 
 /// Same vertices and indices, tangents within 1e-6 (the threaded run sums the same fans; the
