@@ -277,11 +277,9 @@ struct Scratch {
     sorted: Vec<Member>,
 }
 
-/// Per corner of the given triangles (all of `mesh`'s, or the `listed` ones in that order), the
-/// MikkTSpace tangent as xyz and w = +1 where the UVs are not mirrored, −1 where they are; `None`
-/// where MikkTSpace finds none (a degenerate triangle with no healthy neighbour, or a corner
-/// nothing reached). Indices must be in range; `weld` must be [`weld`] of `mesh`.
-pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld) -> Vec<Option<Vec4>> {
+/// The given triangles split into healthy and degenerate ones, and the number of welded ids
+/// (the weld's, plus one per corner that stands alone).
+fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld) -> (Vec<Triangle>, Vec<legacy::Degenerate>, usize) {
     let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
     debug_assert!(count * 3 < RISING as usize, "edge numbers need their top bit free");
     // Ids past the weld's, one per corner, for corners that stand alone.
@@ -304,8 +302,30 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld) 
             None => degenerate.push(legacy::Degenerate { local: local as u32, vertex, welded }),
         }
     }
+    (triangles, degenerate, welded_count)
+}
+
+/// Whether the reference's edge-sort quirk might change a pairing on the whole of `mesh`. Where it
+/// cannot, runs over parts of the mesh (with [`corner_tangents`]'s `quirk` off) give exactly the
+/// whole mesh's tangents; where it might, only a whole-mesh run does.
+pub(crate) fn edge_order_may_matter(mesh: &Mesh, weld: &Weld) -> bool {
+    let (triangles, degenerate, welded_count) = prepare(mesh, None, weld);
+    legacy::candidates(&triangles, &degenerate, welded_count).is_some()
+}
+
+/// Per corner of the given triangles (all of `mesh`'s, or the `listed` ones in that order), the
+/// MikkTSpace tangent as xyz and w = +1 where the UVs are not mirrored, −1 where they are; `None`
+/// where MikkTSpace finds none (a degenerate triangle with no healthy neighbour, or a corner
+/// nothing reached). Indices must be in range; `weld` must be [`weld`] of `mesh`. With `quirk`,
+/// edges are paired as the reference pairs them when given exactly these triangles (see
+/// [`legacy`]); without, as a correct sort would.
+pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, quirk: bool) -> Vec<Option<Vec4>> {
+    let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
+    let (mut triangles, degenerate, welded_count) = prepare(mesh, listed, weld);
     let mut across = neighbours(&triangles, welded_count);
-    legacy::reproduce_edge_order(mesh, &triangles, &degenerate, welded_count, &mut across);
+    if quirk {
+        legacy::reproduce_edge_order(mesh, &triangles, &degenerate, welded_count, &mut across);
+    }
 
     let mut out = vec![None; count * 3];
     // Bit k: corner k already belongs to a group.
@@ -447,7 +467,7 @@ mod tests {
     /// The largest per-component difference between two corner tangents lists, after checking that
     /// both have a tangent at the same corners and the same handedness everywhere.
     fn corner_difference(name: &str, mesh: &Mesh) -> f32 {
-        let ours = corner_tangents(mesh, None, &weld(mesh));
+        let ours = corner_tangents(mesh, None, &weld(mesh), true);
         let theirs = reference::corner_tangents(mesh, None);
         assert_eq!(ours.len(), theirs.len(), "{name}");
         let mut worst = 0.0f32;
@@ -708,6 +728,38 @@ mod tests {
         // The meshes are only a test of the splits if many of them split.
         assert!(split > 200, "only {split} meshes split vertices");
         eprintln!("random meshes: worst difference {worst:e}");
+    }
+
+    #[test]
+    fn big_meshes_where_the_edge_order_matters_still_match_on_every_thread_count() {
+        // Soups where the reference's unsorted last run changes a pairing, placed last (where that
+        // run is) behind a torus big enough to be split over threads.
+        let mut tested = 0;
+        for seed in [19, 20, 81, 124, 130, 164, 182] {
+            let soup = random_soup(seed);
+            let mut mesh = primitives::torus(2.0, 0.7, 96, 48);
+            assert!(mesh.indices.len() / 3 >= 2 * crate::tangents::PARALLEL_MIN_TRIANGLES);
+            let offset = mesh.positions.len() as u32;
+            mesh.positions.extend(soup.positions.iter().map(|p| *p + Vec3::splat(5.0)));
+            mesh.normals.extend(&soup.normals);
+            mesh.uvs.extend(&soup.uvs);
+            mesh.indices.extend(soup.indices.iter().map(|i| i + offset));
+            let weld = weld(&mesh);
+            if !edge_order_may_matter(&mesh, &weld) {
+                continue;
+            }
+            tested += 1;
+            assert_matches_bevy(&format!("torus and soup {seed}"), &mesh);
+            let mut single = mesh.clone();
+            generate_tangents_with_threads(&mut single, TangentMethod::MikkTSpace, 1).expect("valid mesh");
+            for threads in [2, 3] {
+                let mut split = mesh.clone();
+                generate_tangents_with_threads(&mut split, TangentMethod::MikkTSpace, threads).expect("valid mesh");
+                assert_eq!(split.indices, single.indices, "seed {seed}, {threads} threads");
+                assert_eq!(split.tangents, single.tangents, "seed {seed}, {threads} threads");
+            }
+        }
+        assert!(tested >= 3, "only {tested} meshes needed the reference's edge order");
     }
 
     #[test]

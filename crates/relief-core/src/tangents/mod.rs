@@ -171,8 +171,10 @@ fn same_tangent(a: Vec4, b: Vec4) -> bool {
 fn corner_tangents(mesh: &Mesh, threads: usize) -> Vec<Option<Vec4>> {
     let triangles = mesh.indices.len() / 3;
     let weld = mikk::weld(mesh);
-    if threads <= 1 || triangles < PARALLEL_MIN_TRIANGLES {
-        return mikk::corner_tangents(mesh, None, &weld);
+    if threads <= 1 || triangles < PARALLEL_MIN_TRIANGLES || mikk::edge_order_may_matter(mesh, &weld) {
+        // Where the reference's edge-sort quirk might touch the whole mesh's pairing, runs over
+        // parts of it (each with its own last edges) could not reproduce it.
+        return mikk::corner_tangents(mesh, None, &weld, true);
     }
     let fans = Fans::new(mesh, &weld);
     let chunks = threads.min(triangles.div_ceil(PARALLEL_MIN_TRIANGLES / 4)).max(1);
@@ -180,7 +182,7 @@ fn corner_tangents(mesh: &Mesh, threads: usize) -> Vec<Option<Vec4>> {
     let parts = crate::parallel::run_chunks(chunks, |c| {
         let own = c * per_chunk..((c + 1) * per_chunk).min(triangles);
         let listed = chunk_triangles(mesh, &weld.class, &fans, own.clone());
-        let corners = mikk::corner_tangents(mesh, Some(&listed), &weld);
+        let corners = mikk::corner_tangents(mesh, Some(&listed), &weld, false);
         let mut out = Vec::with_capacity(own.len() * 3);
         for (local, &t) in listed.iter().enumerate() {
             if own.contains(&(t as usize)) {
@@ -569,7 +571,7 @@ mod tests {
         let whole = corner_tangents(&mesh, 1);
         let half = mesh.indices.len() / 6;
         let listed: Vec<u32> = (0..half as u32).collect();
-        let corners = mikk::corner_tangents(&mesh, Some(&listed), &mikk::weld(&mesh));
+        let corners = mikk::corner_tangents(&mesh, Some(&listed), &mikk::weld(&mesh), false);
         let differing = corners
             .iter()
             .zip(&whole)
@@ -750,7 +752,7 @@ mod tests {
             let fans = Fans::new(&mesh, &weld);
             for own in own_runs(mesh.indices.len() / 3) {
                 let listed = chunk_triangles(&mesh, &weld.class, &fans, own.clone());
-                let corners = mikk::corner_tangents(&mesh, Some(&listed), &weld);
+                let corners = mikk::corner_tangents(&mesh, Some(&listed), &weld, false);
                 for (local, &t) in listed.iter().enumerate() {
                     let t = t as usize;
                     if own.contains(&t) {

@@ -87,18 +87,12 @@ fn order_cannot_matter(triangles: &[Triangle], edges: &[u32]) -> bool {
     distinct || (keys.len() <= 2 && keys.first() == keys.last())
 }
 
-/// Pairs the edges of the reference's last, unsorted run as it pairs them, replacing
-/// [`super::neighbours`]'s pairing of those edges.
-pub(super) fn reproduce_edge_order(
-    mesh: &Mesh,
-    triangles: &[Triangle],
-    degenerate: &[Degenerate],
-    welded_count: usize,
-    across: &mut [[u32; 3]],
-) {
+/// The edges that might form the reference's last, unsorted run, or `None` when however its
+/// welding names the vertices, that run cannot be paired differently from a correct sort.
+pub(super) fn candidates(triangles: &[Triangle], degenerate: &[Degenerate], welded_count: usize) -> Option<Vec<u32>> {
     let edges = triangles.len() * 3;
     if edges == 0 {
-        return;
+        return None;
     }
     // Bounds on each welded vertex's name, and the candidates for the largest lower name.
     let mut low = vec![usize::MAX; welded_count];
@@ -132,9 +126,20 @@ pub(super) fn reproduce_edge_order(
             }
         }
     }
-    if order_cannot_matter(triangles, &candidates) {
-        return;
-    }
+    (!order_cannot_matter(triangles, &candidates)).then_some(candidates)
+}
+
+/// Pairs the edges of the reference's last, unsorted run as it pairs them, replacing
+/// [`super::neighbours`]'s pairing of those edges.
+pub(super) fn reproduce_edge_order(
+    mesh: &Mesh,
+    triangles: &[Triangle],
+    degenerate: &[Degenerate],
+    welded_count: usize,
+    across: &mut [[u32; 3]],
+) {
+    let Some(candidates) = candidates(triangles, degenerate, welded_count) else { return };
+    let edges = triangles.len() * 3;
 
     // Name the candidates' welded vertices as the reference does, and find the last run.
     let corners = Corners { mesh, triangles, degenerate };
