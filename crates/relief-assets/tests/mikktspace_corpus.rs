@@ -71,7 +71,7 @@ fn every_corpus_mesh_gets_bevy_mikktspace_tangents() {
 #[test]
 fn the_dragon_gets_bevy_mikktspace_tangents() {
     let Some(corpus) = common::corpus() else { return };
-    let imported = relief_assets::import(&corpus.join("meshes/dragon_100k_vcg.ply")).unwrap();
+    let imported = relief_assets::import(corpus.join("meshes/dragon_100k_vcg.ply")).unwrap();
     let mut mesh = imported.meshes[0].mesh.clone();
     let (lo, hi) =
         mesh.positions.iter().fold((glam::Vec3::MAX, glam::Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));

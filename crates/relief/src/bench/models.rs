@@ -163,7 +163,16 @@ const SPHERE: &str = "UV sphere 1000×1001 (synthetic)";
 /// flipped as for MikkTSpace), so only `meshopt_generateTangents` itself is timed.
 struct MeshoptInput {
     #[cfg(feature = "meshopt")]
-    meshes: Vec<(Vec<u32>, Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>)>,
+    meshes: Vec<MeshoptMesh>,
+}
+
+/// One mesh's index buffer and attribute arrays.
+#[cfg(feature = "meshopt")]
+struct MeshoptMesh {
+    indices: Vec<u32>,
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    uvs: Vec<[f32; 2]>,
 }
 
 impl MeshoptInput {
@@ -173,13 +182,11 @@ impl MeshoptInput {
             #[cfg(feature = "meshopt")]
             meshes: meshes
                 .iter()
-                .map(|m| {
-                    (
-                        m.indices.clone(),
-                        m.positions.iter().map(|p| p.to_array()).collect(),
-                        m.normals.iter().map(|n| n.to_array()).collect(),
-                        m.uvs.iter().map(|uv| [uv.x, 1.0 - uv.y]).collect(),
-                    )
+                .map(|m| MeshoptMesh {
+                    indices: m.indices.clone(),
+                    positions: m.positions.iter().map(|p| p.to_array()).collect(),
+                    normals: m.normals.iter().map(|n| n.to_array()).collect(),
+                    uvs: m.uvs.iter().map(|uv| [uv.x, 1.0 - uv.y]).collect(),
                 })
                 .collect(),
         }
@@ -190,9 +197,14 @@ impl MeshoptInput {
         #[cfg(feature = "meshopt")]
         {
             let start = Instant::now();
-            for (indices, positions, normals, uvs) in &self.meshes {
-                let out =
-                    meshopt::generate_tangents(Some(indices), positions, normals, uvs, meshopt::TangentOptions::None);
+            for m in &self.meshes {
+                let out = meshopt::generate_tangents(
+                    Some(&m.indices),
+                    &m.positions,
+                    &m.normals,
+                    &m.uvs,
+                    meshopt::TangentOptions::None,
+                );
                 std::hint::black_box(out);
             }
             Some(start.elapsed())
