@@ -15,7 +15,9 @@
 //! from accessor counts, instance counts and image headers before their memory is allocated, and
 //! a file beyond it is an [`ImportError::OverBudget`]. What an import
 //! survives (an unreadable texture, replaced by a magenta/black checker; an optional extension it
-//! ignores; sanitised attributes) is listed in [`Imported::warnings`] and logged with `tracing`.
+//! ignores; sanitised attributes; a normal map found to store x and y only, read as two-channel
+//! ([`ImportOptions::detect_two_channel`])) is listed in [`Imported::warnings`] and logged with
+//! `tracing`.
 
 #![warn(missing_docs)]
 
@@ -224,6 +226,9 @@ pub struct ImportTimings {
     pub geometry: std::time::Duration,
     /// Thread time inside tangent generation, summed over the threads that did it.
     pub tangents_thread_time: std::time::Duration,
+    /// Checking the tangent-space normal maps for two-channel ones
+    /// ([`ImportOptions::detect_two_channel`]).
+    pub two_channel: std::time::Duration,
     /// Building every texture's mip chain (in parallel across textures), for every format.
     pub mips: std::time::Duration,
     /// The whole import, from opening the file to the last mip chain.
@@ -255,15 +260,30 @@ pub fn named_files(path: impl AsRef<Path>) -> Vec<std::path::PathBuf> {
 /// listed in [`Imported::dependencies`].
 pub type ReadPolicy = std::sync::Arc<dyn Fn(&Path) -> Result<(), String> + Send + Sync>;
 
-/// How [`import_with`] imports. [`import`], [`import_timed`] and the [`AssetManager`] use
-/// `ImportOptions::default()`: no read policy, the default [`ImportBudget`].
-#[derive(Clone, Default)]
+/// How [`import_with`] imports. [`import`], [`import_timed`] and the [`AssetManager`] (loads and
+/// hot reloads alike) use `ImportOptions::default()`: no read policy, the default
+/// [`ImportBudget`], two-channel normal maps detected.
+#[derive(Clone)]
 pub struct ImportOptions {
     /// `None` reads whatever the model names (regular files under 2 GiB); a sandbox sets one.
     pub read_policy: Option<ReadPolicy>,
     /// The most the import may bring into memory; a file beyond it is an
     /// [`ImportError::OverBudget`]. The default survives a 4 GiB machine (see [`ImportBudget`]).
     pub budget: ImportBudget,
+    /// Each tangent-space normal map of a material not already marked
+    /// [`Material::normal_two_channel`] is checked once (per texture) by
+    /// [`texture_tools::is_two_channel_rgba8`]: one that stores x and y only (blue constant, red
+    /// or green varying, as BC5 pipelines and tools that drop blue export) sets
+    /// `normal_two_channel` on the material, with a warning in [`Imported::warnings`] naming the
+    /// file, the material and the texture. A flat map (red and green constant too) is left as it is. On by
+    /// default; `false` keeps the materials as the file says.
+    pub detect_two_channel: bool,
+}
+
+impl Default for ImportOptions {
+    fn default() -> Self {
+        Self { read_policy: None, budget: ImportBudget::default(), detect_two_channel: true }
+    }
 }
 
 impl std::fmt::Debug for ImportOptions {
@@ -271,6 +291,7 @@ impl std::fmt::Debug for ImportOptions {
         f.debug_struct("ImportOptions")
             .field("read_policy", &self.read_policy.as_ref().map(|_| ".."))
             .field("budget", &self.budget)
+            .field("detect_two_channel", &self.detect_two_channel)
             .finish()
     }
 }
@@ -302,10 +323,15 @@ pub fn import_with(path: impl AsRef<Path>, options: &ImportOptions) -> Result<(I
             extension: if extension.is_empty() { "(none)".into() } else { format!(".{extension}") },
         }),
     }?;
+    let mut imported = imported;
+    if options.detect_two_channel {
+        let checking = std::time::Instant::now();
+        detect_two_channel_normals(path, &mut imported);
+        timings.two_channel = checking.elapsed();
+    }
     // Here rather than at upload, so that the chains are built on the caller's (loader) thread
     // and an upload on the frame's thread only copies them.
     let building = std::time::Instant::now();
-    let mut imported = imported;
     let textures = std::mem::take(&mut imported.textures);
     imported.textures = relief_core::parallel::run_jobs(
         textures,
@@ -320,6 +346,31 @@ pub fn import_with(path: impl AsRef<Path>, options: &ImportOptions) -> Result<(I
     timings.mips = building.elapsed();
     timings.total = started.elapsed();
     Ok((imported, timings))
+}
+
+/// [`ImportOptions::detect_two_channel`]: marks the materials whose tangent-space normal map
+/// stores x and y only, checking each texture once.
+fn detect_two_channel_normals(path: &Path, imported: &mut Imported) {
+    let mut verdicts: Vec<Option<bool>> = vec![None; imported.textures.len()];
+    let mut found = Vec::new();
+    for (index, material) in imported.materials.iter_mut().enumerate() {
+        if material.normal_mode != relief_core::NormalMapMode::TangentSpace || material.normal_two_channel {
+            continue;
+        }
+        let Some(t) = material.normal_texture else { continue };
+        let (Some(texture), Some(verdict)) = (imported.textures.get(t), verdicts.get_mut(t)) else { continue };
+        if *verdict.get_or_insert_with(|| texture_tools::is_two_channel_rgba8(&texture.rgba8)) {
+            material.normal_two_channel = true;
+            found.push(format!(
+                "{}: material {index}'s normal map (texture {t}) stores x and y only (blue is constant): read as \
+                 two-channel (z rebuilt from red and green)",
+                path.display()
+            ));
+        }
+    }
+    for message in found {
+        imported.warn(message);
+    }
 }
 
 #[cfg(feature = "assimp")]

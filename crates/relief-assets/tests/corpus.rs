@@ -51,6 +51,72 @@ fn every_gltf_and_obj_asset_imports() {
         );
         // The corpus is complete: nothing in it should need a fallback texture.
         assert!(!imported.warnings.iter().any(|w| w.contains("checker")), "{name}: {:?}", imported.warnings);
+        // Its normal maps all store three channels: none is taken for a two-channel one.
+        assert!(!imported.warnings.iter().any(|w| w.contains("two-channel")), "{name}: {:?}", imported.warnings);
+        assert!(!imported.materials.iter().any(|m| m.normal_two_channel), "{name}: a material read as two-channel");
+    }
+}
+
+/// What detecting two-channel normal maps costs the big models' imports (printed; run with
+/// `--nocapture`): the median of six imports with it on and off, alternating which goes first, and
+/// the check alone.
+#[test]
+fn two_channel_detection_costs_the_helmets_little() {
+    use relief_assets::{ImportOptions, import_with};
+    let Some(corpus) = common::corpus() else { return };
+    for relative in [
+        "gltf/DamagedHelmet/glTF/DamagedHelmet.gltf",
+        "gltf/FlightHelmet/glTF-512px/FlightHelmet.gltf",
+        "gltf/Sponza/glTF/Sponza.gltf",
+    ] {
+        let path = corpus.join(relative);
+        if !path.is_file() {
+            println!("{relative}: not in the corpus");
+            continue;
+        }
+        let (mut on, mut off, mut inside) = (Vec::new(), Vec::new(), Vec::new());
+        for run in 0..6 {
+            // Alternating which goes first, so that neither always follows the other.
+            for detect in [run % 2 == 0, run % 2 == 1] {
+                let times = if detect { &mut on } else { &mut off };
+                let options = ImportOptions { detect_two_channel: detect, ..ImportOptions::default() };
+                let (imported, timings) = import_with(&path, &options).unwrap();
+                assert!(!imported.materials.iter().any(|m| m.normal_two_channel), "{relative}");
+                times.push(timings.total.as_secs_f64() * 1e3);
+                if detect {
+                    inside.push(timings.two_channel.as_secs_f64() * 1e3);
+                }
+            }
+        }
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (on, off, inside) = (median(&mut on), median(&mut off), median(&mut inside));
+        // The check alone, on every normal map the import checks.
+        let imported = relief_assets::import(&path).unwrap();
+        let checking = std::time::Instant::now();
+        let mut maps: Vec<usize> = imported.materials.iter().filter_map(|m| m.normal_texture).collect();
+        maps.dedup();
+        for &t in &maps {
+            assert!(!relief_assets::texture_tools::is_two_channel_rgba8(&imported.textures[t].rgba8));
+        }
+        let check = checking.elapsed().as_secs_f64() * 1e3;
+        // The worst case, a map whose blue is constant (read in full): the RG copy of the first,
+        // which must be found.
+        let first = &imported.textures[maps[0]];
+        let rg: Vec<u8> = first.rgba8.chunks_exact(4).flat_map(|t| [t[0], t[1], 0, 255]).collect();
+        let checking = std::time::Instant::now();
+        assert!(relief_assets::texture_tools::is_two_channel_rgba8(&rg), "{relative}: its RG copy");
+        let worst = checking.elapsed().as_secs_f64() * 1e3;
+        println!(
+            "{relative}: import {off:.1} ms without detection, {on:.1} ms with ({:+.1} ms, of which the detection {inside:.2} ms); the check alone {check:.2} ms \
+             over {} normal maps, {worst:.1} ms on the {}×{} RG copy of the first",
+            on - off,
+            maps.len(),
+            first.width,
+            first.height
+        );
     }
 }
 

@@ -897,3 +897,92 @@ fn a_height_map_comes_from_the_material_extras_and_anything_malformed_is_a_warni
     assert_eq!(imported.warnings.len(), 1, "{:?}", imported.warnings);
     assert!(imported.warnings[0].contains("bad.gltf: material `quad`: extras.relief_height.index 7 names no texture"));
 }
+
+/// A 64×64 tangent-space normal map of a bumpy height field (OpenGL convention, blue as written).
+fn bumpy_normal_map() -> Vec<u8> {
+    use relief_core::heightmap::{HeightField, NormalMapOptions, normal_map_rgba8_with};
+    let side = 64u32;
+    let data = (0..side * side)
+        .map(|i| {
+            let (x, y) = ((i % side) as f32, (i / side) as f32);
+            2.0 * (x * std::f32::consts::TAU / 16.0).sin() * (y * std::f32::consts::TAU / 32.0).cos()
+        })
+        .collect();
+    let field = HeightField { width: side, height: side, data };
+    normal_map_rgba8_with(&field, &NormalMapOptions::default())
+}
+
+fn png_of(side: u32, rgba8: Vec<u8>) -> Vec<u8> {
+    let image = image::RgbaImage::from_raw(side, side, rgba8).unwrap();
+    let mut bytes = Vec::new();
+    image.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png).unwrap();
+    bytes
+}
+
+fn two_channel_warnings(imported: &relief_assets::Imported) -> Vec<&String> {
+    imported.warnings.iter().filter(|w| w.contains("two-channel")).collect()
+}
+
+#[test]
+fn two_channel_normal_maps_are_detected_on_import_and_then_decode_right() {
+    use relief_assets::{ImportOptions, import_with};
+    use relief_core::shading::{decode_tangent_normal, decode_two_channel_normal};
+    let dir = temp_dir("two-channel");
+    let rgb = bumpy_normal_map();
+    let rg: Vec<u8> = rgb.chunks_exact(4).flat_map(|t| [t[0], t[1], 0, t[3]]).collect();
+    write(&dir, "rgb.png", &png_of(64, rgb.clone()));
+    write(&dir, "rg.png", &png_of(64, rg.clone()));
+    let rg_model = Quad { image_uri: "rg.png".into(), ..Quad::default() }.write_gltf(&dir, "rg.gltf");
+    let rgb_model = Quad { image_uri: "rgb.png".into(), ..Quad::default() }.write_gltf(&dir, "rgb.gltf");
+
+    // The RG map: flagged, with a warning naming the material, the texture and what was done.
+    let imported = import(&rg_model).unwrap();
+    let m = &imported.materials[0];
+    assert_eq!(m.normal_mode, relief_core::NormalMapMode::TangentSpace);
+    let t = m.normal_texture.unwrap();
+    assert!(m.normal_two_channel, "{:?}", imported.warnings);
+    assert_eq!(
+        two_channel_warnings(&imported),
+        [&format!(
+            "{}: material 0's normal map (texture {t}) stores x and y only (blue is constant): read as two-channel (z rebuilt \
+             from red and green)",
+            rg_model.display()
+        )],
+    );
+    // GPU-free: read as two-channel, its texels give the three-channel map's normals; read as
+    // three channels (blue 0) they would lie in the surface's plane.
+    let texture = &imported.textures[t];
+    assert_eq!(texture.rgba8, rg, "the texels are kept as stored");
+    let (mut worst_two, mut best_three) = (0.0f32, f32::MAX);
+    for (stored, original) in texture.rgba8.chunks_exact(4).zip(rgb.chunks_exact(4)) {
+        let unit = |c: u8| f32::from(c) / 255.0;
+        let want =
+            decode_tangent_normal(Vec3::new(unit(original[0]), unit(original[1]), unit(original[2])), 1.0, false);
+        let two = decode_two_channel_normal(Vec2::new(unit(stored[0]), unit(stored[1])), 1.0, false);
+        let three = decode_tangent_normal(Vec3::new(unit(stored[0]), unit(stored[1]), unit(stored[2])), 1.0, false);
+        worst_two = worst_two.max(two.angle_between(want).to_degrees());
+        best_three = best_three.min(three.angle_between(want).to_degrees());
+    }
+    assert!(worst_two < 3.0, "two-channel decode off by up to {worst_two}°");
+    assert!(best_three > 20.0, "three-channel decode of the RG map off by at least {best_three}°");
+
+    // Turned off, the material stays as the file says.
+    let off = ImportOptions { detect_two_channel: false, ..ImportOptions::default() };
+    let (imported, _) = import_with(&rg_model, &off).unwrap();
+    assert!(!imported.materials[0].normal_two_channel);
+    assert!(two_channel_warnings(&imported).is_empty(), "{:?}", imported.warnings);
+
+    // The three-channel map of the same relief is not flagged.
+    let imported = import(&rgb_model).unwrap();
+    assert!(!imported.materials[0].normal_two_channel);
+    assert!(two_channel_warnings(&imported).is_empty(), "{:?}", imported.warnings);
+
+    // Flat maps, blue constant at 255 or 0 but red and green constant too, are not flagged.
+    for (name, texel) in [("flat.png", [128u8, 128, 255, 255]), ("flat-rg.png", [128, 128, 0, 255])] {
+        write(&dir, name, &png_of(16, texel.repeat(16 * 16)));
+        let model = Quad { image_uri: name.into(), ..Quad::default() }.write_gltf(&dir, &format!("{name}.gltf"));
+        let imported = import(&model).unwrap();
+        assert!(!imported.materials[0].normal_two_channel, "{name}");
+        assert!(two_channel_warnings(&imported).is_empty(), "{name}: {:?}", imported.warnings);
+    }
+}

@@ -667,17 +667,8 @@ pub fn inspect_rgba8(width: u32, height: u32, rgba8: &[u8], tags: ColourTags) ->
         problems: Vec::new(),
     };
 
-    let blue_constant = max[2] - min[2] <= CONSTANT_BLUE_RANGE;
-    let xy_vary = max[0] - min[0] > 8 || max[1] - min[1] > 8;
-    // A three-channel map of gentle relief has blue saturated near 255 and unit vectors as stored;
-    // any other constant blue (empty, 0, or ½) is not a z a surface's normal could have everywhere.
-    let unit_as_stored = [lengths_linear, lengths_srgb].iter().any(|l| l.off_share <= OFF_SHARE);
-    let saturated_z = min[2] >= 250 && unit_as_stored;
-    if blue_constant
-        && xy_vary
-        && !saturated_z
-        && let Some(encoding) = two_channel_encoding(rgba8, &decode)
-    {
+    let unit_as_stored = || [lengths_linear, lengths_srgb].iter().any(|l| l.off_share <= OFF_SHARE);
+    if let Some(encoding) = two_channel_of(rgba8, min, max, &decode, unit_as_stored) {
         report.kind = TextureKind::TangentSpaceNormalMap;
         report.two_channel = true;
         report.encoding = Some(encoding);
@@ -710,6 +701,49 @@ pub fn inspect_rgba8(width: u32, height: u32, rgba8: &[u8], tags: ColourTags) ->
     }
     report.problems = problems(&report, min[2]);
     report
+}
+
+/// The encoding under which texels whose channels span `min..=max` are a two-channel normal map:
+/// blue constant (within 2 levels) while red or green varies (by more than 8 levels, so a flat map
+/// is not one), x and y inside the unit disk and centred. A three-channel map of gentle relief has
+/// blue saturated near 255 and unit vectors as stored (`unit_as_stored`, asked only then); any other
+/// constant blue (empty, 0, or ½) is not a z a surface's normal could have everywhere.
+fn two_channel_of(
+    rgba8: &[u8],
+    min: [u8; 3],
+    max: [u8; 3],
+    decode: &Decode,
+    unit_as_stored: impl FnOnce() -> bool,
+) -> Option<Encoding> {
+    let blue_constant = max[2] - min[2] <= CONSTANT_BLUE_RANGE;
+    let xy_vary = max[0] - min[0] > 8 || max[1] - min[1] > 8;
+    if !blue_constant || !xy_vary || (min[2] >= 250 && unit_as_stored()) {
+        return None;
+    }
+    two_channel_encoding(rgba8, decode)
+}
+
+/// Whether tightly packed RGBA8 texels are a two-channel normal map, by the test
+/// [`inspect_rgba8`]'s `two_channel` makes, without the rest of the inspection: one pass for the
+/// channels' ranges that stops as soon as blue varies (a three-channel map's blue varies within
+/// its first rows), and the vector-length and centring passes only for a map whose blue is
+/// constant. The importer runs it on every tangent-space normal map
+/// ([`crate::ImportOptions::detect_two_channel`]).
+pub fn is_two_channel_rgba8(rgba8: &[u8]) -> bool {
+    let (mut min, mut max) = ([255u8; 3], [0u8; 3]);
+    for t in rgba8.chunks_exact(4) {
+        for c in 0..3 {
+            min[c] = min[c].min(t[c]);
+            max[c] = max[c].max(t[c]);
+        }
+        if max[2] - min[2] > CONSTANT_BLUE_RANGE {
+            return false;
+        }
+    }
+    let decode = Decode::new();
+    let unit_as_stored =
+        || [&decode.linear, &decode.srgb].iter().any(|table| lengths(rgba8, table).off_share <= OFF_SHARE);
+    two_channel_of(rgba8, min, max, &decode, unit_as_stored).is_some()
 }
 
 /// (128, 128, 255) everywhere, give or take: a flat normal map, not a grey image.

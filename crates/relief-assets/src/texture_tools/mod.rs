@@ -21,7 +21,7 @@ use crate::images::Encoded;
 
 pub use inspect::{
     ColourTags, Convention, Encoding, Inspection, TextureKind, TileVote, inspect_file, inspect_rgba8,
-    normal_map_warnings,
+    is_two_channel_rgba8, normal_map_warnings,
 };
 pub use space::{SpaceDirection, SpaceOptions, convert_space_rgba8};
 
