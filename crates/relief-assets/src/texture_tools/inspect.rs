@@ -472,7 +472,7 @@ fn convention_in(
     }
 }
 
-/// The whole map's convention by [`convention_in`] over every texel, at the scales that leave at
+/// The whole map's convention by `convention_in` over every texel, at the scales that leave at
 /// least `MIN_SCALED_TEXELS` blocks. This is information only: a map whose parts were made in
 /// different conventions (a baked model's map with decals pasted in from elsewhere) can sum to
 /// either sign, so [`convention_of`] decides by a vote of tiles instead.
