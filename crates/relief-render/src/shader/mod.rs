@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::RwLock;
 
 /// Every WGSL file of the engine by its path below `crates/relief-render/src`, as built in. Each
-/// pass reads its files through [`file`], so `--dev` can read them from the source tree instead.
+/// pass reads its files through [`file()`], so `--dev` can read them from the source tree instead.
 pub const FILES: [(&str, &str); 15] = [
     // The GPU structs and codes: the WGSL twin of `crate::gpu_types`.
     ("shader/types.wgsl", include_str!("types.wgsl")),
@@ -44,7 +44,7 @@ pub const LIT_PASS_LIBRARY: [&str; 6] = [
     "shader/debug_view.wgsl",
 ];
 
-/// Where [`file`] reads the WGSL from instead of the built-in copies (`relief view --dev`).
+/// Where [`file()`] reads the WGSL from instead of the built-in copies (`relief view --dev`).
 static SOURCE_DIR: RwLock<Option<PathBuf>> = RwLock::new(None);
 
 /// Reads the engine's WGSL from `dir` (the `src` folder of relief-render) from now on, for every
