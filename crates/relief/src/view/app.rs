@@ -438,20 +438,27 @@ impl<'a> App<'a> {
         self.stats.size = r.target.size();
         self.stats.samples = r.target.sample_count();
         count(&mut self.stats, &scene, &r.renderer);
-        let painted = r.gui.run(&r.window, &r.ctx, |ctx| {
-            let controls =
-                ui::Controls { options: &mut self.options, tweaks: &mut self.tweaks, requests: &mut self.requests };
-            let shown = ui::Shown {
-                stats: &self.stats,
-                scene: &scene,
-                slots: &slots,
-                cameras: &cameras,
-                camera: active_camera,
-                user_camera: self.rig.user,
-                error: self.error.as_deref(),
-            };
-            ui::show(ctx, &mut self.panel, controls, &shown);
-        });
+        // With nothing to show, egui is not run at all (its input is dropped), so the window's
+        // frame is the renderer's and the presentation's alone.
+        let quiet = !self.panel.shown && !self.panel.help && self.error.is_none();
+        let painted = if quiet {
+            r.gui.skip(&r.window)
+        } else {
+            r.gui.run(&r.window, &r.ctx, |ctx| {
+                let controls =
+                    ui::Controls { options: &mut self.options, tweaks: &mut self.tweaks, requests: &mut self.requests };
+                let shown = ui::Shown {
+                    stats: &self.stats,
+                    scene: &scene,
+                    slots: &slots,
+                    cameras: &cameras,
+                    camera: active_camera,
+                    user_camera: self.rig.user,
+                    error: self.error.as_deref(),
+                };
+                ui::show(ctx, &mut self.panel, controls, &shown);
+            })
+        };
         if let Some(frame) = frame {
             r.gui.paint(&r.ctx, frame.format(), frame.output_view(), frame.size(), &painted)?;
             r.window.pre_present_notify();
@@ -809,8 +816,17 @@ impl ApplicationHandler for App<'_> {
             }
             WindowEvent::Focused(false) => self.input.release_all(),
             WindowEvent::ModifiersChanged(m) => self.shift = m.state().shift_key(),
-            WindowEvent::KeyboardInput { event, .. } => {
+            WindowEvent::KeyboardInput { event, is_synthetic, .. } => {
                 let pressed = event.state == ElementState::Pressed;
+                if is_synthetic {
+                    // winit makes these up for keys held when the window gains or loses focus:
+                    // the held state is true, but no key was pressed now, so nothing toggles and
+                    // no `on_key` fires.
+                    if let Some(name) = key_name(&event.logical_key) {
+                        self.input.apply(&InputEvent::Key { key: name, pressed });
+                    }
+                    return;
+                }
                 // egui takes Tab and the function keys for its focus moves; they stay the
                 // viewer's unless a text field is being typed in.
                 let ours = matches!(

@@ -94,6 +94,13 @@ impl Gui {
         Painted { primitives, pixels_per_point: output.pixels_per_point }
     }
 
+    /// Instead of [`run`](Self::run) when nothing is shown: egui's pending input is dropped (it
+    /// would pile up) and nothing is painted.
+    pub fn skip(&mut self, window: &Window) -> Painted {
+        let _ = self.state.take_egui_input(window);
+        Painted { primitives: Vec::new(), pixels_per_point: window.scale_factor() as f32 }
+    }
+
     /// Draws `painted` over `view` (of `format`, `size` pixels), keeping what is there.
     pub fn paint(
         &mut self,
