@@ -392,8 +392,9 @@ impl<'a> App<'a> {
         scene.camera = self.rig.resolve(&scene.camera, dt, keys);
         let slots = self.tweaks.apply(&mut scene);
         let options = FrameOptions { time: t, ..self.options };
-        let cameras = self.source.camera_names();
-        let active_camera = self.source.camera();
+        // A script's camera list walks its whole hierarchy: only while the panel shows it.
+        let (cameras, active_camera) =
+            if self.panel.shown { (self.source.camera_names(), self.source.camera()) } else { (Vec::new(), None) };
         let Some(r) = &mut self.running else { return Ok(()) };
         let started = Instant::now();
         let mut drawn = None;
