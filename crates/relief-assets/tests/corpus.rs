@@ -5,23 +5,12 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use common::files;
+
+use std::path::Path;
 
 use relief_core::texture::ColorSpace;
 use relief_core::world::{EntityKind, World};
-
-fn files(dir: &Path, extensions: &[&str], out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
-    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
-    entries.sort();
-    for path in entries {
-        if path.is_dir() {
-            files(&path, extensions, out);
-        } else if path.extension().and_then(|e| e.to_str()).is_some_and(|e| extensions.contains(&e)) {
-            out.push(path);
-        }
-    }
-}
 
 #[test]
 fn every_gltf_and_obj_asset_imports() {

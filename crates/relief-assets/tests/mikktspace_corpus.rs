@@ -5,23 +5,10 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use common::files;
 
 use relief_core::Mesh;
 use relief_core::tangents::{TangentMethod, generate_tangents_with_threads, reference};
-
-fn files(dir: &Path, extensions: &[&str], out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
-    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
-    entries.sort();
-    for path in entries {
-        if path.is_dir() {
-            files(&path, extensions, out);
-        } else if path.extension().and_then(|e| e.to_str()).is_some_and(|e| extensions.contains(&e)) {
-            out.push(path);
-        }
-    }
-}
 
 /// Checks one mesh and returns the largest tangent difference from `bevy_mikktspace`.
 fn compare(name: &str, source: &Mesh) -> f32 {

@@ -10,6 +10,20 @@ use relief_core::scene::Scene;
 use relief_core::{Camera, Projection};
 use relief_render::{BackendChoice, FrameOptions, GpuContext, OffscreenTarget, RenderTarget, Renderer, ViewMode};
 
+/// Every file below `dir` whose extension is one of `extensions`, in sorted (so stable) order.
+pub fn files(dir: &Path, extensions: &[&str], out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+    entries.sort();
+    for path in entries {
+        if path.is_dir() {
+            files(&path, extensions, out);
+        } else if path.extension().and_then(|e| e.to_str()).is_some_and(|e| extensions.contains(&e)) {
+            out.push(path);
+        }
+    }
+}
+
 /// The shared corpus (`/work/shared/assets` here), or `None` with a printed notice. In CI
 /// (`CI=true`) a missing corpus fails the test instead, so it can never be skipped silently.
 pub fn corpus() -> Option<PathBuf> {
