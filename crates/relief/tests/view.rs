@@ -48,15 +48,31 @@ struct Display {
 impl Display {
     fn start(number: u32) -> Self {
         let name = format!(":{number}");
-        let server = Command::new("Xvfb")
+        // A server killed earlier leaves its lock and socket behind; Xvfb then refuses the
+        // number while the stale socket looks like a live server.
+        let lock = PathBuf::from(format!("/tmp/.X{number}-lock"));
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
+        if let Ok(text) = std::fs::read_to_string(&lock) {
+            let alive = text.trim().parse::<u32>().is_ok_and(|pid| Path::new(&format!("/proc/{pid}")).exists());
+            if !alive {
+                let _ = std::fs::remove_file(&lock);
+                let _ = std::fs::remove_file(&socket);
+            }
+        }
+        let mut server = Command::new("Xvfb")
             .args([&name, "-screen", "0", "800x600x24", "-nolisten", "tcp"])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
+        // Ready once a client can connect, not once the socket file exists.
         let until = Instant::now() + Duration::from_secs(20);
-        while !socket.exists() {
+        loop {
+            assert!(server.try_wait().unwrap().is_none(), "Xvfb {name} exited (is the display number taken?)");
+            let probe = Command::new("xdotool").arg("getdisplaygeometry").env("DISPLAY", &name).output();
+            if probe.is_ok_and(|o| o.status.success()) {
+                break;
+            }
             assert!(Instant::now() < until, "Xvfb {name} did not start");
             std::thread::sleep(Duration::from_millis(50));
         }
@@ -66,8 +82,30 @@ impl Display {
 
 impl Drop for Display {
     fn drop(&mut self) {
-        let _ = self.server.kill();
+        // SIGTERM, so the server removes its lock and socket.
+        let _ = Command::new("kill").arg(self.server.id().to_string()).status();
+        if !matches!(self.server.wait_timeout_or_kill(), Ok(())) {
+            let _ = self.server.kill();
+        }
         let _ = self.server.wait();
+    }
+}
+
+trait WaitOrKill {
+    fn wait_timeout_or_kill(&mut self) -> std::io::Result<()>;
+}
+
+impl WaitOrKill for Child {
+    /// Waits up to 5 s for the child to end; kills it after that.
+    fn wait_timeout_or_kill(&mut self) -> std::io::Result<()> {
+        let until = Instant::now() + Duration::from_secs(5);
+        while self.try_wait()?.is_none() {
+            if Instant::now() > until {
+                return self.kill();
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        Ok(())
     }
 }
 
