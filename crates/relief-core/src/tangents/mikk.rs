@@ -19,6 +19,7 @@
 
 use glam::Vec4;
 
+use super::CornerTangents;
 use crate::Mesh;
 
 mod legacy;
@@ -192,7 +193,10 @@ fn triangle(mesh: &Mesh, vertex: [u32; 3], welded: [u32; 3], local: u32) -> Opti
 /// Edges are matched per unordered pair of welded ids, in triangle order: each edge not yet
 /// matched takes the first later edge of the pair that runs the other way and is free too. That
 /// is the reference's rule, so non-manifold edges and flipped triangles pair up as they do there.
-fn neighbours(triangles: &[Triangle], welded_count: usize) -> Vec<[u32; 3]> {
+///
+/// With `names`, also the edges whose ends are both [`legacy::Names::late`], read from the rows
+/// of the late vertices only.
+fn neighbours(triangles: &[Triangle], welded_count: usize, names: Option<&legacy::Names>) -> (Vec<[u32; 3]>, Vec<u32>) {
     let mut start = vec![0u32; welded_count + 1];
     for tri in triangles {
         for k in 0..3 {
@@ -235,7 +239,16 @@ fn neighbours(triangles: &[Triangle], welded_count: usize) -> Vec<[u32; 3]> {
             }
         }
     }
-    across
+    let mut candidates = Vec::new();
+    if let Some(names) = names {
+        for (low, row) in start.windows(2).enumerate() {
+            if names.late(low as u32) {
+                let row = &entries[row[0] as usize..row[1] as usize];
+                candidates.extend(row.iter().filter(|&&(high, _)| names.late(high)).map(|&(_, edge)| edge & !RISING));
+            }
+        }
+    }
+    (across, candidates)
 }
 
 /// Whether the projected bitangents `a` and `b`, once normalised, have a cosine above −1.
@@ -277,15 +290,24 @@ struct Scratch {
     sorted: Vec<Member>,
 }
 
-/// The given triangles split into healthy and degenerate ones, and the number of welded ids
-/// (the weld's, plus one per corner that stands alone).
-fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld) -> (Vec<Triangle>, Vec<legacy::Degenerate>, usize) {
+/// The given triangles split into healthy and degenerate ones, the number of welded ids (the
+/// weld's, plus one per corner that stands alone), and, with `names`, the bounds the edge-sort
+/// quirk starts from.
+struct Prepared {
+    triangles: Vec<Triangle>,
+    degenerate: Vec<legacy::Degenerate>,
+    welded_count: usize,
+    names: Option<legacy::Names>,
+}
+
+fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool) -> Prepared {
     let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
     debug_assert!(count * 3 < RISING as usize, "edge numbers need their top bit free");
     // Ids past the weld's, one per corner, for corners that stand alone.
     let welded_count = if weld.alone.is_empty() { weld.count } else { weld.count + count * 3 };
     let mut triangles = Vec::with_capacity(count);
     let mut degenerate = Vec::new();
+    let mut names = names.then(|| legacy::Names::new(welded_count));
     for local in 0..count {
         let t = listed.map_or(local, |l| l[local] as usize);
         let vertex = [0, 1, 2].map(|k| mesh.indices[t * 3 + k]);
@@ -297,37 +319,50 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld) -> (Vec<Triangle>, 
                 }
             }
         }
+        if let Some(names) = &mut names {
+            for k in 0..3 {
+                names.corner(local as u32, k, welded[k], mesh.positions[vertex[k] as usize].to_array());
+            }
+        }
         match triangle(mesh, vertex, welded, local as u32) {
-            Some(tri) => triangles.push(tri),
+            Some(tri) => {
+                if let Some(names) = &mut names {
+                    names.healthy(welded);
+                }
+                triangles.push(tri);
+            }
             None => degenerate.push(legacy::Degenerate { local: local as u32, vertex, welded }),
         }
     }
-    (triangles, degenerate, welded_count)
+    Prepared { triangles, degenerate, welded_count, names }
 }
 
 /// Whether the reference's edge-sort quirk might change a pairing on the whole of `mesh`. Where it
 /// cannot, runs over parts of the mesh (with [`corner_tangents`]'s `quirk` off) give exactly the
 /// whole mesh's tangents; where it might, only a whole-mesh run does.
 pub(crate) fn edge_order_may_matter(mesh: &Mesh, weld: &Weld) -> bool {
-    let (triangles, degenerate, welded_count) = prepare(mesh, None, weld);
-    legacy::candidates(&triangles, &degenerate, welded_count).is_some()
+    let prepared = prepare(mesh, None, weld, true);
+    let Some(names) = &prepared.names else { return true };
+    legacy::settle(&prepared.triangles, legacy::candidates(&prepared.triangles, names)).is_some()
 }
 
 /// Per corner of the given triangles (all of `mesh`'s, or the `listed` ones in that order), the
-/// MikkTSpace tangent as xyz and w = +1 where the UVs are not mirrored, −1 where they are; `None`
+/// MikkTSpace tangent as xyz and w = +1 where the UVs are not mirrored, −1 where they are; none
 /// where MikkTSpace finds none (a degenerate triangle with no healthy neighbour, or a corner
 /// nothing reached). Indices must be in range; `weld` must be [`weld`] of `mesh`. With `quirk`,
 /// edges are paired as the reference pairs them when given exactly these triangles (see
 /// [`legacy`]); without, as a correct sort would.
-pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, quirk: bool) -> Vec<Option<Vec4>> {
+pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, quirk: bool) -> CornerTangents {
     let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
-    let (mut triangles, degenerate, welded_count) = prepare(mesh, listed, weld);
-    let mut across = neighbours(&triangles, welded_count);
-    if quirk {
-        legacy::reproduce_edge_order(mesh, &triangles, &degenerate, welded_count, &mut across);
+    let Prepared { mut triangles, degenerate, welded_count, names } = prepare(mesh, listed, weld, quirk);
+    let (mut across, candidates) = neighbours(&triangles, welded_count, names.as_ref());
+    if let Some(names) = &names
+        && let Some(candidates) = legacy::settle(&triangles, candidates)
+    {
+        legacy::reproduce_edge_order(mesh, listed, (&triangles, &degenerate), names, &candidates, &mut across);
     }
 
-    let mut out = vec![None; count * 3];
+    let mut out = CornerTangents::empty(count * 3);
     // Bit k: corner k already belongs to a group.
     let mut assigned = vec![0u8; triangles.len()];
     let mut scratch = Scratch::default();
@@ -391,7 +426,7 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
             for k in 0..3 {
                 let s = source[tri.welded[k] as usize];
                 if s != NONE {
-                    out[tri.local as usize * 3 + k] = out[s as usize];
+                    out.of_corner[tri.local as usize * 3 + k] = out.of_corner[s as usize];
                 }
             }
         }
@@ -413,7 +448,7 @@ fn average_group(
     welded: u32,
     preserving: bool,
     scratch: &mut Scratch,
-    out: &mut [Option<Vec4>],
+    out: &mut CornerTangents,
 ) {
     let Scratch { members, sorted, .. } = scratch;
     sorted.clear();
@@ -449,10 +484,17 @@ fn average_group(
     };
     // `joins` is symmetric, so each pair is looked at once.
     let everyone = sorted.iter().enumerate().all(|(i, a)| sorted[i + 1..].iter().all(|b| joins(a, b)));
-    let shared = everyone.then(|| average(sorted.iter(), preserving));
-    for a in sorted.iter() {
-        let tangent = shared.unwrap_or_else(|| average(sorted.iter().filter(|b| joins(a, b)), preserving));
-        out[triangles[a.triangle as usize].local as usize * 3 + a.corner as usize] = Some(tangent);
+    let corner = |a: &Member| triangles[a.triangle as usize].local as usize * 3 + usize::from(a.corner);
+    if everyone {
+        let entry = out.values.len() as u32;
+        out.values.push(average(sorted.iter(), preserving));
+        for a in sorted.iter() {
+            out.of_corner[corner(a)] = entry;
+        }
+    } else {
+        for a in sorted.iter() {
+            out.set(corner(a), average(sorted.iter().filter(|b| joins(a, b)), preserving));
+        }
     }
 }
 
@@ -467,8 +509,8 @@ mod tests {
     /// The largest per-component difference between two corner tangents lists, after checking that
     /// both have a tangent at the same corners and the same handedness everywhere.
     fn corner_difference(name: &str, mesh: &Mesh) -> f32 {
-        let ours = corner_tangents(mesh, None, &weld(mesh), true);
-        let theirs = reference::corner_tangents(mesh, None);
+        let ours = corner_tangents(mesh, None, &weld(mesh), true).to_options();
+        let theirs = reference::corner_tangents(mesh, None).to_options();
         assert_eq!(ours.len(), theirs.len(), "{name}");
         let mut worst = 0.0f32;
         for (corner, (a, b)) in ours.iter().zip(&theirs).enumerate() {

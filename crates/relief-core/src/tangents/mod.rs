@@ -12,6 +12,49 @@ pub mod reference;
 
 use mikk::mikk_uv;
 
+/// MikkTSpace's tangent for each corner (xyz, and w = +1 where the UVs are not mirrored, −1
+/// where they are), as an index into a table of values: the corners of one vertex group share an
+/// entry, so the per-corner list costs 4 bytes a corner instead of a value each.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct CornerTangents {
+    /// Per corner, its entry in `values`, or [`CornerTangents::NONE`] where MikkTSpace gives none
+    /// (a degenerate triangle with no healthy neighbour, or a corner nothing reached).
+    pub(crate) of_corner: Vec<u32>,
+    pub(crate) values: Vec<Vec4>,
+}
+
+impl CornerTangents {
+    pub(crate) const NONE: u32 = u32::MAX;
+
+    /// `corners` corners, none with a tangent yet.
+    pub(crate) fn empty(corners: usize) -> Self {
+        CornerTangents { of_corner: vec![Self::NONE; corners], values: Vec::new() }
+    }
+
+    #[cfg(test)]
+    pub(crate) fn get(&self, corner: usize) -> Option<Vec4> {
+        self.values.get(self.of_corner[corner] as usize).copied()
+    }
+
+    #[cfg(test)]
+    pub(crate) fn to_options(&self) -> Vec<Option<Vec4>> {
+        (0..self.of_corner.len()).map(|c| self.get(c)).collect()
+    }
+
+    /// Gives `corner` the tangent `value` as a new entry.
+    pub(crate) fn set(&mut self, corner: usize, value: Vec4) {
+        self.of_corner[corner] = self.values.len() as u32;
+        self.values.push(value);
+    }
+
+    /// Appends the tangents of `part`'s corners `range` (an own run of a threaded split).
+    fn extend_from(&mut self, part: &CornerTangents, corners: std::ops::Range<usize>) {
+        let offset = self.values.len() as u32;
+        self.of_corner.extend(part.of_corner[corners].iter().map(|&i| if i == Self::NONE { i } else { i + offset }));
+        self.values.extend_from_slice(&part.values);
+    }
+}
+
 /// How [`generate_tangents`] derives tangents from positions, normals and UVs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum TangentMethod {
@@ -168,7 +211,7 @@ fn same_tangent(a: Vec4, b: Vec4) -> bool {
 }
 
 /// MikkTSpace's tangent for every corner, as [`mikk::corner_tangents`] gives it.
-fn corner_tangents(mesh: &Mesh, threads: usize) -> Vec<Option<Vec4>> {
+fn corner_tangents(mesh: &Mesh, threads: usize) -> CornerTangents {
     let triangles = mesh.indices.len() / 3;
     let weld = mikk::weld(mesh);
     if threads <= 1 || triangles < PARALLEL_MIN_TRIANGLES || mikk::edge_order_may_matter(mesh, &weld) {
@@ -183,15 +226,15 @@ fn corner_tangents(mesh: &Mesh, threads: usize) -> Vec<Option<Vec4>> {
         let own = c * per_chunk..((c + 1) * per_chunk).min(triangles);
         let listed = chunk_triangles(mesh, &weld.class, &fans, own.clone());
         let corners = mikk::corner_tangents(mesh, Some(&listed), &weld, false);
-        let mut out = Vec::with_capacity(own.len() * 3);
-        for (local, &t) in listed.iter().enumerate() {
-            if own.contains(&(t as usize)) {
-                out.extend_from_slice(&corners[local * 3..local * 3 + 3]);
-            }
-        }
-        out
+        // The own triangles are consecutive among the listed ones, which keep mesh order.
+        let first = listed.partition_point(|&t| (t as usize) < own.start);
+        (corners, first * 3..(first + own.len()) * 3)
     });
-    parts.concat()
+    let mut all = CornerTangents { of_corner: Vec::with_capacity(mesh.indices.len()), values: Vec::new() };
+    for (part, own) in &parts {
+        all.extend_from(part, own.clone());
+    }
+    all
 }
 
 /// The triangles MikkTSpace must see to give the `own` run's corners their whole-mesh tangents, in
@@ -290,8 +333,8 @@ fn mikktspace(mesh: &mut Mesh, threads: usize) {
 }
 
 /// Gives each vertex the tangent of its corners, after [`orthogonalise`] against its normal, and
-/// splits it where its corners disagree; `corners` holds MikkTSpace's tangent for each corner.
-fn split_vertices(mesh: &mut Mesh, corners: &[Option<Vec4>]) {
+/// splits it where its corners disagree.
+fn split_vertices(mesh: &mut Mesh, corners: &CornerTangents) {
     const NONE: u32 = u32::MAX;
     let original = mesh.positions.len();
     let mut tangents = vec![Vec4::ZERO; original];
@@ -305,9 +348,9 @@ fn split_vertices(mesh: &mut Mesh, corners: &[Option<Vec4>]) {
     let mut last_copy = vec![NONE; original];
     let mut next_copy: Vec<u32> = Vec::new();
     let mut split_from: Vec<usize> = Vec::new();
-    for (corner, raw) in corners.iter().enumerate() {
+    for (corner, &entry) in corners.of_corner.iter().enumerate() {
         // A corner MikkTSpace left without a value takes whatever its vertex gets from the others.
-        let Some(raw) = *raw else { continue };
+        let Some(&raw) = corners.values.get(entry as usize) else { continue };
         let v = mesh.indices[corner] as usize;
         if claimed[v] && raws[v] == raw {
             continue;
@@ -568,10 +611,10 @@ mod tests {
         // run one chunk's triangles alone, without the neighbours it borrows, and check that its
         // boundary corners then differ from the whole-mesh run.
         let mesh = awkward_big_mesh();
-        let whole = corner_tangents(&mesh, 1);
+        let whole = corner_tangents(&mesh, 1).to_options();
         let half = mesh.indices.len() / 6;
         let listed: Vec<u32> = (0..half as u32).collect();
-        let corners = mikk::corner_tangents(&mesh, Some(&listed), &mikk::weld(&mesh), false);
+        let corners = mikk::corner_tangents(&mesh, Some(&listed), &mikk::weld(&mesh), false).to_options();
         let differing = corners
             .iter()
             .zip(&whole)
@@ -747,12 +790,12 @@ mod tests {
     #[test]
     fn a_run_with_its_borrowed_neighbours_gives_its_corners_the_whole_mesh_tangents() {
         for (name, mesh) in small_meshes() {
-            let whole = corner_tangents(&mesh, 1);
+            let whole = corner_tangents(&mesh, 1).to_options();
             let weld = mikk::weld(&mesh);
             let fans = Fans::new(&mesh, &weld);
             for own in own_runs(mesh.indices.len() / 3) {
                 let listed = chunk_triangles(&mesh, &weld.class, &fans, own.clone());
-                let corners = mikk::corner_tangents(&mesh, Some(&listed), &weld, false);
+                let corners = mikk::corner_tangents(&mesh, Some(&listed), &weld, false).to_options();
                 for (local, &t) in listed.iter().enumerate() {
                     let t = t as usize;
                     if own.contains(&t) {

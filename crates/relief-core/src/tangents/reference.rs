@@ -4,6 +4,7 @@
 
 use glam::Vec4;
 
+use super::CornerTangents;
 use super::mikk::mikk_uv;
 use crate::{Mesh, MeshError};
 
@@ -19,12 +20,14 @@ pub fn generate_tangents_bevy(mesh: &mut Mesh) -> Result<(), MeshError> {
 
 /// `bevy_mikktspace`'s tangent for each corner of the given triangles (all, or the `listed` ones
 /// in that order), encoded as [`super::mikk::corner_tangents`] encodes its own.
-pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>) -> Vec<Option<Vec4>> {
+pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>) -> CornerTangents {
     let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
-    let mut corners = Corners { mesh, listed, tangents: vec![None; count * 3] };
+    let mut tangents = CornerTangents::empty(count * 3);
+    tangents.values.reserve_exact(count * 3);
+    let mut corners = Corners { mesh, listed, tangents };
     // Its error type has no variants: it cannot fail.
     if bevy_mikktspace::generate_tangents(&mut corners).is_err() {
-        return vec![None; count * 3];
+        return CornerTangents::empty(count * 3);
     }
     corners.tangents
 }
@@ -33,7 +36,7 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>) -> Vec<Option
 struct Corners<'a> {
     mesh: &'a Mesh,
     listed: Option<&'a [u32]>,
-    tangents: Vec<Option<Vec4>>,
+    tangents: CornerTangents,
 }
 
 impl Corners<'_> {
@@ -65,6 +68,10 @@ impl bevy_mikktspace::Geometry for Corners<'_> {
     }
 
     fn set_tangent(&mut self, tangent_space: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
-        self.tangents[face * 3 + vert] = tangent_space.map(|ts| Vec4::from_array(ts.tangent_encoded()));
+        // Called once per corner: each gets an entry of its own.
+        match tangent_space {
+            Some(ts) => self.tangents.set(face * 3 + vert, Vec4::from_array(ts.tangent_encoded())),
+            None => self.tangents.of_corner[face * 3 + vert] = CornerTangents::NONE,
+        }
     }
 }

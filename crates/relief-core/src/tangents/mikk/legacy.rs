@@ -87,82 +87,124 @@ fn order_cannot_matter(triangles: &[Triangle], edges: &[u32]) -> bool {
     distinct || (keys.len() <= 2 && keys.first() == keys.last())
 }
 
-/// The edges that might form the reference's last, unsorted run, or `None` when however its
-/// welding names the vertices, that run cannot be paired differently from a correct sort.
-pub(super) fn candidates(triangles: &[Triangle], degenerate: &[Degenerate], welded_count: usize) -> Option<Vec<u32>> {
-    let edges = triangles.len() * 3;
-    if edges == 0 {
-        return None;
+/// Bounds on the reference's names, gathered while the triangles are prepared: a welded vertex's
+/// name is one of its corners' (triangle × 4 + corner), so it lies between its first and its last.
+///
+/// The largest lower name of any edge is at least `floor` (the largest over edges of their ends'
+/// lowest possible names), so the reference's last run can only hold edges whose ends can both be
+/// named `floor` or above. The corners' bounding box, which the reference's welding starts from,
+/// comes along: welded corners share their position, so each vertex's first corner is enough.
+pub(super) struct Names {
+    low: Vec<u32>,
+    high: Vec<u32>,
+    floor: u32,
+    bounds: Option<([f32; 3], [f32; 3])>,
+}
+
+impl Names {
+    pub(super) fn new(welded_count: usize) -> Self {
+        Names { low: vec![u32::MAX; welded_count], high: vec![0; welded_count], floor: 0, bounds: None }
     }
-    // Bounds on each welded vertex's name, and the candidates for the largest lower name.
-    let mut low = vec![usize::MAX; welded_count];
-    let mut high = vec![0usize; welded_count];
-    let all_corners = || {
-        let healthy = triangles.iter().map(|t| (t.local, t.welded));
-        healthy.chain(degenerate.iter().map(|t| (t.local, t.welded)))
-    };
-    for (local, welded) in all_corners() {
-        for (k, &w) in welded.iter().enumerate() {
-            let name = local as usize * 4 + k;
-            low[w as usize] = low[w as usize].min(name);
-            high[w as usize] = high[w as usize].max(name);
+
+    /// Corner `k` of triangle `local`, at `p`, welded to `welded`; every corner, in triangle order.
+    pub(super) fn corner(&mut self, local: u32, k: usize, welded: u32, p: [f32; 3]) {
+        let name = local * 4 + k as u32;
+        let w = welded as usize;
+        self.high[w] = name;
+        if self.low[w] == u32::MAX {
+            // Triangle order is name order: the first corner seen has the lowest name.
+            self.low[w] = name;
+            self.bounds = Some(match self.bounds {
+                None => (p, p),
+                Some((mut min, mut max)) => {
+                    for c in 0..3 {
+                        min[c] = min[c].min(p[c]);
+                        max[c] = max[c].max(p[c]);
+                    }
+                    (min, max)
+                }
+            });
         }
     }
-    // Per triangle rather than per edge number: these passes run on every mesh.
-    let lowest_end = |tri: &Triangle, k: usize, bound: &[usize]| {
-        bound[tri.welded[k] as usize].min(bound[tri.welded[(k + 1) % 3] as usize])
-    };
-    let mut floor = 0;
-    for tri in triangles {
+
+    /// A healthy triangle whose corners were just given to [`Names::corner`]: their lowest names
+    /// are final, since no later corner has a lower one.
+    pub(super) fn healthy(&mut self, welded: [u32; 3]) {
         for k in 0..3 {
-            floor = floor.max(lowest_end(tri, k, &low));
+            let lowest = self.low[welded[k] as usize].min(self.low[welded[(k + 1) % 3] as usize]);
+            self.floor = self.floor.max(lowest);
         }
     }
+
+    /// Whether an edge ending at `welded` may belong to the reference's last run.
+    pub(super) fn late(&self, welded: u32) -> bool {
+        self.high[welded as usize] >= self.floor
+    }
+}
+
+/// The edges that might form the reference's last run, found by a pass over the triangles (where
+/// the edges are not at hand by vertex).
+pub(super) fn candidates(triangles: &[Triangle], names: &Names) -> Vec<u32> {
     let mut candidates = Vec::new();
     for (t, tri) in triangles.iter().enumerate() {
         for k in 0..3 {
-            if lowest_end(tri, k, &high) >= floor {
+            if names.late(tri.welded[k]) && names.late(tri.welded[(k + 1) % 3]) {
                 candidates.push((t * 3 + k) as u32);
             }
         }
     }
-    (!order_cannot_matter(triangles, &candidates)).then_some(candidates)
+    candidates
+}
+
+/// The `candidates` (edge numbers, in any order) sorted, or `None` when however the reference's
+/// welding names the vertices, its last, unsorted run cannot be paired differently from a correct
+/// sort.
+pub(super) fn settle(triangles: &[Triangle], mut candidates: Vec<u32>) -> Option<Vec<u32>> {
+    candidates.sort_unstable();
+    (!candidates.is_empty() && !order_cannot_matter(triangles, &candidates)).then_some(candidates)
 }
 
 /// Pairs the edges of the reference's last, unsorted run as it pairs them, replacing
-/// [`super::neighbours`]'s pairing of those edges.
+/// [`super::neighbours`]'s pairing of those edges. `candidates` is [`settle`]'s answer; the
+/// triangles are the `listed` ones of `mesh` (all where `None`), healthy and degenerate.
 pub(super) fn reproduce_edge_order(
     mesh: &Mesh,
-    triangles: &[Triangle],
-    degenerate: &[Degenerate],
-    welded_count: usize,
+    listed: Option<&[u32]>,
+    (triangles, degenerate): (&[Triangle], &[Degenerate]),
+    names: &Names,
+    candidates: &[u32],
     across: &mut [[u32; 3]],
 ) {
-    let Some(candidates) = candidates(triangles, degenerate, welded_count) else { return };
+    let welded_count = names.low.len();
     let edges = triangles.len() * 3;
 
     // Name the candidates' welded vertices as the reference does, and find the last run.
     let corners = Corners { mesh, triangles, degenerate };
     let mut needed = vec![false; welded_count];
-    for &e in &candidates {
-        let (a, b) = ends(triangles, e as usize);
-        needed[a as usize] = true;
-        needed[b as usize] = true;
+    let mut needed_at = Vec::new();
+    for &e in candidates {
+        let (t, k) = (e as usize / 3, e as usize % 3);
+        for k in [k, (k + 1) % 3] {
+            let w = triangles[t].welded[k] as usize;
+            if !std::mem::replace(&mut needed[w], true) {
+                needed_at.push(mesh.positions[triangles[t].vertex[k] as usize].to_array());
+            }
+        }
     }
-    let names = reference_names(&corners, welded_count, Some(&needed));
+    let names_needed = needed_names(&corners, listed, names.bounds, &needed, &needed_at);
     let lower_name = |e: usize, names: &[usize]| {
         let (a, b) = ends(triangles, e);
         names[a as usize].min(names[b as usize])
     };
-    let largest = candidates.iter().map(|&e| lower_name(e as usize, &names)).max().unwrap_or(0);
+    let largest = candidates.iter().map(|&e| lower_name(e as usize, &names_needed)).max().unwrap_or(0);
     let last_run: Vec<u32> =
-        candidates.iter().copied().filter(|&e| lower_name(e as usize, &names) == largest).collect();
+        candidates.iter().copied().filter(|&e| lower_name(e as usize, &names_needed) == largest).collect();
     if order_cannot_matter(triangles, &last_run) {
         return;
     }
 
     // Replay the first sorting pass over every edge to learn the order the run is left in.
-    let names = reference_names(&corners, welded_count, None);
+    let names = reference_names(&corners, welded_count);
     let mut keys: Vec<usize> = (0..edges).map(|e| lower_name(e, &names)).collect();
     let mut ids: Vec<u32> = (0..edges as u32).collect();
     follow_sort(&mut keys, &mut ids, largest, SORT_SEED);
@@ -254,40 +296,32 @@ fn follow_sort(keys: &mut [usize], ids: &mut [u32], largest: usize, seed: u32) {
     follow_sort(&mut rest_keys[middle..], &mut rest_ids[middle..], largest, seed);
 }
 
+const SLABS: u16 = 2048;
+
+/// The slab of the reference's welding that holds `p`, in a box from `min` spanning `d`.
+fn slab(p: [f32; 3], min: [f32; 3], d: [f32; 3], axis: usize) -> u16 {
+    let t = (p[axis] - min[axis]) / d[axis];
+    ((f32::from(SLABS) * t.clamp(0.0, 1.0)) as u16).clamp(0, SLABS - 1)
+}
+
 /// The reference's name for each welded vertex: the first of its corners in the order its
-/// spatial welding leaves them. Only the vertices marked in `needed` when it is given (the others
-/// get `usize::MAX`).
+/// spatial welding leaves them.
 ///
 /// That welding cuts the bounding box into 2048 slabs across its longest side, then halves each
 /// slab's box across its longest side, again and again, swapping corners from both ends towards
 /// the middle, until a box is flat; within it, equal corners take the first one's name.
-fn reference_names(corners: &Corners, welded_count: usize, needed: Option<&[bool]>) -> Vec<usize> {
-    const SLABS: u16 = 2048;
+fn reference_names(corners: &Corners, welded_count: usize) -> Vec<usize> {
     let mut names = vec![usize::MAX; welded_count];
     let Some((min, max)) = bounds((0..corners.len()).map(|i| corners.position(i))) else {
         return names;
     };
     let d = sub3(max, min);
     let axis = longest_axis(d);
-    let slab = |i: usize| {
-        let t = (corners.position(i)[axis] - min[axis]) / d[axis];
-        ((f32::from(SLABS) * t.clamp(0.0, 1.0)) as u16).clamp(0, SLABS - 1)
-    };
-    let mut wanted = vec![needed.is_none(); usize::from(SLABS)];
-    if let Some(needed) = needed {
-        for i in 0..corners.len() {
-            if needed[corners.welded(i) as usize] {
-                wanted[usize::from(slab(i))] = true;
-            }
-        }
-    }
-    // The corners of each wanted slab, in list order (the reference sorts by slab stably).
+    // The corners of each slab, in list order (the reference sorts by slab stably).
     let mut start = vec![0usize; usize::from(SLABS) + 1];
-    let slabs: Vec<u16> = (0..corners.len()).map(slab).collect();
+    let slabs: Vec<u16> = (0..corners.len()).map(|i| slab(corners.position(i), min, d, axis)).collect();
     for &s in &slabs {
-        if wanted[usize::from(s)] {
-            start[usize::from(s) + 1] += 1;
-        }
+        start[usize::from(s) + 1] += 1;
     }
     for i in 0..usize::from(SLABS) {
         start[i + 1] += start[i];
@@ -295,13 +329,69 @@ fn reference_names(corners: &Corners, welded_count: usize, needed: Option<&[bool
     let mut order = vec![0u32; start[usize::from(SLABS)]];
     let mut next = start.clone();
     for (i, &s) in slabs.iter().enumerate() {
-        if wanted[usize::from(s)] {
-            order[next[usize::from(s)]] = i as u32;
-            next[usize::from(s)] += 1;
-        }
+        order[next[usize::from(s)]] = i as u32;
+        next[usize::from(s)] += 1;
     }
     for s in 0..usize::from(SLABS) {
-        split(corners, &mut order[start[s]..start[s + 1]], &mut names, needed);
+        split(corners, &mut order[start[s]..start[s + 1]], &mut names, None);
+    }
+    names
+}
+
+/// [`reference_names`] for the welded vertices marked in `needed` (the others get `usize::MAX`),
+/// which lie at `needed_at`, with the corners' bounding box known: only the slabs holding a
+/// needed vertex are welded, and only the parts of them holding one are split further.
+///
+/// A corner's slab follows from its mesh vertex, so each vertex is placed once and the corners
+/// are looked up through the index buffer, in list order: the healthy triangles' corners, then the
+/// degenerate ones'.
+fn needed_names(
+    corners: &Corners,
+    listed: Option<&[u32]>,
+    bounds: Option<([f32; 3], [f32; 3])>,
+    needed: &[bool],
+    needed_at: &[[f32; 3]],
+) -> Vec<usize> {
+    let mut names = vec![usize::MAX; needed.len()];
+    let Some((min, max)) = bounds else { return names };
+    let d = sub3(max, min);
+    let axis = longest_axis(d);
+    let mut wanted = vec![false; usize::from(SLABS)];
+    for &p in needed_at {
+        wanted[usize::from(slab(p, min, d, axis))] = true;
+    }
+    let mesh = corners.mesh;
+    let vertex_slab: Vec<u16> = mesh
+        .positions
+        .iter()
+        .map(|p| {
+            let s = slab(p.to_array(), min, d, axis);
+            if wanted[usize::from(s)] { s } else { u16::MAX }
+        })
+        .collect();
+    let (healthy, degenerate) = (corners.triangles.len(), corners.degenerate.len());
+    let mut picked: Vec<(u16, u32)> = Vec::new();
+    let (mut h, mut g) = (0, 0);
+    for local in 0..healthy + degenerate {
+        let first = if corners.degenerate.get(g).is_some_and(|tri| tri.local as usize == local) {
+            g += 1;
+            (healthy + g - 1) * 3
+        } else {
+            h += 1;
+            (h - 1) * 3
+        };
+        let t = listed.map_or(local, |l| l[local] as usize);
+        for k in 0..3 {
+            let s = vertex_slab[mesh.indices[t * 3 + k] as usize];
+            if s != u16::MAX {
+                picked.push((s, (first + k) as u32));
+            }
+        }
+    }
+    picked.sort_unstable();
+    for run in picked.chunk_by(|a, b| a.0 == b.0) {
+        let mut order: Vec<u32> = run.iter().map(|&(_, i)| i).collect();
+        split(corners, &mut order, &mut names, Some(needed));
     }
     names
 }
