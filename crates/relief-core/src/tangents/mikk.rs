@@ -161,13 +161,20 @@ impl Triangle {
 /// The first-order tangent space of the triangle with corners `vertex`, or `None` where two of
 /// its positions coincide.
 fn triangle(mesh: &Mesh, vertex: [u32; 3], welded: [u32; 3], local: u32) -> Option<Triangle> {
-    let p = vertex.map(|v| mesh.positions[v as usize]);
+    // Arrays are built element by element here and below: `[T; N]::map` with a closure that may
+    // panic (an index) was left as an out-of-line call, a tenth of a whole run.
+    let p =
+        [mesh.positions[vertex[0] as usize], mesh.positions[vertex[1] as usize], mesh.positions[vertex[2] as usize]];
     if p[0] == p[1] || p[1] == p[2] || p[2] == p[0] {
         return None;
     }
-    let p = p.map(|p| p.to_array());
-    let uv = vertex.map(|v| mikk_uv(mesh.uvs[v as usize]));
-    let d_uv = [1, 2].map(|k| [uv[k][0] - uv[0][0], uv[k][1] - uv[0][1]]);
+    let p = [p[0].to_array(), p[1].to_array(), p[2].to_array()];
+    let uv = [
+        mikk_uv(mesh.uvs[vertex[0] as usize]),
+        mikk_uv(mesh.uvs[vertex[1] as usize]),
+        mikk_uv(mesh.uvs[vertex[2] as usize]),
+    ];
+    let d_uv = [[uv[1][0] - uv[0][0], uv[1][1] - uv[0][1]], [uv[2][0] - uv[0][0], uv[2][1] - uv[0][1]]];
     let d_p = [sub(p[1], p[0]), sub(p[2], p[0])];
     let signed_area = d_uv[0][0] * d_uv[1][1] - d_uv[0][1] * d_uv[1][0];
     let area = signed_area.abs();
@@ -196,29 +203,29 @@ fn triangle(mesh: &Mesh, vertex: [u32; 3], welded: [u32; 3], local: u32) -> Opti
 ///
 /// With `names`, also the edges whose ends are both [`legacy::Names::late`], read from the rows
 /// of the late vertices only.
-fn neighbours(triangles: &[Triangle], welded_count: usize, names: Option<&legacy::Names>) -> (Vec<[u32; 3]>, Vec<u32>) {
+fn neighbours(welded: &[[u32; 3]], welded_count: usize, names: Option<&legacy::Names>) -> (Vec<[u32; 3]>, Vec<u32>) {
     let mut start = vec![0u32; welded_count + 1];
-    for tri in triangles {
+    for w in welded {
         for k in 0..3 {
-            start[tri.welded[k].min(tri.welded[(k + 1) % 3]) as usize + 1] += 1;
+            start[w[k].min(w[(k + 1) % 3]) as usize + 1] += 1;
         }
     }
     for i in 0..welded_count {
         start[i + 1] += start[i];
     }
     // Per lower id: (higher id, edge number | RISING), in triangle order.
-    let mut entries = vec![(0u32, 0u32); triangles.len() * 3];
+    let mut entries = vec![(0u32, 0u32); welded.len() * 3];
     let mut next = start.clone();
-    for (t, tri) in triangles.iter().enumerate() {
+    for (t, w) in welded.iter().enumerate() {
         for k in 0..3 {
-            let (a, b) = (tri.welded[k], tri.welded[(k + 1) % 3]);
+            let (a, b) = (w[k], w[(k + 1) % 3]);
             let (low, high, rising) = if a < b { (a, b, RISING) } else { (b, a, 0) };
             let at = &mut next[low as usize];
             entries[*at as usize] = (high, (t * 3 + k) as u32 | rising);
             *at += 1;
         }
     }
-    let mut across = vec![[NONE; 3]; triangles.len()];
+    let mut across = vec![[NONE; 3]; welded.len()];
     for row in start.windows(2) {
         let row = &entries[row[0] as usize..row[1] as usize];
         for (i, &(high, edge)) in row.iter().enumerate() {
@@ -297,6 +304,8 @@ struct Prepared {
     triangles: Vec<Triangle>,
     degenerate: Vec<legacy::Degenerate>,
     welded_count: usize,
+    /// The healthy triangles' welded ids again, packed, for the passes that read nothing else.
+    welded: Vec<[u32; 3]>,
     names: Option<legacy::Names>,
 }
 
@@ -306,12 +315,14 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool) -> Pre
     // Ids past the weld's, one per corner, for corners that stand alone.
     let welded_count = if weld.alone.is_empty() { weld.count } else { weld.count + count * 3 };
     let mut triangles = Vec::with_capacity(count);
+    let mut packed = Vec::with_capacity(count);
     let mut degenerate = Vec::new();
     let mut names = names.then(|| legacy::Names::new(welded_count));
     for local in 0..count {
         let t = listed.map_or(local, |l| l[local] as usize);
-        let vertex = [0, 1, 2].map(|k| mesh.indices[t * 3 + k]);
-        let mut welded = vertex.map(|v| weld.class[v as usize]);
+        let vertex = [mesh.indices[t * 3], mesh.indices[t * 3 + 1], mesh.indices[t * 3 + 2]];
+        let mut welded =
+            [weld.class[vertex[0] as usize], weld.class[vertex[1] as usize], weld.class[vertex[2] as usize]];
         if !weld.alone.is_empty() {
             for k in 0..3 {
                 if weld.alone[vertex[k] as usize] {
@@ -330,11 +341,12 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool) -> Pre
                     names.healthy(welded);
                 }
                 triangles.push(tri);
+                packed.push(welded);
             }
             None => degenerate.push(legacy::Degenerate { local: local as u32, vertex, welded }),
         }
     }
-    Prepared { triangles, degenerate, welded_count, names }
+    Prepared { triangles, degenerate, welded_count, welded: packed, names }
 }
 
 /// Whether the reference's edge-sort quirk might change a pairing on the whole of `mesh`. Where it
@@ -354,8 +366,9 @@ pub(crate) fn edge_order_may_matter(mesh: &Mesh, weld: &Weld) -> bool {
 /// [`legacy`]); without, as a correct sort would.
 pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, quirk: bool) -> CornerTangents {
     let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
-    let Prepared { mut triangles, degenerate, welded_count, names } = prepare(mesh, listed, weld, quirk);
-    let (mut across, candidates) = neighbours(&triangles, welded_count, names.as_ref());
+    let Prepared { mut triangles, degenerate, welded_count, welded, names } = prepare(mesh, listed, weld, quirk);
+    let (mut across, candidates) = neighbours(&welded, welded_count, names.as_ref());
+    drop(welded);
     if let Some(names) = &names
         && let Some(candidates) = legacy::settle(&triangles, candidates)
     {
@@ -461,8 +474,9 @@ fn average_group(
         let tb = project(n, tri.t);
         let mut weighted = [0.0; 3];
         if !tri.group_with_any {
-            let p = [1, 0, 2].map(|j| mesh.positions[tri.vertex[(corner + j) % 3] as usize].to_array());
-            let e = [sub(p[0], p[1]), sub(p[2], p[1])].map(|e| normalized_or_zero(project(n, e)));
+            let at = |j: usize| mesh.positions[tri.vertex[(corner + j) % 3] as usize].to_array();
+            let p = [at(1), at(0), at(2)];
+            let e = [normalized_or_zero(project(n, sub(p[0], p[1]))), normalized_or_zero(project(n, sub(p[2], p[1])))];
             let cos = dot(e[0], e[1]).clamp(-1.0, 1.0);
             let angle = f64::from(cos).acos() as f32;
             weighted = scale(angle, s);
