@@ -58,11 +58,6 @@ fn normalized_or_zero(a: V3) -> V3 {
     if not_zero(a[0]) || not_zero(a[1]) || not_zero(a[2]) { scale(dot(a, a).sqrt().recip(), a) } else { a }
 }
 
-/// `a` without its component along the unit normal `n`.
-fn project(n: V3, a: V3) -> V3 {
-    sub(a, scale(dot(n, a), n))
-}
-
 /// The UV as MikkTSpace must see it: v flipped, so its bitangent (+v) points up the image.
 pub(crate) fn mikk_uv(uv: glam::Vec2) -> [f32; 2] {
     [uv.x, 1.0 - uv.y]
@@ -156,6 +151,93 @@ impl Triangle {
         debug_assert!(k.is_some(), "a fan reached a triangle without its vertex");
         k.unwrap_or(0)
     }
+}
+
+/// What a corner of a healthy triangle brings to the group around its vertex, in that vertex's
+/// tangent plane (its own normal, as the reference takes it): the triangle's tangent and
+/// bitangent projected and normalised, and the corner's angle between its projected edges.
+///
+/// Computed for every corner in one pass over the triangles, where a triangle's positions and
+/// normals are at hand once for its three corners, rather than per group member, where each member
+/// is a fetch from elsewhere in the mesh. Left zero on a triangle that groups with any: nothing
+/// reads them there.
+#[derive(Clone, Copy, Default)]
+struct Corner {
+    s: V3,
+    t: V3,
+    angle: f32,
+}
+
+/// Three vectors, one per lane: the three corners of a triangle side by side, so each step
+/// below is one packed operation for all three. Packed IEEE arithmetic rounds every lane as the
+/// scalar operation would, and each expression keeps the scalar code's order, so the bits are
+/// those of [`normalized_or_zero`], [`project`] and [`dot`] per corner.
+#[derive(Clone, Copy)]
+struct Lanes {
+    x: Vec4,
+    y: Vec4,
+    z: Vec4,
+}
+
+impl Lanes {
+    fn of(v: [V3; 3]) -> Self {
+        let lane = |c: usize| Vec4::new(v[0][c], v[1][c], v[2][c], 0.0);
+        Lanes { x: lane(0), y: lane(1), z: lane(2) }
+    }
+
+    fn splat(v: V3) -> Self {
+        Lanes { x: Vec4::splat(v[0]), y: Vec4::splat(v[1]), z: Vec4::splat(v[2]) }
+    }
+
+    fn dot(self, b: Lanes) -> Vec4 {
+        self.x * b.x + self.y * b.y + self.z * b.z
+    }
+
+    fn sub(self, b: Lanes) -> Lanes {
+        Lanes { x: self.x - b.x, y: self.y - b.y, z: self.z - b.z }
+    }
+
+    /// `self` without its component along the unit normals `n`.
+    fn project(self, n: Lanes) -> Lanes {
+        let d = n.dot(self);
+        Lanes { x: self.x - d * n.x, y: self.y - d * n.y, z: self.z - d * n.z }
+    }
+
+    fn normalized_or_zero(self) -> Lanes {
+        let k = self.dot(self).sqrt().recip();
+        let tiny = Vec4::splat(f32::MIN_POSITIVE);
+        let keep = !(self.x.abs().cmpgt(tiny) | self.y.abs().cmpgt(tiny) | self.z.abs().cmpgt(tiny));
+        Lanes {
+            x: Vec4::select(keep, self.x, k * self.x),
+            y: Vec4::select(keep, self.y, k * self.y),
+            z: Vec4::select(keep, self.z, k * self.z),
+        }
+    }
+
+    fn lane(self, k: usize) -> V3 {
+        [self.x[k], self.y[k], self.z[k]]
+    }
+}
+
+/// [`Corner`]s of a healthy triangle whose corners lie at `p` with normals `n`.
+fn corners(tri: &Triangle, p: [V3; 3], n: [V3; 3]) -> [Corner; 3] {
+    let mut out = [Corner::default(); 3];
+    if tri.group_with_any {
+        return out;
+    }
+    let n = Lanes::of(n);
+    // Corner k's edges run to corners k + 1 and k + 2.
+    let here = Lanes::of(p);
+    let e0 = Lanes::of([p[1], p[2], p[0]]).sub(here).project(n).normalized_or_zero();
+    let e1 = Lanes::of([p[2], p[0], p[1]]).sub(here).project(n).normalized_or_zero();
+    let cos = e0.dot(e1);
+    let s = Lanes::splat(tri.s).project(n).normalized_or_zero();
+    let t = Lanes::splat(tri.t).project(n).normalized_or_zero();
+    for (k, corner) in out.iter_mut().enumerate() {
+        let cos = cos[k].clamp(-1.0, 1.0);
+        *corner = Corner { s: s.lane(k), t: t.lane(k), angle: f64::from(cos).acos() as f32 };
+    }
+    out
 }
 
 /// The first-order tangent space of the triangle with corners `vertex`, or `None` where two of
@@ -258,15 +340,6 @@ fn neighbours(welded: &[[u32; 3]], welded_count: usize, names: Option<&legacy::N
     (across, candidates)
 }
 
-/// Whether the projected bitangents `a` and `b`, once normalised, have a cosine above −1.
-///
-/// Normalising scales each by a positive factor and rounds, which moves a cosine by a few ulps:
-/// bitangents whose dot product is not negative (nor NaN) are far from opposite, and only the
-/// others pay for the two square roots.
-fn bitangents_join(a: V3, b: V3) -> bool {
-    dot(a, b) >= 0.0 || dot(normalized_or_zero(a), normalized_or_zero(b)) > -1.0
-}
-
 /// The angle-weighted sum of `members`' tangents, normalised, with the group's handedness.
 fn average<'a>(members: impl Iterator<Item = &'a Member>, preserving: bool) -> Vec4 {
     // Members that group with any add nothing, not even the sign of a zero.
@@ -281,8 +354,7 @@ struct Member {
     triangle: u32,
     corner: u8,
     group_with_any: bool,
-    /// The triangle's tangent projected into the vertex's tangent plane and normalised, and its
-    /// bitangent projected but not normalised.
+    /// The triangle's tangent and bitangent in the vertex's tangent plane, normalised.
     s: V3,
     t: V3,
     /// `s` weighted by the corner's angle (zero for a triangle that groups with any).
@@ -306,6 +378,8 @@ struct Prepared {
     welded_count: usize,
     /// The healthy triangles' welded ids again, packed, for the passes that read nothing else.
     welded: Vec<[u32; 3]>,
+    /// Three per healthy triangle.
+    corners: Vec<Corner>,
     names: Option<legacy::Names>,
 }
 
@@ -316,6 +390,7 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool) -> Pre
     let welded_count = if weld.alone.is_empty() { weld.count } else { weld.count + count * 3 };
     let mut triangles = Vec::with_capacity(count);
     let mut packed = Vec::with_capacity(count);
+    let mut corner_data = Vec::with_capacity(count * 3);
     let mut degenerate = Vec::new();
     let mut names = names.then(|| legacy::Names::new(welded_count));
     for local in 0..count {
@@ -340,13 +415,16 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool) -> Pre
                 if let Some(names) = &mut names {
                     names.healthy(welded);
                 }
+                let at = |k: usize| mesh.positions[vertex[k] as usize].to_array();
+                let normal = |k: usize| mesh.normals[vertex[k] as usize].to_array();
+                corner_data.extend(corners(&tri, [at(0), at(1), at(2)], [normal(0), normal(1), normal(2)]));
                 triangles.push(tri);
                 packed.push(welded);
             }
             None => degenerate.push(legacy::Degenerate { local: local as u32, vertex, welded }),
         }
     }
-    Prepared { triangles, degenerate, welded_count, welded: packed, names }
+    Prepared { triangles, degenerate, welded_count, welded: packed, corners: corner_data, names }
 }
 
 /// Whether the reference's edge-sort quirk might change a pairing on the whole of `mesh`. Where it
@@ -366,7 +444,8 @@ pub(crate) fn edge_order_may_matter(mesh: &Mesh, weld: &Weld) -> bool {
 /// [`legacy`]); without, as a correct sort would.
 pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, quirk: bool) -> CornerTangents {
     let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
-    let Prepared { mut triangles, degenerate, welded_count, welded, names } = prepare(mesh, listed, weld, quirk);
+    let Prepared { mut triangles, degenerate, welded_count, welded, corners, names } =
+        prepare(mesh, listed, weld, quirk);
     let (mut across, candidates) = neighbours(&welded, welded_count, names.as_ref());
     drop(welded);
     if let Some(names) = &names
@@ -388,7 +467,8 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
             let preserving = triangles[first].preserving;
             assigned[first] |= 1 << corner;
             scratch.members.clear();
-            scratch.members.push(first as u32);
+            // Corners as triangle × 3 + corner, which sorts by triangle.
+            scratch.members.push((first * 3 + corner) as u32);
             // Depth first around the vertex, through the two edges that meet at it, in the
             // reference's order: the first to reach a triangle that groups with any sets its
             // handedness, so the order is part of the result. A triangle is judged when taken
@@ -415,11 +495,10 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
                     continue;
                 }
                 assigned[t] |= 1 << k;
-                scratch.members.push(t as u32);
+                scratch.members.push((t * 3 + k) as u32);
                 push(&mut scratch.stack, t, k);
             }
-            let n = mesh.normals[triangles[first].vertex[corner] as usize].to_array();
-            average_group(mesh, &triangles, n, welded, preserving, &mut scratch, &mut out);
+            average_group(&triangles, &corners, preserving, &mut scratch, &mut out);
         }
     }
 
@@ -447,18 +526,16 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
     out
 }
 
-/// The tangent of each member's corner of one group around welded vertex `welded` with normal
-/// `n`, written to `out`.
+/// The tangent of each member's corner of one group (corners as triangle × 3 + corner, with
+/// their [`Corner`]s), written to `out`.
 ///
 /// A member's tangent averages (weighted by corner angle, in triangle order) the members whose
 /// projected tangent and bitangent both lie within the threshold of its own, which with the
 /// threshold MikkTSpace uses (cosines above −1) is all of them except exact opposites; members
 /// that group with any take everyone and are taken by everyone.
 fn average_group(
-    mesh: &Mesh,
     triangles: &[Triangle],
-    n: V3,
-    welded: u32,
+    corners: &[Corner],
     preserving: bool,
     scratch: &mut Scratch,
     out: &mut CornerTangents,
@@ -466,35 +543,24 @@ fn average_group(
     let Scratch { members, sorted, .. } = scratch;
     sorted.clear();
     members.sort_unstable();
-    for &t in members.iter() {
+    for &member in members.iter() {
+        let (t, corner) = (member / 3, member % 3);
         let tri = &triangles[t as usize];
-        let corner = tri.corner_of(welded);
-        let s = normalized_or_zero(project(n, tri.s));
-        // Left unnormalised: only `joins` reads it, and only its sign in all but rare cases.
-        let tb = project(n, tri.t);
-        let mut weighted = [0.0; 3];
-        if !tri.group_with_any {
-            let at = |j: usize| mesh.positions[tri.vertex[(corner + j) % 3] as usize].to_array();
-            let p = [at(1), at(0), at(2)];
-            let e = [normalized_or_zero(project(n, sub(p[0], p[1]))), normalized_or_zero(project(n, sub(p[2], p[1])))];
-            let cos = dot(e[0], e[1]).clamp(-1.0, 1.0);
-            let angle = f64::from(cos).acos() as f32;
-            weighted = scale(angle, s);
-        }
+        let c = &corners[member as usize];
         sorted.push(Member {
             triangle: t,
             corner: corner as u8,
             group_with_any: tri.group_with_any,
-            s,
-            t: tb,
-            weighted,
+            s: c.s,
+            t: c.t,
+            weighted: if tri.group_with_any { [0.0; 3] } else { scale(c.angle, c.s) },
         });
     }
     let joins = |a: &Member, b: &Member| {
         a.group_with_any
             || b.group_with_any
             || a.triangle == b.triangle
-            || (dot(a.s, b.s) > -1.0 && bitangents_join(a.t, b.t))
+            || (dot(a.s, b.s) > -1.0 && dot(a.t, b.t) > -1.0)
     };
     // `joins` is symmetric, so each pair is looked at once.
     let everyone = sorted.iter().enumerate().all(|(i, a)| sorted[i + 1..].iter().all(|b| joins(a, b)));
