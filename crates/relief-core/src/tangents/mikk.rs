@@ -145,11 +145,15 @@ struct Triangle {
     group_with_any: bool,
 }
 
-impl Triangle {
-    fn corner_of(&self, welded: u32) -> usize {
-        let k = self.welded.iter().position(|&w| w == welded);
-        debug_assert!(k.is_some(), "a fan reached a triangle without its vertex");
-        k.unwrap_or(0)
+/// Which of a triangle's corners, with welded ids `welded`, is welded vertex `vertex`.
+fn corner_of(welded: [u32; 3], vertex: u32) -> usize {
+    debug_assert!(welded.contains(&vertex), "a fan reached a triangle without its vertex");
+    if welded[0] == vertex {
+        0
+    } else if welded[1] == vertex {
+        1
+    } else {
+        2
     }
 }
 
@@ -159,13 +163,16 @@ impl Triangle {
 ///
 /// Computed for every corner in one pass over the triangles, where a triangle's positions and
 /// normals are at hand once for its three corners, rather than per group member, where each member
-/// is a fetch from elsewhere in the mesh. Left zero on a triangle that groups with any: nothing
-/// reads them there.
+/// is a fetch from elsewhere in the mesh. `s`, `t` and `angle` are left zero on a triangle that
+/// groups with any: nothing reads them there.
 #[derive(Clone, Copy, Default)]
 struct Corner {
     s: V3,
     t: V3,
     angle: f32,
+    /// Its output slot: 3 × the triangle's `local` + the corner.
+    slot: u32,
+    group_with_any: bool,
 }
 
 /// Three vectors, one per lane: the three corners of a triangle side by side, so each step
@@ -221,7 +228,8 @@ impl Lanes {
 
 /// [`Corner`]s of a healthy triangle whose corners lie at `p` with normals `n`.
 fn corners(tri: &Triangle, p: [V3; 3], n: [V3; 3]) -> [Corner; 3] {
-    let mut out = [Corner::default(); 3];
+    let mut out =
+        [0, 1, 2].map(|k| Corner { slot: tri.local * 3 + k, group_with_any: tri.group_with_any, ..Corner::default() });
     if tri.group_with_any {
         return out;
     }
@@ -235,7 +243,7 @@ fn corners(tri: &Triangle, p: [V3; 3], n: [V3; 3]) -> [Corner; 3] {
     let t = Lanes::splat(tri.t).project(n).normalized_or_zero();
     for (k, corner) in out.iter_mut().enumerate() {
         let cos = cos[k].clamp(-1.0, 1.0);
-        *corner = Corner { s: s.lane(k), t: t.lane(k), angle: f64::from(cos).acos() as f32 };
+        (corner.s, corner.t, corner.angle) = (s.lane(k), t.lane(k), f64::from(cos).acos() as f32);
     }
     out
 }
@@ -340,33 +348,11 @@ fn neighbours(welded: &[[u32; 3]], welded_count: usize, names: Option<&legacy::N
     (across, candidates)
 }
 
-/// The angle-weighted sum of `members`' tangents, normalised, with the group's handedness.
-fn average<'a>(members: impl Iterator<Item = &'a Member>, preserving: bool) -> Vec4 {
-    // Members that group with any add nothing, not even the sign of a zero.
-    let total = members.filter(|m| !m.group_with_any).fold([0.0; 3], |total, m| add(total, m.weighted));
-    let [x, y, z] = normalized_or_zero(total);
-    Vec4::new(x, y, z, if preserving { 1.0 } else { -1.0 })
-}
-
-/// One member of a group as its average needs it.
-#[derive(Clone, Copy)]
-struct Member {
-    triangle: u32,
-    corner: u8,
-    group_with_any: bool,
-    /// The triangle's tangent and bitangent in the vertex's tangent plane, normalised.
-    s: V3,
-    t: V3,
-    /// `s` weighted by the corner's angle (zero for a triangle that groups with any).
-    weighted: V3,
-}
-
 /// Scratch buffers reused by every group.
 #[derive(Default)]
 struct Scratch {
     stack: Vec<u32>,
     members: Vec<u32>,
-    sorted: Vec<Member>,
 }
 
 /// The given triangles split into healthy and degenerate ones, the number of welded ids (the
@@ -444,10 +430,8 @@ pub(crate) fn edge_order_may_matter(mesh: &Mesh, weld: &Weld) -> bool {
 /// [`legacy`]); without, as a correct sort would.
 pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, quirk: bool) -> CornerTangents {
     let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
-    let Prepared { mut triangles, degenerate, welded_count, welded, corners, names } =
-        prepare(mesh, listed, weld, quirk);
+    let Prepared { triangles, degenerate, welded_count, welded, corners, names } = prepare(mesh, listed, weld, quirk);
     let (mut across, candidates) = neighbours(&welded, welded_count, names.as_ref());
-    drop(welded);
     if let Some(names) = &names
         && let Some(candidates) = legacy::settle(&triangles, candidates)
     {
@@ -455,17 +439,26 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
     }
 
     let mut out = CornerTangents::empty(count * 3);
-    // Bit k: corner k already belongs to a group.
-    let mut assigned = vec![0u8; triangles.len()];
+    // What the walk below reads of a triangle, in a byte: bit k, corner k already belongs to a
+    // group; then whether it groups with any and whether it preserves orientation (which the
+    // walk sets for a triangle that groups with any). With `welded` and `across`, a fan is walked
+    // over compact arrays only.
+    const ANY: u8 = 1 << 3;
+    const PRESERVING: u8 = 1 << 4;
+    const ASSIGNED: u8 = 0b111;
+    let mut state: Vec<u8> = triangles
+        .iter()
+        .map(|t| if t.group_with_any { ANY } else { 0 } | if t.preserving { PRESERVING } else { 0 })
+        .collect();
     let mut scratch = Scratch::default();
     for first in 0..triangles.len() {
         for corner in 0..3 {
-            if triangles[first].group_with_any || assigned[first] & (1 << corner) != 0 {
+            if state[first] & (ANY | 1 << corner) != 0 {
                 continue;
             }
-            let welded = triangles[first].welded[corner];
-            let preserving = triangles[first].preserving;
-            assigned[first] |= 1 << corner;
+            let vertex = welded[first][corner];
+            let preserving = state[first] & PRESERVING;
+            state[first] |= 1 << corner;
             scratch.members.clear();
             // Corners as triangle × 3 + corner, which sorts by triangle.
             scratch.members.push((first * 3 + corner) as u32);
@@ -484,21 +477,21 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
             push(&mut scratch.stack, first, corner);
             while let Some(t) = scratch.stack.pop() {
                 let t = t as usize;
-                let k = triangles[t].corner_of(welded);
-                if assigned[t] & (1 << k) != 0 {
+                let k = corner_of(welded[t], vertex);
+                if state[t] & (1 << k) != 0 {
                     continue;
                 }
-                if triangles[t].group_with_any && assigned[t] == 0 {
-                    triangles[t].preserving = preserving;
+                if state[t] & (ANY | ASSIGNED) == ANY {
+                    state[t] = state[t] & !PRESERVING | preserving;
                 }
-                if triangles[t].preserving != preserving {
+                if state[t] & PRESERVING != preserving {
                     continue;
                 }
-                assigned[t] |= 1 << k;
+                state[t] |= 1 << k;
                 scratch.members.push((t * 3 + k) as u32);
                 push(&mut scratch.stack, t, k);
             }
-            average_group(&triangles, &corners, preserving, &mut scratch, &mut out);
+            average_group(&corners, preserving != 0, &mut scratch, &mut out);
         }
     }
 
@@ -533,47 +526,34 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
 /// projected tangent and bitangent both lie within the threshold of its own, which with the
 /// threshold MikkTSpace uses (cosines above −1) is all of them except exact opposites; members
 /// that group with any take everyone and are taken by everyone.
-fn average_group(
-    triangles: &[Triangle],
-    corners: &[Corner],
-    preserving: bool,
-    scratch: &mut Scratch,
-    out: &mut CornerTangents,
-) {
-    let Scratch { members, sorted, .. } = scratch;
-    sorted.clear();
+fn average_group(corners: &[Corner], preserving: bool, scratch: &mut Scratch, out: &mut CornerTangents) {
+    let members = &mut scratch.members;
     members.sort_unstable();
-    for &member in members.iter() {
-        let (t, corner) = (member / 3, member % 3);
-        let tri = &triangles[t as usize];
-        let c = &corners[member as usize];
-        sorted.push(Member {
-            triangle: t,
-            corner: corner as u8,
-            group_with_any: tri.group_with_any,
-            s: c.s,
-            t: c.t,
-            weighted: if tri.group_with_any { [0.0; 3] } else { scale(c.angle, c.s) },
-        });
-    }
-    let joins = |a: &Member, b: &Member| {
-        a.group_with_any
-            || b.group_with_any
-            || a.triangle == b.triangle
-            || (dot(a.s, b.s) > -1.0 && dot(a.t, b.t) > -1.0)
+    let joins = |a: u32, b: u32| {
+        let (ca, cb) = (&corners[a as usize], &corners[b as usize]);
+        ca.group_with_any || cb.group_with_any || a / 3 == b / 3 || (dot(ca.s, cb.s) > -1.0 && dot(ca.t, cb.t) > -1.0)
     };
     // `joins` is symmetric, so each pair is looked at once.
-    let everyone = sorted.iter().enumerate().all(|(i, a)| sorted[i + 1..].iter().all(|b| joins(a, b)));
-    let corner = |a: &Member| triangles[a.triangle as usize].local as usize * 3 + usize::from(a.corner);
+    let everyone = members.iter().enumerate().all(|(i, &a)| members[i + 1..].iter().all(|&b| joins(a, b)));
+    let average = |of: &mut dyn Iterator<Item = u32>| {
+        // Members that group with any add nothing, not even the sign of a zero.
+        let total = of
+            .map(|m| &corners[m as usize])
+            .filter(|c| !c.group_with_any)
+            .fold([0.0; 3], |total, c| add(total, scale(c.angle, c.s)));
+        let [x, y, z] = normalized_or_zero(total);
+        Vec4::new(x, y, z, if preserving { 1.0 } else { -1.0 })
+    };
     if everyone {
         let entry = out.values.len() as u32;
-        out.values.push(average(sorted.iter(), preserving));
-        for a in sorted.iter() {
-            out.of_corner[corner(a)] = entry;
+        out.values.push(average(&mut members.iter().copied()));
+        for &m in members.iter() {
+            out.of_corner[corners[m as usize].slot as usize] = entry;
         }
     } else {
-        for a in sorted.iter() {
-            out.set(corner(a), average(sorted.iter().filter(|b| joins(a, b)), preserving));
+        for &a in members.iter() {
+            let value = average(&mut members.iter().copied().filter(|&b| joins(a, b)));
+            out.set(corners[a as usize].slot as usize, value);
         }
     }
 }
