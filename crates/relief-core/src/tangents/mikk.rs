@@ -131,10 +131,6 @@ struct Triangle {
     vertex: [u32; 3],
     /// Welded id of each corner (pairwise distinct, since positions are).
     welded: [u32; 3],
-    /// Unit first-order tangent (along +u) and bitangent (along +v), both negated on a triangle
-    /// whose UVs are mirrored.
-    s: V3,
-    t: V3,
     /// Position among the triangles given, whose three output slots start at 3 × `local`.
     local: u32,
     /// The UVs wind counter-clockwise; for a triangle that groups with any, the first group
@@ -226,8 +222,10 @@ impl Lanes {
     }
 }
 
-/// [`Corner`]s of a healthy triangle whose corners lie at `p` with normals `n`.
-fn corners(tri: &Triangle, p: [V3; 3], n: [V3; 3]) -> [Corner; 3] {
+/// [`Corner`]s of a healthy triangle whose corners lie at `p` with normals `n`, with unit
+/// first-order tangent `s` (along +u) and bitangent `t` (along +v), both negated where its UVs are
+/// mirrored.
+fn corners(tri: &Triangle, [s, t]: [V3; 2], p: [V3; 3], n: [V3; 3]) -> [Corner; 3] {
     let mut out =
         [0, 1, 2].map(|k| Corner { slot: tri.local * 3 + k, group_with_any: tri.group_with_any, ..Corner::default() });
     if tri.group_with_any {
@@ -239,8 +237,8 @@ fn corners(tri: &Triangle, p: [V3; 3], n: [V3; 3]) -> [Corner; 3] {
     let e0 = Lanes::of([p[1], p[2], p[0]]).sub(here).project(n).normalized_or_zero();
     let e1 = Lanes::of([p[2], p[0], p[1]]).sub(here).project(n).normalized_or_zero();
     let cos = e0.dot(e1);
-    let s = Lanes::splat(tri.s).project(n).normalized_or_zero();
-    let t = Lanes::splat(tri.t).project(n).normalized_or_zero();
+    let s = Lanes::splat(s).project(n).normalized_or_zero();
+    let t = Lanes::splat(t).project(n).normalized_or_zero();
     for (k, corner) in out.iter_mut().enumerate() {
         let cos = cos[k].clamp(-1.0, 1.0);
         (corner.s, corner.t, corner.angle) = (s.lane(k), t.lane(k), f64::from(cos).acos() as f32);
@@ -248,9 +246,9 @@ fn corners(tri: &Triangle, p: [V3; 3], n: [V3; 3]) -> [Corner; 3] {
     out
 }
 
-/// The first-order tangent space of the triangle with corners `vertex`, or `None` where two of
-/// its positions coincide.
-fn triangle(mesh: &Mesh, vertex: [u32; 3], welded: [u32; 3], local: u32) -> Option<Triangle> {
+/// The triangle with corners `vertex` and its [`Corner`]s, or `None` where two of its positions
+/// coincide.
+fn triangle(mesh: &Mesh, vertex: [u32; 3], welded: [u32; 3], local: u32) -> Option<(Triangle, [Corner; 3])> {
     // Arrays are built element by element here and below: `[T; N]::map` with a closure that may
     // panic (an index) was left as an out-of-line call, a tenth of a whole run.
     let p =
@@ -271,17 +269,18 @@ fn triangle(mesh: &Mesh, vertex: [u32; 3], welded: [u32; 3], local: u32) -> Opti
     let s = sub(scale(d_uv[1][1], d_p[0]), scale(d_uv[0][1], d_p[1]));
     let t = add(scale(-d_uv[1][0], d_p[0]), scale(d_uv[0][0], d_p[1]));
     let preserving = signed_area > 0.0;
-    let mut tri = Triangle { vertex, welded, s: [0.0; 3], t: [0.0; 3], local, preserving, group_with_any: true };
+    let mut tri = Triangle { vertex, welded, local, preserving, group_with_any: true };
+    let mut first_order = [[0.0; 3]; 2];
     if not_zero(area) {
         // A multiplication by ±1 rather than a negation, so a NaN keeps the reference's bits.
         let sign = if preserving { 1.0 } else { -1.0 };
-        tri.s = scale(sign, normalized_or_zero(s));
-        tri.t = scale(sign, normalized_or_zero(t));
+        first_order = [scale(sign, normalized_or_zero(s)), scale(sign, normalized_or_zero(t))];
         let s_magnitude = dot(s, s).sqrt() / area;
         let t_magnitude = dot(t, t).sqrt() / area;
         tri.group_with_any = !(not_zero(s_magnitude) && not_zero(t_magnitude));
     }
-    Some(tri)
+    let n = |k: usize| mesh.normals[vertex[k] as usize].to_array();
+    Some((tri, corners(&tri, first_order, p, [n(0), n(1), n(2)])))
 }
 
 /// For each triangle edge (three per triangle, edge k from corner k to k + 1), the triangle across
@@ -397,13 +396,11 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool) -> Pre
             }
         }
         match triangle(mesh, vertex, welded, local as u32) {
-            Some(tri) => {
+            Some((tri, corners)) => {
                 if let Some(names) = &mut names {
                     names.healthy(welded);
                 }
-                let at = |k: usize| mesh.positions[vertex[k] as usize].to_array();
-                let normal = |k: usize| mesh.normals[vertex[k] as usize].to_array();
-                corner_data.extend(corners(&tri, [at(0), at(1), at(2)], [normal(0), normal(1), normal(2)]));
+                corner_data.extend(corners);
                 triangles.push(tri);
                 packed.push(welded);
             }
