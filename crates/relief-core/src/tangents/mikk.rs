@@ -7,9 +7,11 @@
 //! edges; grow, around each welded vertex, groups of triangles of one handedness; average each
 //! group's tangents, weighted by the corner angle; let triangles whose positions coincide borrow
 //! from a neighbour. What differs is the structure: welding by hashing instead of spatial
-//! partitioning, adjacency in flat compressed rows instead of a sorted edge list, no per-corner
-//! callbacks and no allocation per group, and a group's average computed once when (as almost
-//! always) every member shares it.
+//! partitioning, adjacency in flat compressed rows instead of a sorted edge list, each corner's
+//! projected tangent and angle computed in the one pass over the triangles (a triangle's three
+//! corners side by side in packed lanes) rather than per group member, fans walked over compact
+//! arrays, no per-corner callbacks and no allocation per group, a group's average computed once
+//! when (as almost always) every member shares it, and corner results stored once per group.
 //!
 //! Every floating-point expression that reaches a result is evaluated in the reference's order,
 //! with `f32` throughout and the angle taken with `f64::acos`, so results are bitwise equal where
