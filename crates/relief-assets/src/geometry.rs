@@ -93,7 +93,7 @@ pub fn finish_all(jobs: Vec<(RawPrimitive, Shading)>, threads: usize) -> Vec<Fin
     relief_core::parallel::run_jobs(
         jobs,
         threads,
-        relief_core::tangents::PARALLEL_MIN_TRIANGLES,
+        relief_core::tangents::parallel_split_at(threads),
         |(raw, _)| raw.indices.len() / 3,
         |(raw, shading), threads| {
             let mut warnings = Vec::new();

@@ -248,9 +248,15 @@ fn corners(tri: &Triangle, [s, t]: [V3; 2], p: [V3; 3], n: [V3; 3]) -> [Corner; 
     out
 }
 
-/// The triangle with corners `vertex` and its [`Corner`]s, or `None` where two of its positions
-/// coincide.
-fn triangle(mesh: &Mesh, vertex: [u32; 3], welded: [u32; 3], local: u32) -> Option<(Triangle, [Corner; 3])> {
+/// The triangle with corners `vertex` and, `with_corners`, its [`Corner`]s, or `None` where two of
+/// its positions coincide.
+fn triangle(
+    mesh: &Mesh,
+    vertex: [u32; 3],
+    welded: [u32; 3],
+    local: u32,
+    with_corners: bool,
+) -> Option<(Triangle, [Corner; 3])> {
     // Arrays are built element by element here and below: `[T; N]::map` with a closure that may
     // panic (an index) was left as an out-of-line call, a tenth of a whole run.
     let p =
@@ -280,6 +286,9 @@ fn triangle(mesh: &Mesh, vertex: [u32; 3], welded: [u32; 3], local: u32) -> Opti
         let s_magnitude = dot(s, s).sqrt() / area;
         let t_magnitude = dot(t, t).sqrt() / area;
         tri.group_with_any = !(not_zero(s_magnitude) && not_zero(t_magnitude));
+    }
+    if !with_corners {
+        return Some((tri, [Corner::default(); 3]));
     }
     let n = |k: usize| mesh.normals[vertex[k] as usize].to_array();
     Some((tri, corners(&tri, first_order, p, [n(0), n(1), n(2)])))
@@ -365,12 +374,12 @@ struct Prepared {
     welded_count: usize,
     /// The healthy triangles' welded ids again, packed, for the passes that read nothing else.
     welded: Vec<[u32; 3]>,
-    /// Three per healthy triangle.
+    /// Three per healthy triangle (none without `with_corners`).
     corners: Vec<Corner>,
     names: Option<legacy::Names>,
 }
 
-fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool) -> Prepared {
+fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool, with_corners: bool) -> Prepared {
     let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
     debug_assert!(count * 3 < RISING as usize, "edge numbers need their top bit free");
     // Ids past the weld's, one per corner, for corners that stand alone.
@@ -397,12 +406,14 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool) -> Pre
                 names.corner(local as u32, k, welded[k], mesh.positions[vertex[k] as usize].to_array());
             }
         }
-        match triangle(mesh, vertex, welded, local as u32) {
+        match triangle(mesh, vertex, welded, local as u32, with_corners) {
             Some((tri, corners)) => {
                 if let Some(names) = &mut names {
                     names.healthy(welded);
                 }
-                corner_data.extend(corners);
+                if with_corners {
+                    corner_data.extend(corners);
+                }
                 triangles.push(tri);
                 packed.push(welded);
             }
@@ -416,7 +427,7 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool) -> Pre
 /// cannot, runs over parts of the mesh (with [`corner_tangents`]'s `quirk` off) give exactly the
 /// whole mesh's tangents; where it might, only a whole-mesh run does.
 pub(crate) fn edge_order_may_matter(mesh: &Mesh, weld: &Weld) -> bool {
-    let prepared = prepare(mesh, None, weld, true);
+    let prepared = prepare(mesh, None, weld, true, false);
     let Some(names) = &prepared.names else { return true };
     legacy::settle(&prepared.triangles, legacy::candidates(&prepared.triangles, names)).is_some()
 }
@@ -429,7 +440,8 @@ pub(crate) fn edge_order_may_matter(mesh: &Mesh, weld: &Weld) -> bool {
 /// [`legacy`]); without, as a correct sort would.
 pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, quirk: bool) -> CornerTangents {
     let count = listed.map_or(mesh.indices.len() / 3, <[u32]>::len);
-    let Prepared { triangles, degenerate, welded_count, welded, corners, names } = prepare(mesh, listed, weld, quirk);
+    let Prepared { triangles, degenerate, welded_count, welded, corners, names } =
+        prepare(mesh, listed, weld, quirk, true);
     let (mut across, candidates) = neighbours(&welded, welded_count, names.as_ref());
     if let Some(names) = &names
         && let Some(candidates) = legacy::settle(&triangles, candidates)

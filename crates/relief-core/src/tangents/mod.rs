@@ -115,15 +115,32 @@ fn orthogonalise(n: Vec3, t: Vec3, w: f32) -> Vec4 {
 /// the affected indices re-pointed, rather than averaging the tangents away. The other attributes
 /// of a split vertex are copied.
 ///
-/// A MikkTSpace run on a mesh of [`PARALLEL_MIN_TRIANGLES`] or more uses every available thread;
-/// [`generate_tangents_with_threads`] chooses the count.
+/// A MikkTSpace run on a mesh of [`PARALLEL_MIN_TRIANGLES`] or more uses every available thread
+/// where there are [`PARALLEL_MIN_THREADS`] or more; [`generate_tangents_with_threads`] chooses the
+/// count.
 pub fn generate_tangents(mesh: &mut Mesh, method: TangentMethod) -> Result<(), MeshError> {
-    generate_tangents_with_threads(mesh, method, crate::parallel::available_threads())
+    let threads = crate::parallel::available_threads();
+    generate_tangents_with_threads(mesh, method, if threads >= PARALLEL_MIN_THREADS { threads } else { 1 })
 }
 
 /// Meshes with fewer triangles than this run MikkTSpace on one thread: below it, starting threads
 /// and the overlap between chunks cost more than they save.
 pub const PARALLEL_MIN_TRIANGLES: usize = 4096;
+
+/// Fewer threads than this run MikkTSpace on one: the parts of a split run that do not divide
+/// (welding, the check for the edge-sort quirk, the fan index, each run's borrowed neighbours)
+/// cost about as much as the single-threaded run's fan work itself. On two threads a split run
+/// took 10–13 % longer than one thread (2026-12-18, 2 cores: the 2M-triangle sphere 729 against
+/// 647 ms; FlightHelmet, DamagedHelmet and the dragon alike); from those parts' times, four is the
+/// least where splitting should pay. More threads were not available to measure it.
+pub const PARALLEL_MIN_THREADS: usize = 4;
+
+/// The triangle count from which a scheduler should give one mesh's MikkTSpace run all of
+/// `threads` (to split) rather than one of them: [`PARALLEL_MIN_TRIANGLES`] with
+/// [`PARALLEL_MIN_THREADS`] or more, never below.
+pub fn parallel_split_at(threads: usize) -> usize {
+    if threads >= PARALLEL_MIN_THREADS { PARALLEL_MIN_TRIANGLES } else { usize::MAX }
+}
 
 /// [`generate_tangents`] on at most `threads` threads. With more than one, a large mesh is cut
 /// into runs of consecutive triangles and each run goes to MikkTSpace together with every triangle

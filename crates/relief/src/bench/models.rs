@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use relief_core::Mesh;
 use relief_core::parallel::{available_threads, run_jobs};
-use relief_core::tangents::{PARALLEL_MIN_TRIANGLES, TangentMethod, generate_tangents_with_threads};
+use relief_core::tangents::{TangentMethod, generate_tangents_with_threads, parallel_split_at};
 use relief_render::{FrameOptions, Pipeline, RenderTarget, Renderer};
 
 use super::args::BenchArgs;
@@ -297,7 +297,7 @@ fn timed_parallel(meshes: Vec<Mesh>, threads: usize) -> anyhow::Result<(Duration
     let out = run_jobs(
         meshes,
         threads,
-        PARALLEL_MIN_TRIANGLES,
+        parallel_split_at(threads),
         |m| m.indices.len() / 3,
         |mut m, threads| generate_tangents_with_threads(&mut m, TangentMethod::MikkTSpace, threads).map(|()| m),
     )
