@@ -90,9 +90,9 @@ pub struct ViewArgs {
     /// scripted pictures of the viewer.
     #[arg(long, value_name = "N")]
     pub screenshot_frame: Option<u32>,
-    /// Time N frames in the window (each waited for, after 5 unmeasured ones; the panel hidden),
-    /// then the same frame N times offscreen at the window's size, print both medians and their
-    /// ratio, and quit.
+    /// Time N frames in the window and the same N frames offscreen at the window's size, in
+    /// alternating blocks of 5 (each frame waited for, after 5 unmeasured ones; the panel hidden),
+    /// print both medians and their ratio, and quit.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(3..=100_000))]
     pub time_frames: Option<u32>,
 }

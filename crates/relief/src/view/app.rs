@@ -152,8 +152,8 @@ pub struct App<'a> {
     /// A script whose update failed stops updating (its world keeps being drawn) until it is
     /// reloaded.
     script_failed: bool,
-    /// `--time-frames`: the frames still to skip and the window's frame times so far (ms).
-    timing: Option<(u32, Vec<f64>)>,
+    /// `--time-frames`: the window's and the offscreen frame times so far.
+    timing: Option<Timing>,
     /// Set once the timing is printed: the loop ends after this frame.
     done: bool,
     /// What the window's title and messages call the scene.
@@ -197,7 +197,7 @@ impl<'a> App<'a> {
             screenshots: 0,
             watch,
             script_failed: false,
-            timing: args.time_frames.map(|_| (WARM_UP_FRAMES, Vec::new())),
+            timing: args.time_frames.map(|_| Timing { skip: WARM_UP_FRAMES, ..Timing::default() }),
             done: false,
             scene_name: args.source.scene.as_ref().map_or_else(|| "demo".into(), |p| p.display().to_string()),
             // Timing compares the renderer's frame in the window with the same frame offscreen,
@@ -469,19 +469,26 @@ impl<'a> App<'a> {
                 r.ctx.wait_idle();
             }
         }
-        if let (Some((skip, times)), Some(wanted)) = (&mut self.timing, self.args.time_frames) {
-            if *skip > 0 {
-                *skip -= 1;
-            } else {
-                times.push(started.elapsed().as_secs_f64() * 1000.0);
+        if let (Some(timing), Some(wanted)) = (&mut self.timing, self.args.time_frames) {
+            let wanted = wanted as usize;
+            if timing.skip > 0 {
+                timing.skip -= 1;
+            } else if timing.window.len() < wanted {
+                timing.window.push(started.elapsed().as_secs_f64() * 1000.0);
+                if timing.window.len().is_multiple_of(TIMING_BLOCK) || timing.window.len() == wanted {
+                    timing.offscreen_block(r, &scene, &options)?;
+                    // The X server may still be taking the last picture in while the offscreen
+                    // block ran; the window frame after it is left out.
+                    timing.skip = 1;
+                }
             }
-            if times.len() >= wanted as usize && !self.done {
-                let window = median(times);
-                let offscreen = time_offscreen(r, &scene, &options, wanted)?;
+            if timing.window.len() >= wanted && !self.done {
+                let (window, offscreen) = (median(&timing.window), median(&timing.offscreen));
                 let (w, h) = r.target.size();
                 println!(
-                    "relief view: median frame at {w}×{h} over {wanted} frames: {window:.2} ms in the window, \
-                     {offscreen:.2} ms offscreen; window / offscreen {:.3}",
+                    "relief view: median frame at {w}×{h} over {wanted} frames, window and offscreen in \
+                     alternating blocks of {TIMING_BLOCK}: {window:.2} ms in the window, {offscreen:.2} ms \
+                     offscreen; window / offscreen {:.3}",
                     window / offscreen
                 );
                 self.done = true;
@@ -684,23 +691,45 @@ fn median(times: &[f64]) -> f64 {
     sorted.get(sorted.len() / 2).copied().unwrap_or(0.0)
 }
 
-/// The median of `n` renders of `scene` into an offscreen target of the window's size and sample
-/// count, each waited for, after as many unmeasured ones as the window had.
-fn time_offscreen(r: &mut Running, scene: &Scene, options: &FrameOptions, n: u32) -> anyhow::Result<f64> {
-    let (w, h) = r.target.size();
-    let target = OffscreenTarget::new(&r.ctx, w, h, r.target.sample_count())?;
-    let mut renderer = Renderer::new(&r.ctx, COLOR_FORMAT, r.target.sample_count());
-    let mut gpu = renderer.upload(&r.ctx, scene)?;
-    let mut times = Vec::new();
-    for i in 0..n + WARM_UP_FRAMES {
-        let started = Instant::now();
-        renderer.render(&r.ctx, &mut gpu, scene, &target, options)?;
-        r.ctx.wait_idle();
-        if i >= WARM_UP_FRAMES {
-            times.push(started.elapsed().as_secs_f64() * 1000.0);
+/// Window frames timed between two offscreen blocks: the two are measured turn by turn, so a change
+/// in the load of a shared machine falls on both rather than on whichever ran at the time.
+const TIMING_BLOCK: usize = 5;
+
+/// `--time-frames`: the window's frame times and those of the same frames rendered offscreen at
+/// the window's size and sample count by a renderer of their own, each frame waited for.
+#[derive(Default)]
+struct Timing {
+    /// Window frames still to leave out.
+    skip: u32,
+    window: Vec<f64>,
+    offscreen: Vec<f64>,
+    bench: Option<(OffscreenTarget, Renderer, GpuScene)>,
+}
+
+impl Timing {
+    /// Renders `scene` offscreen until there are as many offscreen times as window times: one
+    /// unmeasured frame first (as many as the window had, the first time).
+    fn offscreen_block(&mut self, r: &Running, scene: &Scene, options: &FrameOptions) -> anyhow::Result<()> {
+        let mut unmeasured = 1;
+        if self.bench.is_none() {
+            let (w, h) = r.target.size();
+            let target = OffscreenTarget::new(&r.ctx, w, h, r.target.sample_count())?;
+            let renderer = Renderer::new(&r.ctx, COLOR_FORMAT, r.target.sample_count());
+            let gpu = renderer.upload(&r.ctx, scene)?;
+            self.bench = Some((target, renderer, gpu));
+            unmeasured = WARM_UP_FRAMES;
         }
+        let Some((target, renderer, gpu)) = &mut self.bench else { return Ok(()) };
+        for i in 0..unmeasured + (self.window.len() - self.offscreen.len()) as u32 {
+            let started = Instant::now();
+            renderer.render(&r.ctx, gpu, scene, target, options)?;
+            r.ctx.wait_idle();
+            if i >= unmeasured {
+                self.offscreen.push(started.elapsed().as_secs_f64() * 1000.0);
+            }
+        }
+        Ok(())
     }
-    Ok(median(&times))
 }
 
 /// Acquires the window's next texture and renders `scene` into it (uploading the scene first
