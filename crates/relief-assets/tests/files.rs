@@ -339,6 +339,25 @@ fn quantized_attributes_import_under_khr_mesh_quantization() {
 }
 
 #[test]
+fn gltf_alpha_cutoff_applies_to_mask_only() {
+    let dir = temp_dir("alpha_modes");
+    let with = |name: &str, to: &str| {
+        let edit = (r#""alphaMode":"MASK","alphaCutoff":0.3"#.to_string(), to.to_string());
+        let quad = Quad { edits: vec![edit], ..Quad::default() };
+        let material = import(quad.write_gltf(&dir, name)).unwrap().materials[0].clone();
+        (material.alpha_mode, material.alpha_cutoff)
+    };
+    // MASK without a cutoff takes glTF's default; BLEND ignores one, even if given, so a glass at
+    // 30 % alpha is blended rather than discarded.
+    assert_eq!(with("mask.gltf", r#""alphaMode":"MASK""#), (relief_core::AlphaMode::Mask, 0.5));
+    assert_eq!(with("blend.gltf", r#""alphaMode":"BLEND""#), (relief_core::AlphaMode::Blend, 0.0));
+    assert_eq!(
+        with("blend_cut.gltf", r#""alphaMode":"BLEND","alphaCutoff":0.7"#),
+        (relief_core::AlphaMode::Blend, 0.0)
+    );
+}
+
+#[test]
 fn unlit_materials_arrive_from_gltf_and_mtl() {
     let dir = temp_dir("unlit");
     let edit = (

@@ -171,7 +171,8 @@ pub struct Material {
     /// Whether the alpha is ignored, tested against `alpha_cutoff`, or blended.
     pub alpha_mode: AlphaMode,
     /// Fragments with alpha below this are discarded in `Mask` and `Blend` modes (the thesis's 0.1,
-    /// the default; glTF's `alphaCutoff`).
+    /// the default; glTF's `alphaCutoff` for its MASK materials, and 0 for its BLEND ones, which
+    /// glTF never cuts).
     pub alpha_cutoff: f32,
     /// sRGB colour texture.
     pub diffuse_texture: Option<TextureId>,

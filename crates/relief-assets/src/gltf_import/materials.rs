@@ -278,7 +278,9 @@ impl Importer {
             gltf::material::AlphaMode::Mask => AlphaMode::Mask,
             gltf::material::AlphaMode::Blend => AlphaMode::Blend,
         };
-        out.alpha_cutoff = m.alpha_cutoff().unwrap_or(0.5);
+        // glTF's alphaCutoff applies to MASK only: a blended glTF material keeps every fragment,
+        // however transparent (Relief's own materials keep the thesis's test in Blend mode too).
+        out.alpha_cutoff = if out.alpha_mode == AlphaMode::Blend { 0.0 } else { m.alpha_cutoff().unwrap_or(0.5) };
         out.double_sided = m.double_sided();
         out.unlit = m.unlit();
         out
