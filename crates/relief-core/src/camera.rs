@@ -1,6 +1,6 @@
 //! Cameras: a pose (look-at) and a projection, producing `view_from_world` and `clip_from_view`.
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
 
 /// How view space maps to clip space. Both use WebGPU's 0..1 depth.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,6 +53,18 @@ impl Default for Camera {
 }
 
 impl Camera {
+    /// The eye as a homogeneous point, from which every shading equation takes its view vector
+    /// (`v = normalize(eye.xyz − p · eye.w)`): the position with w = 1 in perspective; in
+    /// orthographic projection, whose eye is at infinity, the unit direction towards the camera
+    /// with w = 0, so highlights and parallax use the one direction every ray has rather than
+    /// converging on a point no ray comes from.
+    pub fn eye(&self) -> Vec4 {
+        match self.projection {
+            Projection::Perspective { .. } => self.position.extend(1.0),
+            Projection::Orthographic { .. } => (self.position - self.target).normalize_or(Vec3::Z).extend(0.0),
+        }
+    }
+
     /// World space to view space (right-handed, looking down −Z, +Y up).
     pub fn view_from_world(&self) -> Mat4 {
         glam::camera::rh::view::look_at_mat4(self.position, self.target, self.up)

@@ -273,9 +273,10 @@ fn window(light: &Light, d: f32) -> f32 {
     light.range().map_or(1.0, |r| crate::light::range_window(d, r))
 }
 
-/// Equations 16–21 for every light: `Σ ambient + att · (diffuse + specular)`, plus emission.
-pub fn shade(surface: &Surface, material: &Material, model: ShadingModel, camera: Vec3, lights: &[Light]) -> Shaded {
-    let v = (camera - surface.position).normalize_or_zero();
+/// Equations 16–21 for every light: `Σ ambient + att · (diffuse + specular)`, plus emission,
+/// seen from `eye`, the camera's eye as a homogeneous point ([`Camera::eye`](crate::Camera::eye)).
+pub fn shade(surface: &Surface, material: &Material, model: ShadingModel, eye: Vec4, lights: &[Light]) -> Shaded {
+    let v = (eye.truncate() - surface.position * eye.w).normalize_or_zero();
     let n = surface.normal;
     let p = surface_params(material, surface.albedo, model);
     let mut out = Shaded { emissive: material.emissive, ..Shaded::default() };
@@ -470,7 +471,7 @@ mod tests {
             range: None,
         };
         let surface = Surface { position: Vec3::ZERO, normal: Vec3::Z, albedo: RED };
-        let out = shade(&surface, &material, ShadingModel::BlinnPhong, Vec3::new(0.0, 0.0, 4.0), &[light]);
+        let out = shade(&surface, &material, ShadingModel::BlinnPhong, Vec3::new(0.0, 0.0, 4.0).extend(1.0), &[light]);
         // d = 2: att = 1/2; head-on diffuse = red; camera on the normal: specular coefficient 1.
         assert!(close(out.ambient, Vec3::new(0.1, 0.0, 0.0)));
         assert!(close(out.diffuse, Vec3::new(0.5, 0.0, 0.0)));
@@ -484,7 +485,7 @@ mod tests {
         let surface = Surface { position: Vec3::ZERO, normal: Vec3::Z, albedo: Vec3::ONE };
         let light = Light::point(Vec3::new(0.3, 0.0, -1.0), Vec3::ONE).with_ambient(0.2);
         for model in [ShadingModel::BlinnPhong, ShadingModel::Phong] {
-            let out = shade(&surface, &material, model, Vec3::new(0.0, 0.0, -3.0), &[light]);
+            let out = shade(&surface, &material, model, Vec3::new(0.0, 0.0, -3.0).extend(1.0), &[light]);
             assert_eq!(out.diffuse, Vec3::ZERO);
             assert_eq!(out.specular, Vec3::ZERO);
             assert!(close(out.color(), Vec3::splat(0.2)));
@@ -501,7 +502,7 @@ mod tests {
                 let dir = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
                 let surface = Surface { position: Vec3::ZERO, normal: Vec3::Z, albedo: Vec3::ONE };
                 let light = Light::point(dir * 2.0, Vec3::ONE);
-                let out = shade(&surface, &material, ShadingModel::Phong, -dir.yzx() * 3.0, &[light]);
+                let out = shade(&surface, &material, ShadingModel::Phong, (-dir.yzx() * 3.0).extend(1.0), &[light]);
                 assert!(out.color().min_element() >= 0.0, "{:?}", out);
             }
         }
@@ -616,8 +617,11 @@ mod tests {
         let surface = Surface { position: Vec3::ZERO, normal: Vec3::Z, albedo: Vec3::ONE };
         let far = Light { range: Some(1.0), ..Light::point(Vec3::new(0.0, 0.0, 1.5), Vec3::ONE) };
         let near = Light { range: Some(2.0), ..far };
-        assert_eq!(shade(&surface, &material, ShadingModel::Pbr, Vec3::Z, &[far]).diffuse, Vec3::ZERO);
-        assert!(shade(&surface, &material, ShadingModel::Pbr, Vec3::Z, &[near]).diffuse.x > 0.0);
+        assert_eq!(
+            shade(&surface, &material, ShadingModel::Pbr, Vec4::new(0.0, 0.0, 1.0, 1.0), &[far]).diffuse,
+            Vec3::ZERO
+        );
+        assert!(shade(&surface, &material, ShadingModel::Pbr, Vec4::new(0.0, 0.0, 1.0, 1.0), &[near]).diffuse.x > 0.0);
     }
 
     #[test]

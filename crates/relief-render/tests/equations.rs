@@ -164,7 +164,7 @@ fn expected(
         * shading::decode_tangent_normal(texel, material.normal_scale, material.normal_green_down);
     let albedo = sample(&scene.textures[0], uv).truncate() * material.diffuse;
     let surface = Surface { position, normal: n.normalize(), albedo };
-    colour::encode_srgb8(shading::shade(&surface, material, model, scene.camera.position, &scene.lights).color())
+    colour::encode_srgb8(shading::shade(&surface, material, model, scene.camera.eye(), &scene.lights).color())
 }
 
 fn cases() -> Vec<(NormalPath, ShadingModel, (Pipeline, bool))> {
@@ -229,6 +229,49 @@ fn compare(image: &image::RgbaImage, mut expect: impl FnMut(u32, u32) -> Option<
         }
     }
     c
+}
+
+/// Under an orthographic camera every ray has the same direction, so a flat, untextured quad lit
+/// along that direction by a directional light has its Blinn-Phong highlight at full strength at
+/// every pixel: n = l = v = h. An analytic value, not the mirror (which shares the eye's definition
+/// with the shaders): a view vector taken from the camera's position instead tilts by up to 25° at
+/// the quad's corners and halves the highlight there.
+#[test]
+fn orthographic_highlight_uses_the_one_view_direction() {
+    let mut scene = scene(Filter::Nearest, Mat4::IDENTITY, ortho_camera());
+    let material = Material {
+        diffuse: Vec3::splat(0.3),
+        ambient: Vec3::ZERO,
+        specular: Vec3::splat(0.4),
+        emissive: Vec3::ZERO,
+        shininess: 40.0,
+        diffuse_texture: None,
+        normal_texture: None,
+        ..Material::default()
+    };
+    scene.materials = vec![material];
+    scene.textures.clear();
+    scene.lights = vec![Light {
+        kind: LightKind::Directional { direction: Vec3::NEG_Z },
+        color: Vec3::ONE,
+        ambient: 0.0,
+        range: None,
+    }];
+    let full = colour::encode_srgb8(Vec3::splat(0.3 + 0.4));
+    for (backend, ctx) in common::contexts() {
+        for path in [NormalPath::TangentSpace, NormalPath::WorldSpace] {
+            for mode in MODES {
+                let image = render_mode(&ctx, &scene, path, ShadingModel::BlinnPhong, mode);
+                let c = compare(&image, |_, _| Some(full));
+                assert!(
+                    c.max_diff <= 1,
+                    "{backend} {path:?} {mode:?}: pixel {:?} differs from the full highlight {full:?} by {}",
+                    c.worst,
+                    c.max_diff
+                );
+            }
+        }
+    }
 }
 
 #[test]

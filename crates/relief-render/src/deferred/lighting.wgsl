@@ -38,7 +38,7 @@ fn fs_deferred(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let ndc = vec2<f32>(frag.x / frame.target_size.x * 2.0 - 1.0, 1.0 - frag.y / frame.target_size.y * 2.0);
     let world = frame.world_from_clip * vec4<f32>(ndc, depth, 1.0);
     let position_world = world.xyz / world.w;
-    let v = normalize(frame.camera_position.xyz - position_world);
+    let v = normalize(to_eye(position_world));
     let identity = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
     let model = u32(packed.w + 0.5);
     var p: SurfaceParams;

@@ -58,7 +58,7 @@ fn vs_tangent(v: VertexIn) -> TangentVarying {
     out.position_world = b.position_world;
     out.n_world = b.frame.n;
     out.t_world = vec4<f32>(b.frame.t, b.frame.w);
-    out.v_tangent = to_tangent * (frame.camera_position.xyz - b.position_world);
+    out.v_tangent = to_tangent * to_eye(b.position_world);
     out.uv1 = v.uv1;
     out.color = v.color;
     // @tangent-lights-vertex
@@ -81,7 +81,7 @@ fn shade_tangent(in: TangentVarying, front: bool) -> Shaded {
     if needs_frame {
         f = fragment_frame(in.n_world, in.t_world, front);
     }
-    let v_world = normalize(frame.camera_position.xyz - in.position_world);
+    let v_world = normalize(to_eye(in.position_world));
     let detail = parallax(in.uv, in.uv1, f.n, v_world, d);
     let s = sample_material(in.uv, in.uv1, in.color, detail.shift, d);
     if alpha_rejected(s.albedo.a) || detail.clipped {

@@ -49,7 +49,7 @@ struct ShadedWithDepth {
 fn shade_world(in: WorldVarying, front: bool) -> Shaded {
     let d = surface_derivatives(in.uv, in.uv1, in.position_world);
     let f = fragment_frame(in.n_world, in.t_world, front);
-    let v = normalize(frame.camera_position.xyz - in.position_world);
+    let v = normalize(to_eye(in.position_world));
     let detail = parallax(in.uv, in.uv1, f.n, v, d);
     let s = sample_material(in.uv, in.uv1, in.color, detail.shift, d);
     if alpha_rejected(s.albedo.a) || detail.clipped {

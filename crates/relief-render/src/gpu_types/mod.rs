@@ -95,7 +95,7 @@ impl FrameRaw {
             clip_from_world: clip_from_world.to_cols_array_2d(),
             view_from_world: camera.view_from_world().to_cols_array_2d(),
             world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
-            camera_position: camera.position.extend(1.0).to_array(),
+            camera_position: camera.eye().to_array(),
             ambient: ambient.extend(0.0).to_array(),
             light_count: settings.lights.len() as u32,
             view_mode: settings.view.code(),

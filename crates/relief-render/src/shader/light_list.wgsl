@@ -11,6 +11,13 @@
 @group(0) @binding(2) var<storage, read> cluster_headers: array<vec2<u32>>;
 @group(0) @binding(3) var<storage, read> cluster_indices: array<u32>;
 
+// From a world position towards the eye, unnormalised: towards the camera's position in
+// perspective, along the one view direction in orthographic projection (w = 0), where every ray
+// is parallel and the specular highlight and parallax must not converge on a point.
+fn to_eye(p: vec3<f32>) -> vec3<f32> {
+    return frame.camera_position.xyz - p * frame.camera_position.w;
+}
+
 // The cluster a fragment falls in, from its pixel position and world position.
 fn cluster_index(frag_xy: vec2<f32>, position_world: vec3<f32>) -> u32 {
     let tiles = frame.cluster_tiles;

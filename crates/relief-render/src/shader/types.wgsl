@@ -10,7 +10,8 @@ struct Frame {
     view_from_world: mat4x4<f32>,
     // Inverse of clip_from_world: reconstructs world positions from depth in the deferred pass.
     world_from_clip: mat4x4<f32>,
-    // xyz: camera position in world space.
+    // The eye as a homogeneous point: (position, 1) for a perspective camera, (direction towards
+    // the camera, 0) for an orthographic one, whose eye is at infinity; read through to_eye.
     camera_position: vec4<f32>,
     // rgb: sum over all lights of ambient coefficient x colour. Ambient is not attenuated (thesis
     // equation 16), so it is summed once on the CPU rather than per light, and culling cannot drop it.

@@ -132,10 +132,10 @@ pub fn check(
             let model = options.shading_override.unwrap_or(material.shading);
             let surface = Surface { position, normal: n, albedo: Vec3::from(a) };
             let expect = colour::encode_srgb8(
-                shading::shade(&surface, material, model, scene.camera.position, &scene.lights).color(),
+                shading::shade(&surface, material, model, scene.camera.eye(), &scene.lights).color(),
             );
             let ambient = colour::encode_srgb8(
-                shading::shade(&surface, material, model, scene.camera.position, &ambient_only).ambient,
+                shading::shade(&surface, material, model, scene.camera.eye(), &ambient_only).ambient,
             );
             let got = image.get_pixel(x, y);
             let d = (0..3).map(|i| got[i].abs_diff(expect[i])).max().unwrap_or(0);
