@@ -14,9 +14,9 @@
 //! when (as almost always) every member shares it, and corner results stored once per group.
 //!
 //! Every floating-point expression that reaches a result is evaluated in the reference's order,
-//! with `f32` throughout and the angle taken with `f64::acos`, so results are bitwise equal where
-//! the two see the same representative values (welded values differ at most in the sign of a
-//! zero). The module owns only the per-corner computation; splitting vertices and the engine's
+//! with `f32` throughout and the angle with the bits of `f64::acos` (`acos.rs`), so results are
+//! bitwise equal where the two see the same representative values (welded values differ at most in
+//! the sign of a zero). The module owns only the per-corner computation; splitting vertices and the engine's
 //! conventions (the flipped v, the orthogonalisation) stay in the parent module.
 
 use glam::Vec4;
@@ -24,6 +24,7 @@ use glam::Vec4;
 use super::CornerTangents;
 use crate::Mesh;
 
+mod acos;
 mod legacy;
 
 const NONE: u32 = u32::MAX;
@@ -243,7 +244,8 @@ fn corners(tri: &Triangle, [s, t]: [V3; 2], p: [V3; 3], n: [V3; 3]) -> [Corner; 
     let t = Lanes::splat(t).project(n).normalized_or_zero();
     for (k, corner) in out.iter_mut().enumerate() {
         let cos = cos[k].clamp(-1.0, 1.0);
-        (corner.s, corner.t, corner.angle) = (s.lane(k), t.lane(k), f64::from(cos).acos() as f32);
+        // The cosine for now: `prepare` turns every corner's into its angle in one pass.
+        (corner.s, corner.t, corner.angle) = (s.lane(k), t.lane(k), cos);
     }
     out
 }
@@ -420,6 +422,9 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool, with_c
             None => degenerate.push(legacy::Degenerate { local: local as u32, vertex, welded }),
         }
     }
+    // Every cosine at once, in blocks the compiler can pack (acos.rs): a corner's angle, taken
+    // alone with the C library, costs as much as the rest of its corner on a real mesh.
+    acos::acos_each(&mut corner_data, |c| &mut c.angle);
     Prepared { triangles, degenerate, welded_count, welded: packed, corners: corner_data, names }
 }
 
