@@ -92,6 +92,49 @@ pub fn orthonormal_fallback(n: Vec3) -> Vec4 {
     n.any_orthonormal_vector().extend(1.0)
 }
 
+/// [`orthogonalise`] of each `(n, t)`, with the sign of each `t.w`: four at a time in packed
+/// lanes, each lane rounding as the scalar code does in the same order (glam's `Vec3` is scalar
+/// `f32`), and the rare lane that falls back done by [`orthogonalise`] itself, so the bits are
+/// its bits.
+fn orthogonalise_each(jobs: &[(Vec3, Vec4)]) -> Vec<Vec4> {
+    // (x, y, z) lanes of four vectors, normalised or zero as `Vec3::normalize_or_zero` does.
+    struct Lanes([Vec4; 3]);
+    impl Lanes {
+        fn dot(&self, b: &Lanes) -> Vec4 {
+            self.0[0] * b.0[0] + self.0[1] * b.0[1] + self.0[2] * b.0[2]
+        }
+        fn scaled(&self, k: Vec4) -> Lanes {
+            Lanes(self.0.map(|c| c * k))
+        }
+        fn normalize_or_zero(&self) -> Lanes {
+            let rcp = Vec4::ONE / self.dot(self).sqrt();
+            let keep = rcp.is_finite_mask() & rcp.cmpgt(Vec4::ZERO);
+            Lanes(self.0.map(|c| Vec4::select(keep, c * rcp, Vec4::ZERO)))
+        }
+    }
+    let mut out = Vec::with_capacity(jobs.len());
+    for four in jobs.chunks(4) {
+        let lane =
+            |f: &dyn Fn(&(Vec3, Vec4)) -> f32| Vec4::from_array([0, 1, 2, 3].map(|i| four.get(i).map_or(0.0, f)));
+        let n = Lanes([lane(&|j| j.0.x), lane(&|j| j.0.y), lane(&|j| j.0.z)]).normalize_or_zero();
+        let t_hat = Lanes([lane(&|j| j.1.x), lane(&|j| j.1.y), lane(&|j| j.1.z)]).normalize_or_zero();
+        let d = n.dot(&t_hat);
+        let t_perp = Lanes([0, 1, 2].map(|c| t_hat.0[c] - n.0[c] * d));
+        let length_squared = t_perp.dot(&t_perp);
+        let unit = t_perp.scaled(Vec4::ONE / length_squared.sqrt());
+        for (i, &(normal, t)) in four.iter().enumerate() {
+            let n_zero = n.0.iter().all(|c| c[i] == 0.0);
+            let finite = t_perp.0.iter().all(|c| c[i].is_finite());
+            out.push(if n_zero || !finite || length_squared[i] < 1e-8 {
+                orthogonalise(normal, t.truncate(), t.w)
+            } else {
+                Vec4::new(unit.0[0][i], unit.0[1][i], unit.0[2][i], if t.w < 0.0 { -1.0 } else { 1.0 })
+            });
+        }
+    }
+    out
+}
+
 /// Gram–Schmidt `t` against `n`, falling back when `t` carries no direction off the normal.
 fn orthogonalise(n: Vec3, t: Vec3, w: f32) -> Vec4 {
     let n = n.normalize_or_zero();
@@ -365,6 +408,9 @@ fn split_vertices(mesh: &mut Mesh, corners: &CornerTangents) {
     let mut last_copy = vec![NONE; original];
     let mut next_copy: Vec<u32> = Vec::new();
     let mut split_from: Vec<usize> = Vec::new();
+    // First the corners whose tangent must be orthogonalised (a vertex's first, and any whose value
+    // differs from that one's), then all of those at once, then the splitting, in corner order.
+    let mut jobs: Vec<(u32, bool)> = Vec::new();
     for (corner, &entry) in corners.of_corner.iter().enumerate() {
         // A corner MikkTSpace left without a value takes whatever its vertex gets from the others.
         let Some(&raw) = corners.values.get(entry as usize) else { continue };
@@ -372,15 +418,26 @@ fn split_vertices(mesh: &mut Mesh, corners: &CornerTangents) {
         if claimed[v] && raws[v] == raw {
             continue;
         }
-        let tangent = orthogonalise(mesh.normals[v], raw.truncate(), raw.w);
-        if !std::mem::replace(&mut claimed[v], true) {
-            tangents[v] = tangent;
+        let first = !std::mem::replace(&mut claimed[v], true);
+        if first {
             raws[v] = raw;
+        }
+        jobs.push((corner as u32, first));
+    }
+    let raw_of = |corner: u32| corners.values[corners.of_corner[corner as usize] as usize];
+    let inputs: Vec<(Vec3, Vec4)> =
+        jobs.iter().map(|&(c, _)| (mesh.normals[mesh.indices[c as usize] as usize], raw_of(c))).collect();
+    let orthogonal = orthogonalise_each(&inputs);
+    for (&(corner, first), &tangent) in jobs.iter().zip(&orthogonal) {
+        let v = mesh.indices[corner as usize] as usize;
+        if first {
+            tangents[v] = tangent;
             continue;
         }
         if same_tangent(tangents[v], tangent) {
             continue;
         }
+        let raw = raw_of(corner);
         let mut copy = first_copy[v];
         while copy != NONE && raws[copy as usize] != raw && !same_tangent(tangents[copy as usize], tangent) {
             copy = next_copy[copy as usize - original];
@@ -397,7 +454,7 @@ fn split_vertices(mesh: &mut Mesh, corners: &CornerTangents) {
             }
             last_copy[v] = copy;
         }
-        mesh.indices[corner] = copy;
+        mesh.indices[corner as usize] = copy;
     }
     for (v, tangent) in tangents.iter_mut().enumerate().take(original) {
         if !claimed[v] {
@@ -431,6 +488,40 @@ mod tests {
             assert!((t.truncate().length() - 1.0).abs() < 1e-5, "{t} not unit");
             assert!(t.truncate().dot(*n).abs() < 1e-5, "{t} not perpendicular to {n}");
             assert!(t.w == 1.0 || t.w == -1.0, "{t}");
+        }
+    }
+
+    #[test]
+    fn packed_orthogonalisation_has_the_scalar_bits() {
+        // Random normals and tangents of every length, and the cases that fall back or round.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        };
+        let mut jobs: Vec<(Vec3, Vec4)> = (0..20_000)
+            .map(|i| {
+                let scale = [1.0, 1e-20, 1e20, 3.0][i % 4];
+                let n = Vec3::new(next(), next(), next()) * scale;
+                let t = Vec4::new(next(), next(), next(), next()) * scale;
+                (n, t)
+            })
+            .collect();
+        let n = Vec3::new(0.3, -0.5, 0.8);
+        jobs.extend([
+            (Vec3::ZERO, Vec4::new(1.0, 0.0, 0.0, 1.0)),
+            (n, Vec4::ZERO),
+            (n, (n * 2.0).extend(-1.0)),
+            (n, Vec4::new(f32::NAN, 0.0, 0.0, 1.0)),
+            (Vec3::new(f32::INFINITY, 0.0, 0.0), Vec4::new(0.0, 1.0, 0.0, 1.0)),
+            (n, Vec4::new(-0.0, 0.0, 1e-30, -0.0)),
+        ]);
+        let packed = orthogonalise_each(&jobs);
+        for ((n, t), p) in jobs.iter().zip(&packed) {
+            let scalar = orthogonalise(*n, t.truncate(), t.w);
+            assert_eq!(p.to_array().map(f32::to_bits), scalar.to_array().map(f32::to_bits), "n {n}, t {t}");
         }
     }
 
