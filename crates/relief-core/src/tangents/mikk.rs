@@ -127,6 +127,14 @@ pub(crate) fn weld(mesh: &Mesh) -> Weld {
     Weld { class, count: first.len(), alone }
 }
 
+/// What the fan walk reads of a triangle, in a byte: bit k, corner k already belongs to a group;
+/// then whether it groups with any and whether it preserves orientation (which the walk sets for a
+/// triangle that groups with any). With the welded ids and the neighbours, a fan is walked over
+/// compact arrays only.
+const ANY: u8 = 1 << 3;
+const PRESERVING: u8 = 1 << 4;
+const ASSIGNED: u8 = 0b111;
+
 /// A triangle whose positions are pairwise distinct.
 #[derive(Clone, Copy)]
 struct Triangle {
@@ -162,16 +170,14 @@ fn corner_of(welded: [u32; 3], vertex: u32) -> usize {
 ///
 /// Computed for every corner in one pass over the triangles, where a triangle's positions and
 /// normals are at hand once for its three corners, rather than per group member, where each member
-/// is a fetch from elsewhere in the mesh. `s`, `t` and `angle` are left zero on a triangle that
-/// groups with any: nothing reads them there.
+/// is a fetch from elsewhere in the mesh. Left zero on a triangle that groups with any: nothing
+/// reads them there. Kept to these 28 bytes: on a 2M-triangle mesh the array is 170 MB, and
+/// first touching fresh memory is much of its cost.
 #[derive(Clone, Copy, Default)]
 struct Corner {
     s: V3,
     t: V3,
     angle: f32,
-    /// Its output slot: 3 × the triangle's `local` + the corner.
-    slot: u32,
-    group_with_any: bool,
 }
 
 /// Three vectors, one per lane: the three corners of a triangle side by side, so each step
@@ -229,8 +235,7 @@ impl Lanes {
 /// first-order tangent `s` (along +u) and bitangent `t` (along +v), both negated where its UVs are
 /// mirrored.
 fn corners(tri: &Triangle, [s, t]: [V3; 2], p: [V3; 3], n: [V3; 3]) -> [Corner; 3] {
-    let mut out =
-        [0, 1, 2].map(|k| Corner { slot: tri.local * 3 + k, group_with_any: tri.group_with_any, ..Corner::default() });
+    let mut out = [Corner::default(); 3];
     if tri.group_with_any {
         return out;
     }
@@ -389,6 +394,10 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool, with_c
     let mut triangles = Vec::with_capacity(count);
     let mut packed = Vec::with_capacity(count);
     let mut corner_data = Vec::with_capacity(count * 3);
+    // The corners before `angled` hold their angle, the rest still their cosine. The arc cosines are
+    // taken in blocks the compiler can pack (acos.rs): one at a time with the C library, a
+    // corner's angle cost as much as the rest of its corner on a real mesh.
+    let mut angled = 0;
     let mut degenerate = Vec::new();
     let mut names = names.then(|| legacy::Names::new(welded_count));
     for local in 0..count {
@@ -415,6 +424,11 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool, with_c
                 }
                 if with_corners {
                     corner_data.extend(corners);
+                    // The angles a block at a time while the block is still in cache.
+                    if corner_data.len() - angled >= acos::BLOCK {
+                        acos::acos_each(&mut corner_data[angled..], |c| &mut c.angle);
+                        angled = corner_data.len();
+                    }
                 }
                 triangles.push(tri);
                 packed.push(welded);
@@ -422,9 +436,7 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool, with_c
             None => degenerate.push(legacy::Degenerate { local: local as u32, vertex, welded }),
         }
     }
-    // Every cosine at once, in blocks the compiler can pack (acos.rs): a corner's angle, taken
-    // alone with the C library, costs as much as the rest of its corner on a real mesh.
-    acos::acos_each(&mut corner_data, |c| &mut c.angle);
+    acos::acos_each(&mut corner_data[angled..], |c| &mut c.angle);
     Prepared { triangles, degenerate, welded_count, welded: packed, corners: corner_data, names }
 }
 
@@ -455,13 +467,6 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
     }
 
     let mut out = CornerTangents::empty(count * 3);
-    // What the walk below reads of a triangle, in a byte: bit k, corner k already belongs to a
-    // group; then whether it groups with any and whether it preserves orientation (which the
-    // walk sets for a triangle that groups with any). With `welded` and `across`, a fan is walked
-    // over compact arrays only.
-    const ANY: u8 = 1 << 3;
-    const PRESERVING: u8 = 1 << 4;
-    const ASSIGNED: u8 = 0b111;
     let mut state: Vec<u8> = triangles
         .iter()
         .map(|t| if t.group_with_any { ANY } else { 0 } | if t.preserving { PRESERVING } else { 0 })
@@ -507,7 +512,7 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
                 scratch.members.push((t * 3 + k) as u32);
                 push(&mut scratch.stack, t, k);
             }
-            average_group(&corners, preserving != 0, &mut scratch, &mut out);
+            average_group((&triangles, &state, &corners), preserving != 0, &mut scratch, &mut out);
         }
     }
 
@@ -542,20 +547,27 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
 /// projected tangent and bitangent both lie within the threshold of its own, which with the
 /// threshold MikkTSpace uses (cosines above −1) is all of them except exact opposites; members
 /// that group with any take everyone and are taken by everyone.
-fn average_group(corners: &[Corner], preserving: bool, scratch: &mut Scratch, out: &mut CornerTangents) {
+fn average_group(
+    (triangles, state, corners): (&[Triangle], &[u8], &[Corner]),
+    preserving: bool,
+    scratch: &mut Scratch,
+    out: &mut CornerTangents,
+) {
     let members = &mut scratch.members;
     members.sort_unstable();
+    let any = |m: u32| state[m as usize / 3] & ANY != 0;
+    let slot = |m: u32| triangles[m as usize / 3].local as usize * 3 + m as usize % 3;
     let joins = |a: u32, b: u32| {
         let (ca, cb) = (&corners[a as usize], &corners[b as usize]);
-        ca.group_with_any || cb.group_with_any || a / 3 == b / 3 || (dot(ca.s, cb.s) > -1.0 && dot(ca.t, cb.t) > -1.0)
+        any(a) || any(b) || a / 3 == b / 3 || (dot(ca.s, cb.s) > -1.0 && dot(ca.t, cb.t) > -1.0)
     };
     // `joins` is symmetric, so each pair is looked at once.
     let everyone = members.iter().enumerate().all(|(i, &a)| members[i + 1..].iter().all(|&b| joins(a, b)));
     let average = |of: &mut dyn Iterator<Item = u32>| {
         // Members that group with any add nothing, not even the sign of a zero.
         let total = of
+            .filter(|&m| !any(m))
             .map(|m| &corners[m as usize])
-            .filter(|c| !c.group_with_any)
             .fold([0.0; 3], |total, c| add(total, scale(c.angle, c.s)));
         let [x, y, z] = normalized_or_zero(total);
         Vec4::new(x, y, z, if preserving { 1.0 } else { -1.0 })
@@ -564,12 +576,12 @@ fn average_group(corners: &[Corner], preserving: bool, scratch: &mut Scratch, ou
         let entry = out.values.len() as u32;
         out.values.push(average(&mut members.iter().copied()));
         for &m in members.iter() {
-            out.of_corner[corners[m as usize].slot as usize] = entry;
+            out.of_corner[slot(m)] = entry;
         }
     } else {
         for &a in members.iter() {
             let value = average(&mut members.iter().copied().filter(|&b| joins(a, b)));
-            out.set(corners[a as usize].slot as usize, value);
+            out.set(slot(a), value);
         }
     }
 }

@@ -32,7 +32,7 @@ const P: [f64; 10] = [
 const MARGIN: f64 = 1.0 / (1u64 << 40) as f64;
 
 /// Cosines per block.
-const BLOCK: usize = 64;
+pub(super) const BLOCK: usize = 64;
 
 /// acos of each of `x` (each in [−1, 1], or NaN) to about 2⁻⁴⁵ relative: acos x = π/2 ∓ asin |x|
 /// for |x| ≤ 1/2, otherwise 2 asin √((1 − |x|) / 2), or π minus that for x < 0, where 1 − |x| and
