@@ -92,11 +92,11 @@ pub fn orthonormal_fallback(n: Vec3) -> Vec4 {
     n.any_orthonormal_vector().extend(1.0)
 }
 
-/// [`orthogonalise`] of each `(n, t)`, with the sign of each `t.w`: four at a time in packed
-/// lanes, each lane rounding as the scalar code does in the same order (glam's `Vec3` is scalar
+/// [`orthogonalise`] of each of up to four `(n, t)`, with the sign of each `t.w`, into `out`: in
+/// packed lanes, each lane rounding as the scalar code does in the same order (glam's `Vec3` is scalar
 /// `f32`), and the rare lane that falls back done by [`orthogonalise`] itself, so the bits are
 /// its bits.
-fn orthogonalise_each(jobs: &[(Vec3, Vec4)]) -> Vec<Vec4> {
+fn orthogonalise_four(four: &[(Vec3, Vec4)], out: &mut [Vec4; 4]) {
     // (x, y, z) lanes of four vectors, normalised or zero as `Vec3::normalize_or_zero` does.
     struct Lanes([Vec4; 3]);
     impl Lanes {
@@ -112,8 +112,7 @@ fn orthogonalise_each(jobs: &[(Vec3, Vec4)]) -> Vec<Vec4> {
             Lanes(self.0.map(|c| Vec4::select(keep, c * rcp, Vec4::ZERO)))
         }
     }
-    let mut out = Vec::with_capacity(jobs.len());
-    for four in jobs.chunks(4) {
+    {
         let lane =
             |f: &dyn Fn(&(Vec3, Vec4)) -> f32| Vec4::from_array([0, 1, 2, 3].map(|i| four.get(i).map_or(0.0, f)));
         let n = Lanes([lane(&|j| j.0.x), lane(&|j| j.0.y), lane(&|j| j.0.z)]).normalize_or_zero();
@@ -125,14 +124,13 @@ fn orthogonalise_each(jobs: &[(Vec3, Vec4)]) -> Vec<Vec4> {
         for (i, &(normal, t)) in four.iter().enumerate() {
             let n_zero = n.0.iter().all(|c| c[i] == 0.0);
             let finite = t_perp.0.iter().all(|c| c[i].is_finite());
-            out.push(if n_zero || !finite || length_squared[i] < 1e-8 {
+            out[i] = if n_zero || !finite || length_squared[i] < 1e-8 {
                 orthogonalise(normal, t.truncate(), t.w)
             } else {
                 Vec4::new(unit.0[0][i], unit.0[1][i], unit.0[2][i], if t.w < 0.0 { -1.0 } else { 1.0 })
-            });
+            };
         }
     }
-    out
 }
 
 /// Gram–Schmidt `t` against `n`, falling back when `t` carries no direction off the normal.
@@ -425,36 +423,40 @@ fn split_vertices(mesh: &mut Mesh, corners: &CornerTangents) {
         jobs.push((corner as u32, first));
     }
     let raw_of = |corner: u32| corners.values[corners.of_corner[corner as usize] as usize];
-    let inputs: Vec<(Vec3, Vec4)> =
-        jobs.iter().map(|&(c, _)| (mesh.normals[mesh.indices[c as usize] as usize], raw_of(c))).collect();
-    let orthogonal = orthogonalise_each(&inputs);
-    for (&(corner, first), &tangent) in jobs.iter().zip(&orthogonal) {
-        let v = mesh.indices[corner as usize] as usize;
-        if first {
-            tangents[v] = tangent;
-            continue;
+    let (mut inputs, mut orthogonal) = ([(Vec3::ZERO, Vec4::ZERO); 4], [Vec4::ZERO; 4]);
+    for four in jobs.chunks(4) {
+        for (input, &(c, _)) in inputs.iter_mut().zip(four) {
+            *input = (mesh.normals[mesh.indices[c as usize] as usize], raw_of(c));
         }
-        if same_tangent(tangents[v], tangent) {
-            continue;
-        }
-        let raw = raw_of(corner);
-        let mut copy = first_copy[v];
-        while copy != NONE && raws[copy as usize] != raw && !same_tangent(tangents[copy as usize], tangent) {
-            copy = next_copy[copy as usize - original];
-        }
-        if copy == NONE {
-            copy = tangents.len() as u32;
-            tangents.push(tangent);
-            raws.push(raw);
-            split_from.push(v);
-            next_copy.push(NONE);
-            match last_copy[v] {
-                NONE => first_copy[v] = copy,
-                last => next_copy[last as usize - original] = copy,
+        orthogonalise_four(&inputs[..four.len()], &mut orthogonal);
+        for (&(corner, first), &tangent) in four.iter().zip(&orthogonal) {
+            let v = mesh.indices[corner as usize] as usize;
+            if first {
+                tangents[v] = tangent;
+                continue;
             }
-            last_copy[v] = copy;
+            if same_tangent(tangents[v], tangent) {
+                continue;
+            }
+            let raw = raw_of(corner);
+            let mut copy = first_copy[v];
+            while copy != NONE && raws[copy as usize] != raw && !same_tangent(tangents[copy as usize], tangent) {
+                copy = next_copy[copy as usize - original];
+            }
+            if copy == NONE {
+                copy = tangents.len() as u32;
+                tangents.push(tangent);
+                raws.push(raw);
+                split_from.push(v);
+                next_copy.push(NONE);
+                match last_copy[v] {
+                    NONE => first_copy[v] = copy,
+                    last => next_copy[last as usize - original] = copy,
+                }
+                last_copy[v] = copy;
+            }
+            mesh.indices[corner as usize] = copy;
         }
-        mesh.indices[corner as usize] = copy;
     }
     for (v, tangent) in tangents.iter_mut().enumerate().take(original) {
         if !claimed[v] {
@@ -518,7 +520,12 @@ mod tests {
             (Vec3::new(f32::INFINITY, 0.0, 0.0), Vec4::new(0.0, 1.0, 0.0, 1.0)),
             (n, Vec4::new(-0.0, 0.0, 1e-30, -0.0)),
         ]);
-        let packed = orthogonalise_each(&jobs);
+        let mut packed = Vec::new();
+        for four in jobs.chunks(4) {
+            let mut out = [Vec4::ZERO; 4];
+            orthogonalise_four(four, &mut out);
+            packed.extend_from_slice(&out[..four.len()]);
+        }
         for ((n, t), p) in jobs.iter().zip(&packed) {
             let scalar = orthogonalise(*n, t.truncate(), t.w);
             assert_eq!(p.to_array().map(f32::to_bits), scalar.to_array().map(f32::to_bits), "n {n}, t {t}");
