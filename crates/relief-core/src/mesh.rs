@@ -151,11 +151,12 @@ impl Mesh {
         self.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]])
     }
 
-    /// Checks the layout contract so the renderer can trust every index and attribute.
-    pub fn validate(&self) -> Result<(), MeshError> {
+    /// The attribute lengths (tangents too, `with_tangents`) and the index buffer's shape and
+    /// range: what [`validate`](Self::validate) and tangent generation both check first.
+    pub(crate) fn check_layout(&self, with_tangents: bool) -> Result<(), MeshError> {
         let expected = self.positions.len();
-        for (name, len) in [("normals", self.normals.len()), ("uvs", self.uvs.len()), ("tangents", self.tangents.len())]
-        {
+        let lengths = [("normals", self.normals.len()), ("uvs", self.uvs.len()), ("tangents", self.tangents.len())];
+        for &(name, len) in &lengths[..if with_tangents { 3 } else { 2 }] {
             if len != expected {
                 return Err(MeshError::AttributeLength { name, len, expected });
             }
@@ -166,6 +167,12 @@ impl Mesh {
         if let Some((at, &index)) = self.indices.iter().enumerate().find(|&(_, &i)| i as usize >= expected) {
             return Err(MeshError::IndexOutOfRange { at, index, vertices: expected });
         }
+        Ok(())
+    }
+
+    /// Checks the layout contract so the renderer can trust every index and attribute.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        self.check_layout(true)?;
         let non_finite = |name: &'static str, at: Option<usize>| match at {
             Some(at) => Err(MeshError::NonFinite { name, at }),
             None => Ok(()),
@@ -174,7 +181,7 @@ impl Mesh {
         non_finite("normal", self.normals.iter().position(|n| !n.is_finite()))?;
         non_finite("uv", self.uvs.iter().position(|t| !t.is_finite()))?;
         non_finite("tangent", self.tangents.iter().position(|t| !t.is_finite()))?;
-        self.optional.check(expected)
+        self.optional.check(self.positions.len())
     }
 
     /// Applies `world_from_local` to positions, its inverse transpose to normals and its upper 3×3 to

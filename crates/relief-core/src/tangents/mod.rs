@@ -198,20 +198,9 @@ pub fn generate_tangents_with_threads(mesh: &mut Mesh, method: TangentMethod, th
     Ok(())
 }
 
+/// Tangents are about to be replaced, so their length is not checked.
 fn check_inputs(mesh: &Mesh) -> Result<(), MeshError> {
-    let expected = mesh.positions.len();
-    for (name, len) in [("normals", mesh.normals.len()), ("uvs", mesh.uvs.len())] {
-        if len != expected {
-            return Err(MeshError::AttributeLength { name, len, expected });
-        }
-    }
-    if !mesh.indices.len().is_multiple_of(3) {
-        return Err(MeshError::IndexCount(mesh.indices.len()));
-    }
-    if let Some((at, &index)) = mesh.indices.iter().enumerate().find(|&(_, &i)| i as usize >= expected) {
-        return Err(MeshError::IndexOutOfRange { at, index, vertices: expected });
-    }
-    Ok(())
+    mesh.check_layout(false)
 }
 
 /// UV with v turned to point up the image, so +V is the bitangent direction of the convention.
