@@ -104,9 +104,11 @@ pub(crate) fn weld(mesh: &Mesh) -> Weld {
             continue;
         }
         let mut h: u64 = 0;
-        for x in key {
-            // Adding +0 turns −0 into +0, so values that compare equal hash equal.
-            h = (h.rotate_left(26) ^ u64::from((x + 0.0).to_bits())).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        for pair in key.chunks_exact(2) {
+            // Adding +0 turns −0 into +0, so values that compare equal hash equal. Two values a
+            // step halves the chain of dependent multiplications, which was the loop's latency.
+            let word = u64::from((pair[0] + 0.0).to_bits()) << 32 | u64::from((pair[1] + 0.0).to_bits());
+            h = (h.rotate_left(26) ^ word).wrapping_mul(0x9e37_79b9_7f4a_7c15);
         }
         let mut slot = ((h ^ (h >> 32)) as usize) & mask;
         let id = loop {
@@ -197,6 +199,13 @@ impl Lanes {
         Lanes { x: lane(0), y: lane(1), z: lane(2) }
     }
 
+    /// Lane k takes lane k + `BY` (of the three): one shuffle per component.
+    fn rotated<const BY: usize>(self) -> Self {
+        use glam::Vec4Swizzles;
+        let turn = |v: Vec4| if BY == 1 { v.yzxw() } else { v.zxyw() };
+        Lanes { x: turn(self.x), y: turn(self.y), z: turn(self.z) }
+    }
+
     fn splat(v: V3) -> Self {
         Lanes { x: Vec4::splat(v[0]), y: Vec4::splat(v[1]), z: Vec4::splat(v[2]) }
     }
@@ -242,8 +251,8 @@ fn corners(tri: &Triangle, [s, t]: [V3; 2], p: [V3; 3], n: [V3; 3]) -> [Corner; 
     let n = Lanes::of(n);
     // Corner k's edges run to corners k + 1 and k + 2.
     let here = Lanes::of(p);
-    let e0 = Lanes::of([p[1], p[2], p[0]]).sub(here).project(n).normalized_or_zero();
-    let e1 = Lanes::of([p[2], p[0], p[1]]).sub(here).project(n).normalized_or_zero();
+    let e0 = here.rotated::<1>().sub(here).project(n).normalized_or_zero();
+    let e1 = here.rotated::<2>().sub(here).project(n).normalized_or_zero();
     let cos = e0.dot(e1);
     let s = Lanes::splat(s).project(n).normalized_or_zero();
     let t = Lanes::splat(t).project(n).normalized_or_zero();
@@ -355,14 +364,51 @@ fn neighbours(welded: &[[u32; 3]], welded_count: usize, names: Option<&legacy::N
     }
     let mut candidates = Vec::new();
     if let Some(names) = names {
-        for (low, row) in start.windows(2).enumerate() {
-            if names.late(low as u32) {
-                let row = &entries[row[0] as usize..row[1] as usize];
-                candidates.extend(row.iter().filter(|&&(high, _)| names.late(high)).map(|&(_, edge)| edge & !RISING));
-            }
+        // An edge between two late vertices lies in the row of its lower one, a late vertex too.
+        for &low in names.late_ids() {
+            let row = &entries[start[low as usize] as usize..start[low as usize + 1] as usize];
+            candidates.extend(row.iter().filter(|&&(high, _)| names.late(high)).map(|&(_, edge)| edge & !RISING));
         }
     }
     (across, candidates)
+}
+
+/// The bounding box of some positions as the reference takes it, `f32::min` and `max` from the
+/// first position on: NaN components are passed over, and a component is NaN only where every
+/// one was. In packed lanes, which pass over NaN only when it is the first operand, so each
+/// position goes first against the box so far.
+struct Bounds {
+    min: Vec4,
+    max: Vec4,
+    empty: bool,
+}
+
+impl Bounds {
+    fn new() -> Self {
+        Bounds { min: Vec4::INFINITY, max: Vec4::NEG_INFINITY, empty: true }
+    }
+
+    fn add(&mut self, p: glam::Vec3) {
+        self.empty = false;
+        let p = p.extend(0.0);
+        self.min = p.min(self.min);
+        self.max = p.max(self.max);
+    }
+
+    /// None where nothing was added. The sign of a zero bound may differ from a fold in another
+    /// order; nothing the reference computes from the box tells them apart.
+    fn get(&self) -> Option<([f32; 3], [f32; 3])> {
+        if self.empty {
+            return None;
+        }
+        let (min, max) = (self.min.truncate().to_array(), self.max.truncate().to_array());
+        // Only a component that was NaN everywhere ends with its lower bound above its upper.
+        let fix = |a: f32, b: f32, v: f32| if a > b { f32::NAN } else { v };
+        Some((
+            [fix(min[0], max[0], min[0]), fix(min[1], max[1], min[1]), fix(min[2], max[2], min[2])],
+            [fix(min[0], max[0], max[0]), fix(min[1], max[1], max[1]), fix(min[2], max[2], max[2])],
+        ))
+    }
 }
 
 /// Scratch buffers reused by every group.
@@ -399,10 +445,15 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool, with_c
     // corner's angle cost as much as the rest of its corner on a real mesh.
     let mut angled = 0;
     let mut degenerate = Vec::new();
-    let mut names = names.then(|| legacy::Names::new(welded_count));
+    let mut bounds = Bounds::new();
     for local in 0..count {
         let t = listed.map_or(local, |l| l[local] as usize);
         let vertex = [mesh.indices[t * 3], mesh.indices[t * 3 + 1], mesh.indices[t * 3 + 2]];
+        if names {
+            for &v in &vertex {
+                bounds.add(mesh.positions[v as usize]);
+            }
+        }
         let mut welded =
             [weld.class[vertex[0] as usize], weld.class[vertex[1] as usize], weld.class[vertex[2] as usize]];
         if !weld.alone.is_empty() {
@@ -412,16 +463,8 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool, with_c
                 }
             }
         }
-        if let Some(names) = &mut names {
-            for k in 0..3 {
-                names.corner(local as u32, k, welded[k], mesh.positions[vertex[k] as usize].to_array());
-            }
-        }
         match triangle(mesh, vertex, welded, local as u32, with_corners) {
             Some((tri, corners)) => {
-                if let Some(names) = &mut names {
-                    names.healthy(welded);
-                }
                 if with_corners {
                     corner_data.extend(corners);
                     // The angles a block at a time while the block is still in cache.
@@ -437,6 +480,7 @@ fn prepare(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, names: bool, with_c
         }
     }
     acos::acos_each(&mut corner_data[angled..], |c| &mut c.angle);
+    let names = names.then(|| legacy::Names::new((&triangles, &packed, &degenerate), welded_count, bounds.get()));
     Prepared { triangles, degenerate, welded_count, welded: packed, corners: corner_data, names }
 }
 
@@ -467,11 +511,16 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
     }
 
     let mut out = CornerTangents::empty(count * 3);
+    // About one group per welded vertex: growing the table by doubling copied it a dozen times.
+    out.values.reserve(welded_count);
     let mut state: Vec<u8> = triangles
         .iter()
         .map(|t| if t.group_with_any { ANY } else { 0 } | if t.preserving { PRESERVING } else { 0 })
         .collect();
     let mut scratch = Scratch::default();
+    // Where no triangle was left out as degenerate, a triangle's place is its position among the
+    // given ones, and a corner's output slot needs no lookup.
+    let locals = (!degenerate.is_empty()).then_some(&triangles[..]);
     for first in 0..triangles.len() {
         for corner in 0..3 {
             if state[first] & (ANY | 1 << corner) != 0 {
@@ -512,7 +561,7 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
                 scratch.members.push((t * 3 + k) as u32);
                 push(&mut scratch.stack, t, k);
             }
-            average_group((&triangles, &state, &corners), preserving != 0, &mut scratch, &mut out);
+            average_group((locals, &state, &corners), preserving != 0, &mut scratch, &mut out);
         }
     }
 
@@ -541,14 +590,15 @@ pub(crate) fn corner_tangents(mesh: &Mesh, listed: Option<&[u32]>, weld: &Weld, 
 }
 
 /// The tangent of each member's corner of one group (corners as triangle × 3 + corner, with
-/// their [`Corner`]s), written to `out`.
+/// their [`Corner`]s), written to `out` at the slots of the triangles' places `locals` gives
+/// (none: their positions).
 ///
 /// A member's tangent averages (weighted by corner angle, in triangle order) the members whose
 /// projected tangent and bitangent both lie within the threshold of its own, which with the
 /// threshold MikkTSpace uses (cosines above −1) is all of them except exact opposites; members
 /// that group with any take everyone and are taken by everyone.
 fn average_group(
-    (triangles, state, corners): (&[Triangle], &[u8], &[Corner]),
+    (locals, state, corners): (Option<&[Triangle]>, &[u8], &[Corner]),
     preserving: bool,
     scratch: &mut Scratch,
     out: &mut CornerTangents,
@@ -556,7 +606,10 @@ fn average_group(
     let members = &mut scratch.members;
     members.sort_unstable();
     let any = |m: u32| state[m as usize / 3] & ANY != 0;
-    let slot = |m: u32| triangles[m as usize / 3].local as usize * 3 + m as usize % 3;
+    let slot = |m: u32| match locals {
+        Some(triangles) => triangles[m as usize / 3].local as usize * 3 + m as usize % 3,
+        None => m as usize,
+    };
     let joins = |a: u32, b: u32| {
         let (ca, cb) = (&corners[a as usize], &corners[b as usize]);
         any(a) || any(b) || a / 3 == b / 3 || (dot(ca.s, cb.s) > -1.0 && dot(ca.t, cb.t) > -1.0)

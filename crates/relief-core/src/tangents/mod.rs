@@ -388,7 +388,9 @@ fn split_vertices(mesh: &mut Mesh, corners: &CornerTangents) {
     // What MikkTSpace gave each vertex and copy before orthogonalising: the corners of one group
     // get bitwise the same value, so most corners are settled by one comparison.
     let mut raws = vec![Vec4::ZERO; original];
-    let mut claimed = vec![false; original];
+    // The entry each vertex took its first value from: a corner of the same entry has the same
+    // bits, so it is settled without reading either value.
+    let mut entry_of = vec![CornerTangents::NONE; original];
     // The copies made of each original vertex, oldest first, as lists threaded through
     // `next_copy` (one entry per copy): no allocation per vertex.
     let mut first_copy = vec![NONE; original];
@@ -400,14 +402,20 @@ fn split_vertices(mesh: &mut Mesh, corners: &CornerTangents) {
     let mut jobs: Vec<(u32, bool)> = Vec::new();
     for (corner, &entry) in corners.of_corner.iter().enumerate() {
         // A corner MikkTSpace left without a value takes whatever its vertex gets from the others.
-        let Some(&raw) = corners.values.get(entry as usize) else { continue };
-        let v = mesh.indices[corner] as usize;
-        if claimed[v] && raws[v] == raw {
+        if entry == CornerTangents::NONE {
             continue;
         }
-        let first = !std::mem::replace(&mut claimed[v], true);
+        let v = mesh.indices[corner] as usize;
+        if entry_of[v] == entry {
+            continue;
+        }
+        let raw = corners.values[entry as usize];
+        let first = entry_of[v] == CornerTangents::NONE;
         if first {
+            entry_of[v] = entry;
             raws[v] = raw;
+        } else if raws[v] == raw {
+            continue;
         }
         jobs.push((corner as u32, first));
     }
@@ -448,7 +456,7 @@ fn split_vertices(mesh: &mut Mesh, corners: &CornerTangents) {
         }
     }
     for (v, tangent) in tangents.iter_mut().enumerate().take(original) {
-        if !claimed[v] {
+        if entry_of[v] == CornerTangents::NONE {
             *tangent = orthonormal_fallback(mesh.normals[v]);
         }
     }

@@ -27,10 +27,6 @@ const P: [f64; 10] = [
     0.1666666666666218,
 ];
 
-/// How close, relative to the result, the approximation may come to a rounding midpoint before
-/// the library decides: 30 times the approximation's error bound.
-const MARGIN: f64 = 1.0 / (1u64 << 40) as f64;
-
 /// Cosines per block.
 pub(super) const BLOCK: usize = 64;
 
@@ -76,21 +72,15 @@ fn library(x: f32) -> f32 {
 }
 
 /// `y` (the approximation for `x`) rounded to `f32`, or the library's answer where that rounding
-/// is in doubt.
+/// is in doubt: where the 29 bits of `y` that `f32` drops lie within 2¹³ units of halfway (the
+/// margin, y × 2⁻⁴⁰, is at most that many units of y's last place), and for NaN. Integer tests
+/// only, so nothing here waits on a branch the processor cannot predict.
 fn settle(x: f32, y: f64) -> f32 {
-    let r = y as f32;
-    let bits = r.to_bits();
-    // r in (0, π]: its neighbours by bits. Zero, NaN and anything else go to the library.
-    if bits.wrapping_sub(1) < 0x7f7f_ffff {
-        let below = f64::from(f32::from_bits(bits - 1));
-        let above = f64::from(f32::from_bits(bits + 1));
-        let at = f64::from(r);
-        let margin = y * MARGIN;
-        if y - 0.5 * (below + at) > margin && 0.5 * (at + above) - y > margin {
-            return r;
-        }
-    }
-    library(x)
+    const DROPPED: u64 = (1 << 29) - 1;
+    const HALF: u64 = 1 << 28;
+    const NEAR: u64 = 1 << 13;
+    let low = y.to_bits() & DROPPED;
+    if low.wrapping_sub(HALF - NEAR) < 2 * NEAR || y.is_nan() { library(x) } else { y as f32 }
 }
 
 /// Replaces the cosine `value(item)` holds in each of `items` by exactly

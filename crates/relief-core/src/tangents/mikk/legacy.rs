@@ -87,58 +87,81 @@ fn order_cannot_matter(triangles: &[Triangle], edges: &[u32]) -> bool {
     distinct || (keys.len() <= 2 && keys.first() == keys.last())
 }
 
-/// Bounds on the reference's names, gathered while the triangles are prepared: a welded vertex's
-/// name is one of its corners' (triangle × 4 + corner), so it lies between its first and its last.
+/// Bounds on the reference's names: a welded vertex's name is one of its corners' (triangle × 4 +
+/// corner), so it lies between its first and its last.
 ///
 /// The largest lower name of any edge is at least `floor` (the largest over edges of their ends'
 /// lowest possible names), so the reference's last run can only hold edges whose ends can both be
-/// named `floor` or above. The corners' bounding box, which the reference's welding starts from,
-/// comes along: welded corners share their position, so each vertex's first corner is enough.
+/// named `floor` or above: ends with a corner named `floor` or later, which lie in the last few
+/// triangles as a rule.
 pub(super) struct Names {
     low: Vec<u32>,
-    high: Vec<u32>,
-    floor: u32,
+    late: Vec<bool>,
+    /// The welded ids marked in `late`, each once.
+    late_ids: Vec<u32>,
+    /// The corners' bounding box, which the reference's welding starts from.
     bounds: Option<([f32; 3], [f32; 3])>,
 }
 
 impl Names {
-    pub(super) fn new(welded_count: usize) -> Self {
-        Names { low: vec![u32::MAX; welded_count], high: vec![0; welded_count], floor: 0, bounds: None }
-    }
-
-    /// Corner `k` of triangle `local`, at `p`, welded to `welded`; every corner, in triangle order.
-    pub(super) fn corner(&mut self, local: u32, k: usize, welded: u32, p: [f32; 3]) {
-        let name = local * 4 + k as u32;
-        let w = welded as usize;
-        self.high[w] = name;
-        if self.low[w] == u32::MAX {
-            // Triangle order is name order: the first corner seen has the lowest name.
-            self.low[w] = name;
-            self.bounds = Some(match self.bounds {
-                None => (p, p),
-                Some((mut min, mut max)) => {
-                    for c in 0..3 {
-                        min[c] = min[c].min(p[c]);
-                        max[c] = max[c].max(p[c]);
-                    }
-                    (min, max)
+    /// The names of the healthy `triangles` (with their welded ids `welded`) and `degenerate`
+    /// ones, `welded_count` welded ids in all, whose corners lie within `bounds`. Both lists are in
+    /// triangle order.
+    pub(super) fn new(
+        (triangles, welded, degenerate): (&[Triangle], &[[u32; 3]], &[Degenerate]),
+        welded_count: usize,
+        bounds: Option<([f32; 3], [f32; 3])>,
+    ) -> Self {
+        let mut low = vec![u32::MAX; welded_count];
+        // The lowest name of each vertex, in any order: a minimum does not care.
+        let mut see = |local: u32, welded: [u32; 3]| {
+            for k in 0..3 {
+                let w = &mut low[welded[k] as usize];
+                *w = (*w).min(local * 4 + k as u32);
+            }
+        };
+        for (tri, &w) in triangles.iter().zip(welded) {
+            see(tri.local, w);
+        }
+        for tri in degenerate {
+            see(tri.local, tri.welded);
+        }
+        let mut floor = 0;
+        for w in welded {
+            for k in 0..3 {
+                floor = floor.max(low[w[k] as usize].min(low[w[(k + 1) % 3] as usize]));
+            }
+        }
+        // A vertex is late when any corner of it is named `floor` or later: one of the triangles
+        // from `floor / 4` on.
+        let mut late = vec![false; welded_count];
+        let mut late_ids = Vec::new();
+        let mut mark = |local: u32, welded: [u32; 3]| {
+            for k in 0..3 {
+                if local * 4 + k as u32 >= floor && !std::mem::replace(&mut late[welded[k] as usize], true) {
+                    late_ids.push(welded[k]);
                 }
-            });
+            }
+        };
+        let from = triangles.partition_point(|t| t.local < floor / 4);
+        for (tri, &w) in triangles[from..].iter().zip(&welded[from..]) {
+            mark(tri.local, w);
         }
-    }
-
-    /// A healthy triangle whose corners were just given to [`Names::corner`]: their lowest names
-    /// are final, since no later corner has a lower one.
-    pub(super) fn healthy(&mut self, welded: [u32; 3]) {
-        for k in 0..3 {
-            let lowest = self.low[welded[k] as usize].min(self.low[welded[(k + 1) % 3] as usize]);
-            self.floor = self.floor.max(lowest);
+        let from = degenerate.partition_point(|t| t.local < floor / 4);
+        for tri in &degenerate[from..] {
+            mark(tri.local, tri.welded);
         }
+        Names { low, late, late_ids, bounds }
     }
 
     /// Whether an edge ending at `welded` may belong to the reference's last run.
     pub(super) fn late(&self, welded: u32) -> bool {
-        self.high[welded as usize] >= self.floor
+        self.late[welded as usize]
+    }
+
+    /// The welded ids for which [`Names::late`] holds.
+    pub(super) fn late_ids(&self) -> &[u32] {
+        &self.late_ids
     }
 }
 
