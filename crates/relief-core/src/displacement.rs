@@ -12,8 +12,9 @@
 
 use std::collections::HashMap;
 
-use glam::{Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 
+use crate::camera::{Camera, Projection};
 use crate::mesh::{Mesh, MeshError};
 use crate::normals::smooth_normals;
 use crate::tangents::{TangentMethod, generate_tangents};
@@ -44,6 +45,9 @@ pub enum DisplacementError {
     /// The height scale is NaN or infinite.
     #[error("the displacement scale must be finite, not {0}")]
     Scale(f32),
+    /// The screen-space edge length to refine to is not a positive number.
+    #[error("the displacement edge length must be a positive number of pixels, not {0}")]
+    EdgePixels(f32),
     /// The mesh itself is malformed.
     #[error(transparent)]
     Mesh(#[from] MeshError),
@@ -71,13 +75,27 @@ fn check_size(triangles: usize, levels: u32) -> Result<(), DisplacementError> {
     Ok(())
 }
 
-fn subdivide_once(mesh: &Mesh) -> Mesh {
-    let mut out = mesh.clone();
-    let has = (!mesh.normals.is_empty(), !mesh.uvs.is_empty(), !mesh.tangents.is_empty());
-    let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
-    let mut midpoint = |out: &mut Mesh, a: u32, b: u32| -> u32 {
+/// The vertices added at edge midpoints during one refinement step, one per edge however many
+/// triangles share it, with every attribute interpolated.
+struct Midpoints {
+    made: HashMap<(u32, u32), u32>,
+    /// Normals, UVs, tangents.
+    has: (bool, bool, bool),
+}
+
+impl Midpoints {
+    fn new(mesh: &Mesh) -> Self {
+        Midpoints {
+            made: HashMap::new(),
+            has: (!mesh.normals.is_empty(), !mesh.uvs.is_empty(), !mesh.tangents.is_empty()),
+        }
+    }
+
+    /// The vertex halfway along the edge `a`–`b` of `out`, made on first use.
+    fn of(&mut self, out: &mut Mesh, a: u32, b: u32) -> u32 {
         let key = (a.min(b), a.max(b));
-        *midpoints.entry(key).or_insert_with(|| {
+        let has = self.has;
+        *self.made.entry(key).or_insert_with(|| {
             let (i, j) = (key.0 as usize, key.1 as usize);
             out.positions.push((out.positions[i] + out.positions[j]) * 0.5);
             if has.0 {
@@ -102,17 +120,157 @@ fn subdivide_once(mesh: &Mesh) -> Mesh {
             }
             (out.positions.len() - 1) as u32
         })
-    };
+    }
+}
+
+fn subdivide_once(mesh: &Mesh) -> Mesh {
+    let mut out = mesh.clone();
+    let mut midpoints = Midpoints::new(mesh);
     let mut indices = Vec::with_capacity(mesh.indices.len() * 4);
     for t in mesh.indices.chunks_exact(3) {
         let [a, b, c] = [t[0], t[1], t[2]];
-        let ab = midpoint(&mut out, a, b);
-        let bc = midpoint(&mut out, b, c);
-        let ca = midpoint(&mut out, c, a);
+        let ab = midpoints.of(&mut out, a, b);
+        let bc = midpoints.of(&mut out, b, c);
+        let ca = midpoints.of(&mut out, c, a);
         indices.extend_from_slice(&[a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca]);
     }
     out.indices = indices;
     out
+}
+
+/// How long an edge looks from a camera, for refinement by screen-space edge length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScreenMeasure {
+    world_from_local: Mat4,
+    eye: Vec3,
+    /// Pixels a unit of length covers at distance 1 (perspective) or anywhere (orthographic).
+    pixels_per_unit: f32,
+    perspective: bool,
+    near: f32,
+}
+
+impl ScreenMeasure {
+    /// Edges of a mesh placed by `world_from_local`, seen by `camera` on a target
+    /// `viewport_height` pixels high.
+    pub fn new(camera: &Camera, world_from_local: Mat4, viewport_height: f32) -> Self {
+        let (pixels_per_unit, perspective, near) = match camera.projection {
+            Projection::Perspective { fov_y, near, .. } => (viewport_height / (2.0 * (fov_y * 0.5).tan()), true, near),
+            Projection::Orthographic { height, near, .. } => (viewport_height / height, false, near),
+        };
+        ScreenMeasure { world_from_local, eye: camera.position, pixels_per_unit, perspective, near }
+    }
+
+    /// How many pixels the local-space edge `a`–`b` spans: its world length over its midpoint's
+    /// distance from the eye (no nearer than the near plane). The distance rather than the depth
+    /// along the view, and no frustum test, so an edge measures the same however the camera
+    /// turns and behind it; and the same from either end, so the two triangles of an edge always
+    /// agree on splitting it.
+    pub fn pixels(&self, a: Vec3, b: Vec3) -> f32 {
+        let (a, b) = (self.world_from_local.transform_point3(a), self.world_from_local.transform_point3(b));
+        let length = (a - b).length() * self.pixels_per_unit;
+        if self.perspective { length / ((a + b) * 0.5).distance(self.eye).max(self.near) } else { length }
+    }
+
+    /// The eye and scale it measures from, for deciding when a refinement is out of date.
+    pub fn viewpoint(&self) -> (Vec3, f32) {
+        (self.eye, self.pixels_per_unit)
+    }
+}
+
+/// Refines `mesh` where it looks coarse: in each of up to `max_levels` steps, every edge that
+/// `measure` finds longer than `edge_pixels` is split at its midpoint and each triangle is cut
+/// along its split edges (into two, three or four). The decision is the edge's alone, made from
+/// its two end positions in either order, so the triangles on both sides of an edge split it
+/// alike and the result is as watertight as the input. Triangles stop at `max_levels` splits
+/// ([`subdivide`]'s finest); the result is capped at [`MAX_TRIANGLES`] like it.
+pub fn subdivide_to_screen(
+    mesh: &Mesh,
+    max_levels: u32,
+    edge_pixels: f32,
+    measure: &ScreenMeasure,
+) -> Result<Mesh, DisplacementError> {
+    if !(edge_pixels.is_finite() && edge_pixels > 0.0) {
+        return Err(DisplacementError::EdgePixels(edge_pixels));
+    }
+    subdivide_where(mesh, max_levels, |a, b| measure.pixels(a, b) > edge_pixels)
+}
+
+/// [`subdivide_to_screen`] with any edge test `split(a, b)`, which must not depend on the order of
+/// its ends.
+pub fn subdivide_where(
+    mesh: &Mesh,
+    max_levels: u32,
+    split: impl Fn(Vec3, Vec3) -> bool,
+) -> Result<Mesh, DisplacementError> {
+    mesh.validate()?;
+    let mut out = mesh.clone();
+    for _ in 0..max_levels {
+        let Some(refined) = refine_once(&out, &split) else { break };
+        let triangles = refined.indices.len() / 3;
+        if triangles > MAX_TRIANGLES {
+            return Err(DisplacementError::TooManyTriangles {
+                triangles: mesh.indices.len() / 3,
+                levels: max_levels,
+                result: triangles,
+                limit: MAX_TRIANGLES,
+            });
+        }
+        out = refined;
+    }
+    Ok(out)
+}
+
+/// One step of [`subdivide_where`], or `None` where no edge splits.
+fn refine_once(mesh: &Mesh, split: &impl Fn(Vec3, Vec3) -> bool) -> Option<Mesh> {
+    let mut out = mesh.clone();
+    let mut midpoints = Midpoints::new(mesh);
+    let mut indices = Vec::with_capacity(mesh.indices.len() * 2);
+    let mut any = false;
+    for t in mesh.indices.chunks_exact(3) {
+        let v = [t[0], t[1], t[2]];
+        let cut = [0, 1, 2].map(|k| {
+            // By index order too, so an edge both triangles share asks the same question.
+            let (a, b) = (v[k].min(v[(k + 1) % 3]), v[k].max(v[(k + 1) % 3]));
+            a != b && split(mesh.positions[a as usize], mesh.positions[b as usize])
+        });
+        let at = |k: usize| v[k % 3];
+        match cut {
+            [false, false, false] => indices.extend_from_slice(&v),
+            [true, true, true] => {
+                let (ab, bc, ca) = (
+                    midpoints.of(&mut out, v[0], v[1]),
+                    midpoints.of(&mut out, v[1], v[2]),
+                    midpoints.of(&mut out, v[2], v[0]),
+                );
+                indices.extend_from_slice(&[v[0], ab, ca, ab, v[1], bc, ca, bc, v[2], ab, bc, ca]);
+            }
+            _ if cut.iter().filter(|&&c| c).count() == 1 => {
+                // Edge k from corner k to k + 1: its midpoint joins the opposite corner.
+                let k = cut.iter().position(|&c| c).unwrap_or(0);
+                let m = midpoints.of(&mut out, at(k), at(k + 1));
+                indices.extend_from_slice(&[at(k), m, at(k + 2), m, at(k + 1), at(k + 2)]);
+            }
+            _ => {
+                // Edges k and k + 1 split, k + 2 not: the corner between them is cut off and the
+                // rest, a quad, takes its shorter diagonal.
+                let k = (0..3).find(|&k| cut[k] && cut[(k + 1) % 3]).unwrap_or(0);
+                let m0 = midpoints.of(&mut out, at(k), at(k + 1));
+                let m1 = midpoints.of(&mut out, at(k + 1), at(k + 2));
+                indices.extend_from_slice(&[m0, at(k + 1), m1]);
+                let p = |i: u32| out.positions[i as usize];
+                if p(at(k)).distance_squared(p(m1)) <= p(m0).distance_squared(p(at(k + 2))) {
+                    indices.extend_from_slice(&[at(k), m0, m1, at(k), m1, at(k + 2)]);
+                } else {
+                    indices.extend_from_slice(&[m0, m1, at(k + 2), m0, at(k + 2), at(k)]);
+                }
+            }
+        }
+        any |= cut.contains(&true);
+    }
+    any.then(|| {
+        out.indices = indices;
+        out
+    })
 }
 
 /// Moves every vertex along its normal by `(height(uv) − 1) · scale` and gives the mesh the
@@ -213,6 +371,19 @@ pub fn displaced_mesh(
     displace(&refined, scale, |uv| sample_height(texture, uv_of(uv)))
 }
 
+/// [`displaced_mesh`] refined by [`subdivide_to_screen`] instead: up to `levels` times, where
+/// edges look longer than `edge_pixels` from `measure`'s camera.
+pub fn displaced_mesh_to_screen(
+    mesh: &Mesh,
+    texture: &Texture,
+    uv_of: impl Fn(Vec2) -> Vec2,
+    scale: f32,
+    (levels, edge_pixels, measure): (u32, f32, &ScreenMeasure),
+) -> Result<Mesh, DisplacementError> {
+    let refined = subdivide_to_screen(mesh, levels, edge_pixels, measure)?;
+    displace(&refined, scale, |uv| sample_height(texture, uv_of(uv)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -306,6 +477,99 @@ mod tests {
         assert!((sample_height(&texture, Vec2::new(0.0, 0.5)) - 0.5).abs() < 1e-6);
         let clamped = Texture { wrap_u: Wrap::ClampToEdge, ..texture.clone() };
         assert_eq!(sample_height(&clamped, Vec2::new(0.0, 0.5)), 0.0);
+    }
+
+    fn camera_at(position: Vec3) -> Camera {
+        Camera { position, target: Vec3::ZERO, ..Camera::default() }
+    }
+
+    /// Every edge of `mesh` by its ends' positions (bits, either order) with how many triangles
+    /// have it: on a closed surface without cracks or T-junctions, exactly two.
+    fn edge_counts(mesh: &Mesh) -> HashMap<[[u32; 3]; 2], usize> {
+        let mut counts = HashMap::new();
+        for t in mesh.indices.chunks_exact(3) {
+            for k in 0..3 {
+                let [a, b] = [t[k], t[(k + 1) % 3]].map(|i| mesh.positions[i as usize].to_array().map(f32::to_bits));
+                *counts.entry([a.min(b), a.max(b)]).or_insert(0) += 1;
+            }
+        }
+        counts
+    }
+
+    #[test]
+    fn the_screen_measure_is_the_projected_length() {
+        let perspective = Camera {
+            projection: Projection::Perspective { fov_y: 90f32.to_radians(), near: 0.1, far: 100.0 },
+            ..camera_at(Vec3::new(0.0, 0.0, 10.0))
+        };
+        // 1000 px over 2·tan 45° = 2 units at distance 1: 500 px a unit there, 50 at distance 10.
+        let measure = ScreenMeasure::new(&perspective, Mat4::IDENTITY, 1000.0);
+        let px = measure.pixels(Vec3::new(-0.5, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0));
+        assert!((px - 50.0).abs() < 1e-3, "{px}");
+        // The object's transform counts: scaled by 2, the same edge is twice as long.
+        let scaled = ScreenMeasure::new(&perspective, Mat4::from_scale(Vec3::splat(2.0)), 1000.0);
+        assert!((scaled.pixels(Vec3::new(-0.5, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0)) - 100.0).abs() < 1e-3);
+        // An edge at the eye is measured at the near plane, not divided by zero.
+        assert!((measure.pixels(Vec3::new(0.0, 0.0, 9.95), Vec3::new(0.0, 0.0, 10.05)) - 500.0).abs() < 0.1);
+        let orthographic = Camera {
+            projection: Projection::Orthographic { height: 4.0, near: 0.1, far: 100.0 },
+            ..camera_at(Vec3::new(0.0, 0.0, 50.0))
+        };
+        let flat = ScreenMeasure::new(&orthographic, Mat4::IDENTITY, 800.0);
+        assert!((flat.pixels(Vec3::ZERO, Vec3::X) - 200.0).abs() < 1e-3, "200 px a unit at any distance");
+    }
+
+    #[test]
+    fn screen_refinement_is_finer_near_the_camera_and_leaves_no_cracks() {
+        let cube = primitives::cube(2.0);
+        let eye = Vec3::new(1.6, 1.4, 1.8);
+        let measure = ScreenMeasure::new(&camera_at(eye), Mat4::IDENTITY, 1080.0);
+        let edge_pixels = 40.0;
+        let refined = subdivide_to_screen(&cube, 12, edge_pixels, &measure).unwrap();
+        assert_eq!(refined.validate(), Ok(()));
+        let triangles = refined.indices.len() / 3;
+        // It stopped because nothing was left to split, long before the 12th level.
+        assert!(triangles > 12 * 16 && triangles < 12 * 4usize.pow(6), "{triangles} triangles");
+        // The cube's faces meet at duplicated vertices; every edge, there too, still has both
+        // of its triangles: no crack and no T-junction.
+        let counts = edge_counts(&refined);
+        let open = counts.values().filter(|&&c| c != 2).count();
+        assert_eq!(open, 0, "edges without exactly two triangles");
+        let mut near_longest = 0.0f32;
+        let mut far_shortest = f32::MAX;
+        for t in refined.indices.chunks_exact(3) {
+            for k in 0..3 {
+                let (a, b) = (refined.positions[t[k] as usize], refined.positions[t[(k + 1) % 3] as usize]);
+                let px = measure.pixels(a, b);
+                assert!(px <= edge_pixels, "an edge of {px} px was left");
+                let middle = (a + b) * 0.5;
+                if middle.distance(eye) < 1.0 {
+                    near_longest = near_longest.max(a.distance(b));
+                } else if middle.distance(eye) > 4.0 {
+                    far_shortest = far_shortest.min(a.distance(b));
+                }
+            }
+        }
+        assert!(near_longest < far_shortest, "near edges {near_longest} vs far {far_shortest}");
+    }
+
+    #[test]
+    fn screen_refinement_spans_no_change_to_the_uniform_levels() {
+        let quad = primitives::quad(2.0, 1.0);
+        let far = ScreenMeasure::new(&camera_at(Vec3::new(0.0, 0.0, 1000.0)), Mat4::IDENTITY, 1080.0);
+        let unchanged = subdivide_to_screen(&quad, 5, 8.0, &far).unwrap();
+        assert_eq!((unchanged.positions, unchanged.indices), (quad.positions.clone(), quad.indices.clone()));
+        // With every edge too long, each step splits everything: exactly the uniform refinement.
+        let near = ScreenMeasure::new(&camera_at(Vec3::new(0.0, 0.0, 1.0)), Mat4::IDENTITY, 1080.0);
+        let all = subdivide_to_screen(&quad, 3, 1e-3, &near).unwrap();
+        let uniform = subdivide(&quad, 3).unwrap();
+        assert_eq!((all.positions, all.indices), (uniform.positions, uniform.indices));
+        for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            assert!(matches!(subdivide_to_screen(&quad, 3, bad, &near), Err(DisplacementError::EdgePixels(_))));
+        }
+        // The cap holds however the refinement goes.
+        let err = subdivide_to_screen(&primitives::cube(1.0), 13, 1e-3, &near).unwrap_err();
+        assert!(matches!(err, DisplacementError::TooManyTriangles { .. }), "{err:?}");
     }
 
     #[test]

@@ -37,9 +37,10 @@ pub enum SurfaceDetail {
     ParallaxOcclusion,
     /// The same march refined by bisection (relief mapping, Policarpo et al. 2005).
     Relief,
-    /// Real geometry: the mesh refined `displacement_levels` times and its vertices moved by
-    /// `(h − 1) · height_scale` along their normals ([`crate::displacement`]), once, when first
-    /// drawn; every pass draws the moved mesh, and no per-pixel work is done.
+    /// Real geometry: the mesh refined `displacement_levels` times (or, with
+    /// `displacement_edge_pixels`, as far as the camera needs) and its vertices moved by
+    /// `(h − 1) · height_scale` along their normals ([`crate::displacement`]), when first drawn;
+    /// every pass draws the moved mesh, and no per-pixel work is done.
     Displacement,
 }
 
@@ -208,6 +209,14 @@ pub struct Material {
     /// moving its vertices (0 moves the mesh's own vertices only). The moved mesh is capped at
     /// [`crate::displacement::MAX_TRIANGLES`].
     pub displacement_levels: u32,
+    /// Above 0, [`SurfaceDetail::Displacement`] refines by screen-space edge length instead of
+    /// everywhere alike: up to `displacement_levels` times, only where the mesh's edges look
+    /// longer than this many pixels from the frame's camera, so near parts get the detail and far
+    /// and grazing parts keep their triangles
+    /// ([`crate::displacement::subdivide_to_screen`]). The renderer refines again when the camera
+    /// has moved by a tenth of its distance to the object. 0 (the default): uniform refinement;
+    /// anything else must be a positive number of pixels, or the frame is an error.
+    pub displacement_edge_pixels: f32,
     /// The reflection model, unless the frame overrides it.
     pub shading: ShadingModel,
     /// WGSL defining `fn custom_shade(color: vec4<f32>, c: CustomInput) -> vec4<f32>`, applied to the
@@ -271,6 +280,7 @@ impl Default for Material {
             parallax_shadows: false,
             parallax_depth_offset: false,
             displacement_levels: 4,
+            displacement_edge_pixels: 0.0,
             shading: ShadingModel::BlinnPhong,
             custom_shader: None,
             metallic: 0.0,

@@ -8,6 +8,7 @@
 mod common;
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
+use relief_core::displacement::{ScreenMeasure, subdivide_to_screen};
 use relief_core::heightmap::{self, HeightField, NormalFilter};
 use relief_core::scene::{Object, Scene};
 use relief_core::shading::sample_bilinear;
@@ -438,6 +439,46 @@ fn displacement_as_a_material_matches_the_relief_built_as_geometry() {
             }
             assert!(mean <= 1.5 && flip <= 0.05, "{backend:?} {pipeline:?} {path:?}: mean {mean}, FLIP {flip}");
             assert!(flat_mean > 4.0 * mean.max(0.5), "{backend:?} {pipeline:?}: flat is only {flat_mean} off");
+        }
+    }
+}
+
+/// Refined by screen-space edge length, the same relief still matches the grid, from fewer
+/// triangles than the uniform refinement of the same finest level.
+#[test]
+fn displacement_refined_for_the_camera_matches_the_relief_with_fewer_triangles() {
+    let depth = 0.3;
+    let heights = height_texture(&relief());
+    let (levels, edge_pixels) = (7, 3.0);
+    let material = Material {
+        height_texture: Some(0),
+        height_scale: depth,
+        surface_detail: SurfaceDetail::Displacement,
+        displacement_levels: levels,
+        displacement_edge_pixels: edge_pixels,
+        ..Material::default()
+    };
+    let scene = quad_scene(material, vec![heights.clone()], oblique_camera());
+    let measure = ScreenMeasure::new(&scene.camera, Mat4::IDENTITY, SIZE as f32);
+    let refined = subdivide_to_screen(&scene.meshes[0], levels, edge_pixels, &measure).unwrap();
+    let (adaptive, uniform) = (refined.indices.len() / 3, 2 * 4usize.pow(levels));
+    eprintln!("refined for the camera: {adaptive} triangles; uniformly to the same level: {uniform}");
+    assert!(adaptive * 2 < uniform, "{adaptive} triangles against {uniform}");
+    let mut reference = quad_scene(Material::default(), vec![heights.clone()], oblique_camera());
+    reference.meshes = vec![displaced_grid(&heights, depth, 64).into()];
+    for (backend, ctx) in common::contexts() {
+        for (pipeline, path) in FRAMES {
+            let truth = render(&ctx, &reference, pipeline, path);
+            let image = render(&ctx, &scene, pipeline, path);
+            let (mean, _) = difference(&truth, &image, 0);
+            let flip = mean_flip(&truth, &image);
+            eprintln!(
+                "{backend:?} {pipeline:?} {path:?}: refined for the camera against the grid: mean {mean:.2} FLIP {flip:.4}"
+            );
+            if mean > 1.5 || flip > 0.05 {
+                save_on_failure(&format!("displacement-screen-{backend:?}-{pipeline:?}"), &[&truth, &image]);
+            }
+            assert!(mean <= 1.5 && flip <= 0.05, "{backend:?} {pipeline:?} {path:?}: mean {mean}, FLIP {flip}");
         }
     }
 }

@@ -35,6 +35,7 @@ pub(crate) const MATERIAL_FIELDS: &[&str] = &[
     "height_texture",
     "height_scale",
     "displacement_levels",
+    "displacement_edge_pixels",
     "surface_detail",
     "parallax_shadows",
     "parallax_depth_offset",
@@ -135,6 +136,15 @@ pub(crate) fn set_material_field(
             }
             m.displacement_levels = levels as u32;
         }
+        "displacement_edge_pixels" => {
+            let pixels = number(value, field)?;
+            if pixels < 0.0 {
+                return Err(format!(
+                    "`displacement_edge_pixels` is a number of pixels, 0 or more (0 refines uniformly), not {pixels}"
+                ));
+            }
+            m.displacement_edge_pixels = pixels;
+        }
         "surface_detail" => {
             let names = SurfaceDetail::ALL.map(|(name, _)| name);
             m.surface_detail = SurfaceDetail::parse(word(value, field, &names)?).unwrap_or_default();
@@ -195,6 +205,7 @@ fn get_material_field(lua: &Lua, m: &Material, field: &str) -> mlua::Result<LuaV
         "normal_two_channel" => Ok(LuaValue::Boolean(m.normal_two_channel)),
         "height_scale" => Ok(LuaValue::Number(m.height_scale as f64)),
         "displacement_levels" => Ok(LuaValue::Number(f64::from(m.displacement_levels))),
+        "displacement_edge_pixels" => Ok(LuaValue::Number(f64::from(m.displacement_edge_pixels))),
         "surface_detail" => s(m.surface_detail.name()),
         "parallax_shadows" => Ok(LuaValue::Boolean(m.parallax_shadows)),
         "parallax_depth_offset" => Ok(LuaValue::Boolean(m.parallax_depth_offset)),

@@ -47,7 +47,7 @@ fn height_fields_are_set_and_read_and_bad_values_name_the_choices() {
 }
 
 #[test]
-fn displacement_and_its_level_are_set_and_read_and_bad_levels_refused() {
+fn displacement_its_level_and_edge_length_are_set_and_read_and_bad_values_refused() {
     let (world, script) = run(
         "material-displacement",
         r#"
@@ -55,6 +55,9 @@ fn displacement_and_its_level_are_set_and_read_and_bad_levels_refused() {
         assert(m.displacement_levels == 4, "the default level")
         m.displacement_levels = 2
         assert(m.surface_detail == "displacement" and m.displacement_levels == 2)
+        assert(m.displacement_edge_pixels == 0, "uniform by default")
+        m.displacement_edge_pixels = 6
+        assert(m.displacement_edge_pixels == 6)
         relief.model{ mesh = relief.mesh.quad(1, 1), material = m }
         "#,
     );
@@ -62,6 +65,9 @@ fn displacement_and_its_level_are_set_and_read_and_bad_levels_refused() {
     let scene = world.snapshot();
     let m = &scene.materials[scene.objects[0].material];
     assert_eq!((m.surface_detail, m.displacement_levels), (SurfaceDetail::Displacement, 2));
+    assert_eq!(m.displacement_edge_pixels, 6.0);
+    let (_, text) = failure("bad-edge", "relief.material{ displacement_edge_pixels = -1 }\n");
+    assert!(text.contains("scene.lua:1:") && text.contains("0 or more (0 refines uniformly), not -1"), "{text}");
     for bad in ["2.5", "9", "-1"] {
         let (_, text) = failure("bad-level", &format!("relief.material{{ displacement_levels = {bad} }}\n"));
         assert!(text.contains("scene.lua:1:") && text.contains("whole number from 0 to 8"), "{bad}: {text}");

@@ -3,22 +3,35 @@
 //! ([`relief_core::displacement`]). The copy is made once per mesh, height texture, scale, level
 //! and UV transform, and kept while some object draws it. Because it is an ordinary mesh in the
 //! frame's scene, every pass that draws geometry draws the moved surface.
+//!
+//! A material with `displacement_edge_pixels` is refined for the camera instead (finer where the
+//! mesh looks coarse), so its copy belongs to one object (by its place in the scene) and is made
+//! again when the camera, seen from the object, has moved by more than [`REFINE_AFTER`] of its
+//! distance to the object, or the view's scale has changed by as much: refining every frame would
+//! cost a frame's time on the CPU, and a tenth of the distance changes how long an edge looks by
+//! about a tenth. Seen from the object, so an object that moves or turns is refined again too.
 
 use std::borrow::Cow;
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
-use relief_core::displacement::displaced_mesh;
+use glam::{Mat4, Vec3};
+use relief_core::displacement::{ScreenMeasure, displaced_mesh, displaced_mesh_to_screen};
 use relief_core::scene::Scene;
 use relief_core::{Material, Mesh, SurfaceDetail};
 
 use super::RenderError;
 
-/// What a displaced mesh is made from: the source mesh and height texture (by address: an asset
-/// that is replaced is a new `Arc`), the scale's bits, the level and the UV transform's bits.
-type Key = (usize, usize, u32, u32, [u32; 6]);
+/// How far the camera may move, as a share of its distance to an object refined for it, and how
+/// much the view's scale may change, before the object is refined again.
+pub(super) const REFINE_AFTER: f32 = 0.1;
 
-fn key(mesh: &Arc<Mesh>, texture: &Arc<relief_core::texture::Texture>, m: &Material) -> Key {
+/// What a displaced mesh is made from: the source mesh and height texture (by address: an asset
+/// that is replaced is a new `Arc`), the scale's bits, the level and the UV transform's bits;
+/// refined for the camera, also the edge length's bits and the object's index.
+type Key = (usize, usize, u32, u32, [u32; 6], Option<(u32, usize)>);
+
+fn key(mesh: &Arc<Mesh>, texture: &Arc<relief_core::texture::Texture>, m: &Material, object: usize) -> Key {
     let uv = m.height_uv;
     (
         Arc::as_ptr(mesh) as usize,
@@ -26,6 +39,7 @@ fn key(mesh: &Arc<Mesh>, texture: &Arc<relief_core::texture::Texture>, m: &Mater
         m.height_scale.to_bits(),
         m.displacement_levels,
         [uv.offset.x, uv.offset.y, uv.rotation, uv.scale.x, uv.scale.y, uv.set as f32].map(f32::to_bits),
+        (m.displacement_edge_pixels != 0.0).then_some((m.displacement_edge_pixels.to_bits(), object)),
     )
 }
 
@@ -35,6 +49,40 @@ fn key(mesh: &Arc<Mesh>, texture: &Arc<relief_core::texture::Texture>, m: &Mater
 struct Entry {
     displaced: Arc<Mesh>,
     _sources: (Arc<Mesh>, Arc<relief_core::texture::Texture>),
+    /// Refined for the camera: what it was refined from.
+    viewpoint: Option<Viewpoint>,
+}
+
+/// The camera as an object refined for it saw it.
+#[derive(Clone, Copy, Debug)]
+struct Viewpoint {
+    /// The eye in the object's local space.
+    eye: Vec3,
+    /// Pixels a local unit covers at distance 1 (perspective) or anywhere (orthographic), roughly.
+    scale: f32,
+    /// The centre of the mesh's bounding box, local space.
+    centre: Vec3,
+}
+
+impl Viewpoint {
+    fn new(mesh: &Mesh, world_from_local: &Mat4, measure: &ScreenMeasure) -> Self {
+        let (eye, scale) = measure.viewpoint();
+        let (lo, hi) = mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        let axis = |a: glam::Vec4| a.truncate().length();
+        let object_scale =
+            axis(world_from_local.x_axis).max(axis(world_from_local.y_axis)).max(axis(world_from_local.z_axis));
+        Viewpoint {
+            eye: world_from_local.inverse().transform_point3(eye),
+            scale: scale * object_scale,
+            centre: if lo.x <= hi.x { (lo + hi) * 0.5 } else { Vec3::ZERO },
+        }
+    }
+
+    /// Whether a mesh refined from `self` still fits the view from `now`.
+    fn still_fits(&self, now: &Viewpoint) -> bool {
+        now.eye.distance(self.eye) <= REFINE_AFTER * self.eye.distance(self.centre)
+            && (now.scale / self.scale - 1.0).abs() <= REFINE_AFTER
+    }
 }
 
 /// The displaced meshes of the frames so far.
@@ -44,9 +92,10 @@ pub(super) struct DisplacedMeshes {
 }
 
 impl DisplacedMeshes {
-    /// `scene` as drawn: unchanged when no object displaces, otherwise a copy whose displacing
-    /// objects point at displaced meshes appended after the scene's own.
-    pub(super) fn apply<'a>(&mut self, scene: &'a Scene) -> Result<Cow<'a, Scene>, RenderError> {
+    /// `scene` as drawn on a target `viewport_height` pixels high: unchanged when no object
+    /// displaces, otherwise a copy whose displacing objects point at displaced meshes appended
+    /// after the scene's own.
+    pub(super) fn apply<'a>(&mut self, scene: &'a Scene, viewport_height: u32) -> Result<Cow<'a, Scene>, RenderError> {
         let displaces = |material: usize| {
             scene.materials.get(material).is_some_and(|m| m.effective_surface_detail() == SurfaceDetail::Displacement)
         };
@@ -57,7 +106,7 @@ impl DisplacedMeshes {
         let mut out = scene.clone();
         let mut appended: HashMap<Key, usize> = HashMap::new();
         let mut used = HashSet::new();
-        for object in &mut out.objects {
+        for (index, object) in out.objects.iter_mut().enumerate() {
             if !displaces(object.material) {
                 continue;
             }
@@ -68,22 +117,40 @@ impl DisplacedMeshes {
             else {
                 continue;
             };
-            let key = key(mesh, texture, m);
+            let key = key(mesh, texture, m, index);
             used.insert(key);
             if let Some(&index) = appended.get(&key) {
                 object.mesh = index;
                 continue;
             }
+            let adaptive = (m.displacement_edge_pixels != 0.0).then(|| {
+                let measure = ScreenMeasure::new(&scene.camera, object.world_from_local, viewport_height as f32);
+                (measure, Viewpoint::new(mesh, &object.world_from_local, &measure))
+            });
+            let fits = |entry: &Entry| match (&entry.viewpoint, &adaptive) {
+                (Some(then), Some((_, now))) => then.still_fits(now),
+                _ => true,
+            };
             let moved = match self.cache.get(&key) {
-                Some(entry) => entry.displaced.clone(),
-                None => {
+                Some(entry) if fits(entry) => entry.displaced.clone(),
+                _ => {
                     let uv = m.height_uv;
-                    let moved =
-                        displaced_mesh(mesh, texture, |p| uv.apply(p), m.height_scale, m.displacement_levels).map_err(
-                            |e| RenderError::Displacement { material: object.material, message: e.to_string() },
-                        )?;
+                    let (scale, levels) = (m.height_scale, m.displacement_levels);
+                    let moved = match &adaptive {
+                        None => displaced_mesh(mesh, texture, |p| uv.apply(p), scale, levels),
+                        Some((measure, _)) => displaced_mesh_to_screen(
+                            mesh,
+                            texture,
+                            |p| uv.apply(p),
+                            scale,
+                            (levels, m.displacement_edge_pixels, measure),
+                        ),
+                    }
+                    .map_err(|e| RenderError::Displacement { material: object.material, message: e.to_string() })?;
                     let moved = Arc::new(moved);
-                    let entry = Entry { displaced: moved.clone(), _sources: (mesh.clone(), texture.clone()) };
+                    let viewpoint = adaptive.map(|(_, viewpoint)| viewpoint);
+                    let entry =
+                        Entry { displaced: moved.clone(), _sources: (mesh.clone(), texture.clone()), viewpoint };
                     self.cache.insert(key, entry);
                     moved
                 }
@@ -128,22 +195,60 @@ mod tests {
     #[test]
     fn displaced_meshes_are_made_once_shared_and_remade_when_their_source_changes() {
         let mut displaced = DisplacedMeshes::default();
-        assert!(matches!(displaced.apply(&scene(SurfaceDetail::Bump)), Ok(Cow::Borrowed(_))), "nothing displaces");
+        assert!(matches!(displaced.apply(&scene(SurfaceDetail::Bump), 600), Ok(Cow::Borrowed(_))), "nothing displaces");
 
         let original = scene(SurfaceDetail::Displacement);
-        let first = displaced.apply(&original).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        let first = displaced.apply(&original, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
         // Both objects share one appended mesh: 2 triangles split once into 8.
         assert_eq!(first.meshes.len(), 2);
         assert_eq!((first.objects[0].mesh, first.objects[1].mesh), (1, 1));
         assert_eq!(first.meshes[1].indices.len() / 3, 8);
-        let again = displaced.apply(&original).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        let again = displaced.apply(&original, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
         assert!(Arc::ptr_eq(&first.meshes[1], &again.meshes[1]), "the next frame reuses it");
 
         // A replaced source (a reload makes a new Arc) makes a new displaced mesh.
         let mut reloaded = original.clone();
         reloaded.meshes[0] = Arc::new(primitives::quad(2.0, 2.0));
-        let remade = displaced.apply(&reloaded).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        let remade = displaced.apply(&reloaded, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
         assert!(!Arc::ptr_eq(&first.meshes[1], &remade.meshes[1]));
         assert_eq!(displaced.cache.len(), 1, "entries no object draws are dropped");
+    }
+
+    #[test]
+    fn meshes_refined_for_the_camera_are_kept_for_small_moves_and_remade_for_large_ones() {
+        let mut adaptive = scene(SurfaceDetail::Displacement);
+        adaptive.materials[0].displacement_levels = 6;
+        adaptive.materials[0].displacement_edge_pixels = 20.0;
+        // The quad at x = 0 seen from close by, the one at x = 1 from a little further.
+        adaptive.camera.position = glam::Vec3::new(0.0, 0.0, 1.5);
+        let mut displaced = DisplacedMeshes::default();
+        let first = displaced.apply(&adaptive, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert_eq!(first.meshes.len(), 3, "one refinement per object");
+        let triangles = |scene: &Scene, object: usize| scene.meshes[scene.objects[object].mesh].indices.len() / 3;
+        let (near, far) = (triangles(&first, 0), triangles(&first, 1));
+        assert!(near > far && far > 2, "{near} and {far} triangles");
+        assert!(near < 2 * 4usize.pow(6), "refined only where needed: {near}");
+
+        // 5 % of the way closer: kept.
+        adaptive.camera.position.z = 1.425;
+        let kept = displaced.apply(&adaptive, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert!(Arc::ptr_eq(&first.meshes[2], &kept.meshes[2]));
+        // Twice as far: refined again, coarser.
+        adaptive.camera.position.z = 3.0;
+        let remade = displaced.apply(&adaptive, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert!(!Arc::ptr_eq(&first.meshes[2], &remade.meshes[2]));
+        assert!(triangles(&remade, 0) < near);
+        // A target twice as high makes every edge twice as long on screen: refined again, finer.
+        let taller = displaced.apply(&adaptive, 1200).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert!(triangles(&taller, 0) > triangles(&remade, 0));
+        // The object moved instead of the camera counts the same.
+        adaptive.objects[0].world_from_local = Mat4::from_translation(glam::Vec3::new(0.0, 0.0, 2.0));
+        let moved = displaced.apply(&adaptive, 1200).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert!(triangles(&moved, 0) > triangles(&taller, 0), "nearer now");
+        assert!(Arc::ptr_eq(&taller.meshes[2], &moved.meshes[2]), "the other object is kept");
+
+        adaptive.materials[0].displacement_edge_pixels = f32::NAN;
+        let Err(err) = displaced.apply(&adaptive, 600) else { panic!("a NaN edge length was accepted") };
+        assert!(err.to_string().contains("edge length"), "{err}");
     }
 }

@@ -237,7 +237,7 @@ impl Renderer {
             return Err(RenderError::DeferredMsaa);
         }
         // Objects whose material displaces are drawn with their moved meshes, in every pass.
-        let scene = self.displaced.apply(scene)?;
+        let scene = self.displaced.apply(scene, target.size().1)?;
         let scene = scene.as_ref();
         // Anything wgpu refuses while the frame is built is this frame's error, not a panic.
         let submitted = ctx.scoped("the frame", || self.draw(ctx, gpu, scene, target, options))??;
