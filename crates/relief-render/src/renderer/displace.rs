@@ -1,8 +1,8 @@
 //! Displacement mapping at draw time: an object whose material says
 //! [`SurfaceDetail::Displacement`] is drawn with a refined, displaced copy of its mesh
 //! ([`relief_core::displacement`]). The copy is made once per mesh, height texture, scale, level
-//! and UV transform, and kept while some object draws it. Because it is an ordinary mesh in the
-//! frame's scene, every pass that draws geometry draws the moved surface.
+//! and UV transform, and kept while objects draw it (and [`KEEP_FRAMES`] after). Because it is an
+//! ordinary mesh in the frame's scene, every pass that draws geometry draws the moved surface.
 //!
 //! A material with `displacement_edge_pixels` is refined for the camera instead (finer where the
 //! mesh looks coarse), so its copy belongs to one object (by its place in the scene) and is made
@@ -12,7 +12,7 @@
 //! about a tenth. Seen from the object, so an object that moves or turns is refined again too.
 
 use std::borrow::Cow;
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
@@ -85,10 +85,17 @@ impl Viewpoint {
     }
 }
 
+/// Frames a displaced mesh is kept after the last frame that drew it. Not one: a renderer that
+/// draws several scenes in turn (views of one world, the bench's round-robin) would make every
+/// mesh again each time its scene came round, which costs more than the frame.
+pub(super) const KEEP_FRAMES: u64 = 120;
+
 /// The displaced meshes of the frames so far.
 #[derive(Debug, Default)]
 pub(super) struct DisplacedMeshes {
-    cache: HashMap<Key, Entry>,
+    /// Each with the frame that last drew it.
+    cache: HashMap<Key, (Entry, u64)>,
+    frame: u64,
 }
 
 impl DisplacedMeshes {
@@ -99,13 +106,14 @@ impl DisplacedMeshes {
         let displaces = |material: usize| {
             scene.materials.get(material).is_some_and(|m| m.effective_surface_detail() == SurfaceDetail::Displacement)
         };
+        self.frame += 1;
+        let frame = self.frame;
+        self.cache.retain(|_, (_, last)| frame - *last <= KEEP_FRAMES);
         if !scene.objects.iter().any(|o| displaces(o.material)) {
-            self.cache.clear();
             return Ok(Cow::Borrowed(scene));
         }
         let mut out = scene.clone();
         let mut appended: HashMap<Key, usize> = HashMap::new();
-        let mut used = HashSet::new();
         for (index, object) in out.objects.iter_mut().enumerate() {
             if !displaces(object.material) {
                 continue;
@@ -118,7 +126,6 @@ impl DisplacedMeshes {
                 continue;
             };
             let key = key(mesh, texture, m, index);
-            used.insert(key);
             if let Some(&index) = appended.get(&key) {
                 object.mesh = index;
                 continue;
@@ -131,8 +138,11 @@ impl DisplacedMeshes {
                 (Some(then), Some((_, now))) => then.still_fits(now),
                 _ => true,
             };
-            let moved = match self.cache.get(&key) {
-                Some(entry) if fits(entry) => entry.displaced.clone(),
+            let moved = match self.cache.get_mut(&key) {
+                Some((entry, last)) if fits(entry) => {
+                    *last = frame;
+                    entry.displaced.clone()
+                }
                 _ => {
                     let uv = m.height_uv;
                     let (scale, levels) = (m.height_scale, m.displacement_levels);
@@ -151,7 +161,7 @@ impl DisplacedMeshes {
                     let viewpoint = adaptive.map(|(_, viewpoint)| viewpoint);
                     let entry =
                         Entry { displaced: moved.clone(), _sources: (mesh.clone(), texture.clone()), viewpoint };
-                    self.cache.insert(key, entry);
+                    self.cache.insert(key, (entry, frame));
                     moved
                 }
             };
@@ -159,7 +169,6 @@ impl DisplacedMeshes {
             object.mesh = out.meshes.len() - 1;
             appended.insert(key, object.mesh);
         }
-        self.cache.retain(|k, _| used.contains(k));
         Ok(Cow::Owned(out))
     }
 }
@@ -211,7 +220,16 @@ mod tests {
         reloaded.meshes[0] = Arc::new(primitives::quad(2.0, 2.0));
         let remade = displaced.apply(&reloaded, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
         assert!(!Arc::ptr_eq(&first.meshes[1], &remade.meshes[1]));
-        assert_eq!(displaced.cache.len(), 1, "entries no object draws are dropped");
+        assert_eq!(displaced.cache.len(), 2, "the first is kept a while");
+        for _ in 0..KEEP_FRAMES {
+            displaced.apply(&reloaded, 600).unwrap_or_else(|e| panic!("{e}"));
+        }
+        assert_eq!(displaced.cache.len(), 1, "entries no object has drawn for a while are dropped");
+        // Drawing other scenes in between does not lose them.
+        let kept = displaced.apply(&reloaded, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        displaced.apply(&scene(SurfaceDetail::Bump), 600).unwrap_or_else(|e| panic!("{e}"));
+        let back = displaced.apply(&reloaded, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert!(Arc::ptr_eq(&kept.meshes[1], &back.meshes[1]));
     }
 
     #[test]

@@ -14,7 +14,7 @@ use anyhow::Context as _;
 use glam::{Mat4, Vec3};
 use image::{RgbImage, RgbaImage};
 use relief_assets::bake::{BakeOptions, bake};
-use relief_core::displacement::displaced_mesh;
+use relief_core::displacement::{ScreenMeasure, displaced_mesh, subdivide_to_screen};
 use relief_core::heightmap::{HeightField, NormalFilter, normal_map_rgba8};
 use relief_core::scene::{Object, Scene};
 use relief_core::texture::{ColorSpace, Texture, Wrap};
@@ -39,12 +39,15 @@ const TEXELS: u32 = 256;
 /// that on the sphere's equator.
 const WALL_LEVELS: u32 = 9;
 const SPHERE_LEVELS: u32 = 4;
+/// The adaptive row refines, up to those levels, until no edge looks longer than this.
+const EDGE_PIXELS: f32 = 2.0;
 /// A pixel over this FLIP value counts as a visible difference.
 const VISIBLE: f32 = 0.1;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Method {
     Displaced,
+    DisplacedAdaptive,
     NormalMap,
     BakedNormalMap,
     Bump,
@@ -55,8 +58,10 @@ enum Method {
     Flat,
 }
 
-const METHODS: [(Method, &str); 9] = [
+const METHODS: [(Method, &str); 10] = [
     (Method::Displaced, "displaced geometry (reference)"),
+    // Its triangles are the front view's; the grazing view is refined again for its camera.
+    (Method::DisplacedAdaptive, "displaced, refined to 2-pixel edges"),
     (Method::NormalMap, "normal map (height-to-normal)"),
     (Method::BakedNormalMap, "normal map (bake of the displaced mesh)"),
     (Method::Bump, "bump (surface gradient)"),
@@ -116,7 +121,9 @@ struct Prepared {
     triangles: usize,
 }
 
-fn material_for(method: Method, height: usize, normal: usize) -> Material {
+/// The material of `method` for a surface with the height and normal textures `height` and
+/// `normal`, refined at most `levels` times where it displaces.
+fn material_for(method: Method, (height, normal): (usize, usize), levels: u32) -> Material {
     let base = Material {
         diffuse: Vec3::new(0.62, 0.36, 0.26),
         specular: Vec3::splat(0.25),
@@ -130,6 +137,11 @@ fn material_for(method: Method, height: usize, normal: usize) -> Material {
         Method::NormalMap | Method::BakedNormalMap => {
             Material { normal_texture: Some(normal), normal_mode: NormalMapMode::TangentSpace, ..base }
         }
+        Method::DisplacedAdaptive => Material {
+            displacement_levels: levels,
+            displacement_edge_pixels: EDGE_PIXELS,
+            ..with_height(SurfaceDetail::Displacement)
+        },
         Method::Bump => with_height(SurfaceDetail::Bump),
         Method::ParallaxOffset => with_height(SurfaceDetail::ParallaxOffset),
         Method::ParallaxOcclusion => with_height(SurfaceDetail::ParallaxOcclusion),
@@ -140,7 +152,7 @@ fn material_for(method: Method, height: usize, normal: usize) -> Material {
     }
 }
 
-fn prepare(method: Method, wall: &Maps, sphere: &Maps) -> anyhow::Result<Prepared> {
+fn prepare(method: Method, wall: &Maps, sphere: &Maps, viewport_height: u32) -> anyhow::Result<Prepared> {
     let wall_mesh = primitives::quad(WALL, WALL);
     let sphere_mesh = primitives::uv_sphere(SPHERE_RADIUS, 64, 32);
     let (wall_mesh, sphere_mesh): (Mesh, Mesh) = if method == Method::Displaced {
@@ -171,8 +183,23 @@ fn prepare(method: Method, wall: &Maps, sphere: &Maps) -> anyhow::Result<Prepare
     } else {
         None
     };
-    let vertices = wall_mesh.positions.len() + sphere_mesh.positions.len();
-    let triangles = (wall_mesh.indices.len() + sphere_mesh.indices.len()) / 3;
+    let placements = [Mat4::IDENTITY, Mat4::from_translation(SPHERE_CENTRE) * Mat4::from_rotation_y(0.6)];
+    let (mut vertices, mut triangles) = (0, 0);
+    for ((mesh, placement), levels) in
+        [&wall_mesh, &sphere_mesh].into_iter().zip(placements).zip([WALL_LEVELS, SPHERE_LEVELS])
+    {
+        let refined;
+        let mesh = if method == Method::DisplacedAdaptive {
+            // What the renderer will draw from the front.
+            let measure = ScreenMeasure::new(&camera(View::Front), placement, viewport_height as f32);
+            refined = subdivide_to_screen(mesh, levels, EDGE_PIXELS, &measure)?;
+            &refined
+        } else {
+            mesh
+        };
+        vertices += mesh.positions.len();
+        triangles += mesh.indices.len() / 3;
+    }
     let mut scene = Scene {
         meshes: vec![Arc::new(wall_mesh), Arc::new(sphere_mesh)],
         textures: vec![
@@ -183,11 +210,8 @@ fn prepare(method: Method, wall: &Maps, sphere: &Maps) -> anyhow::Result<Prepare
         ],
         ..Scene::default()
     };
-    scene.materials = vec![material_for(method, 0, 1), material_for(method, 2, 3)];
-    scene.objects = vec![
-        Object::new(0, 0, Mat4::IDENTITY),
-        Object::new(1, 1, Mat4::from_translation(SPHERE_CENTRE) * Mat4::from_rotation_y(0.6)),
-    ];
+    scene.materials = vec![material_for(method, (0, 1), WALL_LEVELS), material_for(method, (2, 3), SPHERE_LEVELS)];
+    scene.objects = vec![Object::new(0, 0, placements[0]), Object::new(1, 1, placements[1])];
     Ok(Prepared { scene, vertices, triangles })
 }
 
@@ -271,7 +295,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     debug_assert_eq!(wall.field.width, TEXELS);
     let mut prepared = Vec::new();
     for (method, _) in METHODS {
-        let p = prepare(method, &wall, &sphere).with_context(|| format!("preparing {method:?}"))?;
+        let p = prepare(method, &wall, &sphere, args.gpu.height).with_context(|| format!("preparing {method:?}"))?;
         let gpu = renderer.upload(&ctx, &p.scene)?;
         prepared.push((p, gpu));
     }
@@ -308,7 +332,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         .map(|[front, grazing]| [flip_error(&images[0][0], front), flip_error(&images[0][1], grazing)])
         .collect();
 
-    let normal_ms = medians[1];
+    let normal_ms = medians[METHODS.iter().position(|(m, _)| *m == Method::NormalMap).unwrap_or(0)];
     println!(
         "\n| method | vertices | triangles | median frame (ms) | × normal map | FLIP front (mean) | front pixels > {VISIBLE} | FLIP grazing (mean) | grazing pixels > {VISIBLE} |"
     );
