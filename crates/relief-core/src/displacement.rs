@@ -143,6 +143,8 @@ fn subdivide_once(mesh: &Mesh) -> Mesh {
 pub struct ScreenMeasure {
     world_from_local: Mat4,
     eye: Vec3,
+    /// The view direction, which every ray of an orthographic camera has.
+    forward: Vec3,
     /// Pixels a unit of length covers at distance 1 (perspective) or anywhere (orthographic).
     pixels_per_unit: f32,
     perspective: bool,
@@ -157,18 +159,22 @@ impl ScreenMeasure {
             Projection::Perspective { fov_y, near, .. } => (viewport_height / (2.0 * (fov_y * 0.5).tan()), true, near),
             Projection::Orthographic { height, near, .. } => (viewport_height / height, false, near),
         };
-        ScreenMeasure { world_from_local, eye: camera.position, pixels_per_unit, perspective, near }
+        let forward = (camera.target - camera.position).normalize_or(Vec3::NEG_Z);
+        ScreenMeasure { world_from_local, eye: camera.position, forward, pixels_per_unit, perspective, near }
     }
 
-    /// How many pixels the local-space edge `a`–`b` spans: its world length over its midpoint's
-    /// distance from the eye (no nearer than the near plane). The distance rather than the depth
-    /// along the view, and no frustum test, so an edge measures the same however the camera
-    /// turns and behind it; and the same from either end, so the two triangles of an edge always
-    /// agree on splitting it.
+    /// How many pixels the local-space edge `a`–`b` spans: the part of its world length across
+    /// the ray to its midpoint (an edge along the ray is foreshortened to a point), over the
+    /// midpoint's distance from the eye (no nearer than the near plane). The distance rather than
+    /// the depth along the view, and no frustum test, so an edge measures the same however the
+    /// camera turns about the eye, and behind it; and the same from either end, so the two
+    /// triangles of an edge always agree on splitting it.
     pub fn pixels(&self, a: Vec3, b: Vec3) -> f32 {
         let (a, b) = (self.world_from_local.transform_point3(a), self.world_from_local.transform_point3(b));
-        let length = (a - b).length() * self.pixels_per_unit;
-        if self.perspective { length / ((a + b) * 0.5).distance(self.eye).max(self.near) } else { length }
+        let (edge, middle) = (a - b, (a + b) * 0.5);
+        let ray = if self.perspective { (middle - self.eye).normalize_or_zero() } else { self.forward };
+        let across = (edge - ray * edge.dot(ray)).length() * self.pixels_per_unit;
+        if self.perspective { across / middle.distance(self.eye).max(self.near) } else { across }
     }
 
     /// The eye and scale it measures from, for deciding when a refinement is out of date.
@@ -510,13 +516,19 @@ mod tests {
         let scaled = ScreenMeasure::new(&perspective, Mat4::from_scale(Vec3::splat(2.0)), 1000.0);
         assert!((scaled.pixels(Vec3::new(-0.5, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0)) - 100.0).abs() < 1e-3);
         // An edge at the eye is measured at the near plane, not divided by zero.
-        assert!((measure.pixels(Vec3::new(0.0, 0.0, 9.95), Vec3::new(0.0, 0.0, 10.05)) - 500.0).abs() < 0.1);
+        assert!((measure.pixels(Vec3::new(-0.05, 0.0, 10.0), Vec3::new(0.05, 0.0, 10.0)) - 500.0).abs() < 0.1);
+        // Along the ray an edge is foreshortened to nothing; at 60° from it, to sin 60° of itself.
+        assert!(measure.pixels(Vec3::new(0.0, 0.0, -0.5), Vec3::new(0.0, 0.0, 0.5)) < 1e-3);
+        let (s, c) = 60f32.to_radians().sin_cos();
+        let tilted = measure.pixels(Vec3::new(-0.5 * s, 0.0, -0.5 * c), Vec3::new(0.5 * s, 0.0, 0.5 * c));
+        assert!((tilted - 50.0 * s).abs() < 1e-2, "{tilted}");
         let orthographic = Camera {
             projection: Projection::Orthographic { height: 4.0, near: 0.1, far: 100.0 },
             ..camera_at(Vec3::new(0.0, 0.0, 50.0))
         };
         let flat = ScreenMeasure::new(&orthographic, Mat4::IDENTITY, 800.0);
         assert!((flat.pixels(Vec3::ZERO, Vec3::X) - 200.0).abs() < 1e-3, "200 px a unit at any distance");
+        assert!(flat.pixels(Vec3::ZERO, Vec3::Z) < 1e-3, "along the view");
     }
 
     #[test]

@@ -119,6 +119,8 @@ struct Prepared {
     scene: Scene,
     vertices: usize,
     triangles: usize,
+    /// Refined for the camera: the triangles the grazing view gets.
+    grazing_triangles: Option<usize>,
 }
 
 /// The material of `method` for a surface with the height and normal textures `height` and
@@ -185,6 +187,7 @@ fn prepare(method: Method, wall: &Maps, sphere: &Maps, viewport_height: u32) -> 
     };
     let placements = [Mat4::IDENTITY, Mat4::from_translation(SPHERE_CENTRE) * Mat4::from_rotation_y(0.6)];
     let (mut vertices, mut triangles) = (0, 0);
+    let mut grazing_triangles = None;
     for ((mesh, placement), levels) in
         [&wall_mesh, &sphere_mesh].into_iter().zip(placements).zip([WALL_LEVELS, SPHERE_LEVELS])
     {
@@ -193,6 +196,9 @@ fn prepare(method: Method, wall: &Maps, sphere: &Maps, viewport_height: u32) -> 
             // What the renderer will draw from the front.
             let measure = ScreenMeasure::new(&camera(View::Front), placement, viewport_height as f32);
             refined = subdivide_to_screen(mesh, levels, EDGE_PIXELS, &measure)?;
+            let grazing = ScreenMeasure::new(&camera(View::Grazing), placement, viewport_height as f32);
+            *grazing_triangles.get_or_insert(0) +=
+                subdivide_to_screen(mesh, levels, EDGE_PIXELS, &grazing)?.indices.len() / 3;
             &refined
         } else {
             mesh
@@ -212,7 +218,7 @@ fn prepare(method: Method, wall: &Maps, sphere: &Maps, viewport_height: u32) -> 
     };
     scene.materials = vec![material_for(method, (0, 1), WALL_LEVELS), material_for(method, (2, 3), SPHERE_LEVELS)];
     scene.objects = vec![Object::new(0, 0, placements[0]), Object::new(1, 1, placements[1])];
-    Ok(Prepared { scene, vertices, triangles })
+    Ok(Prepared { scene, vertices, triangles, grazing_triangles })
 }
 
 /// Two lights circling in front of the wall, at time `t` seconds.
@@ -349,6 +355,11 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             grazing.mean,
             grazing.visible_share * 100.0
         );
+    }
+    for ((_, name), (p, _)) in METHODS.iter().zip(&prepared) {
+        if let Some(grazing) = p.grazing_triangles {
+            println!("\n{name}: {} triangles at the front view, {grazing} at the grazing view", p.triangles);
+        }
     }
     let picture = side_by_side(&images, &errors);
     let out = Path::new("surface-detail.png");
