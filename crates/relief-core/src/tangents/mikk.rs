@@ -616,24 +616,26 @@ fn average_group(
     };
     // `joins` is symmetric, so each pair is looked at once.
     let everyone = members.iter().enumerate().all(|(i, &a)| members[i + 1..].iter().all(|&b| joins(a, b)));
-    let average = |of: &mut dyn Iterator<Item = u32>| {
+    // Generic rather than a closure over `dyn Iterator`, whose every step was an indirect call.
+    fn average(of: impl Iterator<Item = u32>, any: impl Fn(u32) -> bool, corners: &[Corner], w: f32) -> Vec4 {
         // Members that group with any add nothing, not even the sign of a zero.
         let total = of
             .filter(|&m| !any(m))
             .map(|m| &corners[m as usize])
             .fold([0.0; 3], |total, c| add(total, scale(c.angle, c.s)));
         let [x, y, z] = normalized_or_zero(total);
-        Vec4::new(x, y, z, if preserving { 1.0 } else { -1.0 })
-    };
+        Vec4::new(x, y, z, w)
+    }
+    let w = if preserving { 1.0 } else { -1.0 };
     if everyone {
         let entry = out.values.len() as u32;
-        out.values.push(average(&mut members.iter().copied()));
+        out.values.push(average(members.iter().copied(), any, corners, w));
         for &m in members.iter() {
             out.of_corner[slot(m)] = entry;
         }
     } else {
         for &a in members.iter() {
-            let value = average(&mut members.iter().copied().filter(|&b| joins(a, b)));
+            let value = average(members.iter().copied().filter(|&b| joins(a, b)), any, corners, w);
             out.set(slot(a), value);
         }
     }

@@ -113,10 +113,15 @@ fn orthogonalise_four(four: &[(Vec3, Vec4)], out: &mut [Vec4; 4]) {
         }
     }
     {
-        let lane =
-            |f: &dyn Fn(&(Vec3, Vec4)) -> f32| Vec4::from_array([0, 1, 2, 3].map(|i| four.get(i).map_or(0.0, f)));
-        let n = Lanes([lane(&|j| j.0.x), lane(&|j| j.0.y), lane(&|j| j.0.z)]).normalize_or_zero();
-        let t_hat = Lanes([lane(&|j| j.1.x), lane(&|j| j.1.y), lane(&|j| j.1.z)]).normalize_or_zero();
+        // Component c of input i at [c][i]; lanes past the inputs stay zero.
+        let mut columns = [[0.0f32; 4]; 6];
+        for (i, (n, t)) in four.iter().enumerate() {
+            (columns[0][i], columns[1][i], columns[2][i]) = (n.x, n.y, n.z);
+            (columns[3][i], columns[4][i], columns[5][i]) = (t.x, t.y, t.z);
+        }
+        let lane = |c: usize| Vec4::from_array(columns[c]);
+        let n = Lanes([lane(0), lane(1), lane(2)]).normalize_or_zero();
+        let t_hat = Lanes([lane(3), lane(4), lane(5)]).normalize_or_zero();
         let d = n.dot(&t_hat);
         let t_perp = Lanes([0, 1, 2].map(|c| t_hat.0[c] - n.0[c] * d));
         let length_squared = t_perp.dot(&t_perp);
@@ -385,45 +390,39 @@ fn split_vertices(mesh: &mut Mesh, corners: &CornerTangents) {
     const NONE: u32 = u32::MAX;
     let original = mesh.positions.len();
     let mut tangents = vec![Vec4::ZERO; original];
-    // What MikkTSpace gave each vertex and copy before orthogonalising: the corners of one group
-    // get bitwise the same value, so most corners are settled by one comparison.
-    let mut raws = vec![Vec4::ZERO; original];
-    // The entry each vertex took its first value from: a corner of the same entry has the same
-    // bits, so it is settled without reading either value.
+    // The entry of MikkTSpace's values each vertex (and then each copy) took its value from,
+    // before orthogonalising: the corners of one group share an entry, so most corners are
+    // settled by comparing two indices, and a value is read only where they differ.
     let mut entry_of = vec![CornerTangents::NONE; original];
     // The copies made of each original vertex, oldest first, as lists threaded through
-    // `next_copy` (one entry per copy): no allocation per vertex.
-    let mut first_copy = vec![NONE; original];
-    let mut last_copy = vec![NONE; original];
+    // `next_copy` (one entry per copy): no allocation per vertex, and none at all until a
+    // vertex splits.
+    let (mut first_copy, mut last_copy): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
     let mut next_copy: Vec<u32> = Vec::new();
     let mut split_from: Vec<usize> = Vec::new();
+    let value = |entry: u32| corners.values[entry as usize];
     // First the corners whose tangent must be orthogonalised (a vertex's first, and any whose value
     // differs from that one's), then all of those at once, then the splitting, in corner order.
-    let mut jobs: Vec<(u32, bool)> = Vec::new();
+    let mut jobs: Vec<(u32, bool)> = Vec::with_capacity(original);
     for (corner, &entry) in corners.of_corner.iter().enumerate() {
         // A corner MikkTSpace left without a value takes whatever its vertex gets from the others.
         if entry == CornerTangents::NONE {
             continue;
         }
         let v = mesh.indices[corner] as usize;
-        if entry_of[v] == entry {
-            continue;
-        }
-        let raw = corners.values[entry as usize];
         let first = entry_of[v] == CornerTangents::NONE;
         if first {
             entry_of[v] = entry;
-            raws[v] = raw;
-        } else if raws[v] == raw {
+        } else if entry_of[v] == entry || value(entry_of[v]) == value(entry) {
             continue;
         }
         jobs.push((corner as u32, first));
     }
-    let raw_of = |corner: u32| corners.values[corners.of_corner[corner as usize] as usize];
+    let entry_at = |corner: u32| corners.of_corner[corner as usize];
     let (mut inputs, mut orthogonal) = ([(Vec3::ZERO, Vec4::ZERO); 4], [Vec4::ZERO; 4]);
     for four in jobs.chunks(4) {
         for (input, &(c, _)) in inputs.iter_mut().zip(four) {
-            *input = (mesh.normals[mesh.indices[c as usize] as usize], raw_of(c));
+            *input = (mesh.normals[mesh.indices[c as usize] as usize], value(entry_at(c)));
         }
         orthogonalise_four(&inputs[..four.len()], &mut orthogonal);
         for (&(corner, first), &tangent) in four.iter().zip(&orthogonal) {
@@ -435,15 +434,21 @@ fn split_vertices(mesh: &mut Mesh, corners: &CornerTangents) {
             if same_tangent(tangents[v], tangent) {
                 continue;
             }
-            let raw = raw_of(corner);
+            let (entry, raw) = (entry_at(corner), value(entry_at(corner)));
+            if first_copy.is_empty() {
+                (first_copy, last_copy) = (vec![NONE; original], vec![NONE; original]);
+            }
             let mut copy = first_copy[v];
-            while copy != NONE && raws[copy as usize] != raw && !same_tangent(tangents[copy as usize], tangent) {
+            while copy != NONE
+                && value(entry_of[copy as usize]) != raw
+                && !same_tangent(tangents[copy as usize], tangent)
+            {
                 copy = next_copy[copy as usize - original];
             }
             if copy == NONE {
                 copy = tangents.len() as u32;
                 tangents.push(tangent);
-                raws.push(raw);
+                entry_of.push(entry);
                 split_from.push(v);
                 next_copy.push(NONE);
                 match last_copy[v] {
