@@ -21,7 +21,7 @@ pub enum ImportError {
         source: std::io::Error,
     },
     /// The file's extension names no format this build reads.
-    #[error("{}: unsupported model format `{extension}`; supported: .gltf, .glb, .obj", path.display())]
+    #[error("{}: unsupported model format `{extension}`; supported: {}", path.display(), supported_formats())]
     UnsupportedFormat {
         /// The model file.
         path: PathBuf,
@@ -176,4 +176,19 @@ pub enum InstantiateError {
     /// The world refused a spawn or a property write (a parent that was despawned meanwhile, say).
     #[error("cannot build the imported model in the world: {0}")]
     World(#[from] WorldError),
+}
+
+/// The formats [`ImportError::UnsupportedFormat`] lists: this build's, and without the `assimp`
+/// feature the ones it would add.
+fn supported_formats() -> String {
+    let dotted = |list: &[&str]| list.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(", ");
+    if cfg!(feature = "assimp") {
+        dotted(&crate::model_extensions())
+    } else {
+        format!(
+            "{}; with the `assimp` feature also {}",
+            dotted(crate::MODEL_EXTENSIONS),
+            dotted(crate::ASSIMP_EXTENSIONS)
+        )
+    }
 }

@@ -618,6 +618,10 @@ fn broken_files_give_typed_errors_naming_the_file() {
     let path = write(&dir, "model.xyz", b"");
     let e = expect_error(import(&path), &path, ".xyz");
     assert!(e.to_string().contains(".gltf, .glb, .obj"));
+    // The Assimp formats are listed too: as read with the feature, as available without it.
+    let assimp =
+        if cfg!(feature = "assimp") { ".obj, .fbx, .dae" } else { "with the `assimp` feature also .fbx, .dae" };
+    assert!(e.to_string().contains(assimp), "{e}");
     // An Assimp format without the feature says how to get it.
     if !cfg!(feature = "assimp") {
         let path = write(&dir, "model.fbx", b"");
