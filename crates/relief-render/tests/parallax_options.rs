@@ -84,8 +84,10 @@ fn overhead_camera() -> Camera {
 
 /// The three kinds of light, all low over the quad on its −x side, so the ridge (along y) shades
 /// the floor on its +x side. The point and spot lights are 20 units off, so their direction
-/// varies a few degrees across the quad.
-fn grazing_lights() -> [(&'static str, Light); 3] {
+/// varies a few degrees across the quad; a fourth, a point light 2.5 units off, is near enough
+/// that the floor (where the shadow falls) sees it 4° higher than the quad's top does, a shadow
+/// 5 pixels shorter.
+fn grazing_lights() -> [(&'static str, Light); 4] {
     let towards_light = Vec3::new(-ELEVATION.cos(), 0.0, ELEVATION.sin());
     let position = towards_light * 20.0;
     let point = Light {
@@ -102,7 +104,9 @@ fn grazing_lights() -> [(&'static str, Light); 3] {
         },
         ..point
     };
-    [("directional", Light::directional(-towards_light, Vec3::ONE)), ("point", point), ("spot", spot)]
+    let near = towards_light * 2.5;
+    let near = Light { kind: LightKind::Point { position: near, attenuation: Attenuation::NONE }, ..point };
+    [("directional", Light::directional(-towards_light, Vec3::ONE)), ("point", point), ("spot", spot), ("near point", near)]
 }
 
 /// Where the view ray of pixel (px, py) meets the floor (the bottom of the relief), world space.

@@ -10,7 +10,7 @@
 
 // The light loop's surface-detail hook: parallax self-shadowing needs the material's height
 // texture, so materials with it are drawn forward in deferred frames and nothing here is shadowed.
-fn detail_shadow(to_light_world: vec3<f32>) -> f32 {
+fn detail_shadow(to_light_world: vec3<f32>, positional: bool) -> f32 {
     return 1.0;
 }
 

@@ -75,6 +75,10 @@ struct ShadowStart {
     duv_dy: vec2<f32>,
     // Height taps left in SHADOW_TAP_BUDGET.
     taps_left: i32,
+    // From the found point up the view ray to the pixel's surface point, world space: a point or
+    // spot light is seen from the found point, which for a light near the relief is in another
+    // direction than from the surface.
+    below: vec3<f32>,
 };
 
 var<private> shadow_start: ShadowStart;
@@ -277,18 +281,20 @@ fn parallax(uv0: vec2<f32>, uv1: vec2<f32>, n: vec3<f32>, v: vec3<f32>, d: Deriv
         shadow_start.duv_dx = tex_duv(TEX_HEIGHT, d.uv0_dx, d.uv1_dx);
         shadow_start.duv_dy = tex_duv(TEX_HEIGHT, d.uv0_dy, d.uv1_dy);
         shadow_start.taps_left = SHADOW_TAP_BUDGET;
+        shadow_start.below = v * out.ray_length;
     }
     return out;
 }
 
 // How much of the light toward `to_light` (world space, surface to light, any length) reaches the
-// point the parallax march found: 1 unblocked, 0 behind the relief. The ray climbs from the point
+// point the parallax march found: 1 unblocked, 0 behind the relief. A `positional` light (point,
+// spot) is looked for from that point, `below` the surface, not from the surface point. The ray climbs from the point
 // to the relief's top in steps of at most one texel of the view march's level, as many as the
 // view march would take for the same slant, and the light fades by how deep the deepest step lies
 // under the field (see SHADOW_SOFTNESS). A soft-edged hard shadow rather than Tatarchuk's
 // penumbra estimate: her weights darken in proportion to the blocker's height, so the shadow's
 // extent would depend on tuning, where this one ends where the geometry says.
-fn detail_shadow(to_light: vec3<f32>) -> f32 {
+fn detail_shadow(to_light: vec3<f32>, positional: bool) -> f32 {
     if !PARALLAX_SHADOWS {
         return 1.0;
     }
@@ -296,7 +302,7 @@ fn detail_shadow(to_light: vec3<f32>) -> f32 {
     if st.fade <= 0.0 || st.depth <= 0.0 || abs(st.basis.det) < 1e-30 || st.taps_left <= 0 {
         return 1.0;
     }
-    let l = safe_normalize(to_light);
+    let l = safe_normalize(select(to_light, to_light + st.below, positional));
     let n_dot_l = dot(st.n, l);
     if n_dot_l <= 1e-3 {
         // Below the relief's top plane the light never gets out from under it.

@@ -44,7 +44,8 @@ fn interpolated_light_terms(
     let light = frame.first_lights[i];
     let l = safe_normalize(interpolated * facing);
     let to_light = light_vector_world(light, position_world);
-    let factor = light_factor(light, to_light) * detail_shadow(to_light);
+    let shadow = detail_shadow(to_light, !light_is(light, LIGHT_DIRECTIONAL));
+    let factor = light_factor(light, to_light) * shadow;
     return light_terms(light, shading_model(), n, l, v, factor, p);
 }
 
@@ -116,7 +117,8 @@ fn shade_tangent(in: TangentVarying, front: bool) -> Shaded {
             let light = lights[i];
             let to_light = light_vector_world(light, in.position_world);
             let l = to_tangent * safe_normalize(to_light);
-            let factor = light_factor(light, to_light) * detail_shadow(to_light);
+            let shadow = detail_shadow(to_light, !light_is(light, LIGHT_DIRECTIONAL));
+            let factor = light_factor(light, to_light) * shadow;
             let terms = light_terms(light, model, n_tangent, l, v, factor, p);
             acc.diffuse += terms.diffuse;
             acc.specular += terms.specular;

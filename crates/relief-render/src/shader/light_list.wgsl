@@ -2,8 +2,9 @@
 // with culling on, the list of the cluster a pixel falls in.
 //
 // The one thing the loop asks of the pass that includes it: `fn detail_shadow(to_light_world:
-// vec3<f32>) -> f32`, how much of a light reaches the pixel past its own surface detail (the
-// draw passes' parallax self-shadowing, forward/surface_detail.wgsl; 1 in deferred lighting).
+// vec3<f32>, positional: bool) -> f32`, how much of a light reaches the pixel past its own surface
+// detail (the draw passes' parallax self-shadowing, forward/surface_detail.wgsl; 1 in deferred
+// lighting); `positional` for point and spot lights, whose direction depends on the point.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -74,7 +75,8 @@ fn add_light(
         return;
     }
     let l = space_from_world * safe_normalize(to_light);
-    let t = light_terms(light, model, n, l, v, factor * detail_shadow(to_light), p);
+    let shadow = detail_shadow(to_light, !light_is(light, LIGHT_DIRECTIONAL));
+    let t = light_terms(light, model, n, l, v, factor * shadow, p);
     (*acc).diffuse += t.diffuse;
     (*acc).specular += t.specular;
 }
