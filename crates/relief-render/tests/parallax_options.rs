@@ -106,7 +106,12 @@ fn grazing_lights() -> [(&'static str, Light); 4] {
     };
     let near = towards_light * 2.5;
     let near = Light { kind: LightKind::Point { position: near, attenuation: Attenuation::NONE }, ..point };
-    [("directional", Light::directional(-towards_light, Vec3::ONE)), ("point", point), ("spot", spot), ("near point", near)]
+    [
+        ("directional", Light::directional(-towards_light, Vec3::ONE)),
+        ("point", point),
+        ("spot", spot),
+        ("near point", near),
+    ]
 }
 
 /// Where the view ray of pixel (px, py) meets the floor (the bottom of the relief), world space.

@@ -22,6 +22,8 @@ pub struct MaterialEdit {
     pub shininess: f32,
     pub normal_scale: f32,
     pub height_scale: f32,
+    /// 0 refines a displacement uniformly; above, by screen-space edge length.
+    pub displacement_edge_pixels: f32,
     pub metallic: f32,
     pub roughness: f32,
 }
@@ -35,6 +37,7 @@ impl MaterialEdit {
             shininess: m.shininess,
             normal_scale: m.normal_scale,
             height_scale: m.height_scale,
+            displacement_edge_pixels: m.displacement_edge_pixels,
             metallic: m.metallic,
             roughness: m.roughness,
         }
@@ -47,6 +50,7 @@ impl MaterialEdit {
         m.shininess = self.shininess;
         m.normal_scale = self.normal_scale;
         m.height_scale = self.height_scale;
+        m.displacement_edge_pixels = self.displacement_edge_pixels;
         m.metallic = self.metallic;
         m.roughness = self.roughness;
     }
@@ -220,12 +224,14 @@ mod tests {
         let mut edit = MaterialEdit::of(&scene().materials[1]);
         edit.shininess = 200.0;
         edit.diffuse = Vec3::X;
+        edit.displacement_edge_pixels = 4.0;
         tweaks.materials.insert(1, edit);
         for _ in 0..2 {
             let mut s = scene();
             tweaks.apply(&mut s);
             assert_eq!(s.materials[1].shininess, 200.0);
             assert_eq!(s.materials[1].diffuse, Vec3::X);
+            assert_eq!(s.materials[1].displacement_edge_pixels, 4.0);
             assert_eq!(s.materials[0], scene().materials[0]);
         }
     }

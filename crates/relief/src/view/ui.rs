@@ -351,6 +351,11 @@ fn materials(ui: &mut egui::Ui, state: &mut PanelState, scene: &Scene, tweaks: &
     ui.add(egui::Slider::new(&mut e.shininess, 1.0..=512.0).logarithmic(true).text("shininess"));
     ui.add(egui::Slider::new(&mut e.normal_scale, 0.0..=4.0).text("normal scale"));
     ui.add(egui::Slider::new(&mut e.height_scale, 0.0..=0.5).text("height scale"));
+    if m.effective_surface_detail() == SurfaceDetail::Displacement {
+        ui.add(
+            egui::Slider::new(&mut e.displacement_edge_pixels, 0.0..=16.0).text("displacement edge (px, 0: uniform)"),
+        );
+    }
     ui.add(egui::Slider::new(&mut e.metallic, 0.0..=1.0).text("metallic (pbr)"));
     ui.add(egui::Slider::new(&mut e.roughness, 0.0..=1.0).text("roughness (pbr)"));
     if e != before {
