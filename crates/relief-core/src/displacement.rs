@@ -29,15 +29,16 @@ pub const MAX_TRIANGLES: usize = 8 << 20;
 pub enum DisplacementError {
     /// The refinement would make more than [`MAX_TRIANGLES`] triangles.
     #[error(
-        "refining {triangles} triangles {levels} times makes {result} triangles, more than the {limit} allowed; \
-         lower the refinement level"
+        "refining {triangles} triangles {levels} times makes at least {result} triangles, more than the {limit} \
+         allowed; lower the refinement level"
     )]
     TooManyTriangles {
         /// Triangles of the mesh before refinement.
         triangles: usize,
         /// The refinement level asked for.
         levels: u32,
-        /// Triangles it would make (saturating).
+        /// Triangles it would make (saturating); refining by edge length, those made when the
+        /// count passed the limit.
         result: usize,
         /// [`MAX_TRIANGLES`].
         limit: usize,
@@ -211,23 +212,26 @@ pub fn subdivide_where(
     mesh.validate()?;
     let mut out = mesh.clone();
     for _ in 0..max_levels {
-        let Some(refined) = refine_once(&out, &split) else { break };
-        let triangles = refined.indices.len() / 3;
-        if triangles > MAX_TRIANGLES {
-            return Err(DisplacementError::TooManyTriangles {
-                triangles: mesh.indices.len() / 3,
-                levels: max_levels,
-                result: triangles,
-                limit: MAX_TRIANGLES,
-            });
+        match refine_once(&out, &split) {
+            Ok(Some(refined)) => out = refined,
+            Ok(None) => break,
+            Err(result) => {
+                return Err(DisplacementError::TooManyTriangles {
+                    triangles: mesh.indices.len() / 3,
+                    levels: max_levels,
+                    result,
+                    limit: MAX_TRIANGLES,
+                });
+            }
         }
-        out = refined;
     }
     Ok(out)
 }
 
-/// One step of [`subdivide_where`], or `None` where no edge splits.
-fn refine_once(mesh: &Mesh, split: &impl Fn(Vec3, Vec3) -> bool) -> Option<Mesh> {
+/// One step of [`subdivide_where`], or `None` where no edge splits; `Err` with the triangles made
+/// so far as soon as they pass [`MAX_TRIANGLES`], so a refinement too fine to keep is not first
+/// made in full.
+fn refine_once(mesh: &Mesh, split: &impl Fn(Vec3, Vec3) -> bool) -> Result<Option<Mesh>, usize> {
     let mut out = mesh.clone();
     let mut midpoints = Midpoints::new(mesh);
     let mut indices = Vec::with_capacity(mesh.indices.len() * 2);
@@ -272,11 +276,14 @@ fn refine_once(mesh: &Mesh, split: &impl Fn(Vec3, Vec3) -> bool) -> Option<Mesh>
             }
         }
         any |= cut.contains(&true);
+        if indices.len() / 3 > MAX_TRIANGLES {
+            return Err(indices.len() / 3);
+        }
     }
-    any.then(|| {
+    Ok(any.then(|| {
         out.indices = indices;
         out
-    })
+    }))
 }
 
 /// Moves every vertex along its normal by `(height(uv) − 1) · scale` and gives the mesh the
@@ -581,7 +588,10 @@ mod tests {
         }
         // The cap holds however the refinement goes.
         let err = subdivide_to_screen(&primitives::cube(1.0), 13, 1e-3, &near).unwrap_err();
-        assert!(matches!(err, DisplacementError::TooManyTriangles { .. }), "{err:?}");
+        // Given up as soon as the count passes the cap, not after making the whole step.
+        let stopped = matches!(err, DisplacementError::TooManyTriangles { result, .. }
+            if result > MAX_TRIANGLES && result <= MAX_TRIANGLES + 4);
+        assert!(stopped, "{err:?}");
     }
 
     #[test]
