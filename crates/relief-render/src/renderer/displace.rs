@@ -96,6 +96,18 @@ pub(super) struct DisplacedMeshes {
     /// Each with the frame that last drew it.
     cache: HashMap<Key, (Entry, u64)>,
     frame: u64,
+    /// Refine camera-refined meshes that went out of date on a thread of their own, drawing the
+    /// old mesh until the new one is done (see [`super::Renderer::set_background_refinement`]).
+    pub(super) background: bool,
+    /// Those refinements under way.
+    pending: HashMap<Key, Pending>,
+}
+
+/// A refinement for the camera running on its own thread, and the view it was started for.
+#[derive(Debug)]
+struct Pending {
+    job: std::thread::JoinHandle<Result<Mesh, relief_core::displacement::DisplacementError>>,
+    viewpoint: Viewpoint,
 }
 
 impl DisplacedMeshes {
@@ -108,7 +120,10 @@ impl DisplacedMeshes {
         };
         self.frame += 1;
         let frame = self.frame;
-        self.cache.retain(|_, (_, last)| frame - *last <= KEEP_FRAMES);
+        let Self { cache, pending, background, .. } = self;
+        cache.retain(|_, (_, last)| frame - *last <= KEEP_FRAMES);
+        // A refinement whose mesh is no longer drawn is left to finish and dropped.
+        pending.retain(|key, _| cache.contains_key(key));
         if !scene.objects.iter().any(|o| displaces(o.material)) {
             return Ok(Cow::Borrowed(scene));
         }
@@ -138,9 +153,40 @@ impl DisplacedMeshes {
                 (Some(then), Some((_, now))) => then.still_fits(now),
                 _ => true,
             };
-            let moved = match self.cache.get_mut(&key) {
+            let error = |e: String| RenderError::Displacement { material: object.material, message: e };
+            let moved = match cache.get_mut(&key) {
                 Some((entry, last)) if fits(entry) => {
                     *last = frame;
+                    entry.displaced.clone()
+                }
+                Some((entry, last)) if *background && adaptive.is_some() => {
+                    *last = frame;
+                    match pending.remove(&key) {
+                        Some(done) if done.job.is_finished() => {
+                            let refined = done
+                                .job
+                                .join()
+                                .map_err(|_| error("the refinement thread panicked".into()))?
+                                .map_err(|e| error(e.to_string()))?;
+                            entry.displaced = Arc::new(refined);
+                            entry.viewpoint = Some(done.viewpoint);
+                        }
+                        Some(running) => {
+                            pending.insert(key, running);
+                        }
+                        None => {
+                            if let Some((measure, viewpoint)) = adaptive {
+                                let (mesh, texture) = (mesh.clone(), texture.clone());
+                                let (uv, scale, levels, pixels) =
+                                    (m.height_uv, m.height_scale, m.displacement_levels, m.displacement_edge_pixels);
+                                let job = std::thread::spawn(move || {
+                                    let uv_of = |p| uv.apply(p);
+                                    displaced_mesh_to_screen(&mesh, &texture, uv_of, scale, (levels, pixels, &measure))
+                                });
+                                pending.insert(key, Pending { job, viewpoint });
+                            }
+                        }
+                    }
                     entry.displaced.clone()
                 }
                 _ => {
@@ -156,12 +202,12 @@ impl DisplacedMeshes {
                             (levels, m.displacement_edge_pixels, measure),
                         ),
                     }
-                    .map_err(|e| RenderError::Displacement { material: object.material, message: e.to_string() })?;
+                    .map_err(|e| error(e.to_string()))?;
                     let moved = Arc::new(moved);
                     let viewpoint = adaptive.map(|(_, viewpoint)| viewpoint);
                     let entry =
                         Entry { displaced: moved.clone(), _sources: (mesh.clone(), texture.clone()), viewpoint };
-                    self.cache.insert(key, (entry, frame));
+                    cache.insert(key, (entry, frame));
                     moved
                 }
             };
@@ -268,5 +314,36 @@ mod tests {
         adaptive.materials[0].displacement_edge_pixels = f32::NAN;
         let Err(err) = displaced.apply(&adaptive, 600) else { panic!("a NaN edge length was accepted") };
         assert!(err.to_string().contains("edge length"), "{err}");
+    }
+
+    #[test]
+    fn refined_in_the_background_the_old_mesh_is_drawn_until_the_new_one_is_done() {
+        let mut adaptive = scene(SurfaceDetail::Displacement);
+        adaptive.materials[0].displacement_levels = 6;
+        adaptive.materials[0].displacement_edge_pixels = 20.0;
+        adaptive.camera.position = glam::Vec3::new(0.0, 0.0, 1.5);
+        let mut displaced = DisplacedMeshes { background: true, ..DisplacedMeshes::default() };
+        let triangles = |scene: &Scene| scene.meshes[scene.objects[0].mesh].indices.len() / 3;
+        // The first refinement is made in the frame: there is nothing else to draw.
+        let first = displaced.apply(&adaptive, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        adaptive.camera.position.z = 3.0;
+        let during = displaced.apply(&adaptive, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert!(Arc::ptr_eq(&first.meshes[1], &during.meshes[1]), "the old mesh is drawn meanwhile");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        let done = loop {
+            let now = displaced.apply(&adaptive, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
+            if !Arc::ptr_eq(&first.meshes[1], &now.meshes[1]) {
+                break now;
+            }
+            assert!(std::time::Instant::now() < deadline, "the refinement never arrived");
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        };
+        // It is what refining in the frame makes for the new view.
+        let in_frame = DisplacedMeshes::default().apply(&adaptive, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert!(triangles(&done) < triangles(&first));
+        assert_eq!(done.meshes[1].indices, in_frame.meshes[1].indices);
+        assert_eq!(done.meshes[1].positions, in_frame.meshes[1].positions);
+        let after = displaced.apply(&adaptive, 600).unwrap_or_else(|e| panic!("{e}")).into_owned();
+        assert!(Arc::ptr_eq(&done.meshes[1], &after.meshes[1]), "and kept while the view fits");
     }
 }

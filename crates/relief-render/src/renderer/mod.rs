@@ -304,6 +304,16 @@ impl Renderer {
         Ok(submitted)
     }
 
+    /// Whether a mesh refined for the camera (`Material::displacement_edge_pixels`) that the
+    /// camera has moved away from is refined again on a thread of its own, the old mesh drawn
+    /// until the new one is done, instead of within the frame. Off by default, so every frame is
+    /// exactly its scene's (pictures, benches, tests); an interactive viewer turns it on, since a
+    /// large refinement takes longer than a frame. The first refinement of a mesh is always made
+    /// in the frame: there is nothing to draw before it.
+    pub fn set_background_refinement(&mut self, on: bool) {
+        self.displaced.background = on;
+    }
+
     /// The draw lists and pass plan of the last frame rendered.
     pub fn last_frame(&self) -> Option<(&RenderList, &FramePlan)> {
         self.last_frame.as_ref().map(|(l, p)| (l, p))

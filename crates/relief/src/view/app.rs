@@ -237,7 +237,7 @@ impl<'a> App<'a> {
         if !target.format().is_srgb() {
             eprintln!("relief: warning: the window offers no sRGB format ({:?}); colours look darker", target.format());
         }
-        let renderer = Renderer::new(&ctx, target.format(), target.sample_count());
+        let renderer = window_renderer(&ctx, target.format(), target.sample_count());
         println!("relief view: {} ({:?}, {:?})", ctx.describe(), target.format(), target.present_mode());
         let gui = Gui::new(&window, &ctx, target.format());
         self.stats.adapter = ctx.describe();
@@ -283,7 +283,7 @@ impl<'a> App<'a> {
                 self.error = Some(format!("cannot switch to {pipeline:?}: {e}"));
                 return;
             }
-            r.renderer = Renderer::new(&r.ctx, r.target.format(), samples);
+            r.renderer = window_renderer(&r.ctx, r.target.format(), samples);
             r.gpu = None;
             r.shot = None;
         }
@@ -373,7 +373,7 @@ impl<'a> App<'a> {
             && let Some(r) = &mut self.running
         {
             println!("relief view: engine shaders changed; rebuilding the pipelines");
-            r.rebuilt = Some(Renderer::new(&r.ctx, r.target.format(), r.target.sample_count()));
+            r.rebuilt = Some(window_renderer(&r.ctx, r.target.format(), r.target.sample_count()));
         }
         if self.paused {
             self.events.clear();
@@ -921,4 +921,13 @@ impl ApplicationHandler for App<'_> {
             r.window.request_redraw();
         }
     }
+}
+
+/// The window's renderer: a displacement refined for the camera is refined again in the
+/// background as the camera moves, so moving does not stall frames (screenshots made apart from
+/// the window keep refining in the frame, so they show exactly their view).
+fn window_renderer(ctx: &relief_render::GpuContext, format: wgpu::TextureFormat, samples: u32) -> Renderer {
+    let mut renderer = Renderer::new(ctx, format, samples);
+    renderer.set_background_refinement(true);
+    renderer
 }
