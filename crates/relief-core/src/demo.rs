@@ -77,6 +77,14 @@ pub fn brick_diffuse() -> Texture {
     Texture::new(BRICK_SIZE, BRICK_SIZE, rgba, ColorSpace::Srgb).expect("brick diffuse has its exact size")
 }
 
+/// The brick height field as a linear texture (red channel, white high), the form a material's
+/// `height_texture` takes: for bump, parallax and displacement with the demo's bricks.
+pub fn brick_height_texture() -> Texture {
+    let rgba: Vec<u8> =
+        brick_height().data.iter().flat_map(|&h| [(h.clamp(0.0, 1.0) * 255.0).round() as u8, 0, 0, 255]).collect();
+    Texture::new(BRICK_SIZE, BRICK_SIZE, rgba, ColorSpace::Linear).expect("brick heights have their exact size")
+}
+
 /// Linear tangent-space normal map from the brick height field (OpenGL convention).
 pub fn brick_normal() -> Texture {
     let rgba = heightmap::normal_map_rgba8(&brick_height(), BRICK_NORMAL_STRENGTH, NormalFilter::Sobel);

@@ -590,6 +590,10 @@ pub(crate) fn texture_table(lua: &Lua) -> mlua::Result<Table> {
         "brick_normal",
         lua.create_function(|lua, ()| builtin_texture(lua, "brick_normal", relief_core::demo::brick_normal))?,
     )?;
+    t.set(
+        "brick_height",
+        lua.create_function(|lua, ()| builtin_texture(lua, "brick_height", relief_core::demo::brick_height_texture))?,
+    )?;
     Ok(t)
 }
 

@@ -58,7 +58,9 @@ fn every_example_renders() {
         .filter(|n| n.ends_with(".lua"))
         .collect();
     names.sort();
-    for required in ["demo.lua", "orbit_light.lua", "fifty_lights.lua", "hierarchy.lua", "walk_room.lua"] {
+    for required in
+        ["demo.lua", "orbit_light.lua", "fifty_lights.lua", "hierarchy.lua", "walk_room.lua", "surface_detail.lua"]
+    {
         assert!(names.iter().any(|n| n == required), "examples/{required} is missing");
     }
     for name in &names {
@@ -76,6 +78,19 @@ fn every_example_renders() {
         }
         if name == "fifty_lights.lua" {
             assert_eq!(scene.lights.len(), 50);
+        }
+        if name == "surface_detail.lua" {
+            use relief_core::SurfaceDetail;
+            let methods: Vec<SurfaceDetail> =
+                scene.objects.iter().map(|o| scene.materials[o.material].effective_surface_detail()).collect();
+            let expected = [
+                SurfaceDetail::None,
+                SurfaceDetail::Bump,
+                SurfaceDetail::ParallaxOcclusion,
+                SurfaceDetail::Displacement,
+            ];
+            assert_eq!(methods, expected, "surface_detail: the four tiles");
+            assert_eq!(scene.materials[scene.objects[3].material].displacement_edge_pixels, 3.0);
         }
     }
 }
