@@ -464,6 +464,15 @@ fn displacement_refined_for_the_camera_matches_the_relief_with_fewer_triangles()
     let (adaptive, uniform) = (refined.indices.len() / 3, 2 * 4usize.pow(levels));
     eprintln!("refined for the camera: {adaptive} triangles; uniformly to the same level: {uniform}");
     assert!(adaptive * 2 < uniform, "{adaptive} triangles against {uniform}");
+    {
+        // The renderer counts what it drew: the refined mesh.
+        let (_, ctx) = common::contexts().swap_remove(0);
+        let target = OffscreenTarget::new(&ctx, SIZE, SIZE, 1).unwrap();
+        let mut renderer = Renderer::new(&ctx, target.format(), 1);
+        let mut gpu = renderer.upload(&ctx, &scene).unwrap();
+        renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap();
+        assert_eq!(renderer.last_frame_triangles(), adaptive as u64);
+    }
     let mut reference = quad_scene(Material::default(), vec![heights.clone()], oblique_camera());
     reference.meshes = vec![displaced_grid(&heights, depth, 64).into()];
     for (backend, ctx) in common::contexts() {

@@ -148,6 +148,8 @@ pub struct Renderer {
     /// The draw lists and plan of the last frame, for callers that want to know what ran (a
     /// deferred frame's fallback to forward, say).
     last_frame: Option<(RenderList, FramePlan)>,
+    /// Triangles of the objects' meshes as the last frame drew them (displaced meshes refined).
+    last_triangles: u64,
     displaced: displace::DisplacedMeshes,
 }
 
@@ -216,6 +218,7 @@ impl Renderer {
             cluster_aabbs: None,
             defaults: sync::Defaults::new(ctx),
             last_frame: None,
+            last_triangles: 0,
             displaced: displace::DisplacedMeshes::default(),
         }
     }
@@ -239,6 +242,8 @@ impl Renderer {
         // Objects whose material displaces are drawn with their moved meshes, in every pass.
         let scene = self.displaced.apply(scene, target.size().1)?;
         let scene = scene.as_ref();
+        self.last_triangles =
+            scene.objects.iter().filter_map(|o| scene.meshes.get(o.mesh)).map(|m| (m.indices.len() / 3) as u64).sum();
         // Anything wgpu refuses while the frame is built is this frame's error, not a panic.
         let submitted = ctx.scoped("the frame", || self.draw(ctx, gpu, scene, target, options))??;
         match ctx.take_uncaptured_error() {
@@ -312,6 +317,12 @@ impl Renderer {
     /// in the frame: there is nothing to draw before it.
     pub fn set_background_refinement(&mut self, on: bool) {
         self.displaced.background = on;
+    }
+
+    /// The triangles of every object's mesh as the last frame drew it: a displaced object's
+    /// refined mesh, not its source.
+    pub fn last_frame_triangles(&self) -> u64 {
+        self.last_triangles
     }
 
     /// The draw lists and pass plan of the last frame rendered.

@@ -751,13 +751,12 @@ fn draw<'t>(
     Ok(Some(frame))
 }
 
-/// The panel's counts for the frame just drawn: triangles as the scene's meshes have them (a
-/// displaced mesh counts before refinement), draw calls from the renderer's lists.
+/// The panel's counts for the frame just drawn: triangles as the renderer drew the objects'
+/// meshes (a displaced mesh refined), draw calls from the renderer's lists.
 fn count(stats: &mut Stats, scene: &Scene, renderer: &Renderer) {
     stats.objects = scene.objects.len();
     stats.lights = scene.lights.len();
-    stats.triangles =
-        scene.objects.iter().filter_map(|o| scene.meshes.get(o.mesh)).map(|m| (m.indices.len() / 3) as u64).sum();
+    stats.triangles = renderer.last_frame_triangles();
     if let Some((list, _)) = renderer.last_frame() {
         let opaque = match list.pipeline {
             // The G-buffer pass, the custom-shaded objects drawn forward, and one full-screen
