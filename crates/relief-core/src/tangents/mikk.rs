@@ -6,8 +6,9 @@
 //! non-degenerate triangle its first-order tangent and bitangent; join triangles across shared
 //! edges; grow, around each welded vertex, groups of triangles of one handedness; average each
 //! group's tangents, weighted by the corner angle; let triangles whose positions coincide borrow
-//! from a neighbour. What differs is the structure: welding by hashing instead of spatial
-//! partitioning, adjacency in flat compressed rows instead of a sorted edge list, each corner's
+//! from a neighbour. What differs is the structure: welding by hashing (through a table, or for
+//! large meshes by sorting the hashes) instead of spatial partitioning, adjacency in flat
+//! compressed rows instead of a sorted edge list, each corner's
 //! projected tangent and angle computed in the one pass over the triangles (a triangle's three
 //! corners side by side in packed lanes) rather than per group member, fans walked over compact
 //! arrays, no per-corner callbacks and no allocation per group, a group's average computed once
