@@ -406,8 +406,35 @@ fn displacement_by_a_constant_height_map_is_a_pure_offset() {
     }
 }
 
-/// The material's displacement against the same relief built as a grid by the test itself
-/// (`displaced_grid`, which shares no code with `relief_core::displacement`), in every frame kind.
+/// Renders `scene` (a displacing material on the quad) and the same relief built as a 64 × 64 grid
+/// by the test itself (`displaced_grid`, which shares no code with `relief_core::displacement`) in
+/// every frame kind on every backend, and holds them to mean 1.5 levels and FLIP 0.05; `also`
+/// gets each frame's context, kind, the grid's picture and the mean, for checks of its own.
+fn assert_matches_the_grid(
+    what: &str,
+    scene: &Scene,
+    (heights, depth): (&Texture, f32),
+    also: impl Fn(&GpuContext, (Pipeline, NormalPath), &image::RgbaImage, f32),
+) {
+    let mut reference = quad_scene(Material::default(), vec![heights.clone()], oblique_camera());
+    reference.meshes = vec![displaced_grid(heights, depth, 64).into()];
+    for (backend, ctx) in common::contexts() {
+        for (pipeline, path) in FRAMES {
+            let truth = render(&ctx, &reference, pipeline, path);
+            let image = render(&ctx, scene, pipeline, path);
+            let (mean, _) = difference(&truth, &image, 0);
+            let flip = mean_flip(&truth, &image);
+            eprintln!("{backend:?} {pipeline:?} {path:?}: {what} against the grid: mean {mean:.2} FLIP {flip:.4}");
+            if mean > 1.5 || flip > 0.05 {
+                save_on_failure(&format!("{what}-{backend:?}-{pipeline:?}").replace(' ', "-"), &[&truth, &image]);
+            }
+            assert!(mean <= 1.5 && flip <= 0.05, "{backend:?} {pipeline:?} {path:?}: mean {mean}, FLIP {flip}");
+            also(&ctx, (pipeline, path), &truth, mean);
+        }
+    }
+}
+
+/// The material's displacement against the same relief built as a grid, in every frame kind.
 #[test]
 fn displacement_as_a_material_matches_the_relief_built_as_geometry() {
     let depth = 0.3;
@@ -421,26 +448,12 @@ fn displacement_as_a_material_matches_the_relief_built_as_geometry() {
         ..Material::default()
     };
     let scene = quad_scene(material, vec![heights.clone()], oblique_camera());
-    let mut reference = quad_scene(Material::default(), vec![heights.clone()], oblique_camera());
-    reference.meshes = vec![displaced_grid(&heights, depth, 64).into()];
-    let flat = quad_scene(Material::default(), vec![heights], oblique_camera());
-    for (backend, ctx) in common::contexts() {
-        for (pipeline, path) in FRAMES {
-            let truth = render(&ctx, &reference, pipeline, path);
-            let image = render(&ctx, &scene, pipeline, path);
-            let (mean, _) = difference(&truth, &image, 0);
-            let flip = mean_flip(&truth, &image);
-            let (flat_mean, _) = difference(&truth, &render(&ctx, &flat, pipeline, path), 0);
-            eprintln!(
-                "{backend:?} {pipeline:?} {path:?}: displaced material against the grid: mean {mean:.2} FLIP {flip:.4}; flat {flat_mean:.2}"
-            );
-            if mean > 1.5 || flip > 0.05 {
-                save_on_failure(&format!("displacement-grid-{backend:?}-{pipeline:?}"), &[&truth, &image]);
-            }
-            assert!(mean <= 1.5 && flip <= 0.05, "{backend:?} {pipeline:?} {path:?}: mean {mean}, FLIP {flip}");
-            assert!(flat_mean > 4.0 * mean.max(0.5), "{backend:?} {pipeline:?}: flat is only {flat_mean} off");
-        }
-    }
+    let flat = quad_scene(Material::default(), vec![heights.clone()], oblique_camera());
+    assert_matches_the_grid("displaced material", &scene, (&heights, depth), |ctx, (pipeline, path), truth, mean| {
+        let (flat_mean, _) = difference(truth, &render(ctx, &flat, pipeline, path), 0);
+        eprintln!("  flat: {flat_mean:.2}");
+        assert!(flat_mean > 4.0 * mean.max(0.5), "{pipeline:?} {path:?}: flat is only {flat_mean} off");
+    });
 }
 
 /// Refined by screen-space edge length, the same relief still matches the grid, from fewer
@@ -473,23 +486,7 @@ fn displacement_refined_for_the_camera_matches_the_relief_with_fewer_triangles()
         renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap();
         assert_eq!(renderer.last_frame_triangles(), adaptive as u64);
     }
-    let mut reference = quad_scene(Material::default(), vec![heights.clone()], oblique_camera());
-    reference.meshes = vec![displaced_grid(&heights, depth, 64).into()];
-    for (backend, ctx) in common::contexts() {
-        for (pipeline, path) in FRAMES {
-            let truth = render(&ctx, &reference, pipeline, path);
-            let image = render(&ctx, &scene, pipeline, path);
-            let (mean, _) = difference(&truth, &image, 0);
-            let flip = mean_flip(&truth, &image);
-            eprintln!(
-                "{backend:?} {pipeline:?} {path:?}: refined for the camera against the grid: mean {mean:.2} FLIP {flip:.4}"
-            );
-            if mean > 1.5 || flip > 0.05 {
-                save_on_failure(&format!("displacement-screen-{backend:?}-{pipeline:?}"), &[&truth, &image]);
-            }
-            assert!(mean <= 1.5 && flip <= 0.05, "{backend:?} {pipeline:?} {path:?}: mean {mean}, FLIP {flip}");
-        }
-    }
+    assert_matches_the_grid("refined for the camera", &scene, (&heights, depth), |_, _, _, _| {});
 }
 
 #[test]
