@@ -3,14 +3,18 @@
 //!
 //! ```json
 //! "extras": { "relief_height": { "index": 3, "scale": 0.02, "method": "parallax-occlusion",
-//!                                 "shadows": true, "depth_offset": true } }
+//!                                 "shadows": true, "depth_offset": true,
+//!                                 "levels": 5, "edge_pixels": 4 } }
 //! ```
 //!
 //! `index` is a texture of the file (read linear, red channel, white high); `scale` is the height of
 //! white above black in the mesh's units (default 0.05); `method` is a
 //! [`SurfaceDetail`] name (default `"parallax-occlusion"`); `shadows` and `depth_offset` (booleans,
 //! default false) are [`relief_core::Material::parallax_shadows`] and
-//! [`relief_core::Material::parallax_depth_offset`]. Anything malformed is a warning and the
+//! [`relief_core::Material::parallax_depth_offset`]; for `"displacement"`, `levels` (a whole
+//! number 0 to 8, default 4) and `edge_pixels` (0 or more, default 0: uniform) are
+//! [`relief_core::Material::displacement_levels`] and
+//! [`relief_core::Material::displacement_edge_pixels`]. Anything malformed is a warning and the
 //! height map (or the malformed member alone, where the rest is usable) is ignored: a model always
 //! imports, as it would without the extra.
 
@@ -31,10 +35,13 @@ pub(super) struct HeightExtra {
     pub shadows: bool,
     /// Parallax depth offset.
     pub depth_offset: bool,
+    /// Displacement's refinement: the most levels, and the screen-space edge length (0: uniform).
+    pub levels: u32,
+    pub edge_pixels: f32,
 }
 
 /// The members of `relief_height`.
-const MEMBERS: [&str; 5] = ["index", "scale", "method", "shadows", "depth_offset"];
+const MEMBERS: [&str; 7] = ["index", "scale", "method", "shadows", "depth_offset", "levels", "edge_pixels"];
 
 /// The material's `relief_height`, if it has a usable one, and a warning for each thing wrong with
 /// it (`what` names the material in them). `texture_count` is the file's number of textures.
@@ -110,7 +117,33 @@ pub(super) fn parse(extras: Option<&str>, texture_count: usize, what: &str) -> (
         }
     };
     let (shadows, depth_offset) = (flag("shadows"), flag("depth_offset"));
-    (Some(HeightExtra { texture, scale, method, shadows, depth_offset }), warnings)
+    let defaults = relief_core::Material::default();
+    let levels = match entry.get("levels") {
+        None => defaults.displacement_levels,
+        Some(l) => match l.as_u64().filter(|&l| l <= 8) {
+            Some(l) => l as u32,
+            None => {
+                let fallback = defaults.displacement_levels;
+                warnings.push(format!(
+                    "{what}: extras.{KEY}.levels must be a whole number from 0 to 8, not {l}; {fallback} is used"
+                ));
+                fallback
+            }
+        },
+    };
+    let edge_pixels = match entry.get("edge_pixels") {
+        None => defaults.displacement_edge_pixels,
+        Some(e) => match e.as_f64().map(|e| e as f32).filter(|e| e.is_finite() && *e >= 0.0) {
+            Some(e) => e,
+            None => {
+                warnings.push(format!(
+                    "{what}: extras.{KEY}.edge_pixels must be a number of pixels, 0 or more, not {e}; 0 (uniform) is used"
+                ));
+                0.0
+            }
+        },
+    };
+    (Some(HeightExtra { texture, scale, method, shadows, depth_offset, levels, edge_pixels }), warnings)
 }
 
 #[cfg(test)]
@@ -118,7 +151,7 @@ mod tests {
     use super::*;
 
     fn extra(texture: usize, scale: f32, method: SurfaceDetail) -> HeightExtra {
-        HeightExtra { texture, scale, method, shadows: false, depth_offset: false }
+        HeightExtra { texture, scale, method, shadows: false, depth_offset: false, levels: 4, edge_pixels: 0.0 }
     }
 
     fn p(json: &str) -> (Option<HeightExtra>, Vec<String>) {
@@ -138,6 +171,10 @@ mod tests {
             HeightExtra { shadows: true, depth_offset: true, ..extra(1, 0.05, SurfaceDetail::ParallaxOcclusion) };
         assert_eq!(h, Some(both));
         assert!(w.is_empty(), "{w:?}");
+        let (h, w) = p(r#"{"relief_height": {"index": 3, "method": "displacement", "levels": 6, "edge_pixels": 2.5}}"#);
+        let refined = HeightExtra { levels: 6, edge_pixels: 2.5, ..extra(3, 0.05, SurfaceDetail::Displacement) };
+        assert_eq!(h, Some(refined));
+        assert!(w.is_empty(), "{w:?}");
     }
 
     #[test]
@@ -149,7 +186,22 @@ mod tests {
 
     #[test]
     fn malformed_extras_warn_and_keep_what_is_usable() {
-        let cases: [(&str, Option<HeightExtra>, &str); 9] = [
+        let cases: [(&str, Option<HeightExtra>, &str); 12] = [
+            (
+                r#"{"relief_height": {"index": 1, "levels": 9}}"#,
+                Some(extra(1, 0.05, SurfaceDetail::ParallaxOcclusion)),
+                "levels must be a whole number from 0 to 8, not 9; 4 is used",
+            ),
+            (
+                r#"{"relief_height": {"index": 1, "levels": 2.5}}"#,
+                Some(extra(1, 0.05, SurfaceDetail::ParallaxOcclusion)),
+                "levels must be a whole number from 0 to 8, not 2.5",
+            ),
+            (
+                r#"{"relief_height": {"index": 1, "edge_pixels": -3}}"#,
+                Some(extra(1, 0.05, SurfaceDetail::ParallaxOcclusion)),
+                "edge_pixels must be a number of pixels, 0 or more, not -3; 0 (uniform) is used",
+            ),
             (r#"{"relief_height": 3}"#, None, "must be an object"),
             (r#"{"relief_height": {"scale": 1}}"#, None, "has no index"),
             (r#"{"relief_height": {"index": 4}}"#, None, "index 4 names no texture (the file has 4)"),

@@ -272,6 +272,8 @@ impl Importer {
             out.surface_detail = h.method;
             out.parallax_shadows = h.shadows;
             out.parallax_depth_offset = h.depth_offset;
+            out.displacement_levels = h.levels;
+            out.displacement_edge_pixels = h.edge_pixels;
         }
         out.alpha_mode = match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
