@@ -915,6 +915,15 @@ fn a_height_map_comes_from_the_material_extras_and_anything_malformed_is_a_warni
     assert_eq!(height.color_space, ColorSpace::Linear, "heights are data, not colour");
     assert_eq!(m.height_texture, m.normal_texture, "one linear texture for both uses of image 0");
 
+    let displaced = with(r#"{"relief_height":{"index":0,"method":"displacement","levels":6,"edge_pixels":3}}"#);
+    let imported = import(displaced.write_gltf(&dir, "displaced.gltf")).unwrap();
+    assert!(imported.warnings.is_empty(), "{:?}", imported.warnings);
+    let m = &imported.materials[0];
+    assert_eq!(
+        (m.surface_detail, m.displacement_levels, m.displacement_edge_pixels),
+        (SurfaceDetail::Displacement, 6, 3.0)
+    );
+
     let imported = import(with(r#"{"relief_height":{"index":7}}"#).write_gltf(&dir, "bad.gltf")).unwrap();
     assert_eq!(imported.materials[0].height_texture, None);
     assert_eq!(imported.warnings.len(), 1, "{:?}", imported.warnings);
