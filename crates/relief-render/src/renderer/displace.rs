@@ -51,6 +51,8 @@ struct Entry {
     _sources: (Arc<Mesh>, Arc<relief_core::texture::Texture>),
     /// Refined for the camera: what it was refined from.
     viewpoint: Option<Viewpoint>,
+    /// The centre of the source mesh's bounding box, local space: found once, not every frame.
+    centre: Vec3,
 }
 
 /// The camera as an object refined for it saw it.
@@ -60,29 +62,28 @@ struct Viewpoint {
     eye: Vec3,
     /// Pixels a local unit covers at distance 1 (perspective) or anywhere (orthographic), roughly.
     scale: f32,
-    /// The centre of the mesh's bounding box, local space.
-    centre: Vec3,
 }
 
 impl Viewpoint {
-    fn new(mesh: &Mesh, world_from_local: &Mat4, measure: &ScreenMeasure) -> Self {
+    fn new(world_from_local: &Mat4, measure: &ScreenMeasure) -> Self {
         let (eye, scale) = measure.viewpoint();
-        let (lo, hi) = mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
         let axis = |a: glam::Vec4| a.truncate().length();
         let object_scale =
             axis(world_from_local.x_axis).max(axis(world_from_local.y_axis)).max(axis(world_from_local.z_axis));
-        Viewpoint {
-            eye: world_from_local.inverse().transform_point3(eye),
-            scale: scale * object_scale,
-            centre: if lo.x <= hi.x { (lo + hi) * 0.5 } else { Vec3::ZERO },
-        }
+        Viewpoint { eye: world_from_local.inverse().transform_point3(eye), scale: scale * object_scale }
     }
 
-    /// Whether a mesh refined from `self` still fits the view from `now`.
-    fn still_fits(&self, now: &Viewpoint) -> bool {
-        now.eye.distance(self.eye) <= REFINE_AFTER * self.eye.distance(self.centre)
+    /// Whether a mesh centred on `centre` and refined from `self` still fits the view from `now`.
+    fn still_fits(&self, now: &Viewpoint, centre: Vec3) -> bool {
+        now.eye.distance(self.eye) <= REFINE_AFTER * self.eye.distance(centre)
             && (now.scale / self.scale - 1.0).abs() <= REFINE_AFTER
     }
+}
+
+/// The centre of `mesh`'s bounding box.
+fn centre(mesh: &Mesh) -> Vec3 {
+    let (lo, hi) = mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+    if lo.x <= hi.x { (lo + hi) * 0.5 } else { Vec3::ZERO }
 }
 
 /// Frames a displaced mesh is kept after the last frame that drew it. Not one: a renderer that
@@ -147,10 +148,10 @@ impl DisplacedMeshes {
             }
             let adaptive = (m.displacement_edge_pixels != 0.0).then(|| {
                 let measure = ScreenMeasure::new(&scene.camera, object.world_from_local, viewport_height as f32);
-                (measure, Viewpoint::new(mesh, &object.world_from_local, &measure))
+                (measure, Viewpoint::new(&object.world_from_local, &measure))
             });
             let fits = |entry: &Entry| match (&entry.viewpoint, &adaptive) {
-                (Some(then), Some((_, now))) => then.still_fits(now),
+                (Some(then), Some((_, now))) => then.still_fits(now, entry.centre),
                 _ => true,
             };
             let error = |e: String| RenderError::Displacement { material: object.material, message: e };
@@ -205,8 +206,12 @@ impl DisplacedMeshes {
                     .map_err(|e| error(e.to_string()))?;
                     let moved = Arc::new(moved);
                     let viewpoint = adaptive.map(|(_, viewpoint)| viewpoint);
-                    let entry =
-                        Entry { displaced: moved.clone(), _sources: (mesh.clone(), texture.clone()), viewpoint };
+                    let entry = Entry {
+                        displaced: moved.clone(),
+                        _sources: (mesh.clone(), texture.clone()),
+                        viewpoint,
+                        centre: centre(mesh),
+                    };
                     cache.insert(key, (entry, frame));
                     moved
                 }
