@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Remakes the README's pictures with Relief's own commands, so anyone can: run it from anywhere,
-# with the asset corpus at ../shared/assets (or RELIEF_ASSETS) and Mesa's GL (no GPU needed).
+# with the asset corpus at assets/corpus (or RELIEF_ASSETS) and Mesa's GL (no GPU needed).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-assets=${RELIEF_ASSETS:-../shared/assets}
+assets=${RELIEF_ASSETS:-assets/corpus}
 out=docs/images
 cargo build --release -q
 relief=target/release/relief

@@ -1,8 +1,8 @@
 //! The one rule the test suites of every crate use for skipping. A test that cannot run here (no
-//! GPU backend, no asset corpus, no `mkfifo`) calls [`skipped`], which prints a notice and, when
-//! `RELIEF_SKIP_LOG` names a file, appends a line to it; `.ci/run` counts those lines, prints them
-//! in its closing line and fails when there are any. Where the corpus is concerned, [`ci`] is the
-//! one test of whether a skip is allowed at all.
+//! GPU backend, no `mkfifo`) calls [`skipped`], which prints a notice and, when `RELIEF_SKIP_LOG`
+//! names a file, appends a line to it; `.ci/run` counts those lines, prints them in its closing
+//! line and fails when there are any. The asset corpus is part of the repository
+//! ([`corpus_dir`]), so a missing corpus is never a skip: it is a broken checkout.
 
 use std::io::Write;
 
@@ -20,13 +20,31 @@ pub fn skipped(what: &str, why: &str) {
     }
 }
 
-/// Appends the skip's line to the log at `path` (a failure to write is ignored: the notice above
-/// was printed, and a missing log makes `.ci/run` fail anyway).
+/// Appends the skip's line to the log at `path`. A log that cannot be written fails the test:
+/// a skip that `.ci/run` cannot count would let it close on a clean line.
 fn record(path: &std::path::Path, what: &str, why: &str) {
     // One short line per append, so tests skipping in parallel do not interleave.
-    if let Ok(mut file) = std::fs::OpenOptions::new().create(true).append(true).open(path) {
-        let _ = writeln!(file, "{what}: {why}");
+    let written = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .and_then(|mut file| writeln!(file, "{what}: {why}"));
+    if let Err(e) = written {
+        panic!("the skip of {what} could not be recorded in RELIEF_SKIP_LOG={}: {e}", path.display());
     }
+}
+
+/// The asset corpus that ships with the repository (`assets/corpus/`: real models and textures
+/// with their licences, `MANIFEST.md` and `SHA256SUMS.txt`). Panics, naming the path, when it is
+/// not there: the tests that read it cannot mean anything without it.
+pub fn corpus_dir() -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/corpus");
+    assert!(
+        dir.join("MANIFEST.md").is_file(),
+        "the asset corpus is missing at {} (it is part of the repository: is this a full checkout?)",
+        dir.display()
+    );
+    dir
 }
 
 /// A PNG that is a header only: the signature, an IHDR chunk declaring `width × height` RGBA8 and

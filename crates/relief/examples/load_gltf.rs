@@ -1,7 +1,7 @@
 //! Loads a model file (glTF, GLB or OBJ) and renders it, framed by a camera that fits its bounds
 //! and lit by the default light rig, to a PNG.
 //!
-//! `cargo run --release -p relief --example load_gltf -- ../shared/assets/<model>.gltf model.png`
+//! `cargo run --release -p relief --example load_gltf -- assets/corpus/gltf/<model>.gltf model.png`
 
 use anyhow::Context;
 use relief_render::{BackendChoice, FrameOptions, GpuContext, OffscreenTarget, RenderTarget, Renderer};

@@ -322,16 +322,8 @@ fn pipeline_and_scene_options_are_checked() {
 
 #[test]
 fn model_files_render_with_a_default_rig() {
-    let corpus = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/assets/gltf/NormalTangentTest/glTF-Binary/NormalTangentTest.glb");
-    if !corpus.exists() {
-        assert!(!relief_core::test_support::ci(), "the asset corpus is missing in CI: {}", corpus.display());
-        relief_core::test_support::skipped(
-            "model render test",
-            &format!("asset corpus not found at {}", corpus.display()),
-        );
-        return;
-    }
+    let corpus =
+        relief_core::test_support::corpus_dir().join("gltf/NormalTangentTest/glTF-Binary/NormalTangentTest.glb");
     let dir = scratch_dir("model");
     let out = dir.join("model.png");
     let run = relief(&[

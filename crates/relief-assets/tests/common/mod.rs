@@ -24,16 +24,9 @@ pub fn files(dir: &Path, extensions: &[&str], out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The shared corpus (`/work/shared/assets` here), or `None` with a printed notice. In CI
-/// (`CI=true`) a missing corpus fails the test instead, so it can never be skipped silently.
+/// The repository's asset corpus (`assets/corpus/`); a missing one fails the test.
 pub fn corpus() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
-    if dir.join("MANIFEST.md").is_file() {
-        return Some(dir);
-    }
-    assert!(!relief_core::test_support::ci(), "the asset corpus is missing at {} (CI requires it)", dir.display());
-    relief_core::test_support::skipped("corpus tests", &format!("asset corpus not found at {}", dir.display()));
-    None
+    Some(relief_core::test_support::corpus_dir())
 }
 
 /// The GL context (llvmpipe on a machine without a GPU), or `None` with a notice when there is no

@@ -17,8 +17,8 @@ pub struct BenchArgs {
     /// Which measurement.
     #[arg(long, value_enum, default_value_t = Suite::NormalMapping)]
     pub suite: Suite,
-    /// The asset corpus, for `--suite models`.
-    #[arg(long, env = "RELIEF_ASSETS", default_value = "../shared/assets")]
+    /// The asset corpus, for `--suite models` (the repository's copy, from its root).
+    #[arg(long, env = "RELIEF_ASSETS", default_value = "assets/corpus")]
     pub assets: std::path::PathBuf,
     /// Timed loads per model for `--suite models` (after one cold run, reported apart).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
