@@ -137,7 +137,12 @@ fn an_instancing_bomb_is_refused_by_the_default_budget_before_anything_is_alloca
     let result = import(&path);
     let took = started.elapsed();
     assert_over(result, &path, BudgetItem::Instances, ImportBudget::DEFAULT.max_instances, 16 << 20);
-    assert!(took < Duration::from_secs(1), "refused in {took:?}");
+    // Refused in 0.28 ms here (unoptimised test build, 2 cores shared with other builds); before
+    // the budget the same file allocated for seconds until it failed. 20 ms is 70 times the
+    // measurement, argued: the test runs beside the whole suite on a loaded machine, and what it
+    // must catch is instance nodes being made at all (16 Mi of them cannot be made in 20 ms).
+    eprintln!("16 Mi declared instances refused in {took:?}");
+    assert!(took < Duration::from_millis(20), "refused in {took:?}");
     // Four nodes sharing the accessor: the first is already too many.
     let path = instancing_bomb(&dir, 100_000, 4);
     let e = import(&path).map(|_| ()).unwrap_err();

@@ -113,7 +113,7 @@ pub fn shininess_to_roughness(shininess: f32) -> f32 {
 }
 
 /// The parameters one reflection model needs at a surface point, after converting a material
-/// authored for another model (the conversions are documented in the README):
+/// authored for another model (the conversions are documented in `docs/lighting.md`):
 /// - metallic-roughness → Blinn-Phong/Phong: diffuse = base × (1 − metallic), specular =
 ///   lerp(0.04, base, metallic), shininess = [`roughness_to_shininess`];
 /// - Blinn-Phong/Phong → PBR: base = diffuse, metallic = 0, roughness = [`shininess_to_roughness`].

@@ -221,11 +221,16 @@ fn parallax_self_shadowing_darkens_the_ridges_analytic_shadow_and_nothing_else()
                         inside.len(),
                         outside.len()
                     );
+                    // Measured on GL and Vulkan, every frame kind and method: 0.00 px for the
+                    // directional light; exactly 1.00 px for the point and spot lights, whose
+                    // shadow ends one pixel past the analytic end on every row. A quarter pixel
+                    // above each: a shadow that moves by a pixel on a quarter of the rows fails.
+                    let max_edge_error = if kind == "directional" { 0.25 } else { 1.25 };
                     let ok = inside.len() > 2000
                         && not_darker == 0
                         && changed == 0
                         && rows == SIZE
-                        && mean_edge_error <= 1.5;
+                        && mean_edge_error <= max_edge_error;
                     if !ok {
                         save(&format!("parallax-shadow-{backend:?}-{kind}-{}", detail.name()), &[&off, &on]);
                     }

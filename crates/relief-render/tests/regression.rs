@@ -25,10 +25,12 @@ use relief_render::{BackendChoice, FrameOptions, GpuContext, OffscreenTarget, Re
 const WIDTH: u32 = 480;
 const HEIGHT: u32 = 270;
 const MSAA: u32 = 4;
-/// Mean FLIP allowed between a render and the reference. Measured on Mesa 22.3 llvmpipe: GL against
-/// its own reference 0.000000, Vulkan (lavapipe) against the GL reference 0.000003; other drivers
-/// and GPUs rasterise edges a little differently, hence the headroom.
-const MAX_MEAN_FLIP: f32 = 0.01;
+/// Mean FLIP allowed between a render and the reference. Measured on Mesa 22.3 llvmpipe
+/// (2026-12-21): GL against the GL reference 0.000009, Vulkan (lavapipe) 0.000011;
+/// the bound is about twice the larger. A driver that rasterises MSAA edges differently (a real
+/// GPU) may need a measured bound of its own; the light moved by 0.01 s of its 8 s orbit gives
+/// 0.0039, which the old bound of 0.01 let through (0.05 s: 0.012).
+const MAX_MEAN_FLIP: f32 = 0.000_025;
 /// Mean FLIP the moved-light render (t = 2 s) must exceed. It measures 0.1399 on both llvmpipe
 /// backends; this floor leaves a margin of almost 3× below that and 5× above [`MAX_MEAN_FLIP`], so
 /// the two tests together show the metric separates "same image" from "different image".

@@ -294,7 +294,6 @@ fn parallax_occlusion_matches_the_relief_as_displaced_geometry_at_a_front_view()
         (SurfaceDetail::ParallaxOcclusion, depth, 2.0, 0.05),
         (SurfaceDetail::Relief, depth, 2.0, 0.05),
     ];
-    let measuring = std::env::var_os("RELIEF_MEASURE").is_some();
     for (backend, ctx) in common::contexts() {
         for (pipeline, path) in FRAMES {
             let truth = render(&ctx, &reference, pipeline, path);
@@ -311,8 +310,7 @@ fn parallax_occlusion_matches_the_relief_as_displaced_geometry_at_a_front_view()
                 means.push(mean);
                 images.push(image);
                 let bump = means[0];
-                let ok =
-                    measuring || mean <= max_mean && flip <= max_flip && (max_mean.is_infinite() || mean < 0.4 * bump);
+                let ok = mean <= max_mean && flip <= max_flip && (max_mean.is_infinite() || mean < 0.4 * bump);
                 if !ok {
                     save_on_failure(
                         &format!("parallax-{backend:?}-{pipeline:?}-{path:?}"),
@@ -322,7 +320,7 @@ fn parallax_occlusion_matches_the_relief_as_displaced_geometry_at_a_front_view()
                 assert!(ok, "{backend:?} {pipeline:?} {path:?}: {}", report.join("; "));
             }
             let (wrong_depth, pom) = (means[1], means[3]);
-            assert!(measuring || wrong_depth > 2.0 * pom, "{backend:?} {pipeline:?} {path:?}: {}", report.join("; "));
+            assert!(wrong_depth > 2.0 * pom, "{backend:?} {pipeline:?} {path:?}: {}", report.join("; "));
             eprintln!("{backend:?} {pipeline:?} {path:?} against displaced geometry: {}", report.join("; "));
         }
     }
@@ -408,12 +406,14 @@ fn displacement_by_a_constant_height_map_is_a_pure_offset() {
 
 /// Renders `scene` (a displacing material on the quad) and the same relief built as a 64 × 64 grid
 /// by the test itself (`displaced_grid`, which shares no code with `relief_core::displacement`) in
-/// every frame kind on every backend, and holds them to mean 1.5 levels and FLIP 0.05; `also`
-/// gets each frame's context, kind, the grid's picture and the mean, for checks of its own.
+/// every frame kind on every backend, and holds them to a mean difference of `max_mean` levels and
+/// a mean FLIP of `max_flip`; `also` gets each frame's context, kind, the grid's picture and the
+/// mean, for checks of its own.
 fn assert_matches_the_grid(
     what: &str,
     scene: &Scene,
     (heights, depth): (&Texture, f32),
+    (max_mean, max_flip): (f32, f32),
     also: impl Fn(&GpuContext, (Pipeline, NormalPath), &image::RgbaImage, f32),
 ) {
     let mut reference = quad_scene(Material::default(), vec![heights.clone()], oblique_camera());
@@ -425,10 +425,13 @@ fn assert_matches_the_grid(
             let (mean, _) = difference(&truth, &image, 0);
             let flip = mean_flip(&truth, &image);
             eprintln!("{backend:?} {pipeline:?} {path:?}: {what} against the grid: mean {mean:.2} FLIP {flip:.4}");
-            if mean > 1.5 || flip > 0.05 {
+            if mean > max_mean || flip > max_flip {
                 save_on_failure(&format!("{what}-{backend:?}-{pipeline:?}").replace(' ', "-"), &[&truth, &image]);
             }
-            assert!(mean <= 1.5 && flip <= 0.05, "{backend:?} {pipeline:?} {path:?}: mean {mean}, FLIP {flip}");
+            assert!(
+                mean <= max_mean && flip <= max_flip,
+                "{backend:?} {pipeline:?} {path:?}: mean {mean}, FLIP {flip} (allowed {max_mean}, {max_flip})"
+            );
             also(&ctx, (pipeline, path), &truth, mean);
         }
     }
@@ -449,11 +452,20 @@ fn displacement_as_a_material_matches_the_relief_built_as_geometry() {
     };
     let scene = quad_scene(material, vec![heights.clone()], oblique_camera());
     let flat = quad_scene(Material::default(), vec![heights.clone()], oblique_camera());
-    assert_matches_the_grid("displaced material", &scene, (&heights, depth), |ctx, (pipeline, path), truth, mean| {
-        let (flat_mean, _) = difference(truth, &render(ctx, &flat, pipeline, path), 0);
-        eprintln!("  flat: {flat_mean:.2}");
-        assert!(flat_mean > 4.0 * mean.max(0.5), "{pipeline:?} {path:?}: flat is only {flat_mean} off");
-    });
+    // Measured in every frame kind on GL and Vulkan: mean 0.25 levels, FLIP 0.0085-0.0086 (the
+    // grid and the material's refinement put their vertices at the same places); about twice that.
+    let bounds = (0.5, 0.017);
+    assert_matches_the_grid(
+        "displaced material",
+        &scene,
+        (&heights, depth),
+        bounds,
+        |ctx, (pipeline, path), truth, mean| {
+            let (flat_mean, _) = difference(truth, &render(ctx, &flat, pipeline, path), 0);
+            eprintln!("  flat: {flat_mean:.2}");
+            assert!(flat_mean > 4.0 * mean.max(0.5), "{pipeline:?} {path:?}: flat is only {flat_mean} off");
+        },
+    );
 }
 
 /// Refined by screen-space edge length, the same relief still matches the grid, from fewer
@@ -476,7 +488,11 @@ fn displacement_refined_for_the_camera_matches_the_relief_with_fewer_triangles()
     let refined = subdivide_to_screen(&scene.meshes[0], levels, edge_pixels, &measure).unwrap();
     let (adaptive, uniform) = (refined.indices.len() / 3, 2 * 4usize.pow(levels));
     eprintln!("refined for the camera: {adaptive} triangles; uniformly to the same level: {uniform}");
-    assert!(adaptive * 2 < uniform, "{adaptive} triangles against {uniform}");
+    // 5,010 triangles measured (the refinement is CPU arithmetic, the same on every backend), of
+    // 32,768 uniformly: the bound allows 10 % more, for a change of the split rule that keeps its
+    // accuracy; fewer cannot pass by looking wrong, as the image comparison below holds them to
+    // the grid.
+    assert!(adaptive <= 5_511, "{adaptive} triangles (5,010 measured) against {uniform} uniformly");
     {
         // The renderer counts what it drew: the refined mesh.
         let (_, ctx) = common::contexts().swap_remove(0);
@@ -486,7 +502,9 @@ fn displacement_refined_for_the_camera_matches_the_relief_with_fewer_triangles()
         renderer.render(&ctx, &mut gpu, &scene, &target, &FrameOptions::default()).unwrap();
         assert_eq!(renderer.last_frame_triangles(), adaptive as u64);
     }
-    assert_matches_the_grid("refined for the camera", &scene, (&heights, depth), |_, _, _, _| {});
+    // Measured in every frame kind on GL and Vulkan: mean 0.52 levels, FLIP 0.0148 (coarser where
+    // the camera sees less, so further from the grid than the uniform refinement); about twice that.
+    assert_matches_the_grid("refined for the camera", &scene, (&heights, depth), (1.0, 0.03), |_, _, _, _| {});
 }
 
 #[test]
