@@ -5,12 +5,14 @@
 //! The modules depend one way: `gpu` (the options every command shares, and opening the device) at
 //! the bottom; `bench` on it (its options in `bench::args`), `texture` and `bake` (on nothing but
 //! the libraries); `cli` (the command line) on those;
-//! `render` on `cli` and `gpu`; `view` (the window) on `render`'s scene sources; this file on all.
+//! `render` on `cli` and `gpu`; `view` (the window) on `render`'s scene sources; `quiet` (the
+//! headless restart that keeps Mesa's Vulkan layer from probing Wayland) on nothing; this file on all.
 
 mod bake;
 mod bench;
 mod cli;
 mod gpu;
+mod quiet;
 mod render;
 mod texture;
 mod view;
@@ -23,6 +25,10 @@ use cli::{Cli, Command};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Offscreen commands only: a window belongs to a display server, whose GPU the layer should ask.
+    if !matches!(cli.command, Command::View(_)) {
+        quiet::restart_without_wayland_probe();
+    }
     let result = match &cli.command {
         Command::Render(args) => render::run(args),
         Command::View(args) => view::run(args),

@@ -453,3 +453,27 @@ fn the_default_rig_can_join_a_models_own_lights() {
     assert!(both.contains("3 lights"), "{both}");
     assert!(bright > dim + 60, "the rig lights the triangle: {dim} then {bright}");
 }
+
+/// The README's first command on a headless machine (no `XDG_RUNTIME_DIR`, no Wayland) prints
+/// its one line and no `error:`: Mesa's Vulkan device-select layer used to ask Wayland for the
+/// default GPU there and libwayland printed `error: XDG_RUNTIME_DIR is invalid or not set in the
+/// environment.` twice before a correct image (`crates/relief/src/quiet.rs`). Where lavapipe is
+/// installed (CI) this fails without the fix; on GL alone it passes either way.
+#[test]
+fn a_headless_render_prints_no_error_line() {
+    let dir = scratch_dir("headless");
+    let out = dir.join("demo.png");
+    let mut command = Command::new(env!("CARGO_BIN_EXE_relief"));
+    command
+        .args(["render", "--width", "160", "--height", "90", "--out", path_str(&out)])
+        .env_remove("WGPU_BACKEND")
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("NODEVICE_SELECT");
+    let output = command.output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(!stderr.lines().any(|l| l.contains("error:")), "an error line on a successful run:\n{stderr}");
+    assert!(String::from_utf8_lossy(&output.stdout).starts_with("wrote "), "{output:?}");
+    assert_eq!(image::open(&out).unwrap().into_rgb8().dimensions(), (160, 90));
+}
