@@ -2,6 +2,7 @@
 //! ([`args`]) and the statistics ([`stats`]), and nothing else.
 
 mod args;
+mod label;
 mod lights;
 mod models;
 mod normal_mapping;

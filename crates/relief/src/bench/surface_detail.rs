@@ -365,23 +365,37 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let out = Path::new("surface-detail.png");
     picture.save(out).with_context(|| format!("writing {}", out.display()))?;
     println!(
-        "\nwrote {} (rows: methods as listed; columns: front, its FLIP map, grazing, its FLIP map)",
+        "\nwrote {} (rows: methods as listed, each named in its first tile; columns: front, its FLIP map, grazing, its FLIP map)",
         out.display()
     );
     Ok(())
 }
 
 /// One row per method: front view, its error map, grazing view, its error map; each a quarter of
-/// the frame's size.
+/// the frame's size, under a header naming the columns. Each row's first tile names its method and
+/// each error map its mean FLIP, in the picture itself.
 fn side_by_side(images: &[[RgbImage; 2]], errors: &[[Error; 2]]) -> RgbImage {
     let (w, h) = (images[0][0].width() / 4, images[0][0].height() / 4);
     let (w, h) = (w.max(1), h.max(1));
-    let mut out = RgbImage::new(w * 4, h * images.len() as u32);
-    for (row, (pair, errs)) in images.iter().zip(errors).enumerate() {
+    // Font pixels two image pixels wide from 1080p frames (tiles 480 wide), one below that.
+    let scale = if w >= 400 { 2 } else { 1 };
+    let header = super::label::size("X", scale).1 + 2 * scale;
+    let mut out = RgbImage::new(w * 4, header + h * images.len() as u32);
+    let columns = ["front", "front: FLIP against the reference", "grazing", "grazing: FLIP against the reference"];
+    for (col, name) in columns.iter().enumerate() {
+        super::label::draw(&mut out, col as u32 * w + scale, scale, name, scale);
+    }
+    for (row, ((pair, errs), (_, method))) in images.iter().zip(errors).zip(METHODS).enumerate() {
         let tiles = [&pair[0], &errs[0].map, &pair[1], &errs[1].map];
+        let top = header + row as u32 * h;
         for (col, tile) in tiles.into_iter().enumerate() {
             let small = image::imageops::resize(tile, w, h, image::imageops::FilterType::Triangle);
-            image::imageops::replace(&mut out, &small, (col as u32 * w) as i64, (row as u32 * h) as i64);
+            image::imageops::replace(&mut out, &small, (col as u32 * w) as i64, top as i64);
+        }
+        let margin = 2 * scale;
+        super::label::draw(&mut out, margin, top + margin, method, scale);
+        for (col, err) in [(1, &errs[0]), (3, &errs[1])] {
+            super::label::draw(&mut out, col * w + margin, top + margin, &format!("mean {:.4}", err.mean), scale);
         }
     }
     out
