@@ -36,6 +36,7 @@ fn main() -> ExitCode {
         Command::Texture(args) => texture::run(args),
         Command::Bake(args) => bake::run(args),
     };
+    bench::memory::report_own_peak_if_asked();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -4,6 +4,7 @@
 mod args;
 mod label;
 mod lights;
+pub mod memory;
 mod models;
 mod normal_mapping;
 mod stats;

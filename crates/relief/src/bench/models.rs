@@ -59,6 +59,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     );
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut tangent_inputs = Vec::new();
+    let mut memory_rows = Vec::new();
     for (name, relative) in MODELS {
         let path = assets.join(relative);
         if path.extension().is_some_and(|e| e == "ply") && !cfg!(feature = "assimp") {
@@ -92,8 +93,11 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             med(|r| r.upload),
             med(|r| r.frame),
         );
+        memory_rows.push((name, path.clone(), super::memory::decoded_bytes(&imported)));
         tangent_inputs.push((name, tangent_input(&imported)));
     }
+
+    print_peak_memory(args, &memory_rows)?;
 
     tangent_inputs.push((SPHERE, (vec![relief_core::primitives::uv_sphere(1.0, 1000, 1001)], false)));
 
@@ -151,6 +155,35 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             median(eq23),
             verdict(same_as_bevy),
             verdict(same_threaded),
+        );
+    }
+    Ok(())
+}
+
+/// Peak resident memory of `relief render` on each model, above the demo's, against the data the
+/// model brings (each a median of three fresh processes).
+fn print_peak_memory(args: &BenchArgs, rows: &[(&str, std::path::PathBuf, (u64, u64))]) -> anyhow::Result<()> {
+    const RUNS: u32 = 3;
+    let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+    let demo = super::memory::peak_of_render(None, &args.gpu, RUNS)?;
+    println!(
+        "\nPeak resident memory of `relief render MODEL` at {}×{} (MiB, medians of {RUNS} processes; the demo's, the baseline, {:.0}):",
+        args.gpu.width,
+        args.gpu.height,
+        mib(demo)
+    );
+    println!("| model | decoded textures + mips | meshes | peak | above the demo | above the demo ÷ decoded data |");
+    println!("|---|---:|---:|---:|---:|---:|");
+    for (name, path, (textures, meshes)) in rows {
+        let peak = super::memory::peak_of_render(Some(path), &args.gpu, RUNS)?;
+        let above = peak.saturating_sub(demo);
+        println!(
+            "| {name} | {:.1} | {:.1} | {:.0} | {:.0} | {:.2}× |",
+            mib(*textures),
+            mib(*meshes),
+            mib(peak),
+            mib(above),
+            above as f64 / (*textures + *meshes).max(1) as f64
         );
     }
     Ok(())
