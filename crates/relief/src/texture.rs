@@ -173,7 +173,7 @@ pub fn run(args: &TextureArgs) -> anyhow::Result<()> {
             let report = texture_tools::inspect_file(&a.file, &budget)?;
             let name = a.file.display().to_string();
             if a.json {
-                println!("{}", report.to_json(&name));
+                println!("{}", report.to_json(&name)?);
             } else {
                 print!("{}", report.to_text(&name));
             }
