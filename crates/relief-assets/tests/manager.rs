@@ -3,15 +3,38 @@
 //! texture use, failures and concurrent use.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant, SystemTime};
 
-use relief_assets::manager::{AssetManager, AssetState, FakeClock, LoadStatus, TextureLoader, TextureUse};
+use relief_assets::manager::{AssetManager, AssetState, Clock, LoadProgress, LoadStatus, TextureLoader, TextureUse};
 use relief_core::heightmap::decode_normal_rgba8;
 use relief_core::texture::{ColorSpace, Texture};
 
 const WAIT: Duration = Duration::from_secs(20);
+
+/// A clock that only moves when told to, so idle unloading is tested without sleeping.
+#[derive(Debug, Default)]
+struct FakeClock {
+    nanos: AtomicU64,
+}
+
+impl FakeClock {
+    fn new() -> Self {
+        Self::default()
+    }
+
+    /// Moves the clock forward by `by`; every thread sees the new time at once.
+    fn advance(&self, by: Duration) {
+        self.nanos.fetch_add(u64::try_from(by.as_nanos()).unwrap_or(u64::MAX), Ordering::SeqCst);
+    }
+}
+
+impl Clock for FakeClock {
+    fn now(&self) -> Duration {
+        Duration::from_nanos(self.nanos.load(Ordering::SeqCst))
+    }
+}
 
 fn texture(width: u32, rgba: [u8; 4], color_space: ColorSpace) -> Texture {
     let texels = (0..width).flat_map(|_| rgba).collect();
@@ -89,7 +112,8 @@ fn loads_run_in_parallel_with_placeholder_meanwhile() {
             other => panic!("expected Loading, got {other:?}"),
         }
     }
-    assert_eq!(manager.progress(), (0, N as u64));
+    let progress = manager.progress();
+    assert_eq!((progress.loaded, progress.total), (0, N as u64));
     for handle in &handles {
         assert!(handle.wait(WAIT).ready().is_some());
     }
@@ -97,8 +121,9 @@ fn loads_run_in_parallel_with_placeholder_meanwhile() {
     assert_eq!(met.load(Ordering::SeqCst), N, "all loads were inside the loader at the same time");
     // Serially this would take N × 300 ms = 1.2 s.
     assert!(elapsed < Duration::from_millis(1100), "took {elapsed:?}");
-    assert_eq!(manager.progress(), (N as u64, N as u64));
-    assert!(manager.progress_bar().is_none(), "no bar when nothing is loading");
+    let progress = manager.progress();
+    assert_eq!((progress.loaded, progress.total), (N as u64, N as u64));
+    assert!(!progress.is_loading(), "nothing is loading");
 }
 
 #[test]
@@ -257,20 +282,28 @@ fn concurrent_load_and_get_share_assets() {
     assert_eq!(calls.load(Ordering::SeqCst), names.len(), "each path loaded once");
 }
 
+/// What a loading bar reads: the current burst's counts and time on the manager's clock, which
+/// stands still once the burst is over; the next burst counts from zero.
 #[test]
-fn progress_bar_exists_only_while_loading_and_clears_itself() {
+fn progress_counts_and_times_the_current_burst() {
+    let clock = Arc::new(FakeClock::new());
     let (loader, _calls) = counting_loader(Duration::from_millis(400));
-    let manager = AssetManager::builder().texture_loader(loader).build().expect("manager");
+    let manager = AssetManager::builder().clock(clock.clone()).texture_loader(loader).build().expect("manager");
+    clock.advance(Duration::from_secs(5));
+    assert_eq!(manager.progress(), LoadProgress::default(), "nothing loaded yet");
     let handle = manager.load_texture("slow.png", ColorSpace::Srgb);
-    let bar = manager.progress_bar().expect("a bar while loading");
-    assert_eq!(bar.length(), Some(1));
+    clock.advance(Duration::from_secs(2));
+    let loading = manager.progress();
+    assert_eq!((loading.loaded, loading.total, loading.elapsed), (0, 1, Duration::from_secs(2)));
+    assert!(loading.is_loading() && loading.fraction() == 0.0, "{loading:?}");
     assert!(handle.wait(WAIT).ready().is_some());
-    let deadline = Instant::now() + Duration::from_secs(5);
-    while !bar.is_finished() && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    assert!(bar.is_finished(), "the updater clears the bar when the queue runs dry");
-    assert!(manager.progress_bar().is_none());
+    clock.advance(Duration::from_secs(10));
+    let done = manager.progress();
+    assert_eq!((done.loaded, done.total, done.elapsed), (1, 1, Duration::from_secs(2)), "the burst took 2 s");
+    assert!(!done.is_loading() && done.fraction() == 1.0, "{done:?}");
+    let _second = manager.load_texture("second.png", ColorSpace::Srgb);
+    let next = manager.progress();
+    assert_eq!((next.loaded, next.total, next.elapsed), (0, 1, Duration::ZERO));
 }
 
 /// Copies the textured-triangle glTF fixture (its image is `texture.png` beside it) into `dir`.

@@ -2,15 +2,17 @@
 //! script to PNGs; `view` shows one in a window, live; `bench` measures frame and load times;
 //! `texture` runs the texture tools; `bake` bakes a detailed mesh into maps for a simpler one.
 //!
-//! The modules depend one way: `gpu` (the options every command shares, and opening the device) at
-//! the bottom; `bench` on it (its options in `bench::args`), `texture` and `bake` (on nothing but
-//! the libraries); `cli` (the command line) on those;
-//! `render` on `cli` and `gpu`; `view` (the window) on `render`'s scene sources; this file on all.
+//! The modules depend one way: `gpu` (the options every command shares, and opening the device)
+//! and `progress` (the loading bar, drawn from the asset manager's progress) at the bottom; `bench`
+//! on `gpu` (its options in `bench::args`), `texture` and `bake` (on nothing but the libraries);
+//! `cli` (the command line) on those; `render` on `cli`, `gpu` and `progress`; `view` (the window)
+//! on `render`'s scene sources; this file on all.
 
 mod bake;
 mod bench;
 mod cli;
 mod gpu;
+mod progress;
 mod render;
 mod texture;
 mod view;

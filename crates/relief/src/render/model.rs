@@ -37,7 +37,7 @@ impl Model {
         // Through the asset manager, so a slow load shows a progress bar on stderr.
         let manager = relief_assets::AssetManager::new().context("starting the asset loader threads")?;
         let handle = manager.load_model(path);
-        let _bar = manager.progress_bar();
+        let _bar = crate::progress::LoadBar::start(&manager);
         let imported = match handle.wait(Duration::from_secs(600)) {
             relief_assets::AssetState::Ready(imported) => imported,
             relief_assets::AssetState::Failed(message) => bail!("{message}"),
