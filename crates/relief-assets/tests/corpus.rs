@@ -53,14 +53,15 @@ fn every_gltf_and_obj_asset_imports() {
 fn two_channel_detection_costs_the_helmets_little() {
     use relief_assets::{ImportOptions, import_with};
     let Some(corpus) = common::corpus() else { return };
-    for relative in [
-        "gltf/DamagedHelmet/glTF/DamagedHelmet.gltf",
-        "gltf/FlightHelmet/glTF-512px/FlightHelmet.gltf",
-        "gltf/Sponza/glTF/Sponza.gltf",
-    ] {
+    for relative in ["gltf/DamagedHelmet/glTF/DamagedHelmet.gltf", "gltf/FlightHelmet/glTF-512px/FlightHelmet.gltf"] {
         let path = corpus.join(relative);
         if !path.is_file() {
-            println!("{relative}: not in the corpus");
+            // The MANIFEST lists both: a corpus without one is incomplete, which CI refuses.
+            assert!(!relief_core::test_support::ci(), "{relative} is missing from the corpus (CI requires it)");
+            relief_core::test_support::skipped(
+                "two_channel_detection_costs_the_helmets_little",
+                &format!("{relative} is not in the corpus"),
+            );
             continue;
         }
         let (mut on, mut off, mut inside) = (Vec::new(), Vec::new(), Vec::new());
