@@ -1,7 +1,10 @@
-//! Shared by the integration tests: the asset corpus, an orthographic normal-view renderer, and
-//! where failing image tests write their images.
+//! Shared by the integration tests: the asset corpus, an orthographic normal-view renderer, where
+//! failing image tests write their images, and the hand-made files of the import tests
+//! ([`hand_made`]).
 
 #![allow(dead_code, clippy::unwrap_used)]
+
+pub mod hand_made;
 
 use std::path::{Path, PathBuf};
 
