@@ -165,7 +165,11 @@ impl Value {
 }
 
 /// Which passes receive a property as a shader input (the thesis's render mask): a bit set, one
-/// bit per pass, combined with `|` on the inner `u32`. New properties get [`RenderMask::NONE`].
+/// bit per pass that reads properties, combined with `|`. New properties get [`RenderMask::NONE`].
+///
+/// Only the forward pass reads properties: custom shaders, the one place they reach, are drawn
+/// forward in deferred frames too, and the G-buffer and deferred lighting passes have no per-object
+/// inputs. A pass that comes to read them gets its bit then.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct RenderMask(pub u32);
 
@@ -175,16 +179,26 @@ impl RenderMask {
     /// The forward pass: the value reaches a custom shader as one of the object's
     /// [`user_uniforms`](crate::scene::Object::user_uniforms).
     pub const FORWARD: Self = Self(1);
-    /// The deferred G-buffer pass. No pass reads it yet.
-    pub const DEFERRED_GEOMETRY: Self = Self(2);
-    /// The deferred lighting pass. No pass reads it yet.
-    pub const DEFERRED_LIGHTING: Self = Self(4);
     /// Every pass, present and future.
     pub const ALL: Self = Self(u32::MAX);
 
     /// True when every bit of `other` is set here; never for an empty `other`.
     pub fn contains(self, other: Self) -> bool {
         self.0 & other.0 == other.0 && other.0 != 0
+    }
+}
+
+impl std::ops::BitOr for RenderMask {
+    type Output = Self;
+
+    fn bitor(self, other: Self) -> Self {
+        Self(self.0 | other.0)
+    }
+}
+
+impl std::ops::BitOrAssign for RenderMask {
+    fn bitor_assign(&mut self, other: Self) {
+        self.0 |= other.0;
     }
 }
 
@@ -436,7 +450,23 @@ mod tests {
         store.set_with_mask("everywhere", Value::Vec2(Vec2::ONE), RenderMask::ALL).unwrap();
         let forward: Vec<_> = store.for_pass(RenderMask::FORWARD).map(|(n, _)| n).collect();
         assert_eq!(forward, vec!["everywhere", "glow"]);
-        let deferred: Vec<_> = store.for_pass(RenderMask::DEFERRED_GEOMETRY).map(|(n, _)| n).collect();
-        assert_eq!(deferred, vec!["everywhere"]);
+        // A pass with a bit of its own (none reads properties yet) sees only ALL's.
+        let other_pass: Vec<_> = store.for_pass(RenderMask(2)).map(|(n, _)| n).collect();
+        assert_eq!(other_pass, vec!["everywhere"]);
+    }
+
+    #[test]
+    fn masks_combine_with_bit_or() {
+        let other = RenderMask(2);
+        let both = RenderMask::FORWARD | other;
+        assert_eq!(both, RenderMask(3));
+        assert!(both.contains(RenderMask::FORWARD) && both.contains(other));
+        assert_eq!(RenderMask::NONE | RenderMask::FORWARD, RenderMask::FORWARD);
+        assert_eq!(RenderMask::ALL | RenderMask::FORWARD, RenderMask::ALL);
+        let mut mask = RenderMask::NONE;
+        mask |= RenderMask::FORWARD;
+        assert_eq!(mask, RenderMask::FORWARD);
+        mask |= other;
+        assert_eq!(mask, both);
     }
 }

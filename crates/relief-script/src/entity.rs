@@ -188,14 +188,19 @@ fn look_at_rotation(world: &World, id: EntityId, target_world: Vec3) -> Result<Q
 fn mask_from(lua: &Lua, s: &str) -> mlua::Result<RenderMask> {
     Ok(match s {
         "forward" => RenderMask::FORWARD,
-        "deferred" => RenderMask(RenderMask::DEFERRED_GEOMETRY.0 | RenderMask::DEFERRED_LIGHTING.0),
         "all" => RenderMask::ALL,
         "none" => RenderMask::NONE,
-        other => {
+        // Once a mask that reached no pass: refused, so a property meant for a shader cannot
+        // silently miss it.
+        "deferred" => {
             return Err(where_error(
                 lua,
-                format!("render mask \"{other}\" is not one of: forward, deferred, all, none"),
+                "render mask \"deferred\" reaches no pass: no deferred pass reads properties, and custom \
+                 shaders are drawn by the forward pass in deferred frames too; use \"forward\"",
             ));
+        }
+        other => {
+            return Err(where_error(lua, format!("render mask \"{other}\" is not one of: forward, all, none")));
         }
     })
 }

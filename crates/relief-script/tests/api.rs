@@ -77,6 +77,33 @@ fn an_unknown_light_type_is_a_lua_error_naming_the_property_and_the_choices() {
 }
 
 #[test]
+fn the_deferred_render_mask_is_refused_since_no_deferred_pass_reads_properties() {
+    let (world, script) = run(
+        "mask-deferred",
+        r#"
+        local cube = relief.model{ name = "cube", mesh = relief.mesh.cube(1) }
+        cube.tint = 0.5
+        local ok, err = pcall(function() cube:set_mask("tint", "deferred") end)
+        assert(not ok, "the deferred mask must be refused")
+        assert(tostring(err):find("reaches no pass", 1, true), tostring(err))
+        assert(tostring(err):find('use "forward"', 1, true), tostring(err))
+        local ok, err = pcall(function() cube:set_mask("tint", "sideways") end)
+        assert(not ok and tostring(err):find("forward, all, none", 1, true), tostring(err))
+        "#,
+    );
+    let _script = script.unwrap();
+    let cube = world.depth_first().into_iter().find(|&id| world.name(id).unwrap() == "cube").unwrap();
+    let mask = world.with_properties(cube, |p| p.mask("tint")).unwrap();
+    assert_eq!(mask, Some(relief_core::property::RenderMask::NONE), "a refused mask changes nothing");
+
+    let (_, text) = failure(
+        "mask-deferred-uncaught",
+        "local c = relief.model{ mesh = relief.mesh.cube(1) }\nc.x = 1\nc:set_mask('x', 'deferred')\n",
+    );
+    assert!(text.contains("scene.lua:3:") && text.contains("reaches no pass"), "{text}");
+}
+
+#[test]
 fn math_types_have_operators_and_methods() {
     let (world, script) = run(
         "math",
