@@ -42,7 +42,8 @@ impl GrowBuffer {
         true
     }
 
-    /// Copies the first `len` bytes back to the CPU (waits for the GPU); for tests and tools.
+    /// Copies the first `len` bytes back to the CPU (waits for the GPU); for the tests.
+    #[cfg(feature = "testing")]
     pub fn read(&self, ctx: &GpuContext, len: u64) -> Vec<u8> {
         let len = len.min(self.capacity).div_ceil(4) * 4;
         if len == 0 {

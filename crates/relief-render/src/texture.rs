@@ -10,6 +10,8 @@ use crate::GpuContext;
 #[derive(Debug)]
 pub struct GpuTexture {
     /// `Rgba8UnormSrgb` for sRGB textures, `Rgba8Unorm` for linear data, with every mip level.
+    /// Drawing needs only the view; the texture is kept as what was uploaded.
+    #[allow(dead_code)]
     pub texture: wgpu::Texture,
     /// A view of every mip level.
     pub view: wgpu::TextureView,
@@ -21,7 +23,7 @@ pub struct GpuTexture {
 #[derive(Debug, thiserror::Error)]
 #[error("texture {index} is {width}×{height}, larger than this adapter's limit of {max}")]
 pub struct TextureTooLarge {
-    /// The texture's index in `scene.textures` (as passed to [`upload`]).
+    /// The texture's index in `scene.textures`.
     pub index: usize,
     /// Width in pixels.
     pub width: u32,

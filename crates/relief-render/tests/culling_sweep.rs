@@ -298,7 +298,7 @@ fn unculled_frames_refuse_more_lights_than_a_software_shader_loop_can_reach() {
             eprintln!("*** NOTICE: {backend} is not a software adapter; it has no loop budget to refuse");
             continue;
         }
-        let max = relief_render::renderer::MAX_UNCULLED_LIGHTS_SOFTWARE;
+        let max = relief_render::MAX_UNCULLED_LIGHTS_SOFTWARE;
         let lights = vec![point(Vec3::new(0.0, 0.0, -5.0), Vec3::splat(1e-4), 0.5); max + 1];
         let scene = scene(0.1, lights);
         let target = OffscreenTarget::new(&ctx, 64, 36, 1).unwrap();

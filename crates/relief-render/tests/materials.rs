@@ -246,7 +246,7 @@ fn a_custom_shader_with_resources_or_entry_points_of_its_own_is_refused_naming_t
     ];
     for (backend, ctx) in common::contexts() {
         for (declaration, name) in cases {
-            let source = format!("{declaration}{}", relief_render::forward::DEFAULT_CUSTOM_SHADE);
+            let source = format!("{declaration}{}", relief_render::testing::forward::DEFAULT_CUSTOM_SHADE);
             let err = render_custom(&ctx, source).unwrap_err();
             let text = err.to_string();
             assert!(

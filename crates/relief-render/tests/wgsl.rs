@@ -7,8 +7,8 @@
 use std::mem::{offset_of, size_of};
 
 use naga::valid::{Capabilities, ValidationFlags, Validator};
-use relief_render::forward;
-use relief_render::gpu_types::{FrameRaw, LightRaw, MaterialRaw, ObjectRaw, VertexRaw};
+use relief_render::testing::forward;
+use relief_render::testing::gpu_types::{FrameRaw, LightRaw, MaterialRaw, ObjectRaw, VertexRaw};
 
 fn parse(name: &str, source: &str) -> naga::Module {
     naga::front::wgsl::parse_str(source)
@@ -140,7 +140,7 @@ fn object_layout() -> RustLayout {
 
 #[test]
 fn every_module_parses_and_validates() {
-    let modules = relief_render::shader_modules();
+    let modules = relief_render::testing::shader_modules();
     assert!(!modules.is_empty(), "shader_modules() lists nothing to validate");
     for (name, source) in &modules {
         let module = parse(name, source);
@@ -257,7 +257,7 @@ fn vertex_layout_matches_struct_and_shader_inputs() {
 /// every bind group; the WGSL's group 1 must declare exactly those bindings under those names.
 #[test]
 fn material_bindings_match_the_binding_table() {
-    use relief_render::renderer::sync::MATERIAL_TEXTURES;
+    use relief_render::testing::MATERIAL_TEXTURES;
     let module = forward_module();
     let mut declared: Vec<(u32, String)> = module
         .global_variables
@@ -279,8 +279,8 @@ fn material_bindings_match_the_binding_table() {
 
 #[test]
 fn the_culling_uniforms_match_their_wgsl_twin() {
-    use relief_render::cull::CullRaw;
-    let module = parse("cluster_cull", &relief_render::cull::cull_source());
+    use relief_render::testing::cull::CullRaw;
+    let module = parse("cluster_cull", &relief_render::testing::cull::cull_source());
     let rust = rust_layout!(CullRaw {
         view_from_world,
         clip_from_view,
@@ -306,7 +306,7 @@ fn the_culling_uniforms_match_their_wgsl_twin() {
 fn wgsl_code_constants_equal_their_rust_enums() {
     use relief_core::{AlphaMode, LightKind, NormalMapMode, ShadingModel, SurfaceDetail};
     use relief_render::ViewMode;
-    use relief_render::gpu_types::{
+    use relief_render::testing::gpu_types::{
         MODEL_FROM_MATERIAL, MODEL_UNLIT, alpha_mode_code, light_kind_code, normal_mode_code, shading_model_code,
         surface_detail_code,
     };

@@ -49,13 +49,9 @@ fn main() -> anyhow::Result<()> {
     let mut gpu = None;
     for frame in 0..4 {
         let scene = world.snapshot();
-        let gpu = match &mut gpu {
-            Some(g) => g,
-            None => gpu.insert(renderer.upload(&ctx, &scene)?),
-        };
-        renderer.render(&ctx, gpu, &scene, &target, &FrameOptions::default())?;
+        renderer.render_uploading(&ctx, &mut gpu, &scene, &target, &FrameOptions::default())?;
         let path = dir.join(format!("frame{frame}.png"));
-        target.read_rgba8(&ctx)?.save(&path).with_context(|| format!("writing {}", path.display()))?;
+        target.save_png(&ctx, &path)?;
         println!("{}: light at {:?}", path.display(), world.get(light, props::POSITION)?);
     }
     done.store(true, Ordering::Relaxed);

@@ -7,7 +7,9 @@
 
 mod variant;
 
-pub use variant::{FrameVariant, MaterialVariant, ShaderVariant, VARIANT_CONSTANTS};
+#[cfg(any(test, feature = "testing"))]
+pub use variant::VARIANT_CONSTANTS;
+pub use variant::{FrameVariant, MaterialVariant, ShaderVariant};
 
 use crate::shader;
 
@@ -59,6 +61,7 @@ pub fn forward_source_with(tangent_lights: u32, custom_shade: &str, variant: &Sh
             &shader::lit_pass_library(),
             &shader::file("forward/material.wgsl"),
             &shader::file("forward/surface_detail.wgsl"),
+            &shader::file("forward/parallax.wgsl"),
             &custom,
             &shader::file("forward/vertex.wgsl"),
             &shader::file("forward/world_path.wgsl"),

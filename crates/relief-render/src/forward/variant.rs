@@ -11,7 +11,8 @@ use crate::ViewMode;
 use crate::gpu_types::{light_kind_code, normal_mode_code, shading_model_code, surface_detail_code};
 
 /// The names of the constants a variant writes (not codes themselves, though `NORMAL_MODE` holds
-/// one).
+/// one), for the naga test that checks every WGSL constant has its Rust side.
+#[cfg(any(test, feature = "testing"))]
 pub const VARIANT_CONSTANTS: [&str; 20] = [
     "VIEW",
     "CULLED",
@@ -215,6 +216,7 @@ impl MaterialVariant {
 
     /// Every variant a material can produce, for validating each with naga in the tests: all
     /// texture sets, normal modes, model pairs, and unlit and alpha-tested materials.
+    #[cfg(any(test, feature = "testing"))]
     pub fn all() -> Vec<Self> {
         let models = [ShadingModel::BlinnPhong, ShadingModel::Phong, ShadingModel::Pbr];
         let normal_modes = [NormalMapMode::None, NormalMapMode::TangentSpace, NormalMapMode::ObjectSpace];

@@ -60,7 +60,9 @@ pub fn shading_model_code(model: ShadingModel) -> u32 {
     }
 }
 
-/// `MODEL_UNLIT`: what the G-buffer stores for unlit materials (no model lights them).
+/// `MODEL_UNLIT`: what the G-buffer stores for unlit materials (no model lights them). Only the
+/// WGSL uses it; the naga test holds the two to one value.
+#[cfg(any(test, feature = "testing"))]
 pub const MODEL_UNLIT: u32 = 3;
 /// `MODEL_FROM_MATERIAL`: `Frame::shading_override` when each material keeps its own model.
 pub const MODEL_FROM_MATERIAL: u32 = 255;

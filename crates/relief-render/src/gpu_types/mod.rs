@@ -10,8 +10,10 @@ use relief_core::clusters::ClusterGrid;
 use relief_core::{Camera, Light, LightKind, Material, NormalMapMode, ShadingModel};
 
 mod codes;
+#[cfg(any(test, feature = "testing"))]
+pub use codes::MODEL_UNLIT;
 pub use codes::{
-    MODEL_FROM_MATERIAL, MODEL_UNLIT, ViewMode, alpha_mode_code, light_kind_code, normal_mode_code, shading_model_code,
+    MODEL_FROM_MATERIAL, ViewMode, alpha_mode_code, light_kind_code, normal_mode_code, shading_model_code,
     surface_detail_code,
 };
 

@@ -3,7 +3,7 @@
 //! compute, on the CPU with `ClusterGrid::assign`.
 
 use glam::{Mat4, Vec3};
-use relief_core::clusters::{ClusterGrid, ClusterLists};
+use relief_core::clusters::ClusterGrid;
 use relief_core::scene::Scene;
 
 use super::{MAX_UNCULLED_LIGHTS_SOFTWARE, RenderError, Renderer};
@@ -117,6 +117,7 @@ impl Renderer {
 
     /// Culls lights on the CPU even where compute shaders exist (the fallback path; tests compare
     /// the two).
+    #[cfg(feature = "testing")]
     pub fn set_cpu_culling(&mut self, on: bool) {
         self.force_cpu_culling = on;
     }
@@ -126,12 +127,14 @@ impl Renderer {
         !self.force_cpu_culling && cull::supported(ctx)
     }
 
-    /// The cluster lists of the last culled frame, read back from the GPU (waits for it).
-    pub fn read_cluster_lists(&self, ctx: &GpuContext, cluster_count: usize) -> ClusterLists {
+    /// The cluster lists of the last culled frame, read back from the GPU (waits for it), for the
+    /// tests that hold them to the CPU's.
+    #[cfg(feature = "testing")]
+    pub fn read_cluster_lists(&self, ctx: &GpuContext, cluster_count: usize) -> relief_core::clusters::ClusterLists {
         let headers: Vec<[u32; 2]> =
             bytemuck::pod_collect_to_vec(&self.cluster_headers.read(ctx, cluster_count as u64 * 8));
         let total = headers.iter().map(|h| (h[0] + h[1]) as u64).max().unwrap_or(0);
         let indices: Vec<u32> = bytemuck::pod_collect_to_vec(&self.cluster_indices.read(ctx, total * 4));
-        ClusterLists { headers, indices }
+        relief_core::clusters::ClusterLists { headers, indices }
     }
 }

@@ -1,5 +1,5 @@
 //! The renderer. A frame is a plan of passes (`plan`): light culling (`lights`,
-//! [`crate::cull`]), then forward opaque, or the G-buffer and deferred lighting, then forward
+//! `crate::cull`), then forward opaque, or the G-buffer and deferred lighting, then forward
 //! blended (`passes`). What is drawn is decided without the GPU (`render_list`); the scene's GPU
 //! copies live in `sync`, compiled pipelines in `pipelines`.
 
@@ -8,14 +8,15 @@ mod error;
 mod lights;
 mod passes;
 mod pipelines;
-pub mod plan;
-pub mod render_list;
-pub mod sync;
+mod plan;
+mod render_list;
+mod stats;
+mod sync;
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 use relief_core::ShadingModel;
 use relief_core::clusters::ClusterGrid;
 use relief_core::scene::Scene;
@@ -30,8 +31,12 @@ use lights::{ClusterBoxes, LIGHT_SIZE};
 use passes::FrameContext;
 use pipelines::DeferredState;
 use plan::{FramePlan, Pass};
-pub use render_list::{DeferredFallback, PipelineKey, RenderList};
+pub use render_list::DeferredFallback;
+use render_list::{PipelineKey, RenderList};
+pub use stats::FrameStats;
 pub use sync::GpuScene;
+#[cfg(feature = "testing")]
+pub use sync::MATERIAL_TEXTURES;
 
 /// Which space normal mapping (and lighting) happens in. Both give the same image within tolerance;
 /// the thesis claims the tangent-space path is cheaper, `relief bench` measures it.
@@ -80,8 +85,8 @@ impl Pipeline {
 /// tangent-space, shaded, each material's own model, a near-black clear colour, time 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameOptions {
-    /// The pipeline asked for; [`RenderList::pipeline`] is the one that runs (deferred falls back
-    /// to forward for some views).
+    /// The pipeline asked for; [`FrameStats::pipeline`] tells the one that ran (deferred falls
+    /// back to forward for some views).
     pub pipeline: Pipeline,
     /// Clustered light culling (forward+ and tiled deferred); off applies every light everywhere.
     pub culling: bool,
@@ -111,10 +116,16 @@ impl Default for FrameOptions {
     }
 }
 
+/// Iterations of the shader loop budget an unculled fragment keeps for its loops besides the light
+/// loop: the parallax march (at most 64 layers and 6 refinement steps) with room to spare. It is
+/// what brings the budget's 65,535 down to a round 65,000 lights.
+const OTHER_FRAGMENT_LOOPS_MARGIN: usize = 535;
+
 /// The most lights an unculled frame may have on an adapter with a shader loop budget
 /// ([`GpuContext::loop_limited`]): [`relief_core::clusters::SHADER_LOOP_BUDGET`] less a margin for
-/// the fragment shader's other loops.
-pub const MAX_UNCULLED_LIGHTS_SOFTWARE: usize = relief_core::clusters::SHADER_LOOP_BUDGET as usize - 535;
+/// the fragment shader's other loops. A frame with more is refused (culling has no such limit).
+pub const MAX_UNCULLED_LIGHTS_SOFTWARE: usize =
+    relief_core::clusters::SHADER_LOOP_BUDGET as usize - OTHER_FRAGMENT_LOOPS_MARGIN;
 
 /// Draws scenes into targets of one colour format and sample count. Holds the compiled pipelines
 /// and per-frame buffers; the scene's own GPU copies are a separate [`GpuScene`], so one renderer
@@ -145,9 +156,9 @@ pub struct Renderer {
     /// Cluster boxes for the last grid and projection, which rarely change between frames.
     cluster_aabbs: Option<ClusterBoxes>,
     defaults: sync::Defaults,
-    /// The draw lists and plan of the last frame, for callers that want to know what ran (a
-    /// deferred frame's fallback to forward, say).
-    last_frame: Option<(RenderList, FramePlan)>,
+    /// What the last frame drew, for callers that count it or want to know what ran (a deferred
+    /// frame's fallback to forward, say).
+    last_stats: Option<FrameStats>,
     /// Triangles of the objects' meshes as the last frame drew them (displaced meshes refined).
     last_triangles: u64,
     displaced: displace::DisplacedMeshes,
@@ -217,7 +228,7 @@ impl Renderer {
             force_cpu_culling: false,
             cluster_aabbs: None,
             defaults: sync::Defaults::new(ctx),
-            last_frame: None,
+            last_stats: None,
             last_triangles: 0,
             displaced: displace::DisplacedMeshes::default(),
         }
@@ -292,20 +303,27 @@ impl Renderer {
             plan: &plan,
         };
         let deferred = self.deferred.as_ref();
+        let mut draw_calls = 0;
         for (index, pass) in plan.passes.iter().enumerate() {
-            match (pass, deferred) {
-                (Pass::LightCulling, _) => {}
+            draw_calls += match (pass, deferred) {
+                (Pass::LightCulling, _) => 0,
                 (Pass::ForwardOpaque, _) => passes::forward_opaque(&mut encoder, &frame, index),
                 (Pass::GBuffer, Some(state)) => passes::gbuffer(&mut encoder, &frame, index, state),
                 (Pass::DeferredLighting, Some(state)) => passes::deferred_lighting(&mut encoder, &frame, state),
                 (Pass::ForwardBlended, _) => passes::forward_blended(&mut encoder, &frame, index),
                 (Pass::GBuffer | Pass::DeferredLighting, None) => {
                     debug_assert!(false, "ensure_deferred runs for every deferred plan");
+                    0
                 }
-            }
+            };
         }
         let submitted = ctx.queue.submit([encoder.finish()]);
-        self.last_frame = Some((list, plan));
+        self.last_stats = Some(FrameStats {
+            pipeline: list.pipeline,
+            fallback: list.fallback,
+            draw_calls,
+            triangles: self.last_triangles,
+        });
         Ok(submitted)
     }
 
@@ -325,9 +343,9 @@ impl Renderer {
         self.last_triangles
     }
 
-    /// The draw lists and pass plan of the last frame rendered.
-    pub fn last_frame(&self) -> Option<(&RenderList, &FramePlan)> {
-        self.last_frame.as_ref().map(|(l, p)| (l, p))
+    /// What the last frame rendered drew; `None` before the first.
+    pub fn last_frame_stats(&self) -> Option<FrameStats> {
+        self.last_stats
     }
 
     /// The frame uniforms (camera, light count, view, cluster grid) and each object's transform.
@@ -362,10 +380,4 @@ fn cluster_grid(scene: &Scene, (width, height): (u32, u32)) -> ClusterGrid {
         | relief_core::Projection::Orthographic { near, far, .. } => (near, far),
     };
     ClusterGrid::new(width, height, near, far)
-}
-
-/// The world transform of an object placed at `translation` with rotation and scale, for callers
-/// that build scenes by hand.
-pub fn place(translation: Vec3, rotation: glam::Quat, scale: Vec3) -> Mat4 {
-    Mat4::from_scale_rotation_translation(scale, rotation, translation)
 }

@@ -72,8 +72,9 @@ fn begin<'e>(
     })
 }
 
-/// Forward: clears colour and depth, draws every opaque object lit per fragment.
-pub(super) fn forward_opaque(encoder: &mut wgpu::CommandEncoder, frame: &FrameContext<'_>, index: usize) {
+/// Forward: clears colour and depth, draws every opaque object lit per fragment. Returns the draw
+/// calls it recorded, as every pass here does.
+pub(super) fn forward_opaque(encoder: &mut wgpu::CommandEncoder, frame: &FrameContext<'_>, index: usize) -> u32 {
     let mut pass = begin(
         encoder,
         "relief forward opaque",
@@ -81,7 +82,7 @@ pub(super) fn forward_opaque(encoder: &mut wgpu::CommandEncoder, frame: &FrameCo
         frame.depth(wgpu::LoadOp::Clear(1.0), frame.store(index, Resource::Depth)),
     );
     pass.set_bind_group(0, frame.frame_bind_group, &[]);
-    draw_objects(&mut pass, frame, &frame.list.opaque, |i| frame.forward_pipeline(i));
+    draw_objects(&mut pass, frame, &frame.list.opaque, |i| frame.forward_pipeline(i))
 }
 
 /// Deferred: the built-in-shaded opaque objects into the G-buffer, with the frame's depth.
@@ -90,7 +91,7 @@ pub(super) fn gbuffer(
     frame: &FrameContext<'_>,
     index: usize,
     state: &DeferredState,
-) {
+) -> u32 {
     let color_attachments: Vec<Option<wgpu::RenderPassColorAttachment>> = state
         .gbuffer
         .views
@@ -113,21 +114,26 @@ pub(super) fn gbuffer(
     );
     pass.set_bind_group(0, frame.frame_bind_group, &[]);
     let key = |i: usize| (frame.list.keys[i].variant.material, frame.list.keys[i].double_sided);
-    draw_objects(&mut pass, frame, &frame.list.gbuffer, |i| &state.gbuffer_pipelines[&key(i)]);
+    draw_objects(&mut pass, frame, &frame.list.gbuffer, |i| &state.gbuffer_pipelines[&key(i)])
 }
 
 /// Deferred: one full-screen triangle lights every pixel from the G-buffer into the output.
-pub(super) fn deferred_lighting(encoder: &mut wgpu::CommandEncoder, frame: &FrameContext<'_>, state: &DeferredState) {
+pub(super) fn deferred_lighting(
+    encoder: &mut wgpu::CommandEncoder,
+    frame: &FrameContext<'_>,
+    state: &DeferredState,
+) -> u32 {
     let mut pass = begin(encoder, "relief deferred lighting", &[frame.color(wgpu::LoadOp::Clear(frame.clear))], None);
     pass.set_pipeline(&state.lighting_pipelines[&frame.list.frame]);
     pass.set_bind_group(0, frame.frame_bind_group, &[]);
     pass.set_bind_group(1, &state.bind_group, &[]);
     pass.draw(0..3, 0..1);
+    1
 }
 
 /// After the opaque work: custom-shaded opaque objects the G-buffer could not take (deferred
 /// frames), then the blended ones far to near, depth-tested against what came before.
-pub(super) fn forward_blended(encoder: &mut wgpu::CommandEncoder, frame: &FrameContext<'_>, index: usize) {
+pub(super) fn forward_blended(encoder: &mut wgpu::CommandEncoder, frame: &FrameContext<'_>, index: usize) -> u32 {
     let mut pass = begin(
         encoder,
         "relief forward blended",
@@ -135,21 +141,23 @@ pub(super) fn forward_blended(encoder: &mut wgpu::CommandEncoder, frame: &FrameC
         frame.depth(wgpu::LoadOp::Load, frame.store(index, Resource::Depth)),
     );
     pass.set_bind_group(0, frame.frame_bind_group, &[]);
+    let mut draws = 0;
     if frame.list.pipeline == super::Pipeline::Deferred {
-        draw_objects(&mut pass, frame, &frame.list.custom_opaque, |i| frame.forward_pipeline(i));
+        draws += draw_objects(&mut pass, frame, &frame.list.custom_opaque, |i| frame.forward_pipeline(i));
     }
-    draw_objects(&mut pass, frame, &frame.list.blended, |i| frame.forward_pipeline(i));
+    draws + draw_objects(&mut pass, frame, &frame.list.blended, |i| frame.forward_pipeline(i))
 }
 
-/// Draws `order`, switching to `pipeline(object)` whenever it changes.
+/// Draws `order`, switching to `pipeline(object)` whenever it changes; returns the draw calls.
 fn draw_objects<'p>(
     pass: &mut wgpu::RenderPass<'_>,
     frame: &FrameContext<'_>,
     order: &[usize],
     pipeline: impl Fn(usize) -> &'p wgpu::RenderPipeline,
-) {
+) -> u32 {
     let (gpu, scene) = (frame.gpu, frame.scene);
     let mut current: Option<&wgpu::RenderPipeline> = None;
+    let mut draws = 0;
     for &i in order {
         let p = pipeline(i);
         if current.is_none_or(|c| !std::ptr::eq(c, p)) {
@@ -166,5 +174,7 @@ fn draw_objects<'p>(
         pass.set_vertex_buffer(0, mesh.vertices.slice(..));
         pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+        draws += 1;
     }
+    draws
 }

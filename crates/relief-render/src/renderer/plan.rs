@@ -40,7 +40,8 @@ pub enum Pass {
 }
 
 impl Pass {
-    /// A short lower-case name, for reports and test messages.
+    /// A short lower-case name, for test messages.
+    #[cfg(test)]
     pub fn name(self) -> &'static str {
         match self {
             Pass::LightCulling => "light culling",
@@ -63,7 +64,9 @@ impl Pass {
         }
     }
 
-    /// What the pass writes; [`FramePlan::read_later`] says which of them it must store.
+    /// What the pass writes; [`FramePlan::read_later`] says which of them it must store. The
+    /// plan's tests hold the passes to it; `read_later` needs only the reads.
+    #[cfg(test)]
     pub fn writes(self) -> &'static [Resource] {
         match self {
             Pass::LightCulling => &[Resource::ClusterLists],

@@ -12,9 +12,10 @@ use relief_core::{Material, Mesh};
 use wgpu::util::DeviceExt;
 
 use super::render_list::mesh_center;
-use super::{RenderError, Renderer};
+use super::{FrameOptions, RenderError, Renderer};
 use crate::GpuContext;
 use crate::gpu_types::{MaterialRaw, ObjectRaw, VertexRaw};
+use crate::target::RenderTarget;
 use crate::texture::{self, GpuTexture};
 
 /// The texture a material slot shows when the material has none.
@@ -32,7 +33,8 @@ pub enum DefaultTexture {
 /// `binding + 1`, named `{name}_texture` and `{name}_sampler` in the WGSL.
 #[derive(Clone, Copy, Debug)]
 pub struct TextureSlot {
-    /// The WGSL names' stem.
+    /// The WGSL names' stem; only the naga test reads it, checking the WGSL against the table.
+    #[cfg_attr(not(feature = "testing"), allow(dead_code))]
     pub name: &'static str,
     /// The texture's binding in group 1; the sampler's is one more.
     pub binding: u32,
@@ -192,6 +194,24 @@ impl Renderer {
         let mut gpu = GpuScene::default();
         ctx.scoped("the scene's upload", || self.sync(ctx, &mut gpu, scene))??;
         Ok(gpu)
+    }
+
+    /// [`render`](Self::render) for a caller that keeps one scene's GPU copies across frames:
+    /// uploads `scene` into `gpu` on the first frame (while `gpu` is `None`), and later frames
+    /// render what is there (which `render` keeps in sync with the scene).
+    pub fn render_uploading(
+        &mut self,
+        ctx: &GpuContext,
+        gpu: &mut Option<GpuScene>,
+        scene: &Scene,
+        target: &dyn RenderTarget,
+        options: &FrameOptions,
+    ) -> Result<wgpu::SubmissionIndex, RenderError> {
+        let gpu = match gpu {
+            Some(g) => g,
+            None => gpu.insert(self.upload(ctx, scene)?),
+        };
+        self.render(ctx, gpu, scene, target, options)
     }
 
     /// Brings `gpu` up to date with `scene`: uploads meshes and textures it has not seen (or whose

@@ -3,7 +3,7 @@
 //
 // The one thing the loop asks of the pass that includes it: `fn detail_shadow(to_light_world:
 // vec3<f32>, positional: bool) -> f32`, how much of a light reaches the pixel past its own surface
-// detail (the draw passes' parallax self-shadowing, forward/surface_detail.wgsl; 1 in deferred
+// detail (the draw passes' parallax self-shadowing, forward/parallax.wgsl; 1 in deferred
 // lighting); `positional` for point and spot lights, whose direction depends on the point.
 
 @group(0) @binding(0) var<uniform> frame: Frame;

@@ -1,8 +1,9 @@
 //! The WGSL library every pass shares, split by concern. WGSL has no imports, so a pass's module
 //! is these sources concatenated in dependency order, then the pass's own files, which live beside
 //! the Rust that binds them (`forward/`, `deferred/`, `cull/`). Passes depend on the library, never
-//! the reverse; the library only keeps the table of every file ([`FILES`]), so that all of them can
-//! be read from the source tree while the engine runs (`relief view --dev`).
+//! the reverse; the library only keeps the table of every file (`FILES`), so that all of them can
+//! be read from the source tree while the engine runs (`relief view --dev`). Only that switch is
+//! public: [`set_source_dir`], [`source_dir`] and [`files_in`], what the viewer watches.
 
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
@@ -10,7 +11,7 @@ use std::sync::RwLock;
 
 /// Every WGSL file of the engine by its path below `crates/relief-render/src`, as built in. Each
 /// pass reads its files through [`file()`], so `--dev` can read them from the source tree instead.
-pub const FILES: [(&str, &str); 15] = [
+pub(crate) const FILES: [(&str, &str); 16] = [
     // The GPU structs and codes: the WGSL twin of `crate::gpu_types`.
     ("shader/types.wgsl", include_str!("types.wgsl")),
     // sRGB decoding and the debug views' colours.
@@ -30,12 +31,13 @@ pub const FILES: [(&str, &str); 15] = [
     ("forward/tangent_path.wgsl", include_str!("../forward/tangent_path.wgsl")),
     ("forward/gbuffer.wgsl", include_str!("../forward/gbuffer.wgsl")),
     ("forward/surface_detail.wgsl", include_str!("../forward/surface_detail.wgsl")),
+    ("forward/parallax.wgsl", include_str!("../forward/parallax.wgsl")),
     ("deferred/lighting.wgsl", include_str!("../deferred/lighting.wgsl")),
     ("cull/cluster_cull.wgsl", include_str!("../cull/cluster_cull.wgsl")),
 ];
 
 /// What a pass that lights pixels starts with, in dependency order.
-pub const LIT_PASS_LIBRARY: [&str; 6] = [
+pub(crate) const LIT_PASS_LIBRARY: [&str; 6] = [
     "shader/types.wgsl",
     "shader/colour.wgsl",
     "shader/normals.wgsl",
@@ -61,7 +63,7 @@ pub fn source_dir() -> Option<PathBuf> {
 
 /// The WGSL file `name` (a path of [`FILES`]): from the source folder when one is set and the
 /// file reads there, else built in. An unknown name is a programming error and reads as empty.
-pub fn file(name: &str) -> Cow<'static, str> {
+pub(crate) fn file(name: &str) -> Cow<'static, str> {
     if let Some(dir) = source_dir()
         && let Ok(text) = std::fs::read_to_string(dir.join(name))
     {
@@ -72,18 +74,19 @@ pub fn file(name: &str) -> Cow<'static, str> {
     Cow::Borrowed(built_in.unwrap_or(""))
 }
 
-/// The files of [`FILES`] below `dir`, for watching them.
+/// Every WGSL file of the engine below `dir` (the folder given to [`set_source_dir`]), for
+/// watching them.
 pub fn files_in(dir: &Path) -> Vec<PathBuf> {
     FILES.iter().map(|(name, _)| dir.join(name)).collect()
 }
 
 /// [`LIT_PASS_LIBRARY`]'s files, joined.
-pub fn lit_pass_library() -> String {
+pub(crate) fn lit_pass_library() -> String {
     LIT_PASS_LIBRARY.iter().map(|name| file(name)).collect::<Vec<_>>().join("\n")
 }
 
 /// `library` followed by `own`, one module.
-pub fn compose(library: &[&str], own: &[&str]) -> String {
+pub(crate) fn compose(library: &[&str], own: &[&str]) -> String {
     library.iter().chain(own).copied().collect::<Vec<_>>().join("\n")
 }
 

@@ -6,7 +6,6 @@ use std::borrow::Cow;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use relief_core::scene::Scene;
 use relief_render::{FrameOptions, GpuContext, GpuScene, OffscreenTarget, RenderTarget, Renderer};
 
@@ -89,13 +88,8 @@ impl Drawing {
     }
 
     fn write(&mut self, scene: &Scene, options: &FrameOptions, path: &Path) -> anyhow::Result<()> {
-        let gpu = match &mut self.scene {
-            Some(g) => g,
-            None => self.scene.insert(self.renderer.upload(&self.ctx, scene)?),
-        };
-        self.renderer.render(&self.ctx, gpu, scene, &self.target, options)?;
-        let image = self.target.read_rgba8(&self.ctx)?;
-        image.save(path).with_context(|| format!("writing {}", path.display()))?;
+        self.renderer.render_uploading(&self.ctx, &mut self.scene, scene, &self.target, options)?;
+        self.target.save_png(&self.ctx, path)?;
         Ok(())
     }
 }

@@ -12,7 +12,7 @@ use glam::Vec3;
 use relief_core::camera::{Camera, Projection};
 use relief_core::material::SurfaceDetail;
 use relief_core::scene::Scene;
-use relief_render::renderer::render_list::DeferredFallback;
+use relief_render::DeferredFallback;
 use relief_render::target::COLOR_FORMAT;
 use relief_render::{
     FrameOptions, GpuContext, GpuScene, OffscreenTarget, Pipeline, RenderTarget, Renderer, SurfaceTarget, ViewMode,
@@ -742,33 +742,22 @@ fn draw<'t>(
     scene: &Scene,
     options: &FrameOptions,
 ) -> anyhow::Result<Option<relief_render::SurfaceFrame<'t>>> {
-    let gpu = match gpu {
-        Some(g) => g,
-        None => gpu.insert(renderer.upload(ctx, scene)?),
-    };
     let Some(frame) = target.acquire(ctx)? else { return Ok(None) };
-    renderer.render(ctx, gpu, scene, &frame, options)?;
+    renderer.render_uploading(ctx, gpu, scene, &frame, options)?;
     Ok(Some(frame))
 }
 
-/// The panel's counts for the frame just drawn: triangles as the renderer drew the objects'
-/// meshes (a displaced mesh refined), draw calls from the renderer's lists.
+/// The panel's counts for the frame just drawn, as the renderer reports them.
 fn count(stats: &mut Stats, scene: &Scene, renderer: &Renderer) {
     stats.objects = scene.objects.len();
     stats.lights = scene.lights.len();
     stats.triangles = renderer.last_frame_triangles();
-    if let Some((list, _)) = renderer.last_frame() {
-        let opaque = match list.pipeline {
-            // The G-buffer pass, the custom-shaded objects drawn forward, and one full-screen
-            // lighting draw.
-            Pipeline::Deferred => list.gbuffer.len() + list.custom_opaque.len() + 1,
-            Pipeline::Forward => list.opaque.len(),
-        };
-        stats.draw_calls = opaque + list.blended.len();
-        let why = list.fallback.map(|f| match f {
+    if let Some(drawn) = renderer.last_frame_stats() {
+        stats.draw_calls = drawn.draw_calls as usize;
+        let why = drawn.fallback.map(|f| match f {
             DeferredFallback::ViewNeedsForward(v) => format!("the {} view needs the forward pass", ui::view_name(v)),
         });
-        stats.ran = Some((list.pipeline, why));
+        stats.ran = Some((drawn.pipeline, why));
     }
 }
 
@@ -798,16 +787,11 @@ fn screenshot(
             r.shot.get_or_insert_with(|| (Renderer::new(&r.ctx, COLOR_FORMAT, r.target.sample_count()), None));
         (renderer, gpu)
     };
-    let gpu = match gpu {
-        Some(g) => g,
-        None => gpu.insert(renderer.upload(&r.ctx, scene)?),
-    };
-    renderer.render(&r.ctx, gpu, scene, &target, options)?;
+    renderer.render_uploading(&r.ctx, gpu, scene, &target, options)?;
     if let (Some(painted), None) = (panel, size) {
         r.gui.paint(&r.ctx, COLOR_FORMAT, target.output_view(), (w, h), painted)?;
     }
-    let image = target.read_rgba8(&r.ctx)?;
-    image.save(path).with_context(|| format!("writing {}", path.display()))?;
+    target.save_png(&r.ctx, path)?;
     Ok((w, h))
 }
 
