@@ -239,3 +239,43 @@ fn sixty_five_thousand_lights_render_in_both_pipelines() {
     let fd = flip_mean(&images[0], &images[1]);
     assert!(fd <= 0.01, "{backend}: forward+ and deferred agree at 65,536 lights (FLIP {fd})");
 }
+
+/// The renderer's own report of a frame: one draw per object in each pass that draws it (deferred
+/// adds the lighting pass's full-screen triangle), the pipeline that ran and why, and the
+/// triangles; `render_uploading` uploads once, and `save_png` writes what `read_rgba8` reads.
+#[test]
+fn the_renderer_reports_what_each_frame_drew() {
+    let scene = transparency_scene();
+    let blended = scene.objects.iter().filter(|o| scene.materials[o.material].alpha_mode == AlphaMode::Blend).count();
+    let opaque = scene.objects.len() - blended;
+    assert!(opaque > 0 && blended == 2);
+    let triangles: u64 = scene.objects.iter().map(|o| (scene.meshes[o.mesh].indices.len() / 3) as u64).sum();
+    let dir = std::env::temp_dir().join(format!("relief-stats-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (backend, ctx) in common::contexts() {
+        let target = OffscreenTarget::new(&ctx, W, H, 1).unwrap();
+        let mut renderer = Renderer::new(&ctx, target.format(), 1);
+        assert_eq!(renderer.last_frame_stats(), None, "{backend}: nothing drawn yet");
+        let mut gpu = None;
+        let cases = [
+            (Pipeline::Forward, ViewMode::Shaded, Pipeline::Forward, opaque + blended),
+            (Pipeline::Deferred, ViewMode::Shaded, Pipeline::Deferred, opaque + 1 + blended),
+            // The G-buffer holds no tangents: the frame runs forward and says why.
+            (Pipeline::Deferred, ViewMode::Tangents, Pipeline::Forward, opaque + blended),
+        ];
+        for (asked, view, ran, draws) in cases {
+            let options = FrameOptions { pipeline: asked, view, ..FrameOptions::default() };
+            renderer.render_uploading(&ctx, &mut gpu, &scene, &target, &options).unwrap();
+            assert!(gpu.is_some(), "{backend}: the first frame uploads the scene");
+            let stats = renderer.last_frame_stats().unwrap();
+            assert_eq!(stats.pipeline, ran, "{backend} {asked:?} {view:?}");
+            assert_eq!(stats.fallback.is_some(), asked != ran, "{backend} {asked:?} {view:?}: {stats:?}");
+            assert_eq!(stats.draw_calls as usize, draws, "{backend} {asked:?} {view:?}");
+            assert_eq!(stats.triangles, triangles, "{backend} {asked:?} {view:?}");
+        }
+        let path = dir.join(format!("{backend}.png"));
+        target.save_png(&ctx, &path).unwrap();
+        assert_eq!(image::open(&path).unwrap().into_rgba8(), target.read_rgba8(&ctx).unwrap(), "{backend}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -118,7 +118,8 @@ impl Default for FrameOptions {
 
 /// Iterations of the shader loop budget an unculled fragment keeps for its loops besides the light
 /// loop: the parallax march (at most 64 layers and 6 refinement steps) with room to spare. It is
-/// what brings the budget's 65,535 down to a round 65,000 lights.
+/// what brings the budget's 65,535 down to a round 65,000 lights. Parallax self-shadowing's taps
+/// (up to 16,384 a pixel, `SHADOW_TAP_BUDGET` in forward/parallax.wgsl) are not counted in it.
 const OTHER_FRAGMENT_LOOPS_MARGIN: usize = 535;
 
 /// The most lights an unculled frame may have on an adapter with a shader loop budget
