@@ -46,7 +46,7 @@ pub use error::{ImportError, InstantiateError};
 pub use gltf_import::SUPPORTED_EXTENSIONS;
 pub use images::fallback_texture;
 pub use manager::{AssetManager, AssetState, Handle, TextureUse};
-pub use scene_build::{AUTO_FOV_Y, default_light_rig, framing_camera};
+pub use scene_build::{AUTO_FOV_Y, Framing, default_light_rig, framing, framing_camera, scene_bounds};
 /// The bounded read policy every importer uses (regular files only, at most [`MAX_FILE_BYTES`]),
 /// exposed so other loaders (script texture loading) read files the same way.
 pub use uri::{MAX_FILE_BYTES, check_readable, read_bounded};

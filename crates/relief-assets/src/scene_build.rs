@@ -36,30 +36,61 @@ fn light_kind(light: &ImportedLight, world_from_node: Mat4) -> LightKind {
     }
 }
 
-/// Axis-aligned bounds (min, max) of every drawn vertex in world space, or `None` when nothing is drawn.
-fn world_bounds(imported: &Imported, world_from_nodes: &[Mat4]) -> Option<(Vec3, Vec3)> {
+/// Axis-aligned bounds (min, max) of meshes' positions, each placed in the world by its transform;
+/// `None` when there are none.
+fn bounds<'a>(placed: impl IntoIterator<Item = (Mat4, &'a [Vec3])>) -> Option<(Vec3, Vec3)> {
     let mut bounds: Option<(Vec3, Vec3)> = None;
-    for (node, &m) in imported.nodes.iter().zip(world_from_nodes) {
-        for &(mesh, _) in &node.instances {
-            let Some(mesh) = imported.meshes.get(mesh) else { continue };
-            for &p in &mesh.mesh.positions {
-                let p = m.transform_point3(p);
-                bounds = Some(match bounds {
-                    Some((lo, hi)) => (lo.min(p), hi.max(p)),
-                    None => (p, p),
-                });
-            }
+    for (world_from_local, positions) in placed {
+        for &p in positions {
+            let p = world_from_local.transform_point3(p);
+            bounds = Some(match bounds {
+                Some((lo, hi)) => (lo.min(p), hi.max(p)),
+                None => (p, p),
+            });
         }
     }
     bounds
 }
 
+/// Axis-aligned bounds (min, max) of every drawn vertex in world space, or `None` when nothing is drawn.
+fn world_bounds(imported: &Imported, world_from_nodes: &[Mat4]) -> Option<(Vec3, Vec3)> {
+    bounds(imported.nodes.iter().zip(world_from_nodes).flat_map(|(node, &m)| {
+        node.instances
+            .iter()
+            .filter_map(move |&(mesh, _)| imported.meshes.get(mesh).map(|i| (m, &i.mesh.positions[..])))
+    }))
+}
+
+/// Axis-aligned bounds (min, max) of every object's mesh in world space, or `None` when nothing is
+/// drawn: what a viewer frames.
+pub fn scene_bounds(scene: &Scene) -> Option<(Vec3, Vec3)> {
+    bounds(
+        scene.objects.iter().filter_map(|o| scene.meshes.get(o.mesh).map(|m| (o.world_from_local, &m.positions[..]))),
+    )
+}
+
+/// How to see a box whole: its centre, the radius of its bounding sphere, and the distance from
+/// the centre at which that sphere fits a vertical field of view.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Framing {
+    /// The box's centre, where the eye looks.
+    pub center: Vec3,
+    /// Half the box's diagonal (at least 1e-3, so an empty box still frames).
+    pub radius: f32,
+    /// From the centre to the eye.
+    pub distance: f32,
+}
+
+/// The [`Framing`] of the box `lo`..`hi` for a vertical field of view of `fov_y` radians.
+pub fn framing(lo: Vec3, hi: Vec3, fov_y: f32) -> Framing {
+    let radius = ((hi - lo).length() * 0.5).max(1e-3);
+    Framing { center: (lo + hi) * 0.5, radius, distance: radius / (fov_y * 0.5).sin() }
+}
+
 /// A perspective camera in front of the bounds (+Z, glTF's front, slightly above) at the
 /// distance where the bounding sphere fits the vertical field of view.
 pub fn framing_camera(lo: Vec3, hi: Vec3) -> Camera {
-    let center = (lo + hi) * 0.5;
-    let radius = ((hi - lo).length() * 0.5).max(1e-3);
-    let distance = radius / (AUTO_FOV_Y * 0.5).sin();
+    let Framing { center, radius, distance } = framing(lo, hi, AUTO_FOV_Y);
     let direction = Vec3::new(0.0, 0.25, 1.0).normalize();
     Camera {
         position: center + direction * distance,
@@ -224,4 +255,45 @@ fn node_camera(world_from_node: Mat4, projection: Projection) -> Camera {
     let forward = world_from_node.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Z);
     let up = world_from_node.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
     Camera { position, target: position + forward, up, projection }
+}
+
+#[cfg(test)]
+mod tests {
+    use relief_core::mesh::Mesh;
+
+    use super::*;
+    use crate::{ImportedMesh, ImportedNode};
+
+    /// A unit box's corners drawn twice, the second doubled and moved +2 along X, and an instance
+    /// of a mesh the file does not have.
+    fn two_boxes() -> Imported {
+        let corners = vec![Vec3::splat(-0.5), Vec3::splat(0.5)];
+        let mesh = ImportedMesh { mesh: Mesh { positions: corners, ..Mesh::default() }, ..ImportedMesh::default() };
+        let mut near = ImportedNode::new("near".into(), None);
+        near.instances = vec![(0, 0), (7, 0)];
+        let mut far = ImportedNode::new("far".into(), None);
+        far.instances = vec![(0, 0)];
+        far.translation = Vec3::new(2.0, 0.0, 0.0);
+        far.scale = Vec3::splat(2.0);
+        Imported { meshes: vec![mesh], nodes: vec![near, far], ..Imported::default() }
+    }
+
+    #[test]
+    fn a_scene_has_the_bounds_of_the_model_it_was_built_from() {
+        let imported = two_boxes();
+        let expected = Some((Vec3::new(-0.5, -1.0, -1.0), Vec3::new(3.0, 1.0, 1.0)));
+        assert_eq!(world_bounds(&imported, &imported.world_from_nodes()), expected);
+        assert_eq!(scene_bounds(&imported.to_scene()), expected);
+        assert_eq!(scene_bounds(&Scene::default()), None);
+    }
+
+    #[test]
+    fn framing_fits_the_bounding_sphere_in_the_field_of_view() {
+        let f = framing(Vec3::splat(-1.0), Vec3::new(3.0, 1.0, 1.0), 0.7);
+        let radius = Vec3::new(4.0, 2.0, 2.0).length() * 0.5;
+        assert_eq!(f.center, Vec3::new(1.0, 0.0, 0.0));
+        assert!((f.radius - radius).abs() < 1e-6 && (f.distance * 0.35f32.sin() - radius).abs() < 1e-5, "{f:?}");
+        let camera = framing_camera(Vec3::splat(-1.0), Vec3::new(3.0, 1.0, 1.0));
+        assert!((camera.position.distance(camera.target) - f.distance).abs() < 1e-5);
+    }
 }
