@@ -6,6 +6,7 @@
 //! camera looks along −Z of its view space (the conventions of `relief_core::camera`).
 
 use glam::Vec3;
+use relief_assets::Framing;
 use relief_core::camera::{Camera, Projection};
 
 /// Pitch stays this far from ±90° so the view direction is never parallel to +Y (where `up`
@@ -73,11 +74,12 @@ impl Orbit {
         self.distance = (self.distance * (1.0 - ZOOM_STEP).powf(steps)).max(self.min_distance);
     }
 
-    /// Centres the box `lo`..`hi` and backs off until its bounding sphere fits `fov_y`.
+    /// Centres the box `lo`..`hi` and backs off until its bounding sphere fits `fov_y`, as
+    /// `relief render` frames a model.
     pub fn frame(&mut self, lo: Vec3, hi: Vec3, fov_y: f32) {
-        let radius = ((hi - lo).length() * 0.5).max(1e-3);
-        self.target = (lo + hi) * 0.5;
-        self.distance = radius / (fov_y * 0.5).sin();
+        let Framing { center, radius, distance } = relief_assets::framing(lo, hi, fov_y);
+        self.target = center;
+        self.distance = distance;
         self.min_distance = radius * 1e-3;
     }
 

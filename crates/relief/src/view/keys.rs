@@ -1,5 +1,5 @@
-//! The names scripts and the viewer use for keys and mouse buttons: lower case, a character as
-//! itself (`"w"`, `"1"`), named keys as in docs/lua-api.md ("Input").
+//! The names scripts see for keys and mouse buttons: lower case, a character as itself (`"w"`,
+//! `"1"`), named keys as in docs/lua-api.md ("Input"); and the viewer's own keys.
 
 use winit::event::MouseButton;
 use winit::keyboard::{Key, NamedKey};
@@ -48,6 +48,70 @@ fn named_key(key: NamedKey) -> Option<&'static str> {
     })
 }
 
+/// The viewer's own keys (see `ui::KEYS`). They reach the script too: the few letters are camera
+/// keys and P; what changes the picture is on F1–F8, which games rarely use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViewerKey {
+    /// Esc.
+    Quit,
+    /// Tab.
+    Panel,
+    /// F1 or H.
+    Help,
+    /// F2.
+    NormalMaps,
+    /// F3.
+    SurfaceDetail,
+    /// F4.
+    View,
+    /// F5.
+    Shading,
+    /// F6.
+    Pipeline,
+    /// F7.
+    NextCamera,
+    /// F8.
+    Pause,
+    /// P.
+    Screenshot,
+    /// F.
+    FrameScene,
+    /// C.
+    Fly,
+    /// R.
+    ReleaseCamera,
+}
+
+impl ViewerKey {
+    /// The viewer's key `key` is, if any; letters in either case.
+    pub fn of(key: &Key) -> Option<Self> {
+        Some(match key {
+            Key::Named(named) => match named {
+                NamedKey::Escape => Self::Quit,
+                NamedKey::Tab => Self::Panel,
+                NamedKey::F1 => Self::Help,
+                NamedKey::F2 => Self::NormalMaps,
+                NamedKey::F3 => Self::SurfaceDetail,
+                NamedKey::F4 => Self::View,
+                NamedKey::F5 => Self::Shading,
+                NamedKey::F6 => Self::Pipeline,
+                NamedKey::F7 => Self::NextCamera,
+                NamedKey::F8 => Self::Pause,
+                _ => return None,
+            },
+            Key::Character(c) => match c.to_lowercase().as_str() {
+                "h" => Self::Help,
+                "p" => Self::Screenshot,
+                "f" => Self::FrameScene,
+                "c" => Self::Fly,
+                "r" => Self::ReleaseCamera,
+                _ => return None,
+            },
+            _ => return None,
+        })
+    }
+}
+
 pub fn button_name(button: MouseButton) -> &'static str {
     match button {
         MouseButton::Left => "left",
@@ -70,5 +134,16 @@ mod tests {
         assert_eq!(key_name(&Key::Named(NamedKey::ArrowLeft)).as_deref(), Some("left"));
         assert_eq!(key_name(&Key::Named(NamedKey::Hyper)), None);
         assert_eq!(button_name(MouseButton::Right), "right");
+    }
+
+    #[test]
+    fn viewer_keys_are_found_in_either_case_and_f1_is_h() {
+        let key = |c: &str| ViewerKey::of(&Key::Character(c.into()));
+        assert_eq!(ViewerKey::of(&Key::Named(NamedKey::F1)), Some(ViewerKey::Help));
+        assert_eq!(key("h"), Some(ViewerKey::Help));
+        assert_eq!(key("P"), Some(ViewerKey::Screenshot));
+        assert_eq!(ViewerKey::of(&Key::Named(NamedKey::F8)), Some(ViewerKey::Pause));
+        assert_eq!(ViewerKey::of(&Key::Named(NamedKey::F9)), None);
+        assert_eq!(key("w"), None, "the fly keys are held, not pressed, and read from the input state");
     }
 }

@@ -1,9 +1,12 @@
 //! `relief view`: a window drawn by the same renderer and scene sources as `relief render`, in real
-//! time. `app` is the winit application (events, the frame loop, screenshots, hot reload, dropped
-//! files); `window` opens the GPU on the window's surface; `camera` holds the pure camera
-//! controllers, `keys` the names scripts see, `reload` the file watch; `tweaks` is what the panel
-//! and keys change on top of each frame's scene, `ui` the panel (egui) over that data, and `gui`
-//! the egui glue (events in, triangles painted over the frame).
+//! time. `app` is the winit application (the frame loop, events to the rooms below), composed of:
+//! `session` (what is viewed, its clock, hot reload, dropped files; `reload` is its file watch),
+//! `input` (routing events to the script, the camera and the viewer's keys; `keys` names them),
+//! `rig` (whose camera is drawn; `camera` holds the pure orbit and fly controllers), `running`
+//! (the window, the GPU and the renderers, opened by `window`), `screenshot`, `timing`
+//! (`--time-frames`); `tweaks` is what the panel and keys change on top of each frame's scene,
+//! `ui` the panel (egui) over that data, and `gui` the egui glue (events in, triangles painted
+//! over the frame).
 //!
 //! This module owns the window and its input; it must not hold rendering logic (that is
 //! `relief-render`'s) nor scene building (that is `render`'s sources').
@@ -11,8 +14,14 @@
 mod app;
 mod camera;
 mod gui;
+mod input;
 mod keys;
 mod reload;
+mod rig;
+mod running;
+mod screenshot;
+mod session;
+mod timing;
 mod tweaks;
 mod ui;
 mod window;
@@ -44,7 +53,7 @@ pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
         relief_render::shader::set_source_dir(Some(dir));
     }
     // The source opens first, so a broken script fails before any window appears.
-    let source = crate::render::open_source(&args.source, 0.0, 60.0)?;
+    let source = session::open_source(args)?;
     let options = source.settings(args.look.frame_options(), &args.look)?;
     let samples = args.gpu.samples(options.pipeline);
     if options.pipeline == Pipeline::Deferred && samples != 1 {
