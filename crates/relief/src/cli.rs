@@ -9,7 +9,7 @@ use relief_core::{ShadingModel, TangentMethod};
 use relief_render::{FrameOptions, NormalPath, Pipeline, ViewMode};
 
 use crate::bench::BenchArgs;
-use crate::gpu::GpuArgs;
+use crate::gpu::{BackendArg, GpuArgs, Msaa};
 
 #[derive(Parser, Debug)]
 #[command(name = "relief", version, about = "Relief: dynamic lighting and normal mapping on wgpu")]
@@ -67,7 +67,7 @@ pub struct ViewArgs {
     pub look: LookArgs,
     /// The backend, the window's first size (--width, --height) and MSAA.
     #[command(flatten)]
-    pub gpu: GpuArgs,
+    pub gpu: WindowArgs,
     /// Show frames as soon as they are drawn instead of waiting for the display (to measure).
     #[arg(long)]
     pub no_vsync: bool,
@@ -95,6 +95,31 @@ pub struct ViewArgs {
     /// print both medians and their ratio, and quit.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(3..=100_000))]
     pub time_frames: Option<u32>,
+}
+
+/// `relief view`'s GPU options: those of [`GpuArgs`], but the window's size is what fits the
+/// screen unless given.
+#[derive(clap::Args, Debug)]
+pub struct WindowArgs {
+    /// GPU backend.
+    #[arg(long, env = "WGPU_BACKEND", value_enum, default_value_t = BackendArg::Auto, ignore_case = true)]
+    pub backend: BackendArg,
+    /// Window width in pixels [default: 1920, or less to fit the screen, keeping 16:9].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65_536))]
+    pub width: Option<u32>,
+    /// Window height in pixels [default: 1080, or less to fit the screen, keeping 16:9].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65_536))]
+    pub height: Option<u32>,
+    /// Multisample anti-aliasing samples, 1 being off. Default: 4 forward, 1 deferred (which needs 1).
+    #[arg(long, value_enum)]
+    pub msaa: Option<Msaa>,
+}
+
+impl WindowArgs {
+    /// The sample count for `pipeline`, defaulting to what it supports best.
+    pub fn samples(&self, pipeline: Pipeline) -> u32 {
+        crate::gpu::samples(self.msaa, pipeline)
+    }
 }
 
 /// What to draw: a built-in demo or a SCENE file, and how to stage it. Shared by `render` and

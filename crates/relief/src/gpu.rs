@@ -68,14 +68,19 @@ pub struct GpuArgs {
 impl GpuArgs {
     /// The sample count for `pipeline`, defaulting to what it supports best.
     pub fn samples(&self, pipeline: Pipeline) -> u32 {
-        self.msaa.map_or(
-            match pipeline {
-                Pipeline::Forward => 4,
-                Pipeline::Deferred => 1,
-            },
-            Msaa::samples,
-        )
+        samples(self.msaa, pipeline)
     }
+}
+
+/// The sample count `--msaa` gives for `pipeline`, defaulting to what it supports best.
+pub fn samples(msaa: Option<Msaa>, pipeline: Pipeline) -> u32 {
+    msaa.map_or(
+        match pipeline {
+            Pipeline::Forward => 4,
+            Pipeline::Deferred => 1,
+        },
+        Msaa::samples,
+    )
 }
 
 /// Opens the GPU and an offscreen target, with errors that name the option at fault.

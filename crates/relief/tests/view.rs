@@ -47,6 +47,11 @@ struct Display {
 
 impl Display {
     fn start(number: u32) -> Self {
+        Self::start_with_screen(number, "800x600x24")
+    }
+
+    /// A display whose one screen is `screen` (WIDTHxHEIGHTxDEPTH).
+    fn start_with_screen(number: u32, screen: &str) -> Self {
         let name = format!(":{number}");
         // A server killed earlier leaves its lock and socket behind; Xvfb then refuses the
         // number while the stale socket looks like a live server.
@@ -60,7 +65,7 @@ impl Display {
             }
         }
         let mut server = Command::new("Xvfb")
-            .args([&name, "-screen", "0", "800x600x24", "-nolisten", "tcp"])
+            .args([&name, "-screen", "0", screen, "-nolisten", "tcp"])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -127,11 +132,26 @@ impl Viewer {
     }
 
     fn start_sized(display: &Display, dir: &Path, args: &[&str], (w, h): (u32, u32), panel: bool) -> Self {
+        let size = ["--width".to_string(), w.to_string(), "--height".to_string(), h.to_string()];
+        Self::start_with(display, dir, args, &size, (w, h), panel)
+    }
+
+    /// A viewer started with `size_args` (none: the size it picks), whose P screenshots measure
+    /// `shot_size`.
+    fn start_with(
+        display: &Display,
+        dir: &Path,
+        args: &[&str],
+        size_args: &[String],
+        shot_size: (u32, u32),
+        panel: bool,
+    ) -> Self {
         let mut child = Command::new(env!("CARGO_BIN_EXE_relief"))
             .arg("view")
             .args(args)
             .args(if panel { &[][..] } else { &["--no-panel"][..] })
-            .args(["--width", &w.to_string(), "--height", &h.to_string(), "--screenshot-dir"])
+            .args(size_args)
+            .arg("--screenshot-dir")
             .arg(dir)
             .env("DISPLAY", &display.name)
             .env_remove("WAYLAND_DISPLAY")
@@ -161,8 +181,7 @@ impl Viewer {
                 }
             }
         });
-        let mut v =
-            Self { child, lines, display: display.name.clone(), window: String::new(), shots: 0, shot_size: (w, h) };
+        let mut v = Self { child, lines, display: display.name.clone(), window: String::new(), shots: 0, shot_size };
         v.wait_for("relief view:");
         let out = v.xdotool(&["search", "--sync", "--name", "relief view"]);
         v.window = out.lines().next().unwrap().trim().to_string();
@@ -659,4 +678,87 @@ fn time_frames_compares_the_window_with_offscreen_and_quits() {
     assert!(line.contains("at 160×120 over 3 frames"), "{line}");
     let ratio: f64 = line.rsplit(' ').next().unwrap().parse().unwrap();
     assert!(ratio.is_finite() && ratio > 0.0, "{line}");
+}
+
+/// Without --width and --height the window fits a 1280×800 screen: 1920×1080 scaled to 90 % of it
+/// (1152×648, the model framed in it whole); sizes given stay as given, even past the screen.
+#[test]
+fn the_window_fits_a_small_screen_unless_its_size_is_given() {
+    let test = "view::the_window_fits_a_small_screen_unless_its_size_is_given";
+    let Some(_turn) = tools(test) else { return };
+    let display = Display::start_with_screen(display_number(10), "1280x800x24");
+    let dir = temp_dir("fits");
+    let mut viewer = Viewer::start_with(&display, &dir, &["--backend", "gl"], &[], (1152, 648), false);
+    let fitted = viewer.screenshot();
+    let geometry = viewer.xdotool(&["getwindowgeometry", &viewer.window]);
+    assert!(geometry.contains("Geometry: 1152x648"), "{geometry}");
+    // The demo's cubes are inside the picture: its border is the clear colour all round.
+    let clear = fitted.get_pixel(0, 0).0;
+    let (w, h) = fitted.dimensions();
+    let border = (0..w).flat_map(|x| [(x, 0), (x, h - 1)]).chain((0..h).flat_map(|y| [(0, y), (w - 1, y)]));
+    let off =
+        border.filter(|&(x, y)| fitted.get_pixel(x, y).0[..3].iter().zip(&clear).any(|(&c, &k)| c.abs_diff(k) > 2));
+    assert_eq!(off.count(), 0, "the framed scene reaches the window's edge");
+    drop(viewer);
+    let size = ["--width", "1400", "--height", "300"].map(String::from);
+    let mut viewer = Viewer::start_with(&display, &dir, &["--backend", "gl"], &size, (1400, 300), false);
+    let _ = viewer.screenshot();
+}
+
+/// winit loads libxkbcommon-x11 when it makes the event loop and panics where it is missing; the
+/// viewer says which package to install instead. The library is hidden by binding /dev/null over
+/// it in a mount namespace of the viewer's own (`unshare`), where it cannot be loaded.
+#[test]
+fn a_missing_xkbcommon_x11_library_is_an_error_naming_its_package() {
+    let test = "view::a_missing_xkbcommon_x11_library_is_an_error_naming_its_package";
+    let Some(_turn) = tools(test) else { return };
+    let ldconfig = Command::new("ldconfig").arg("-p").output().map(|o| String::from_utf8_lossy(&o.stdout).into_owned());
+    let installed = ldconfig
+        .unwrap_or_default()
+        .lines()
+        .find(|l| l.trim_start().starts_with("libxkbcommon-x11.so.0 "))
+        .and_then(|l| l.split(" => ").nth(1))
+        .map(|p| std::fs::canonicalize(p.trim()).unwrap());
+    let relief = env!("CARGO_BIN_EXE_relief");
+    let mut command = match &installed {
+        Some(library) => {
+            if !Command::new("unshare").args(["-rm", "true"]).status().is_ok_and(|s| s.success()) {
+                skipped(test, "unshare -rm (a user and mount namespace) is not allowed here");
+                return;
+            }
+            let mut c = Command::new("unshare");
+            c.args(["-rm", "sh", "-c", "mount --bind /dev/null \"$0\" && exec \"$@\""]).arg(library).arg(relief);
+            c
+        }
+        // Missing here for real.
+        None => Command::new(relief),
+    };
+    // A display the viewer could open, so only the library stands in the way.
+    let display = Display::start(display_number(11));
+    let mut child = command
+        .args(["view", "--backend", "gl", "--width", "64", "--height", "48"])
+        .env("DISPLAY", &display.name)
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let until = Instant::now() + WAIT;
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > until {
+            let _ = child.kill();
+            panic!("the viewer kept running without libxkbcommon-x11");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the viewer ran without libxkbcommon-x11: {stderr}");
+    assert!(!stderr.contains("panicked"), "a panic, not an error: {stderr}");
+    assert!(
+        stderr.contains("relief: error:")
+            && stderr.contains("libxkbcommon-x11.so.0")
+            && stderr.contains("package libxkbcommon-x11-0"),
+        "{stderr}"
+    );
 }

@@ -93,7 +93,8 @@ impl<'a> App<'a> {
     }
 
     fn open(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<Running> {
-        let size = winit::dpi::PhysicalSize::new(self.args.gpu.width, self.args.gpu.height);
+        let screen = event_loop.primary_monitor().or_else(|| event_loop.available_monitors().next()).map(|m| m.size());
+        let size = super::window::first_size((self.args.gpu.width, self.args.gpu.height), screen);
         let running = Running::open(event_loop, self.args, &self.title(), size, self.samples)?;
         self.stats.adapter = running.ctx.describe();
         Ok(running)

@@ -59,6 +59,7 @@ pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
     if options.pipeline == Pipeline::Deferred && samples != 1 {
         bail!("--msaa {samples}: the deferred pipeline renders without MSAA; use --msaa 1 or --pipeline forward");
     }
+    window::check_libraries()?;
     let event_loop = winit::event_loop::EventLoop::new().context(
         "cannot open a window: no display (set DISPLAY, or run under Xvfb; `relief render` needs no display)",
     )?;
