@@ -4,7 +4,7 @@
 
 use glam::Vec4;
 
-use super::CornerTangents;
+use super::corners::{CornerTangents, NONE};
 use super::mikk::mikk_uv;
 use crate::{Mesh, MeshError};
 
@@ -14,7 +14,7 @@ use crate::{Mesh, MeshError};
 pub fn generate_tangents_bevy(mesh: &mut Mesh) -> Result<(), MeshError> {
     super::check_inputs(mesh)?;
     let corners = corner_tangents(mesh, None);
-    super::split_vertices(mesh, &corners);
+    super::split::split_vertices(mesh, &corners);
     Ok(())
 }
 
@@ -71,7 +71,7 @@ impl bevy_mikktspace::Geometry for Corners<'_> {
         // Called once per corner: each gets an entry of its own.
         match tangent_space {
             Some(ts) => self.tangents.set(face * 3 + vert, Vec4::from_array(ts.tangent_encoded())),
-            None => self.tangents.of_corner[face * 3 + vert] = CornerTangents::NONE,
+            None => self.tangents.of_corner[face * 3 + vert] = NONE,
         }
     }
 }

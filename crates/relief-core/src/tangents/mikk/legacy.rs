@@ -16,8 +16,9 @@
 //! sort must be replayed), then its first sorting pass, followed only into the parts that hold
 //! the last run, and the run's edges are paired again as the reference pairs them.
 
-use super::{NONE, Triangle};
+use super::Triangle;
 use crate::Mesh;
+use crate::tangents::corners::NONE;
 
 /// A triangle with two coinciding positions: no edges, but its corners take part in welding.
 pub(super) struct Degenerate {
