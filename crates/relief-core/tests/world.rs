@@ -536,10 +536,35 @@ fn calls_back_into_the_world_from_its_closures_are_errors_or_work_never_deadlock
     });
 }
 
+/// This thread's id as Linux numbers it, from `/proc/thread-self` (a link to `PID/task/TID`).
+fn thread_id() -> Option<String> {
+    let link = std::fs::read_link("/proc/thread-self").ok()?;
+    Some(link.file_name()?.to_string_lossy().into_owned())
+}
+
+/// Whether thread `tid` of this process is asleep in the kernel (state `S`, as a thread blocked on
+/// a lock is); `None` once it has ended.
+fn asleep(tid: &str) -> Option<bool> {
+    let stat = std::fs::read_to_string(format!("/proc/self/task/{tid}/stat")).ok()?;
+    // The state follows the thread's name, which is in parentheses and may hold anything.
+    Some(stat.rsplit_once(')')?.1.trim_start().starts_with('S'))
+}
+
 /// A snapshot waits for a batch on another thread, so a batch that moves many entities is never
-/// seen half done — shown deterministically with a batch held open until a snapshot is waiting.
+/// seen half done. Shown by a handshake, not a delay: the batch, half done, stays open until the
+/// thread taking the snapshot has said it is calling `snapshot` and is then seen asleep in the
+/// kernel, checks in a row, without its `snapshot` having returned; only then does the batch finish.
+/// A snapshot that did not wait would return with half the writes while the batch is held open,
+/// which fails the test, so it cannot pass without the wait having happened.
 #[test]
 fn a_snapshot_waits_for_a_batch_in_progress() {
+    if thread_id().is_none() {
+        relief_core::test_support::skipped(
+            "a_snapshot_waits_for_a_batch_in_progress",
+            "no /proc/thread-self to see a thread waiting (Linux only)",
+        );
+        return;
+    }
     within(Duration::from_secs(30), "snapshot against a batch", || {
         let world = World::new();
         let mesh = world.add_mesh(primitives::cube(1.0));
@@ -547,28 +572,48 @@ fn a_snapshot_waits_for_a_batch_in_progress() {
         let models: Vec<_> =
             (0..10).map(|i| world.spawn_model(world.root(), &format!("m{i}"), mesh, material).unwrap()).collect();
         let (half_done_tx, half_done_rx) = std::sync::mpsc::channel();
-        let batch = {
-            let (world, models) = (world.clone(), models.clone());
+        let (calling_tx, calling_rx) = std::sync::mpsc::channel();
+        let returned = Arc::new(AtomicBool::new(false));
+        let snapshotter = {
+            let (world, returned) = (world.clone(), returned.clone());
             thread::spawn(move || {
-                world
-                    .batch(|w| {
-                        for (i, &m) in models.iter().enumerate() {
-                            w.set(m, props::POSITION, Value::Vec3(Vec3::X)).unwrap();
-                            if i == 4 {
-                                half_done_tx.send(()).unwrap();
-                                // Long enough for the snapshot below to start waiting.
-                                thread::sleep(Duration::from_millis(300));
-                            }
-                        }
-                    })
-                    .unwrap();
+                half_done_rx.recv().unwrap();
+                calling_tx.send(thread_id().unwrap()).unwrap();
+                // Nothing between the message and this call blocks, so from here on this thread is
+                // asleep only where `snapshot` waits.
+                let scene = world.snapshot();
+                returned.store(true, Ordering::SeqCst);
+                scene
             })
         };
-        half_done_rx.recv().unwrap();
-        let scene = world.snapshot();
+        world
+            .batch(|w| {
+                for (i, &m) in models.iter().enumerate() {
+                    w.set(m, props::POSITION, Value::Vec3(Vec3::X)).unwrap();
+                    if i == 4 {
+                        half_done_tx.send(()).unwrap();
+                        let tid = calling_rx.recv().unwrap();
+                        let mut asleep_in_a_row = 0;
+                        while asleep_in_a_row < 20 {
+                            assert!(
+                                !returned.load(Ordering::SeqCst),
+                                "a snapshot returned while a batch was half done"
+                            );
+                            match asleep(&tid) {
+                                Some(true) => asleep_in_a_row += 1,
+                                Some(false) => asleep_in_a_row = 0,
+                                None => panic!("the snapshot's thread ended while a batch was half done"),
+                            }
+                            thread::sleep(Duration::from_millis(1));
+                        }
+                        assert!(!returned.load(Ordering::SeqCst), "a snapshot returned while a batch was half done");
+                    }
+                }
+            })
+            .unwrap();
+        let scene = snapshotter.join().unwrap();
         let moved = scene.objects.iter().filter(|o| o.world_from_local.w_axis.x == 1.0).count();
         assert_eq!(moved, 10, "the snapshot saw {moved} of 10 writes of a batch");
-        batch.join().unwrap();
         // Outside a batch, the same writes are visible one by one (consistency per entity only).
         world.set(models[0], props::POSITION, Value::Vec3(Vec3::ZERO)).unwrap();
         let partly = world.snapshot().objects.iter().filter(|o| o.world_from_local.w_axis.x == 1.0).count();
