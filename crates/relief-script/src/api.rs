@@ -11,6 +11,7 @@ use relief_core::property::{MaterialId, Value, ValueType};
 use relief_core::world::{EntityId, EntityKind, World, props};
 
 use crate::assets;
+use crate::charge;
 use crate::convert::{from_lua, type_name};
 use crate::entity::{self, entity_arg, push_entity};
 use crate::error::where_error;
@@ -176,7 +177,7 @@ pub(crate) fn build(lua: &Lua, b: Builder, args: Option<&Table>, strict: bool) -
     };
     let name = a.string("name")?.unwrap_or_else(|| b.kind.name().to_string());
     let position = a.vec3("position")?;
-    crate::outside::reserve_entity(lua, &name)?;
+    charge::reserve_entity(lua, &name)?;
     let id = match b.kind {
         EntityKind::Entity => world.spawn(parent, EntityKind::Entity, &name).map_err(w)?,
         EntityKind::Model => {
@@ -253,7 +254,7 @@ pub(crate) fn build(lua: &Lua, b: Builder, args: Option<&Table>, strict: bool) -
             id
         }
     };
-    crate::outside::spawned(lua, id, &name)?;
+    charge::spawned(lua, id, &name)?;
     if let Some(p) = position {
         world.set(id, props::POSITION, Value::Vec3(p)).map_err(w)?;
     }

@@ -10,11 +10,13 @@ use relief_core::property::TextureId;
 use relief_core::texture::{ColorSpace, Filter, Texture, Wrap};
 use relief_core::{AlphaMode, Material, Mesh, NormalMapMode, ShadingModel, SurfaceDetail, primitives};
 
+use crate::charge;
 use crate::convert::type_name;
 use crate::entity::push_entity;
 use crate::error::where_error;
 use crate::handle::{MaterialHandle, MeshHandle, TextureHandle, is_same};
 use crate::math::Math;
+use crate::outside::{ENTITY_BYTES, MATERIAL_BYTES, mesh_bytes};
 use crate::state::shared;
 
 pub(crate) const MATERIAL_FIELDS: &[&str] = &[
@@ -284,7 +286,7 @@ pub(crate) fn create_material(lua: &Lua, args: Option<Table>) -> mlua::Result<Ma
     if m.normal_texture.is_some() && !mode_given {
         m.normal_mode = NormalMapMode::TangentSpace;
     }
-    crate::outside::add_asset(lua, "a new material", crate::outside::MATERIAL_BYTES)?;
+    charge::add_asset(lua, "a new material", MATERIAL_BYTES)?;
     Ok(MaterialHandle(world.add_material(m)))
 }
 
@@ -306,8 +308,8 @@ fn count(lua: &Lua, what: &str, v: Option<i64>, default: u32, min: u32) -> mlua:
 }
 
 fn add_mesh(lua: &Lua, mesh: Mesh) -> mlua::Result<MeshHandle> {
-    let bytes = crate::outside::mesh_bytes(&mesh);
-    crate::outside::add_asset(lua, &format!("a mesh of {bytes} bytes"), bytes)?;
+    let bytes = mesh_bytes(&mesh);
+    charge::add_asset(lua, &format!("a mesh of {bytes} bytes"), bytes)?;
     Ok(MeshHandle(shared(lua)?.world.add_mesh(mesh)))
 }
 
@@ -449,14 +451,14 @@ fn load_texture(lua: &Lua, path: &str, options: Option<&Table>) -> mlua::Result<
         .map_err(|e| fail(format!("cannot read `{path}`: {e}")))?;
     // The decoded image lives on the Rust heap: it may take only what the memory limit has left.
     let mut limits = image::Limits::default();
-    limits.max_alloc = Some(crate::outside::room(lua)? as u64);
+    limits.max_alloc = Some(charge::room(lua)? as u64);
     reader.limits(limits);
     let image = reader
         .decode()
         .map_err(|e| fail(format!("cannot decode `{path}` (PNG, JPEG and WebP are supported): {e}")))?
         .into_rgba8();
     let (w, h) = image.dimensions();
-    crate::outside::add_asset(lua, &format!("the texture `{path}` ({w}×{h})"), image.as_raw().len())?;
+    charge::add_asset(lua, &format!("the texture `{path}` ({w}×{h})"), image.as_raw().len())?;
     let space = if srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
     let mut texture = Texture::new(w, h, image.into_raw(), space).map_err(|e| fail(format!("`{path}`: {e}")))?;
     texture.filter = filter;
@@ -512,14 +514,10 @@ pub(crate) fn load_model(
     let group = world
         .spawn(parent.unwrap_or_else(|| world.root()), relief_core::world::EntityKind::Entity, &name)
         .map_err(|e| fail(e.to_string()))?;
-    let bytes = imported.meshes.iter().map(|m| crate::outside::mesh_bytes(&m.mesh)).sum::<usize>()
+    let bytes = imported.meshes.iter().map(|m| mesh_bytes(&m.mesh)).sum::<usize>()
         + imported.textures.iter().map(|t| t.rgba8.len()).sum::<usize>()
-        + imported.nodes.len() * crate::outside::ENTITY_BYTES;
-    crate::outside::add_asset(
-        lua,
-        &format!("the model `{path}` ({bytes} bytes of meshes, textures and entities)"),
-        bytes,
-    )?;
+        + imported.nodes.len() * ENTITY_BYTES;
+    charge::add_asset(lua, &format!("the model `{path}` ({bytes} bytes of meshes, textures and entities)"), bytes)?;
     imported.instantiate(world, group).map_err(|e| fail(e.to_string()))?;
     Ok(LuaValue::UserData(push_entity(lua, group)?))
 }

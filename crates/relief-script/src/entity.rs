@@ -9,6 +9,7 @@ use mlua::{AnyUserData, Lua, MetaMethod, Table, UserData, UserDataMethods, Value
 use relief_core::property::{RenderMask, ValueType};
 use relief_core::world::{EntityId, World, props, rotation_towards};
 
+use crate::charge;
 use crate::convert::{from_lua, to_lua, type_name};
 use crate::error::where_error;
 use crate::handle::EntityHandle;
@@ -123,7 +124,7 @@ pub(crate) fn assign(lua: &Lua, id: EntityId, name: &str, value: LuaValue) -> ml
     }
     if value.is_nil() {
         world.remove_property(id, name).map_err(|e| where_error(lua, e))?;
-        return crate::outside::remove_property(lua, id, name);
+        return charge::remove_property(lua, id, name);
     }
     let hint: Option<ValueType> =
         world.with_properties(id, |p| p.get(name).map(|v| v.value_type())).map_err(|e| where_error(lua, e))?;
@@ -142,9 +143,7 @@ pub(crate) fn assign(lua: &Lua, id: EntityId, name: &str, value: LuaValue) -> ml
             ),
         ));
     };
-    crate::outside::write_property(lua, id, name, &v, || {
-        world.set(id, name, v.clone()).map_err(|e| where_error(lua, e))
-    })?;
+    charge::write_property(lua, id, name, &v, || world.set(id, name, v.clone()).map_err(|e| where_error(lua, e)))?;
     Ok(())
 }
 
@@ -252,7 +251,7 @@ pub(crate) fn install(lua: &Lua) -> mlua::Result<Table> {
                 i += 1;
             }
             world.despawn(id).map_err(|e| where_error(lua, e))?;
-            crate::outside::despawned(lua, &doomed)?;
+            charge::despawned(lua, &doomed)?;
             let instances: Table = lua.named_registry_value(INSTANCES)?;
             for d in doomed {
                 instances.raw_set(d.0, LuaValue::Nil)?;

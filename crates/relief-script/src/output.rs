@@ -1,26 +1,15 @@
 //! `print` for scripts: every line the script prints is marked as the script's (`[scene.lua] …`),
 //! control characters are written as escapes, and the total is capped at [`PRINT_LIMIT_BYTES`] per
-//! script (main state and spawned threads together), so a script can neither flood the output nor
-//! forge lines that look like the program's own.
+//! script (main state and spawned threads together, counted by `printed`), so a script can
+//! neither flood the output nor forge lines that look like the program's own.
 
 use std::io::Write;
 use std::path::Path;
 
 use mlua::Lua;
 
+use crate::printed::{Admitted, PRINT_LIMIT_BYTES};
 use crate::state::shared;
-
-/// The most text one script may print, in bytes of its own text (the `[file] ` prefixes and the
-/// escapes are not counted; each `print` call counts one byte for its newline). Past it one line
-/// says the output was truncated and later prints are dropped.
-pub const PRINT_LIMIT_BYTES: usize = 64 * 1024;
-
-/// How much one script has printed, shared by its states.
-#[derive(Debug, Default)]
-pub(crate) struct Printed {
-    bytes: usize,
-    truncated: bool,
-}
 
 /// The `[file] ` prefix: the script's file name without its folders.
 fn prefix(chunk_file: &str) -> String {
@@ -63,25 +52,18 @@ fn emit(lua: &Lua, text: &[u8]) -> mlua::Result<()> {
     let text = String::from_utf8_lossy(text);
     let prefix = prefix(&shared.chunk_file);
     let mut printed = shared.printed.lock().unwrap_or_else(|e| e.into_inner());
-    if printed.truncated {
-        return Ok(());
-    }
-    let room = PRINT_LIMIT_BYTES.saturating_sub(printed.bytes);
-    let mut out = String::new();
-    if text.len() < room {
-        printed.bytes += text.len() + 1;
-        out = format_lines(&prefix, &text);
-    } else {
-        let part = fitting(&text, room);
-        if !part.is_empty() {
-            out = format_lines(&prefix, part);
+    let out = match printed.admit(text.len()) {
+        Admitted::Nothing => return Ok(()),
+        Admitted::All => format_lines(&prefix, &text),
+        Admitted::Cut { room } => {
+            let part = fitting(&text, room);
+            let mut out = if part.is_empty() { String::new() } else { format_lines(&prefix, part) };
+            out.push_str(&format!(
+                "{prefix}(output truncated: the script printed {PRINT_LIMIT_BYTES} bytes, the most a script may print; later prints are dropped)\n"
+            ));
+            out
         }
-        printed.bytes = PRINT_LIMIT_BYTES;
-        printed.truncated = true;
-        out.push_str(&format!(
-            "{prefix}(output truncated: the script printed {PRINT_LIMIT_BYTES} bytes, the most a script may print; later prints are dropped)\n"
-        ));
-    }
+    };
     // Under the lock, so lines of threads printing at once do not interleave. A closed stdout is
     // not the script's fault and must not stop it.
     let mut stdout = std::io::stdout().lock();

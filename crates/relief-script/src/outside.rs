@@ -1,5 +1,5 @@
 //! Memory the engine holds on a script's behalf outside Lua, counted against the script's memory
-//! limit.
+//! limit: the ledger, and what each kind of object costs in it.
 //!
 //! Lua's allocator limit sees only Lua's own heap. A property value, an entity, a mesh, a texture
 //! or the arguments of a spawned thread live on the Rust heap, so without this a script could ask
@@ -11,21 +11,17 @@
 //! all); spawn arguments count until the thread has copied them into its own state.
 //!
 //! The rule: a write that would take the writing state's Lua memory plus everything counted here
-//! past [`crate::ScriptOptions::memory_limit_bytes`] is refused, with the memory-limit error at
-//! the script's line, and nothing is written. The count is one pool for the whole script (its main
-//! state and its threads together); each state's own Lua heap is held to the limit by Lua's
-//! allocator as before.
+//! past [`crate::ScriptOptions::memory_limit_bytes`] is refused ([`Refused`]), and nothing is
+//! written. The count is one pool for the whole script (its main state and its threads together);
+//! each state's own Lua heap is held to the limit by Lua's allocator as before.
+//!
+//! A leaf: numbers in, a refusal out, no Lua. `charge` applies it to a script's Lua states.
 
 use std::collections::HashMap;
-use std::sync::Arc;
 
-use mlua::Lua;
-use relief_core::mesh::Mesh;
+use relief_core::mesh::{Mesh, OptionalAttributes};
 use relief_core::property::Value;
 use relief_core::world::EntityId;
-
-use crate::error::where_error;
-use crate::state::{Shared, shared};
 
 /// What one property slot costs besides its name and value: the map entry and the value's
 /// inline size, an estimate.
@@ -35,6 +31,36 @@ pub(crate) const SLOT_BYTES: usize = 96;
 pub(crate) const ENTITY_BYTES: usize = 512;
 /// What one material costs, an estimate (a material is a fixed-size struct).
 pub(crate) const MATERIAL_BYTES: usize = 256;
+
+/// Heap bytes of a property value beyond its inline size.
+pub(crate) fn value_bytes(value: &Value) -> usize {
+    match value {
+        Value::String(s) => s.len(),
+        _ => 0,
+    }
+}
+
+/// Heap bytes of a mesh's vertex and index data.
+pub(crate) fn mesh_bytes(mesh: &Mesh) -> usize {
+    // Position, normal (3 floats each), uv (2) and tangent (4) per vertex.
+    let n = mesh.positions.len();
+    // Each optional attribute at its own size (a second uv set 8 bytes a vertex, colours 16);
+    // naming every field means a new attribute cannot be left out of the count.
+    let OptionalAttributes { uv1, colors } = &mesh.optional;
+    let bytes = |len: Option<usize>, size: usize| len.unwrap_or(0) * size;
+    let optional = bytes(uv1.as_ref().map(Vec::len), std::mem::size_of::<glam::Vec2>())
+        + bytes(colors.as_ref().map(Vec::len), std::mem::size_of::<glam::Vec4>());
+    n * 48 + mesh.indices.len() * 4 + optional
+}
+
+/// A write the ledger refused, with what was held when it was asked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Refused {
+    /// The writing state's Lua memory, as given.
+    pub lua_bytes: usize,
+    /// What the ledger held outside Lua.
+    pub outside: usize,
+}
 
 /// Bytes held outside Lua for one script (see the module docs).
 #[derive(Debug, Default)]
@@ -52,157 +78,112 @@ struct Held {
     slots: HashMap<String, usize>,
 }
 
-/// Heap bytes of a property value beyond its inline size.
-pub(crate) fn value_bytes(value: &Value) -> usize {
-    match value {
-        Value::String(s) => s.len(),
-        _ => 0,
-    }
-}
-
-/// Heap bytes of a mesh's vertex and index data.
-pub(crate) fn mesh_bytes(mesh: &Mesh) -> usize {
-    // Position, normal (3 floats each), uv (2) and tangent (4) per vertex; optional attributes are
-    // counted at the size of a uv each, which is what the common one (a second uv set) takes.
-    let n = mesh.positions.len();
-    let optional = if mesh.optional == Default::default() { 0 } else { n * 8 };
-    n * 48 + mesh.indices.len() * 4 + optional
-}
-
-fn refusal(lua: &Lua, limit: usize, what: &str, lua_bytes: usize, outside: usize) -> mlua::Error {
-    where_error(
-        lua,
-        format!(
-            "script stopped: exceeded its memory limit of {limit} bytes ({} MiB): {what} would take the memory held for the script past it (Lua holds {lua_bytes} bytes; the engine holds {outside} bytes outside Lua on the script's behalf)",
-            limit / (1024 * 1024)
-        ),
-    )
-}
-
 impl Outside {
-    /// Checks that `new` bytes in place of `old` fit beside `lua`'s memory.
-    fn check(&self, lua: &Lua, limit: usize, what: &str, old: usize, new: usize) -> mlua::Result<()> {
+    /// Everything counted.
+    #[cfg(test)]
+    fn total(&self) -> usize {
+        self.total
+    }
+
+    /// Whether `new` bytes in place of `old` fit beside `lua_bytes` of Lua memory under `limit`.
+    pub(crate) fn check(&self, limit: usize, lua_bytes: usize, old: usize, new: usize) -> Result<(), Refused> {
         let after = self.total - old.min(self.total) + new;
-        let lua_bytes = lua.used_memory();
         if new > old && lua_bytes.saturating_add(after) > limit {
-            return Err(refusal(lua, limit, what, lua_bytes, self.total));
+            return Err(Refused { lua_bytes, outside: self.total });
         }
         Ok(())
     }
 
-    fn slot(&self, id: EntityId, name: &str) -> usize {
+    /// What may still be allocated under `limit` beside `lua_bytes` of Lua memory.
+    pub(crate) fn room(&self, limit: usize, lua_bytes: usize) -> usize {
+        limit.saturating_sub(lua_bytes).saturating_sub(self.total)
+    }
+
+    /// The bytes counted for property `name` of entity `id`.
+    pub(crate) fn slot(&self, id: EntityId, name: &str) -> usize {
         self.entities.get(&id).and_then(|h| h.slots.get(name)).copied().unwrap_or(0)
     }
 
-    fn set_slot(&mut self, id: EntityId, name: &str, bytes: usize) {
+    pub(crate) fn set_slot(&mut self, id: EntityId, name: &str, bytes: usize) {
         let held = self.entities.entry(id).or_default();
         let old = held.slots.insert(name.to_string(), bytes).unwrap_or(0);
         self.total = self.total - old + bytes;
     }
 
-    fn clear_slot(&mut self, id: EntityId, name: &str) {
+    pub(crate) fn clear_slot(&mut self, id: EntityId, name: &str) {
         if let Some(old) = self.entities.get_mut(&id).and_then(|h| h.slots.remove(name)) {
             self.total -= old;
         }
     }
-}
 
-/// Runs `write` (a property write of `value` to `(id, name)`) if its bytes fit, and counts them.
-pub(crate) fn write_property<T>(
-    lua: &Lua,
-    id: EntityId,
-    name: &str,
-    value: &Value,
-    write: impl FnOnce() -> mlua::Result<T>,
-) -> mlua::Result<T> {
-    let shared = shared(lua)?;
-    let mut outside = shared.outside.lock().unwrap_or_else(|e| e.into_inner());
-    let new = SLOT_BYTES + name.len() + value_bytes(value);
-    let old = outside.slot(id, name);
-    let what = format!("writing {} bytes to property `{name}`", value_bytes(value));
-    outside.check(lua, shared.options.memory_limit_bytes, &what, old, new)?;
-    // Held across the write, so two threads cannot both pass the check on the same room.
-    let result = write()?;
-    outside.set_slot(id, name, new);
-    Ok(result)
-}
+    /// Counts `bytes` for entity `id` itself.
+    pub(crate) fn add_entity(&mut self, id: EntityId, bytes: usize) {
+        self.entities.entry(id).or_default().own += bytes;
+        self.total += bytes;
+    }
 
-/// Credits a property the script removed.
-pub(crate) fn remove_property(lua: &Lua, id: EntityId, name: &str) -> mlua::Result<()> {
-    let shared = shared(lua)?;
-    shared.outside.lock().unwrap_or_else(|e| e.into_inner()).clear_slot(id, name);
-    Ok(())
-}
-
-/// Checks that a new entity called `name` fits. Call [`spawned`] once it exists. (Two threads may
-/// both pass the check before either counts its entity: the overshoot is one entity a thread.)
-pub(crate) fn reserve_entity(lua: &Lua, name: &str) -> mlua::Result<()> {
-    let shared = shared(lua)?;
-    let outside = shared.outside.lock().unwrap_or_else(|e| e.into_inner());
-    let what = format!("a new entity named with {} bytes", name.len());
-    outside.check(lua, shared.options.memory_limit_bytes, &what, 0, ENTITY_BYTES + name.len())
-}
-
-/// Counts an entity the script made.
-pub(crate) fn spawned(lua: &Lua, id: EntityId, name: &str) -> mlua::Result<()> {
-    let shared = shared(lua)?;
-    let mut outside = shared.outside.lock().unwrap_or_else(|e| e.into_inner());
-    let new = ENTITY_BYTES + name.len();
-    outside.entities.entry(id).or_default().own += new;
-    outside.total += new;
-    Ok(())
-}
-
-/// Credits entities the script removed, with all their property slots.
-pub(crate) fn despawned(lua: &Lua, ids: &[EntityId]) -> mlua::Result<()> {
-    let shared = shared(lua)?;
-    let mut outside = shared.outside.lock().unwrap_or_else(|e| e.into_inner());
-    for id in ids {
-        if let Some(held) = outside.entities.remove(id) {
-            outside.total -= held.own + held.slots.values().sum::<usize>();
+    /// Credits entities with all their property slots.
+    pub(crate) fn remove_entities(&mut self, ids: &[EntityId]) {
+        for id in ids {
+            if let Some(held) = self.entities.remove(id) {
+                self.total -= held.own + held.slots.values().sum::<usize>();
+            }
         }
     }
-    Ok(())
-}
 
-/// Checks that `bytes` more (an asset, `what`) fit, and counts them for good: the world keeps
-/// every mesh, texture and material it is given.
-pub(crate) fn add_asset(lua: &Lua, what: &str, bytes: usize) -> mlua::Result<()> {
-    let shared = shared(lua)?;
-    let mut outside = shared.outside.lock().unwrap_or_else(|e| e.into_inner());
-    outside.check(lua, shared.options.memory_limit_bytes, what, 0, bytes)?;
-    outside.other += bytes;
-    outside.total += bytes;
-    Ok(())
-}
+    /// Counts `bytes` of assets or spawn arguments.
+    pub(crate) fn add_other(&mut self, bytes: usize) {
+        self.other += bytes;
+        self.total += bytes;
+    }
 
-/// What may still be allocated on the script's behalf by `lua`: its limit less Lua's memory and
-/// everything counted outside Lua.
-pub(crate) fn room(lua: &Lua) -> mlua::Result<usize> {
-    let shared = shared(lua)?;
-    let total = shared.outside.lock().unwrap_or_else(|e| e.into_inner()).total;
-    Ok(shared.options.memory_limit_bytes.saturating_sub(lua.used_memory()).saturating_sub(total))
-}
-
-/// Bytes counted for a spawned thread's arguments, credited when dropped (once the thread has
-/// copied them into its own state, or failed to start).
-#[derive(Debug)]
-pub(crate) struct InFlight {
-    shared: Arc<Shared>,
-    bytes: usize,
-}
-
-impl InFlight {
-    pub(crate) fn new(lua: &Lua, bytes: usize) -> mlua::Result<Self> {
-        add_asset(lua, &format!("copying {bytes} bytes of arguments to a new thread"), bytes)?;
-        Ok(Self { shared: shared(lua)?, bytes })
+    /// Credits `bytes` of spawn arguments (never more than was counted).
+    pub(crate) fn remove_other(&mut self, bytes: usize) {
+        self.other -= bytes.min(self.other);
+        self.total -= bytes.min(self.total);
     }
 }
 
-impl Drop for InFlight {
-    fn drop(&mut self) {
-        let mut outside = self.shared.outside.lock().unwrap_or_else(|e| e.into_inner());
-        outside.other -= self.bytes.min(outside.other);
-        outside.total -= self.bytes.min(outside.total);
+#[cfg(test)]
+mod tests {
+    use glam::{Vec2, Vec3, Vec4};
+
+    use super::*;
+
+    #[test]
+    fn optional_attributes_count_at_their_own_size() {
+        let mut mesh = Mesh {
+            positions: vec![Vec3::ZERO; 3],
+            normals: vec![Vec3::Z; 3],
+            uvs: vec![Vec2::ZERO; 3],
+            tangents: Vec::new(),
+            indices: vec![0, 1, 2],
+            optional: OptionalAttributes::default(),
+        };
+        let plain = mesh_bytes(&mesh);
+        assert_eq!(plain, 3 * 48 + 3 * 4);
+        mesh.optional.colors = Some(vec![Vec4::ONE; 3]);
+        assert_eq!(mesh_bytes(&mesh), plain + 3 * 16, "colours are four floats a vertex");
+        mesh.optional.uv1 = Some(vec![Vec2::ZERO; 3]);
+        assert_eq!(mesh_bytes(&mesh), plain + 3 * 16 + 3 * 8);
+    }
+
+    #[test]
+    fn a_write_is_refused_only_when_it_grows_past_the_limit() {
+        let id = EntityId(7);
+        let mut outside = Outside::default();
+        outside.set_slot(id, "a", 600);
+        assert_eq!(outside.check(1000, 300, 0, 200), Err(Refused { lua_bytes: 300, outside: 600 }));
+        // Replacing the slot's 600 bytes by 650 fits where adding 650 would not.
+        assert_eq!(outside.check(1000, 300, 600, 650), Ok(()));
+        // Shrinking is never refused, even past the limit.
+        assert_eq!(outside.check(100, 300, 600, 10), Ok(()));
+        assert_eq!(outside.room(1000, 300), 100);
+        outside.add_entity(id, 50);
+        outside.remove_entities(&[id]);
+        assert_eq!(outside.total(), 0);
+        outside.add_other(10);
+        outside.remove_other(20);
+        assert_eq!(outside.total(), 0);
     }
 }

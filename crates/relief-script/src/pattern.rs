@@ -14,6 +14,7 @@ use std::sync::{Arc, Mutex};
 
 use mlua::{Function, Lua, LuaString, MultiValue, Table, Value as LuaValue, Variadic};
 
+use crate::charge;
 use crate::convert::type_name;
 use crate::error::where_error;
 use crate::sandbox::Budget;
@@ -566,7 +567,7 @@ fn gsub(
     let anchor = p_all.first() == Some(&b'^');
     let pat = if anchor { &p_all[1..] } else { p_all };
     // What the output may still grow to: the state's limit less what Lua already holds.
-    let room = crate::outside::room(lua)?;
+    let room = charge::room(lua)?;
     let mut meter = Meter { lua, budget, pending: 0 };
     let mut m = matcher(src, pat, &mut meter);
     let mut out: Vec<u8> = Vec::new();

@@ -17,6 +17,8 @@ use relief_core::property::{MaterialId, TextureId};
 use relief_core::world::World;
 
 use crate::error::ScriptError;
+use crate::outside::Outside;
+use crate::printed::Printed;
 use crate::sandbox::{Budget, new_state};
 
 /// Limits and permissions of a script.
@@ -70,13 +72,13 @@ pub(crate) struct Shared {
     pub builtin_textures: Mutex<HashMap<&'static str, TextureId>>,
     pub default_material: Mutex<Option<MaterialId>>,
     /// What the script's `print` has written so far (see `output`).
-    pub printed: Mutex<crate::output::Printed>,
+    pub printed: Mutex<Printed>,
     /// The budgets of the script's Lua states, for the watchdog.
     pub budgets: Mutex<Vec<Weak<Budget>>>,
     /// Set once the script and all its threads are gone, so the watchdog ends.
     pub ended: AtomicBool,
     /// Bytes held outside Lua on the script's behalf (see `outside`).
-    pub outside: Mutex<crate::outside::Outside>,
+    pub outside: Mutex<Outside>,
     /// Every file the script's loaders have read (textures, models and the files they name,
     /// shaders), canonical, in first-read order: what a host watches to reload on a change.
     pub reads: Mutex<Vec<PathBuf>>,
@@ -103,10 +105,10 @@ impl Shared {
             errors: Mutex::new(Vec::new()),
             builtin_textures: Mutex::new(HashMap::new()),
             default_material: Mutex::new(None),
-            printed: Mutex::new(crate::output::Printed::default()),
+            printed: Mutex::new(Printed::default()),
             budgets: Mutex::new(Vec::new()),
             ended: AtomicBool::new(false),
-            outside: Mutex::new(crate::outside::Outside::default()),
+            outside: Mutex::new(Outside::default()),
             reads: Mutex::new(Vec::new()),
         }
     }

@@ -13,11 +13,12 @@ use mlua::{Function, Lua, Table, Value as LuaValue, Variadic};
 use relief_core::property::Value;
 use relief_core::world::EntityId;
 
+use crate::charge::InFlight;
 use crate::convert::{from_lua, to_lua, type_name};
 use crate::entity::push_entity;
 use crate::error::{Location, ScriptError, caller_location, from_lua as error_from_lua, where_error};
 use crate::handle::EntityHandle;
-use crate::outside::InFlight;
+use crate::outside::value_bytes;
 use crate::sandbox::Budget;
 use crate::state::{Shared, shared, state_budget};
 
@@ -117,7 +118,7 @@ fn transfer_bytes(t: &Transfer) -> usize {
     std::mem::size_of::<Transfer>()
         + match t {
             Transfer::Str(s) => s.len(),
-            Transfer::Prop(p) => crate::outside::value_bytes(p),
+            Transfer::Prop(p) => value_bytes(p),
             Transfer::Table(pairs) => pairs.iter().map(|(k, v)| transfer_bytes(k) + transfer_bytes(v)).sum(),
             _ => 0,
         }
