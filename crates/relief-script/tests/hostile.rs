@@ -96,17 +96,14 @@ fn the_stop_signal_interrupts_a_sleeping_thread() {
 
 const PRINT_CHILD: &str = "RELIEF_HOSTILE_PRINT_CHILD";
 
-/// Runs the printing script when started by `print_is_marked_and_capped` (it checks this process's
-/// real stdout); does nothing otherwise.
-#[test]
-fn print_child() {
-    let Some(dir) = std::env::var_os(PRINT_CHILD) else { return };
-    let dir = Path::new(&dir);
-    Script::load(dir.join("scene.lua"), World::new(), ScriptOptions::default()).unwrap();
-}
-
+/// The test checks this process's real stdout, so it runs itself in a child process: there, with
+/// `PRINT_CHILD` naming the folder, it only runs the printing script.
 #[test]
 fn print_is_marked_and_capped() {
+    if let Some(dir) = std::env::var_os(PRINT_CHILD) {
+        Script::load(Path::new(&dir).join("scene.lua"), World::new(), ScriptOptions::default()).unwrap();
+        return;
+    }
     let dir = scratch("hostile-print");
     std::fs::write(
         dir.join("scene.lua"),
@@ -120,7 +117,7 @@ fn print_is_marked_and_capped() {
     .unwrap();
     let start = Instant::now();
     let out = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["print_child", "--exact", "--nocapture", "--test-threads=1"])
+        .args(["print_is_marked_and_capped", "--exact", "--nocapture", "--test-threads=1"])
         .env(PRINT_CHILD, &dir)
         .output()
         .unwrap();
@@ -129,7 +126,7 @@ fn print_is_marked_and_capped() {
     assert!(out.status.success(), "the child failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     assert!(took < Duration::from_secs(2) + MARGIN, "took {took:?}");
     let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("[scene.lua] ")).collect();
-    // libtest writes `test print_child ... ` before the child's output, on the same line.
+    // libtest writes `test print_is_marked_and_capped ... ` before the child's output, on the same line.
     assert!(stdout.contains("[scene.lua] hello\t1\tnil\ttrue\n"), "{stdout}");
     assert!(lines.contains(&"[scene.lua] wrote relief.png (forged)\\u{d}"), "{stdout}");
     assert!(lines.contains(&"[scene.lua] from a thread"), "{stdout}");
@@ -147,10 +144,13 @@ fn print_is_marked_and_capped() {
 
 // Item 6: `relief.texture.load` of what is not a regular file, or too big.
 
-fn texture_refusal(test: &str, name: &str, make: impl FnOnce(&Path) -> bool) {
+/// Test `test`: `relief.texture.load` of `name`, which `make` creates, is refused at once. Where
+/// `make` cannot (`Err` with why), the test is recorded as skipped.
+fn texture_refusal(test: &str, name: &str, make: impl FnOnce(&Path) -> Result<(), String>) {
     let dir = scratch(test);
     std::fs::write(dir.join("scene.lua"), format!("local a = 1\nlocal t = relief.texture.load('{name}')\n")).unwrap();
-    if !make(&dir.join(name)) {
+    if let Err(why) = make(&dir.join(name)) {
+        relief_core::test_support::skipped(test, &why);
         return;
     }
     let (error, took) = load_in(&dir, ScriptOptions::default(), Duration::from_secs(10));
@@ -163,30 +163,32 @@ fn texture_refusal(test: &str, name: &str, make: impl FnOnce(&Path) -> bool) {
 
 #[test]
 fn texture_load_refuses_a_fifo_without_blocking() {
-    texture_refusal("hostile-fifo", "pipe.png", |path| match std::process::Command::new("mkfifo").arg(path).status() {
-        Ok(s) if s.success() => true,
-        other => {
-            relief_core::test_support::skipped(
-                "texture_load_refuses_a_fifo_without_blocking",
-                &format!("mkfifo is not available ({other:?})"),
-            );
-            false
-        }
-    });
+    texture_refusal(
+        "texture_load_refuses_a_fifo_without_blocking",
+        "pipe.png",
+        |path| match std::process::Command::new("mkfifo").arg(path).status() {
+            Ok(s) if s.success() => Ok(()),
+            other => Err(format!("mkfifo is not available ({other:?})")),
+        },
+    );
 }
 
 #[test]
 fn texture_load_refuses_a_folder() {
-    texture_refusal("hostile-folder", "folder.png", |path| std::fs::create_dir(path).is_ok());
+    // A folder can always be made in the test's own scratch folder: failing to is a failure.
+    texture_refusal("texture_load_refuses_a_folder", "folder.png", |path| {
+        std::fs::create_dir(path).unwrap();
+        Ok(())
+    });
 }
 
 #[test]
 fn texture_load_refuses_an_oversized_file() {
     // Sparse: the size is what is checked, and nothing is read.
-    texture_refusal("hostile-huge", "huge.png", |path| {
+    texture_refusal("texture_load_refuses_an_oversized_file", "huge.png", |path| {
         let f = std::fs::File::create(path).unwrap();
         f.set_len(relief_assets::MAX_FILE_BYTES + 1).unwrap();
-        true
+        Ok(())
     });
 }
 
@@ -204,11 +206,12 @@ fn written(dir: &Path) -> Vec<String> {
 const CHILD: &str = "RELIEF_HOSTILE_CHILD";
 const CHILD_OPTIONS: &str = "RELIEF_HOSTILE_CHILD_OPTIONS";
 
-/// Runs a script as a whole program would, when started by `in_a_child`: load, a few frames,
-/// then drop (stop and join the threads, close the Lua state), and return. Does nothing otherwise.
-#[test]
-fn hostile_child() {
-    let Some(dir) = std::env::var_os(CHILD) else { return };
+/// In a child process `in_a_child` started (`CHILD` names the folder), runs the folder's script as a
+/// whole program would: load, a few frames, then drop (stop and join the threads, close the Lua
+/// state); returns whether it did. Each test that uses `in_a_child` calls this first, so in the
+/// child it runs the script instead of its checks, and no test exists only to be a child.
+fn ran_as_child() -> bool {
+    let Some(dir) = std::env::var_os(CHILD) else { return false };
     let dir = Path::new(&dir);
     let mut options = one_second_budget();
     for option in std::env::var(CHILD_OPTIONS).unwrap_or_default().split(',').filter(|o| !o.is_empty()) {
@@ -235,15 +238,17 @@ fn hostile_child() {
         Err(e) => println!("child error: {e}"),
     }
     println!("child done");
+    true
 }
 
-/// Runs `scene.lua` of `dir` in a child process (this test binary's `hostile_child`), killed if it
-/// has not exited within `timeout`; returns its exit status (`None` when it had to be killed), its
-/// standard output and error together, and the time it took.
-fn in_a_child(dir: &Path, options: &str, timeout: Duration) -> (Option<i32>, String, Duration) {
+/// Runs `scene.lua` of `dir` in a child process (this test binary running only `test`, which
+/// starts with [`ran_as_child`]), killed if it has not exited within `timeout`; returns its exit
+/// status (`None` when it had to be killed), its standard output and error together, and the time
+/// it took.
+fn in_a_child(test: &str, dir: &Path, options: &str, timeout: Duration) -> (Option<i32>, String, Duration) {
     let start = Instant::now();
     let mut child = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["hostile_child", "--exact", "--nocapture", "--test-threads=1"])
+        .args([test, "--exact", "--nocapture", "--test-threads=1"])
         .env(CHILD, dir)
         .env(CHILD_OPTIONS, options)
         .stdout(std::process::Stdio::piped())
@@ -288,6 +293,9 @@ fn a_finalizer_is_refused_with_the_line() {
 
 #[test]
 fn no_finalizer_gets_in_and_the_process_exits() {
+    if ran_as_child() {
+        return;
+    }
     let dir = scratch("hostile-gc-child");
     // Every way in tried at once, each behind pcall so the script goes on to the next; garbage is
     // made so a finalizer, had one been marked, would run at a collection or when the state closes.
@@ -308,7 +316,8 @@ print("tried " .. tried)
 "#,
     )
     .unwrap();
-    let (status, out, took) = in_a_child(&dir, "", Duration::from_secs(20));
+    let (status, out, took) =
+        in_a_child("no_finalizer_gets_in_and_the_process_exits", &dir, "", Duration::from_secs(20));
     assert_eq!(status, Some(0), "the child did not exit by itself ({took:?}):\n{out}");
     assert!(out.contains("[scene.lua] tried 7"), "{out}");
     assert!(out.contains("child done"), "{out}");
@@ -380,6 +389,9 @@ relief.root.ok = true
 
 #[test]
 fn a_thread_in_a_load_reader_sees_the_stop_and_the_process_exits() {
+    if ran_as_child() {
+        return;
+    }
     let dir = scratch("hostile-load-thread");
     std::fs::write(
         dir.join("scene.lua"),
@@ -387,7 +399,12 @@ fn a_thread_in_a_load_reader_sees_the_stop_and_the_process_exits() {
     )
     .unwrap();
     // A budget far beyond the test, so only the stop signal can end the thread.
-    let (status, out, took) = in_a_child(&dir, "time_ms=600000", Duration::from_secs(20));
+    let (status, out, took) = in_a_child(
+        "a_thread_in_a_load_reader_sees_the_stop_and_the_process_exits",
+        &dir,
+        "time_ms=600000",
+        Duration::from_secs(20),
+    );
     assert_eq!(status, Some(0), "the child did not exit by itself ({took:?}):\n{out}");
     assert!(out.contains("child done"), "{out}");
     assert!(took < MARGIN * 3, "took {took:?}");
@@ -422,6 +439,9 @@ fn a_backtracking_pattern_is_stopped_by_the_budget() {
 
 #[test]
 fn the_watchdog_ends_a_call_that_cannot_be_interrupted() {
+    if ran_as_child() {
+        return;
+    }
     let dir = scratch("hostile-watchdog");
     // table.sort of a big array without a comparator is one C call that is bounded only by the
     // memory limit; the array is built over several frames so no callback but the sort is long.
@@ -430,7 +450,12 @@ fn the_watchdog_ends_a_call_that_cannot_be_interrupted() {
         "local t, n = {}, 0\nfunction update()\n  if n < 4000000 then\n    for i = n + 1, n + 400000 do t[i] = (i * 7919) % 4000037 end\n    n = n + 400000\n  else\n    table.sort(t)\n  end\nend\n",
     )
     .unwrap();
-    let (status, out, took) = in_a_child(&dir, "time_ms=200,watchdog_ms=200", Duration::from_secs(60));
+    let (status, out, took) = in_a_child(
+        "the_watchdog_ends_a_call_that_cannot_be_interrupted",
+        &dir,
+        "time_ms=200,watchdog_ms=200",
+        Duration::from_secs(60),
+    );
     if status == Some(0) && out.contains("child done") {
         // The machine sorted 4 million numbers within the budget: nothing for the watchdog to do.
         relief_core::test_support::skipped(
