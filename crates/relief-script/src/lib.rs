@@ -17,7 +17,7 @@
 //! # Module layering
 //!
 //! Lowest layer first. Each module uses only the earlier modules named in its parentheses (every
-//! `crate::` path outside its unit tests counts), so the imports form no circle; `lib.rs` itself
+//! `crate::` path outside its unit tests counts, a folder's submodules with it), so the imports form no circle; `lib.rs` itself
 //! only declares modules and re-exports. The two ledgers, `printed` and `outside`, are leaves that
 //! know no Lua; `output` and `charge` apply them to a script's states.
 //!
