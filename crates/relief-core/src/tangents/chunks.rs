@@ -173,16 +173,11 @@ mod tests {
             generate_tangents_with_threads(&mut split, TangentMethod::MikkTSpace, threads).unwrap();
             assert_eq!(split.indices, single.indices, "{threads} threads: same vertex splits");
             assert_eq!(split.positions, single.positions);
-            let worst = split
-                .tangents
-                .iter()
-                .zip(&single.tangents)
-                .map(|(a, b)| {
-                    assert_eq!(a.w, b.w);
-                    (*a - *b).abs().max_element()
-                })
-                .fold(0.0f32, f32::max);
-            assert!(worst <= 1e-6, "{threads} threads: tangents differ by {worst}");
+            // Each vertex's fan is summed in the same order whichever thread holds it: bit for bit.
+            for (i, (a, b)) in split.tangents.iter().zip(&single.tangents).enumerate() {
+                let bits = |t: &glam::Vec4| t.to_array().map(f32::to_bits);
+                assert_eq!(bits(a), bits(b), "{threads} threads: vertex {i}: {a:?} vs {b:?}");
+            }
         }
     }
 

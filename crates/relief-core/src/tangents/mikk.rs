@@ -530,8 +530,8 @@ mod tests {
     use crate::primitives;
     use crate::tangents::{TangentMethod, generate_tangents_with_threads, reference};
 
-    /// The largest per-component difference between two corner tangents lists, after checking that
-    /// both have a tangent at the same corners and the same handedness everywhere.
+    /// Checks that two corner tangent lists have a tangent at the same corners, bit for bit the
+    /// same, and returns the largest per-component difference (0 when they pass).
     fn corner_difference(name: &str, mesh: &Mesh) -> f32 {
         let ours = corner_tangents(mesh, None, &weld(mesh), true).to_options();
         let theirs = reference::corner_tangents(mesh, None).to_options();
@@ -541,9 +541,8 @@ mod tests {
             match (a, b) {
                 (Some(a), Some(b)) => {
                     assert_eq!(a.w, b.w, "{name}: corner {corner} handedness ({a} vs {b})");
-                    let d = (*a - *b).abs().max_element();
-                    assert!(d <= 1e-6, "{name}: corner {corner}: {a} vs {b}");
-                    worst = worst.max(d);
+                    assert_eq!(bits(a), bits(b), "{name}: corner {corner}: {a:?} vs {b:?}");
+                    worst = worst.max((*a - *b).abs().max_element());
                 }
                 (None, None) => {}
                 _ => panic!("{name}: corner {corner}: {a:?} vs {b:?}"),
@@ -552,8 +551,14 @@ mod tests {
         worst
     }
 
+    /// A tangent's bits, so that equality means the same floats, the sign of a zero included.
+    fn bits(t: &glam::Vec4) -> [u32; 4] {
+        t.to_array().map(f32::to_bits)
+    }
+
     /// Relief's whole MikkTSpace path against the same path with `bevy_mikktspace` inside: same
-    /// index buffer, same vertex count, tangents within 1e-6. Returns the largest difference.
+    /// index buffer, same vertex count, bitwise the same tangents. Returns the largest difference
+    /// (0 when they pass).
     pub(super) fn assert_matches_bevy(name: &str, mesh: &Mesh) -> f32 {
         let corner_worst = corner_difference(name, mesh);
         let mut ours = mesh.clone();
@@ -565,10 +570,8 @@ mod tests {
         assert_eq!(ours.positions, theirs.positions, "{name}");
         let mut worst = corner_worst;
         for (i, (a, b)) in ours.tangents.iter().zip(&theirs.tangents).enumerate() {
-            assert_eq!(a.w, b.w, "{name}: vertex {i}");
-            let d = (*a - *b).abs().max_element();
-            assert!(d <= 1e-6, "{name}: vertex {i}: {a} vs {b}");
-            worst = worst.max(d);
+            assert_eq!(bits(a), bits(b), "{name}: vertex {i}: {a:?} vs {b:?}");
+            worst = worst.max((*a - *b).abs().max_element());
         }
         worst
     }
