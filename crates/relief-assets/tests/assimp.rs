@@ -14,8 +14,8 @@ use relief_assets::{ImportError, Imported, ImportedLightKind, ImportedNode, fall
 use relief_core::texture::ColorSpace;
 use relief_core::{LightKind, Projection};
 
-fn fbx_dir() -> Option<PathBuf> {
-    Some(common::corpus()?.join("fbx/assimp_bsd"))
+fn fbx_dir() -> PathBuf {
+    common::corpus().join("fbx/assimp_bsd")
 }
 
 fn import(path: &std::path::Path) -> Imported {
@@ -33,7 +33,7 @@ fn triangles(imported: &Imported) -> usize {
 
 #[test]
 fn spider_fbx_imports_with_textures_found_beside_it() {
-    let Some(dir) = fbx_dir() else { return };
+    let dir = fbx_dir();
     let imported = import(&dir.join("spider/spider.fbx"));
     assert!(!imported.meshes.is_empty());
     assert!(triangles(&imported) > 100, "{} triangles", triangles(&imported));
@@ -64,7 +64,7 @@ fn spider_fbx_imports_with_textures_found_beside_it() {
 
 #[test]
 fn embedded_textures_are_decoded() {
-    let Some(dir) = fbx_dir() else { return };
+    let dir = fbx_dir();
     // An embedded TGA (256²) and an embedded image split over several FBX records (1024²).
     for (name, size) in [("box_orphant_embedded_texture.fbx", 256), ("box_embedded_texture_fragmented.fbx", 1024)] {
         let imported = import(&dir.join(name));
@@ -85,7 +85,7 @@ fn embedded_textures_are_decoded() {
 
 #[test]
 fn missing_normal_map_is_a_warning_not_an_error() {
-    let Some(dir) = fbx_dir() else { return };
+    let dir = fbx_dir();
     let path = dir.join("maxPbrMaterial_metalRough.fbx");
     let imported = import(&path);
     assert!(!imported.meshes.is_empty());
@@ -115,7 +115,7 @@ fn garbage_fbx_is_a_typed_error_naming_the_file() {
 
 #[test]
 fn spider_fbx_renders_on_gl() {
-    let Some(dir) = fbx_dir() else { return };
+    let dir = fbx_dir();
     let Some(ctx) = common::gl() else { return };
     // The scene has the file's own camera and lamp (Blender's defaults, which sit inside this
     // 100×-scaled spider), so this is a close-up of its body lit by the lamp.
@@ -133,7 +133,7 @@ fn spider_fbx_renders_on_gl() {
 
 #[test]
 fn the_corpus_ply_meshes_import_and_render() {
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     let Some(ctx) = common::gl() else { return };
     for name in ["bun_zipper_stanford.ply", "dragon_100k_vcg.ply"] {
         let path = corpus.join("meshes").join(name);
@@ -291,7 +291,7 @@ fn collada_scene_renders_from_its_own_camera_on_gl() {
 
 #[test]
 fn fbx_camera_looking_along_x_is_placed_through_a_child_node() {
-    let Some(dir) = fbx_dir() else { return };
+    let dir = fbx_dir();
     let imported = import(&dir.join("spider/spider.fbx"));
     assert!(imported.nodes.iter().enumerate().all(|(i, n)| n.parent.is_none_or(|p| p < i)));
     // Assimp's FBX cameras look along +X of their node (mLookAt = (1, 0, 0)); Relief's look down
@@ -330,7 +330,7 @@ fn assimp_imports_are_held_to_the_budget() {
         relief_assets::import_with(path, &ImportOptions { budget, ..ImportOptions::default() }).map(|(i, _)| i)
     };
     let mut files = vec![lights_and_camera_dae()];
-    files.extend(fbx_dir().map(|dir| dir.join("box_embedded_texture_fragmented.fbx")));
+    files.push(fbx_dir().join("box_embedded_texture_fragmented.fbx"));
     for path in files {
         let full = under(&path, ImportBudget::UNLIMITED).unwrap();
         let indices: u64 = full.meshes.iter().map(|m| m.mesh.indices.len() as u64).sum();

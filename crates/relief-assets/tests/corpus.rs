@@ -14,7 +14,7 @@ use relief_core::world::{EntityKind, World};
 
 #[test]
 fn every_gltf_and_obj_asset_imports() {
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     let mut paths = Vec::new();
     files(&corpus, &["gltf", "glb", "obj"], &mut paths);
     assert!(paths.len() >= 20, "expected the whole corpus, found {} files", paths.len());
@@ -52,7 +52,7 @@ fn every_gltf_and_obj_asset_imports() {
 #[test]
 fn two_channel_detection_costs_the_helmets_little() {
     use relief_assets::{ImportOptions, import_with};
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     for relative in ["gltf/DamagedHelmet/glTF/DamagedHelmet.gltf", "gltf/FlightHelmet/glTF-512px/FlightHelmet.gltf"] {
         let path = corpus.join(relative);
         if !path.is_file() {
@@ -112,7 +112,7 @@ fn two_channel_detection_costs_the_helmets_little() {
 
 #[test]
 fn manifest_facts_hold_after_import() {
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     let gltf = corpus.join("gltf");
     let triangles = |i: &relief_assets::Imported| i.meshes.iter().map(|m| m.mesh.triangle_count()).sum::<usize>();
 
@@ -153,7 +153,7 @@ fn manifest_facts_hold_after_import() {
 
 #[test]
 fn instantiate_builds_the_node_tree_as_entities() {
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     let imported = relief_assets::import(corpus.join("gltf/FlightHelmet/glTF-512px/FlightHelmet.gltf")).unwrap();
     let world = World::new();
     let group = world.spawn(world.root(), EntityKind::Entity, "helmet").unwrap();
@@ -180,7 +180,7 @@ fn instantiate_builds_the_node_tree_as_entities() {
 /// what the import hands to the renderer.
 #[test]
 fn supplied_tangents_are_the_accessor_data_unchanged() {
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     let path = corpus.join("gltf/NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb");
     let gltf = gltf::Gltf::open(&path).unwrap();
     let blob = gltf.blob.as_deref().unwrap();
@@ -196,7 +196,7 @@ fn supplied_tangents_are_the_accessor_data_unchanged() {
 fn every_gltf_and_obj_asset_renders() {
     // Imported, framed by the default camera and light rig, drawn: each must cover a fair share of
     // the image with lit pixels, so a model that imports but draws nothing (or black) fails.
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     let Some(ctx) = common::gl() else { return };
     let mut paths = Vec::new();
     files(&corpus, &["gltf", "glb", "obj"], &mut paths);

@@ -35,7 +35,7 @@ fn compare(name: &str, source: &Mesh) -> usize {
 
 #[test]
 fn every_corpus_mesh_gets_bevy_mikktspace_tangents() {
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     let mut paths = Vec::new();
     files(&corpus, &["gltf", "glb", "obj"], &mut paths);
     assert!(paths.len() >= 20, "expected the whole corpus, found {} files", paths.len());
@@ -58,7 +58,7 @@ fn every_corpus_mesh_gets_bevy_mikktspace_tangents() {
 #[cfg(feature = "assimp")]
 #[test]
 fn the_dragon_gets_bevy_mikktspace_tangents() {
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     let imported = relief_assets::import(corpus.join("meshes/dragon_100k_vcg.ply")).unwrap();
     let mut mesh = imported.meshes[0].mesh.clone();
     let (lo, hi) =

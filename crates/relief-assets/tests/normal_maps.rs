@@ -221,7 +221,8 @@ fn map_tangents(mut scene: Scene, f: impl Fn(f32) -> f32) -> Scene {
 
 #[test]
 fn normal_tangent_test_quads_match_their_hemispheres_and_broken_conventions_do_not() {
-    let (Some(corpus), Some(ctx)) = (common::corpus(), common::gl()) else { return };
+    let corpus = common::corpus();
+    let Some(ctx) = common::gl() else { return };
     let imported =
         relief_assets::import(corpus.join("gltf/NormalTangentTest/glTF-Binary/NormalTangentTest.glb")).unwrap();
     assert!(imported.meshes.iter().all(|m| !m.tangents_supplied), "NormalTangentTest has no tangents: generated");
@@ -238,7 +239,8 @@ fn normal_tangent_test_quads_match_their_hemispheres_and_broken_conventions_do_n
 
 #[test]
 fn normal_tangent_mirror_test_uses_supplied_handedness() {
-    let (Some(corpus), Some(ctx)) = (common::corpus(), common::gl()) else { return };
+    let corpus = common::corpus();
+    let Some(ctx) = common::gl() else { return };
     let imported =
         relief_assets::import(corpus.join("gltf/NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb"))
             .unwrap();
@@ -260,7 +262,8 @@ fn normal_tangent_mirror_test_uses_supplied_handedness() {
 /// stands it up like the glTF, so both render the same normal image.
 #[test]
 fn obj_twin_of_normal_tangent_test_renders_like_the_gltf() {
-    let (Some(corpus), Some(ctx)) = (common::corpus(), common::gl()) else { return };
+    let corpus = common::corpus();
+    let Some(ctx) = common::gl() else { return };
     let gltf = relief_assets::import(corpus.join("gltf/NormalTangentTest/glTF-Binary/NormalTangentTest.glb")).unwrap();
     let mut obj = relief_assets::import(
         corpus.join("obj/NormalTangentTest_emackey/NormalTangentTestPlatform_DERIVED_normalmapped.obj"),
@@ -292,7 +295,8 @@ fn obj_twin_of_normal_tangent_test_renders_like_the_gltf() {
 /// left, orange top right, blue bottom left, green bottom right) where the node says it is.
 #[test]
 fn texture_coordinate_test_corners_are_where_the_model_says() {
-    let (Some(corpus), Some(ctx)) = (common::corpus(), common::gl()) else { return };
+    let corpus = common::corpus();
+    let Some(ctx) = common::gl() else { return };
     let imported =
         relief_assets::import(corpus.join("gltf/TextureCoordinateTest/glTF/TextureCoordinateTest.gltf")).unwrap();
     let mut scene = imported.to_scene();

@@ -41,7 +41,7 @@ fn flipped(rgba8: &[u8]) -> Vec<u8> {
 /// decides for the map's own sign.
 #[test]
 fn inspect_classifies_the_corpus_textures_and_their_broken_copies() {
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     let mut files = Vec::new();
     for dir in ["textures/texturehaven_bricks", "textures/texturehaven_stone", "textures/bevy_parallax_example"] {
         for entry in std::fs::read_dir(corpus.join(dir)).unwrap() {
@@ -104,7 +104,7 @@ fn inspect_classifies_the_corpus_textures_and_their_broken_copies() {
 /// both signs and says undetermined, and `relief render` does not warn about it.
 #[test]
 fn inspect_calls_damaged_helmets_mixed_map_undetermined() {
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     let file = "gltf/DamagedHelmet/glTF/Default_normal.jpg";
     let r = texture_tools::inspect_file(&corpus.join(file), &ImportBudget::default()).unwrap();
     let text = r.to_text(file);
@@ -122,7 +122,7 @@ fn inspect_calls_damaged_helmets_mixed_map_undetermined() {
 /// about 0.94–0.96, a fifth of their texels more than 0.1 off), which inspect says.
 #[test]
 fn inspect_measures_normalisation() {
-    let Some(corpus) = common::corpus() else { return };
+    let corpus = common::corpus();
     for (file, normalised) in [
         ("textures/bevy_parallax_example/cube_normal.png", true),
         ("gltf/NormalTangentTest/glTF/NormalTangentTest_Normal.png", true),

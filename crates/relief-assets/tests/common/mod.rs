@@ -28,8 +28,8 @@ pub fn files(dir: &Path, extensions: &[&str], out: &mut Vec<PathBuf>) {
 }
 
 /// The repository's asset corpus (`assets/corpus/`); a missing one fails the test.
-pub fn corpus() -> Option<PathBuf> {
-    Some(relief_core::test_support::corpus_dir())
+pub fn corpus() -> PathBuf {
+    relief_core::test_support::corpus_dir()
 }
 
 /// The GL context (llvmpipe on a machine without a GPU), or `None` with a notice when there is no
