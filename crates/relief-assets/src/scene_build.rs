@@ -12,6 +12,7 @@ use std::sync::Arc;
 use glam::{Mat4, Vec3};
 use relief_core::property::Value;
 use relief_core::scene::{Object, Scene};
+use relief_core::texture::Texture;
 use relief_core::world::{EntityId, EntityKind, World, props};
 use relief_core::{Attenuation, Camera, Light, LightKind, Projection};
 
@@ -119,10 +120,22 @@ impl Imported {
     /// its first camera. Without lights the scene gets [`default_light_rig`]; without a camera,
     /// [`framing_camera`] around the model's bounds.
     pub fn to_scene(&self) -> Scene {
+        self.scene_with(self.textures.iter().cloned().map(Arc::new).collect())
+    }
+
+    /// [`to_scene`](Self::to_scene) without copying the textures (most of a model's bytes): they
+    /// move into the scene, so the import's decoded texels exist once, not twice, until the
+    /// caller drops the scene.
+    pub fn into_scene(mut self) -> Scene {
+        let textures = std::mem::take(&mut self.textures).into_iter().map(Arc::new).collect();
+        self.scene_with(textures)
+    }
+
+    fn scene_with(&self, textures: Vec<Arc<Texture>>) -> Scene {
         let world_from_nodes = self.world_from_nodes();
         let mut scene = Scene {
             meshes: self.meshes.iter().map(|m| Arc::new(m.mesh.clone())).collect(),
-            textures: self.textures.iter().cloned().map(Arc::new).collect(),
+            textures,
             materials: self.materials.clone(),
             ..Scene::default()
         };

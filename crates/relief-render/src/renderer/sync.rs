@@ -318,6 +318,11 @@ fn sync_meshes(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<()
     Ok(())
 }
 
+/// Texel bytes written to the queue after which an upload submits them and waits, so that their
+/// staging copies are freed before the next textures are staged: about one 2048² texture with its
+/// mips.
+const STAGING_FLUSH_BYTES: usize = 24 << 20;
+
 /// Uploads new or replaced textures; true when any was.
 fn sync_textures(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<bool, RenderError> {
     gpu.textures.truncate(scene.textures.len());
@@ -334,6 +339,7 @@ fn sync_textures(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<
         |t, _| t.mip_chain(),
     )
     .into_iter();
+    let mut staged = 0usize;
     for &i in &changed {
         let texture = &scene.textures[i];
         let built;
@@ -345,6 +351,15 @@ fn sync_textures(ctx: &GpuContext, gpu: &mut GpuScene, scene: &Scene) -> Result<
         };
         let uploaded = texture::upload_with_mips(ctx, i, texture, levels, &format!("relief texture {i}"))?;
         put(&mut gpu.textures, i, (texture.clone(), uploaded));
+        // Each write is copied into a staging buffer that lives until a submission carrying it has
+        // finished; unflushed, a model's whole texture set was staged at once beside the CPU copy
+        // and the driver's (DamagedHelmet: 107 MB more at the peak).
+        staged += texture.rgba8.len() + levels.iter().map(|l| l.rgba8.len()).sum::<usize>();
+        if staged >= STAGING_FLUSH_BYTES {
+            ctx.queue.submit(std::iter::empty());
+            ctx.wait_idle();
+            staged = 0;
+        }
     }
     Ok(!changed.is_empty())
 }

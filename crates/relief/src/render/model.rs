@@ -37,7 +37,7 @@ impl Model {
         // Through the asset manager, so a slow load shows a progress bar on stderr.
         let manager = relief_assets::AssetManager::new().context("starting the asset loader threads")?;
         let handle = manager.load_model(path);
-        let _bar = crate::progress::LoadBar::start(&manager);
+        let bar = crate::progress::LoadBar::start(&manager);
         let imported = match handle.wait(Duration::from_secs(600)) {
             relief_assets::AssetState::Ready(imported) => imported,
             relief_assets::AssetState::Failed(message) => bail!("{message}"),
@@ -56,16 +56,24 @@ impl Model {
         for warning in relief_assets::texture_tools::normal_map_warnings(&imported.materials, &imported.textures) {
             eprintln!("relief: warning: {prefix}: {warning}");
         }
-        let mut scene = imported.to_scene();
+        let mut cameras = imported.cameras();
+        let framing = imported.framing_camera();
+        cameras.push(("framing the model".into(), framing));
+        let has_lights = imported.nodes.iter().any(|n| n.light.is_some());
+        // With the manager gone this is the import's only handle: its textures move into the
+        // scene rather than being copied beside it.
+        drop((bar, handle, manager));
+        let mut scene = match std::sync::Arc::try_unwrap(imported) {
+            Ok(owned) => owned.into_scene(),
+            Err(shared) => shared.to_scene(),
+        };
         if staging.framed_camera {
-            scene.camera = imported.framing_camera();
+            scene.camera = framing;
         }
         // A file without lights already got the rig in `to_scene`.
-        if staging.light_rig && imported.nodes.iter().any(|n| n.light.is_some()) {
+        if staging.light_rig && has_lights {
             scene.lights.extend(relief_assets::default_light_rig());
         }
-        let mut cameras = imported.cameras();
-        cameras.push(("framing the model".into(), imported.framing_camera()));
         let camera = if staging.framed_camera || cameras.len() == 1 { cameras.len() - 1 } else { 0 };
         Ok(Self { path: prefix, scene, cameras, camera: Some(camera) })
     }
