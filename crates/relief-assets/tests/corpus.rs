@@ -55,15 +55,8 @@ fn two_channel_detection_costs_the_helmets_little() {
     let corpus = common::corpus();
     for relative in ["gltf/DamagedHelmet/glTF/DamagedHelmet.gltf", "gltf/FlightHelmet/glTF-512px/FlightHelmet.gltf"] {
         let path = corpus.join(relative);
-        if !path.is_file() {
-            // The MANIFEST lists both: a corpus without one is incomplete, which CI refuses.
-            assert!(!relief_core::test_support::ci(), "{relative} is missing from the corpus (CI requires it)");
-            relief_core::test_support::skipped(
-                "two_channel_detection_costs_the_helmets_little",
-                &format!("{relative} is not in the corpus"),
-            );
-            continue;
-        }
+        // The MANIFEST lists both, and the corpus is the repository's: a missing one is a broken checkout.
+        assert!(path.is_file(), "{relative} is missing from the corpus");
         let (mut on, mut off, mut inside) = (Vec::new(), Vec::new(), Vec::new());
         for run in 0..6 {
             // Alternating which goes first, so that neither always follows the other.

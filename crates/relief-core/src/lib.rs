@@ -28,6 +28,8 @@ pub mod property;
 pub mod scene;
 pub mod shading;
 pub mod tangents;
+// The test suites' shared rules (skips, the corpus); not part of what a user of the library calls.
+#[doc(hidden)]
 pub mod test_support;
 pub mod texture;
 pub mod world;
