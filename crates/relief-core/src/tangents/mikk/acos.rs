@@ -158,7 +158,7 @@ mod tests {
 
     /// The claim of the module, value by value: run it where the C library changes.
     #[test]
-    #[ignore = "all 2.1 billion f32 values of [-1, 1], about a minute in release: cargo test --release -p relief-core --lib acos -- --ignored"]
+    #[ignore = "all 2.1 billion f32 values of [-1, 1], half a minute in release on 2 cores (.ci/run runs it): cargo test --release -p relief-core --lib acos -- --ignored"]
     fn equals_the_library_rounded_on_every_f32_in_range() {
         let threads = crate::parallel::available_threads().max(1);
         let last = 1.0f32.to_bits();
