@@ -57,7 +57,7 @@ impl AssetManagerBuilder {
         self
     }
 
-    /// How long a ready asset may go without a [`Handle::get`] before
+    /// How long a ready asset may go without a [`Handle::get`](crate::Handle::get) before
     /// [`AssetManager::collect_idle`] unloads it ([`DEFAULT_IDLE_TIMEOUT`] unless set).
     pub fn idle_timeout(mut self, idle_timeout: Duration) -> Self {
         self.idle_timeout = idle_timeout;

@@ -52,7 +52,7 @@ pub enum LoadStatus {
     Ready,
     /// The last load failed; [`Handle::get`] gives the message.
     Failed,
-    /// Unloaded by [`AssetManager::collect_idle`]; the next [`Handle::get`] reloads it.
+    /// Unloaded by [`AssetManager::collect_idle`](crate::AssetManager::collect_idle); the next [`Handle::get`] reloads it.
     Unloaded,
 }
 
