@@ -6,6 +6,13 @@
 
 use std::io::Write;
 
+/// True when the environment says this is CI (`CI=true` or `CI=1`, which `.ci/run` sets): there,
+/// a tool the suite needs that is missing (the viewer's Xvfb, xdotool, xwd) is a failure, since
+/// `.ci/run` installs them, not a skip.
+pub fn ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true" || v == "1")
+}
+
 /// Records that `what` (a test or a part of one) did not run, and `why`.
 pub fn skipped(what: &str, why: &str) {
     eprintln!("\n*** NOTICE: {what} SKIPPED: {why}\n");
